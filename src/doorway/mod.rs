@@ -1,0 +1,1 @@
+//! Doorway detection from the depth point cloud (Derry & Argall) and the assistance goal.

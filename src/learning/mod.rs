@@ -1,0 +1,1 @@
+//! Learning from demonstration: the demonstration format, GMM fitting by EM, GMR.

@@ -1,0 +1,15 @@
+//! blendchair: a simulator and shared controller for an assistive powered wheelchair that
+//! blends its user's commands with an autonomous planner by learned task variance
+//! (Goil, Derry & Argall). See README.md for the architecture.
+
+pub mod chair;
+pub mod doorway;
+pub mod error;
+pub mod geom;
+pub mod learning;
+pub mod perception;
+pub mod planner;
+pub mod scene;
+pub mod sensors;
+
+pub use error::InputError;

@@ -1,0 +1,1 @@
+//! The local planner (move_base role): dynamic-window rollouts on the costmap.

@@ -1,0 +1,210 @@
+//! Scenes: the RON file format, its validation, and the 2.5-D solids it describes.
+//!
+//! A scene is loaded once ([`Scene::load`]) and then shared read-only by physics, sensors,
+//! rendering and evaluation. Loading validates everything a user could get wrong and
+//! reports it as an [`InputError`] naming the file, the place and what was expected.
+//!
+//! ```
+//! use blendchair::scene::Scene;
+//! let scene = Scene::load("scenes/open_doorway.ron").unwrap();
+//! let truth = scene.truth.unwrap();
+//! assert!(truth.width > 0.8 && truth.width < 0.92);
+//! ```
+
+pub mod format;
+pub mod solids;
+
+use std::path::{Path, PathBuf};
+
+use glam::Vec2;
+
+use crate::chair::ChairParams;
+use crate::error::InputError;
+use crate::geom::Pose2;
+pub use format::*;
+pub use solids::*;
+
+/// Thickness of a closed door leaf, metres.
+pub const DOOR_LEAF_THICKNESS: f32 = 0.045;
+
+/// The ground-truth doorway of a scene, derived from its geometry.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DoorwayTruth {
+    /// Centre of the opening on the floor, on the wall's centre line.
+    pub center: Vec2,
+    /// Unit normal of the wall pointing away from the chair's start side (the direction
+    /// of travel through the door).
+    pub normal: Vec2,
+    /// Clear width, metres.
+    pub width: f32,
+    /// Lintel height, metres.
+    pub lintel: f32,
+    /// Thickness of the wall the doorway is in.
+    pub wall_thickness: f32,
+    /// Whether a door leaf closes it.
+    pub closed: bool,
+}
+
+/// A validated scene.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    /// Where it was loaded from (empty for scenes built in code).
+    pub path: PathBuf,
+    pub file: SceneFile,
+    pub solids: Vec<Solid>,
+    pub start: Pose2,
+    pub truth: Option<DoorwayTruth>,
+    /// Every doorway opening in the scene (open or closed), in wall order.
+    pub doorways: Vec<DoorwayTruth>,
+}
+
+impl Scene {
+    /// Reads, parses and validates a scene file.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, InputError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| InputError::new(path, format!("cannot read scene file: {e}")))?;
+        Self::parse(&text, path)
+    }
+
+    /// Parses and validates scene text; `path` is used in error messages.
+    pub fn parse(text: &str, path: impl AsRef<Path>) -> Result<Self, InputError> {
+        let path = path.as_ref();
+        let file: SceneFile = ron::from_str(text).map_err(|e| {
+            InputError::at(path, format!("line {}, column {}", e.position.line, e.position.col), format!("{} (see scenes/README.md for the format)", e.code))
+        })?;
+        let mut scene = Self::from_file(file, &ChairParams::default()).map_err(|(place, msg)| InputError::at(path, place, msg))?;
+        scene.path = path.to_path_buf();
+        Ok(scene)
+    }
+
+    /// Validates a parsed scene file against a chair; errors are (place, message).
+    pub fn from_file(file: SceneFile, chair: &ChairParams) -> Result<Self, (String, String)> {
+        if file.version != SCENE_FORMAT_VERSION {
+            return Err(("version".into(), format!("scene format version {} is not supported; expected {SCENE_FORMAT_VERSION}", file.version)));
+        }
+        let mut solids = Vec::new();
+        let mut doorways = Vec::new();
+        let mut ids: Vec<(&str, DoorwayTruth)> = Vec::new();
+        let start = file.start.pose();
+        if !start.is_finite() {
+            return Err(("start".into(), "start pose must be finite numbers".into()));
+        }
+        for (wi, w) in file.walls.iter().enumerate() {
+            let place = format!("walls[{wi}]");
+            let a = v2(w.from);
+            let b = v2(w.to);
+            finite(&place, &[w.from.0, w.from.1, w.to.0, w.to.1, w.thickness, w.height])?;
+            let len = a.distance(b);
+            if len < 1e-3 {
+                return Err((place, "wall `from` and `to` must be different points".into()));
+            }
+            positive(&place, "thickness", w.thickness)?;
+            positive(&place, "height", w.height)?;
+            let u = (b - a) / len;
+            let mut openings: Vec<(f32, f32)> = Vec::new();
+            for (di, d) in w.doorways.iter().enumerate() {
+                let dp = format!("{place}.doorways[{di}] `{}`", d.id);
+                finite(&dp, &[d.offset, d.width, d.lintel])?;
+                positive(&dp, "width", d.width)?;
+                positive(&dp, "lintel", d.lintel)?;
+                let (lo, hi) = (d.offset - d.width * 0.5, d.offset + d.width * 0.5);
+                if lo < 0.0 || hi > len {
+                    return Err((dp, format!("the opening [{lo:.3}, {hi:.3}] m does not fit in the wall of length {len:.3} m (doorway wider than its wall or offset off the wall)")));
+                }
+                if d.lintel > w.height {
+                    return Err((dp, format!("lintel {} m is higher than the wall ({} m)", d.lintel, w.height)));
+                }
+                if openings.iter().any(|&(l, h)| lo < h && hi > l) {
+                    return Err((dp, "overlaps another doorway in the same wall".into()));
+                }
+                openings.push((lo, hi));
+                let center = a + u * d.offset;
+                let mut normal = u.perp();
+                if normal.dot(start.position() - center) > 0.0 {
+                    normal = -normal;
+                }
+                let truth = DoorwayTruth { center, normal, width: d.width, lintel: d.lintel, wall_thickness: w.thickness, closed: d.closed };
+                if ids.iter().any(|(id, _)| *id == d.id) {
+                    return Err((dp, format!("doorway id `{}` is used twice", d.id)));
+                }
+                ids.push((&d.id, truth));
+                doorways.push(truth);
+                if d.lintel < w.height {
+                    solids.push(Solid { footprint: Footprint::Polygon(segment_rectangle(a + u * lo, a + u * hi, w.thickness)), z_min: d.lintel, z_max: w.height, kind: SolidKind::Lintel });
+                }
+                if d.closed {
+                    solids.push(Solid { footprint: Footprint::Polygon(segment_rectangle(a + u * lo, a + u * hi, DOOR_LEAF_THICKNESS.min(w.thickness))), z_min: 0.0, z_max: d.lintel, kind: SolidKind::DoorLeaf });
+                }
+            }
+            openings.sort_by(|x, y| x.0.total_cmp(&y.0));
+            let mut s = 0.0;
+            for &(lo, hi) in openings.iter().chain(std::iter::once(&(len, len))) {
+                if lo - s > 1e-3 {
+                    solids.push(Solid { footprint: Footprint::Polygon(segment_rectangle(a + u * s, a + u * lo, w.thickness)), z_min: 0.0, z_max: w.height, kind: SolidKind::Wall });
+                }
+                s = hi;
+            }
+        }
+        for (oi, o) in file.obstacles.iter().enumerate() {
+            let place = format!("obstacles[{oi}]");
+            match *o {
+                Obstacle::Box { center, size, yaw_deg, height } => {
+                    finite(&place, &[center.0, center.1, size.0, size.1, yaw_deg, height])?;
+                    positive(&place, "size.0", size.0)?;
+                    positive(&place, "size.1", size.1)?;
+                    positive(&place, "height", height)?;
+                    solids.push(Solid { footprint: Footprint::Polygon(oriented_rectangle(v2(center), v2(size), yaw_deg.to_radians())), z_min: 0.0, z_max: height, kind: SolidKind::Obstacle });
+                }
+                Obstacle::Cylinder { center, radius, height } => {
+                    finite(&place, &[center.0, center.1, radius, height])?;
+                    positive(&place, "radius", radius)?;
+                    positive(&place, "height", height)?;
+                    solids.push(Solid { footprint: Footprint::Circle { center: v2(center), radius }, z_min: 0.0, z_max: height, kind: SolidKind::Obstacle });
+                }
+            }
+        }
+        // The chair must start clear of everything it could hit.
+        let chair_shape = rapier2d::parry::shape::Cuboid::new(chair.half_extents());
+        let chair_pose = rapier2d::math::Pose::new(start.position(), start.theta);
+        for s in solids.iter().filter(|s| s.overlaps_band(0.0, chair.height)) {
+            let (shape, c) = s.shape();
+            let d = rapier2d::parry::query::distance(&chair_pose, &chair_shape, &rapier2d::math::Pose::from_translation(c), shape.as_ref()).map(|d| d.distance).unwrap_or(1.0);
+            if d <= 0.0 {
+                let (lo, hi) = s.aabb();
+                return Err(("start".into(), format!("the chair's start pose overlaps a {:?} spanning ({:.2}, {:.2})–({:.2}, {:.2})", s.kind, lo.x, lo.y, hi.x, hi.y)));
+            }
+        }
+        let truth = match &file.target_doorway {
+            None => None,
+            Some(id) => Some(ids.iter().find(|(i, _)| i == id).map(|(_, t)| *t).ok_or_else(|| {
+                let known: Vec<&str> = ids.iter().map(|(i, _)| *i).collect();
+                ("target_doorway".to_string(), format!("no doorway has id `{id}`; the scene's doorways are {known:?}"))
+            })?),
+        };
+        Ok(Scene { path: PathBuf::new(), file, solids, start, truth, doorways })
+    }
+
+    /// The scene's name.
+    pub fn name(&self) -> &str {
+        &self.file.name
+    }
+
+    /// Bounds of all solids' footprints: (min, max).
+    pub fn bounds(&self) -> (Vec2, Vec2) {
+        self.solids.iter().map(Solid::aabb).fold((Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY)), |(lo, hi), (a, b)| (lo.min(a), hi.max(b)))
+    }
+
+    /// Distance on the floor plan from `p` to the nearest solid that spans height band
+    /// `[lo, hi]`, or infinity if there is none.
+    pub fn nearest_solid_distance(&self, p: Vec2, lo: f32, hi: f32) -> f32 {
+        self.solids.iter().filter(|s| s.overlaps_band(lo, hi)).map(|s| s.distance_to_point(p)).fold(f32::INFINITY, f32::min)
+    }
+}
+
+fn finite(place: &str, vals: &[f32]) -> Result<(), (String, String)> {
+    if vals.iter().all(|v| v.is_finite()) { Ok(()) } else { Err((place.to_string(), "all numbers must be finite (no NaN or inf)".into())) }
+}
+
+fn positive(place: &str, what: &str, v: f32) -> Result<(), (String, String)> {
+    if v > 0.0 { Ok(()) } else { Err((place.to_string(), format!("`{what}` must be positive, got {v}"))) }
+}

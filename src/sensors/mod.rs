@@ -1,0 +1,3 @@
+//! Simulated sensors: the six side IR range sensors and the front depth camera.
+
+pub mod depth;

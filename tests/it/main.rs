@@ -1,0 +1,3 @@
+//! The one integration-test binary (one link, one binary: see DESIGN.md). One module per concern.
+
+mod scenes;
