@@ -22,24 +22,46 @@ pub struct InputError {
 impl InputError {
     /// A problem with a whole file (no finer place known).
     pub fn new(path: impl AsRef<Path>, message: impl Into<String>) -> Self {
-        Self { path: path.as_ref().to_path_buf(), place: String::new(), message: message.into() }
+        Self {
+            path: path.as_ref().to_path_buf(),
+            place: String::new(),
+            message: message.into(),
+        }
     }
 
     /// A problem at a place inside a file.
-    pub fn at(path: impl AsRef<Path>, place: impl Into<String>, message: impl Into<String>) -> Self {
-        Self { path: path.as_ref().to_path_buf(), place: place.into(), message: message.into() }
+    pub fn at(
+        path: impl AsRef<Path>,
+        place: impl Into<String>,
+        message: impl Into<String>,
+    ) -> Self {
+        Self {
+            path: path.as_ref().to_path_buf(),
+            place: place.into(),
+            message: message.into(),
+        }
     }
 
     /// A problem with a command-line value (no file).
     pub fn value(what: impl Into<String>, message: impl Into<String>) -> Self {
-        Self { path: PathBuf::new(), place: what.into(), message: message.into() }
+        Self {
+            path: PathBuf::new(),
+            place: what.into(),
+            message: message.into(),
+        }
     }
 }
 
 impl fmt::Display for InputError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match (self.path.as_os_str().is_empty(), self.place.is_empty()) {
-            (false, false) => write!(f, "{}: {}: {}", self.path.display(), self.place, self.message),
+            (false, false) => write!(
+                f,
+                "{}: {}: {}",
+                self.path.display(),
+                self.place,
+                self.message
+            ),
             (false, true) => write!(f, "{}: {}", self.path.display(), self.message),
             (true, false) => write!(f, "{}: {}", self.place, self.message),
             (true, true) => write!(f, "{}", self.message),
@@ -51,9 +73,15 @@ impl fmt::Display for InputError {
 /// existing file is never left half-written or lost when something fails midway.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     use std::io::Write;
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir)?;
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;

@@ -75,7 +75,9 @@ pub fn parse_pose_deg(s: &str) -> Result<Pose2, String> {
     }
     let mut v = [0.0f32; 3];
     for (i, p) in parts.iter().enumerate() {
-        v[i] = p.parse::<f32>().map_err(|_| format!("`{p}` is not a number in `{s}`"))?;
+        v[i] = p
+            .parse::<f32>()
+            .map_err(|_| format!("`{p}` is not a number in `{s}`"))?;
         if !v[i].is_finite() {
             return Err(format!("`{p}` is not finite in `{s}`"));
         }
@@ -92,7 +94,10 @@ mod tests {
         for a in [-10.0f32, -3.2, -1.0, 0.0, 1.0, 3.2, 10.0] {
             let w = wrap_angle(a);
             assert!(w > -std::f32::consts::PI - 1e-6 && w <= std::f32::consts::PI + 1e-6);
-            assert!(((w - a) / std::f32::consts::TAU).fract().abs() < 1e-4 || ((w - a) / std::f32::consts::TAU).fract().abs() > 1.0 - 1e-4);
+            assert!(
+                ((w - a) / std::f32::consts::TAU).fract().abs() < 1e-4
+                    || ((w - a) / std::f32::consts::TAU).fract().abs() > 1.0 - 1e-4
+            );
         }
     }
 

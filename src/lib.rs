@@ -6,10 +6,13 @@ pub mod chair;
 pub mod doorway;
 pub mod error;
 pub mod geom;
+pub mod input;
 pub mod learning;
 pub mod perception;
 pub mod planner;
+pub mod record;
 pub mod scene;
 pub mod sensors;
+pub mod sim;
 
 pub use error::InputError;

@@ -66,7 +66,12 @@ impl ChairParams {
     /// The footprint corners in the chair frame, counter-clockwise from rear-right.
     pub fn footprint_corners(&self) -> [Vec2; 4] {
         let h = self.half_extents();
-        [Vec2::new(-h.x, -h.y), Vec2::new(h.x, -h.y), Vec2::new(h.x, h.y), Vec2::new(-h.x, h.y)]
+        [
+            Vec2::new(-h.x, -h.y),
+            Vec2::new(h.x, -h.y),
+            Vec2::new(h.x, h.y),
+            Vec2::new(-h.x, h.y),
+        ]
     }
 
     /// Problems with the parameters, if any (all sizes and limits must be positive and finite).
@@ -84,7 +89,9 @@ impl ChairParams {
         ];
         for (name, v) in fields {
             if !(v.is_finite() && v > 0.0) {
-                return Err(format!("chair `{name}` must be a positive finite number, got {v}"));
+                return Err(format!(
+                    "chair `{name}` must be a positive finite number, got {v}"
+                ));
             }
         }
         Ok(())

@@ -92,9 +92,19 @@ pub struct Doorway {
 #[serde(deny_unknown_fields)]
 pub enum Obstacle {
     /// A box: centre, full size (x, y) in its own frame, yaw in degrees, height.
-    Box { center: (f32, f32), size: (f32, f32), #[serde(default)] yaw_deg: f32, height: f32 },
+    Box {
+        center: (f32, f32),
+        size: (f32, f32),
+        #[serde(default)]
+        yaw_deg: f32,
+        height: f32,
+    },
     /// An upright cylinder: centre, radius, height.
-    Cylinder { center: (f32, f32), radius: f32, height: f32 },
+    Cylinder {
+        center: (f32, f32),
+        radius: f32,
+        height: f32,
+    },
 }
 
 fn default_wall_thickness() -> f32 {

@@ -62,7 +62,8 @@ impl Scene {
     /// Reads, parses and validates a scene file.
     pub fn load(path: impl AsRef<Path>) -> Result<Self, InputError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| InputError::new(path, format!("cannot read scene file: {e}")))?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| InputError::new(path, format!("cannot read scene file: {e}")))?;
         Self::parse(&text, path)
     }
 
@@ -70,9 +71,14 @@ impl Scene {
     pub fn parse(text: &str, path: impl AsRef<Path>) -> Result<Self, InputError> {
         let path = path.as_ref();
         let file: SceneFile = ron::from_str(text).map_err(|e| {
-            InputError::at(path, format!("line {}, column {}", e.position.line, e.position.col), format!("{} (see scenes/README.md for the format)", e.code))
+            InputError::at(
+                path,
+                format!("line {}, column {}", e.position.line, e.position.col),
+                format!("{} (see scenes/README.md for the format)", e.code),
+            )
         })?;
-        let mut scene = Self::from_file(file, &ChairParams::default()).map_err(|(place, msg)| InputError::at(path, place, msg))?;
+        let mut scene = Self::from_file(file, &ChairParams::default())
+            .map_err(|(place, msg)| InputError::at(path, place, msg))?;
         scene.path = path.to_path_buf();
         Ok(scene)
     }
@@ -80,7 +86,13 @@ impl Scene {
     /// Validates a parsed scene file against a chair; errors are (place, message).
     pub fn from_file(file: SceneFile, chair: &ChairParams) -> Result<Self, (String, String)> {
         if file.version != SCENE_FORMAT_VERSION {
-            return Err(("version".into(), format!("scene format version {} is not supported; expected {SCENE_FORMAT_VERSION}", file.version)));
+            return Err((
+                "version".into(),
+                format!(
+                    "scene format version {} is not supported; expected {SCENE_FORMAT_VERSION}",
+                    file.version
+                ),
+            ));
         }
         let mut solids = Vec::new();
         let mut doorways = Vec::new();
@@ -93,10 +105,16 @@ impl Scene {
             let place = format!("walls[{wi}]");
             let a = v2(w.from);
             let b = v2(w.to);
-            finite(&place, &[w.from.0, w.from.1, w.to.0, w.to.1, w.thickness, w.height])?;
+            finite(
+                &place,
+                &[w.from.0, w.from.1, w.to.0, w.to.1, w.thickness, w.height],
+            )?;
             let len = a.distance(b);
             if len < 1e-3 {
-                return Err((place, "wall `from` and `to` must be different points".into()));
+                return Err((
+                    place,
+                    "wall `from` and `to` must be different points".into(),
+                ));
             }
             positive(&place, "thickness", w.thickness)?;
             positive(&place, "height", w.height)?;
@@ -109,10 +127,21 @@ impl Scene {
                 positive(&dp, "lintel", d.lintel)?;
                 let (lo, hi) = (d.offset - d.width * 0.5, d.offset + d.width * 0.5);
                 if lo < 0.0 || hi > len {
-                    return Err((dp, format!("the opening [{lo:.3}, {hi:.3}] m does not fit in the wall of length {len:.3} m (doorway wider than its wall or offset off the wall)")));
+                    return Err((
+                        dp,
+                        format!(
+                            "the opening [{lo:.3}, {hi:.3}] m does not fit in the wall of length {len:.3} m (doorway wider than its wall or offset off the wall)"
+                        ),
+                    ));
                 }
                 if d.lintel > w.height {
-                    return Err((dp, format!("lintel {} m is higher than the wall ({} m)", d.lintel, w.height)));
+                    return Err((
+                        dp,
+                        format!(
+                            "lintel {} m is higher than the wall ({} m)",
+                            d.lintel, w.height
+                        ),
+                    ));
                 }
                 if openings.iter().any(|&(l, h)| lo < h && hi > l) {
                     return Err((dp, "overlaps another doorway in the same wall".into()));
@@ -123,24 +152,58 @@ impl Scene {
                 if normal.dot(start.position() - center) > 0.0 {
                     normal = -normal;
                 }
-                let truth = DoorwayTruth { center, normal, width: d.width, lintel: d.lintel, wall_thickness: w.thickness, closed: d.closed };
+                let truth = DoorwayTruth {
+                    center,
+                    normal,
+                    width: d.width,
+                    lintel: d.lintel,
+                    wall_thickness: w.thickness,
+                    closed: d.closed,
+                };
                 if ids.iter().any(|(id, _)| *id == d.id) {
                     return Err((dp, format!("doorway id `{}` is used twice", d.id)));
                 }
                 ids.push((&d.id, truth));
                 doorways.push(truth);
                 if d.lintel < w.height {
-                    solids.push(Solid { footprint: Footprint::Polygon(segment_rectangle(a + u * lo, a + u * hi, w.thickness)), z_min: d.lintel, z_max: w.height, kind: SolidKind::Lintel });
+                    solids.push(Solid {
+                        footprint: Footprint::Polygon(segment_rectangle(
+                            a + u * lo,
+                            a + u * hi,
+                            w.thickness,
+                        )),
+                        z_min: d.lintel,
+                        z_max: w.height,
+                        kind: SolidKind::Lintel,
+                    });
                 }
                 if d.closed {
-                    solids.push(Solid { footprint: Footprint::Polygon(segment_rectangle(a + u * lo, a + u * hi, DOOR_LEAF_THICKNESS.min(w.thickness))), z_min: 0.0, z_max: d.lintel, kind: SolidKind::DoorLeaf });
+                    solids.push(Solid {
+                        footprint: Footprint::Polygon(segment_rectangle(
+                            a + u * lo,
+                            a + u * hi,
+                            DOOR_LEAF_THICKNESS.min(w.thickness),
+                        )),
+                        z_min: 0.0,
+                        z_max: d.lintel,
+                        kind: SolidKind::DoorLeaf,
+                    });
                 }
             }
             openings.sort_by(|x, y| x.0.total_cmp(&y.0));
             let mut s = 0.0;
             for &(lo, hi) in openings.iter().chain(std::iter::once(&(len, len))) {
                 if lo - s > 1e-3 {
-                    solids.push(Solid { footprint: Footprint::Polygon(segment_rectangle(a + u * s, a + u * lo, w.thickness)), z_min: 0.0, z_max: w.height, kind: SolidKind::Wall });
+                    solids.push(Solid {
+                        footprint: Footprint::Polygon(segment_rectangle(
+                            a + u * s,
+                            a + u * lo,
+                            w.thickness,
+                        )),
+                        z_min: 0.0,
+                        z_max: w.height,
+                        kind: SolidKind::Wall,
+                    });
                 }
                 s = hi;
             }
@@ -148,18 +211,47 @@ impl Scene {
         for (oi, o) in file.obstacles.iter().enumerate() {
             let place = format!("obstacles[{oi}]");
             match *o {
-                Obstacle::Box { center, size, yaw_deg, height } => {
-                    finite(&place, &[center.0, center.1, size.0, size.1, yaw_deg, height])?;
+                Obstacle::Box {
+                    center,
+                    size,
+                    yaw_deg,
+                    height,
+                } => {
+                    finite(
+                        &place,
+                        &[center.0, center.1, size.0, size.1, yaw_deg, height],
+                    )?;
                     positive(&place, "size.0", size.0)?;
                     positive(&place, "size.1", size.1)?;
                     positive(&place, "height", height)?;
-                    solids.push(Solid { footprint: Footprint::Polygon(oriented_rectangle(v2(center), v2(size), yaw_deg.to_radians())), z_min: 0.0, z_max: height, kind: SolidKind::Obstacle });
+                    solids.push(Solid {
+                        footprint: Footprint::Polygon(oriented_rectangle(
+                            v2(center),
+                            v2(size),
+                            yaw_deg.to_radians(),
+                        )),
+                        z_min: 0.0,
+                        z_max: height,
+                        kind: SolidKind::Obstacle,
+                    });
                 }
-                Obstacle::Cylinder { center, radius, height } => {
+                Obstacle::Cylinder {
+                    center,
+                    radius,
+                    height,
+                } => {
                     finite(&place, &[center.0, center.1, radius, height])?;
                     positive(&place, "radius", radius)?;
                     positive(&place, "height", height)?;
-                    solids.push(Solid { footprint: Footprint::Circle { center: v2(center), radius }, z_min: 0.0, z_max: height, kind: SolidKind::Obstacle });
+                    solids.push(Solid {
+                        footprint: Footprint::Circle {
+                            center: v2(center),
+                            radius,
+                        },
+                        z_min: 0.0,
+                        z_max: height,
+                        kind: SolidKind::Obstacle,
+                    });
                 }
             }
         }
@@ -168,20 +260,48 @@ impl Scene {
         let chair_pose = rapier2d::math::Pose::new(start.position(), start.theta);
         for s in solids.iter().filter(|s| s.overlaps_band(0.0, chair.height)) {
             let (shape, c) = s.shape();
-            let d = rapier2d::parry::query::distance(&chair_pose, &chair_shape, &rapier2d::math::Pose::from_translation(c), shape.as_ref()).map(|d| d.distance).unwrap_or(1.0);
+            let d = rapier2d::parry::query::distance(
+                &chair_pose,
+                &chair_shape,
+                &rapier2d::math::Pose::from_translation(c),
+                shape.as_ref(),
+            )
+            .map(|d| d.distance)
+            .unwrap_or(1.0);
             if d <= 0.0 {
                 let (lo, hi) = s.aabb();
-                return Err(("start".into(), format!("the chair's start pose overlaps a {:?} spanning ({:.2}, {:.2})–({:.2}, {:.2})", s.kind, lo.x, lo.y, hi.x, hi.y)));
+                return Err((
+                    "start".into(),
+                    format!(
+                        "the chair's start pose overlaps a {:?} spanning ({:.2}, {:.2})–({:.2}, {:.2})",
+                        s.kind, lo.x, lo.y, hi.x, hi.y
+                    ),
+                ));
             }
         }
         let truth = match &file.target_doorway {
             None => None,
-            Some(id) => Some(ids.iter().find(|(i, _)| i == id).map(|(_, t)| *t).ok_or_else(|| {
-                let known: Vec<&str> = ids.iter().map(|(i, _)| *i).collect();
-                ("target_doorway".to_string(), format!("no doorway has id `{id}`; the scene's doorways are {known:?}"))
-            })?),
+            Some(id) => Some(
+                ids.iter()
+                    .find(|(i, _)| i == id)
+                    .map(|(_, t)| *t)
+                    .ok_or_else(|| {
+                        let known: Vec<&str> = ids.iter().map(|(i, _)| *i).collect();
+                        (
+                            "target_doorway".to_string(),
+                            format!("no doorway has id `{id}`; the scene's doorways are {known:?}"),
+                        )
+                    })?,
+            ),
         };
-        Ok(Scene { path: PathBuf::new(), file, solids, start, truth, doorways })
+        Ok(Scene {
+            path: PathBuf::new(),
+            file,
+            solids,
+            start,
+            truth,
+            doorways,
+        })
     }
 
     /// The scene's name.
@@ -191,20 +311,41 @@ impl Scene {
 
     /// Bounds of all solids' footprints: (min, max).
     pub fn bounds(&self) -> (Vec2, Vec2) {
-        self.solids.iter().map(Solid::aabb).fold((Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY)), |(lo, hi), (a, b)| (lo.min(a), hi.max(b)))
+        self.solids.iter().map(Solid::aabb).fold(
+            (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY)),
+            |(lo, hi), (a, b)| (lo.min(a), hi.max(b)),
+        )
     }
 
     /// Distance on the floor plan from `p` to the nearest solid that spans height band
     /// `[lo, hi]`, or infinity if there is none.
     pub fn nearest_solid_distance(&self, p: Vec2, lo: f32, hi: f32) -> f32 {
-        self.solids.iter().filter(|s| s.overlaps_band(lo, hi)).map(|s| s.distance_to_point(p)).fold(f32::INFINITY, f32::min)
+        self.solids
+            .iter()
+            .filter(|s| s.overlaps_band(lo, hi))
+            .map(|s| s.distance_to_point(p))
+            .fold(f32::INFINITY, f32::min)
     }
 }
 
 fn finite(place: &str, vals: &[f32]) -> Result<(), (String, String)> {
-    if vals.iter().all(|v| v.is_finite()) { Ok(()) } else { Err((place.to_string(), "all numbers must be finite (no NaN or inf)".into())) }
+    if vals.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err((
+            place.to_string(),
+            "all numbers must be finite (no NaN or inf)".into(),
+        ))
+    }
 }
 
 fn positive(place: &str, what: &str, v: f32) -> Result<(), (String, String)> {
-    if v > 0.0 { Ok(()) } else { Err((place.to_string(), format!("`{what}` must be positive, got {v}"))) }
+    if v > 0.0 {
+        Ok(())
+    } else {
+        Err((
+            place.to_string(),
+            format!("`{what}` must be positive, got {v}"),
+        ))
+    }
 }

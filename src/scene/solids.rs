@@ -25,7 +25,10 @@ pub enum SolidKind {
 pub enum Footprint {
     /// A convex polygon, vertices counter-clockwise.
     Polygon(Vec<Vec2>),
-    Circle { center: Vec2, radius: f32 },
+    Circle {
+        center: Vec2,
+        radius: f32,
+    },
 }
 
 /// An upright prism: a footprint extruded from `z_min` to `z_max` (metres above floor).
@@ -51,8 +54,14 @@ impl Solid {
     /// Axis-aligned bounds of the footprint: (min, max).
     pub fn aabb(&self) -> (Vec2, Vec2) {
         match &self.footprint {
-            Footprint::Polygon(pts) => pts.iter().fold((Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY)), |(lo, hi), p| (lo.min(*p), hi.max(*p))),
-            Footprint::Circle { center, radius } => (*center - Vec2::splat(*radius), *center + Vec2::splat(*radius)),
+            Footprint::Polygon(pts) => pts.iter().fold(
+                (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY)),
+                |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+            ),
+            Footprint::Circle { center, radius } => (
+                *center - Vec2::splat(*radius),
+                *center + Vec2::splat(*radius),
+            ),
         }
     }
 
@@ -63,7 +72,8 @@ impl Solid {
             Footprint::Polygon(pts) => {
                 let c = pts.iter().copied().sum::<Vec2>() / pts.len() as f32;
                 let local: Vec<Vec2> = pts.iter().map(|p| *p - c).collect();
-                let shape = SharedShape::convex_polyline(local).expect("validated scene polygons are convex and non-degenerate");
+                let shape = SharedShape::convex_polyline(local)
+                    .expect("validated scene polygons are convex and non-degenerate");
                 (shape, c)
             }
             Footprint::Circle { center, radius } => (SharedShape::ball(*radius), *center),
@@ -118,7 +128,11 @@ impl Solid {
                 }
                 let s = disc.sqrt();
                 let (t0, t1) = (-b - s, -b + s);
-                if t1 < 0.0 { None } else { Some((t0.max(0.0), t1)) }
+                if t1 < 0.0 {
+                    None
+                } else {
+                    Some((t0.max(0.0), t1))
+                }
             }
         }
     }
@@ -158,7 +172,15 @@ pub fn segment_rectangle(a: Vec2, b: Vec2, thickness: f32) -> Vec<Vec2> {
 pub fn oriented_rectangle(center: Vec2, size: Vec2, yaw: f32) -> Vec<Vec2> {
     let r = Vec2::from_angle(yaw);
     let h = size * 0.5;
-    [Vec2::new(-h.x, -h.y), Vec2::new(h.x, -h.y), Vec2::new(h.x, h.y), Vec2::new(-h.x, h.y)].into_iter().map(|c| center + r.rotate(c)).collect()
+    [
+        Vec2::new(-h.x, -h.y),
+        Vec2::new(h.x, -h.y),
+        Vec2::new(h.x, h.y),
+        Vec2::new(-h.x, h.y),
+    ]
+    .into_iter()
+    .map(|c| center + r.rotate(c))
+    .collect()
 }
 
 #[cfg(test)]
@@ -167,7 +189,16 @@ mod tests {
 
     #[test]
     fn ray_through_box_gives_entry_and_exit() {
-        let s = Solid { footprint: Footprint::Polygon(oriented_rectangle(Vec2::new(2.0, 0.0), Vec2::new(1.0, 1.0), 0.0)), z_min: 0.0, z_max: 1.0, kind: SolidKind::Obstacle };
+        let s = Solid {
+            footprint: Footprint::Polygon(oriented_rectangle(
+                Vec2::new(2.0, 0.0),
+                Vec2::new(1.0, 1.0),
+                0.0,
+            )),
+            z_min: 0.0,
+            z_max: 1.0,
+            kind: SolidKind::Obstacle,
+        };
         let (a, b) = s.ray_interval(Vec2::ZERO, Vec2::X).unwrap();
         assert!((a - 1.5).abs() < 1e-5 && (b - 2.5).abs() < 1e-5);
         assert!(s.ray_interval(Vec2::ZERO, Vec2::Y).is_none());
@@ -177,7 +208,15 @@ mod tests {
 
     #[test]
     fn ray_through_circle() {
-        let s = Solid { footprint: Footprint::Circle { center: Vec2::new(3.0, 0.0), radius: 0.5 }, z_min: 0.0, z_max: 1.0, kind: SolidKind::Obstacle };
+        let s = Solid {
+            footprint: Footprint::Circle {
+                center: Vec2::new(3.0, 0.0),
+                radius: 0.5,
+            },
+            z_min: 0.0,
+            z_max: 1.0,
+            kind: SolidKind::Obstacle,
+        };
         let (a, b) = s.ray_interval(Vec2::ZERO, Vec2::X).unwrap();
         assert!((a - 2.5).abs() < 1e-5 && (b - 3.5).abs() < 1e-5);
     }

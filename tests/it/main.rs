@@ -1,3 +1,4 @@
 //! The one integration-test binary (one link, one binary: see DESIGN.md). One module per concern.
 
 mod scenes;
+mod world;

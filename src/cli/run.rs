@@ -1,0 +1,156 @@
+//! `blendchair run`: one headless episode, a summary, optionally a per-tick CSV log.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Instant;
+
+use anyhow::Context;
+use blendchair::InputError;
+use blendchair::input::UserSpec;
+use blendchair::scene::Scene;
+use blendchair::sim::{Sim, SimConfig};
+
+#[derive(clap::Args, Debug)]
+pub struct RunArgs {
+    /// Scene file (RON), e.g. scenes/open_doorway.ron.
+    #[arg(long)]
+    pub scene: PathBuf,
+    /// Input source: idle, straight, hard-left, hard-right, waypoints, replay.
+    #[arg(long, default_value = "straight")]
+    pub user: String,
+    /// Simulated seconds to run.
+    #[arg(long, default_value_t = 10.0)]
+    pub seconds: f32,
+    /// Seed for sensor noise and user models.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Write a per-tick CSV log here.
+    #[arg(long)]
+    pub log: Option<PathBuf>,
+    /// Print one JSON object instead of a human summary.
+    #[arg(long)]
+    pub json: bool,
+    /// When the user asks for assistance: seconds, or `never` (default: idle at 0 s, others never).
+    #[arg(long)]
+    pub assist_at: Option<String>,
+    /// For `--user replay`: a log written by `run --log`.
+    #[arg(long)]
+    pub replay: Option<PathBuf>,
+    /// For `--user waypoints`: `x,y;x,y;…` in the world frame (default: through the doorway).
+    #[arg(long)]
+    pub waypoints: Option<String>,
+    /// Start pose `x,y,theta_deg` instead of the scene's.
+    #[arg(long)]
+    pub pose: Option<String>,
+}
+
+/// Parses `--assist-at`: a time in seconds or `never`.
+pub fn parse_assist_at(s: Option<&str>) -> Result<Option<Option<f32>>, InputError> {
+    match s {
+        None => Ok(None),
+        Some("never") => Ok(Some(None)),
+        Some(t) => t
+            .parse::<f32>()
+            .ok()
+            .filter(|v| v.is_finite() && *v >= 0.0)
+            .map(|v| Some(Some(v)))
+            .ok_or_else(|| {
+                InputError::value(
+                    "--assist-at",
+                    format!("expected seconds ≥ 0 or `never`, got `{t}`"),
+                )
+            }),
+    }
+}
+
+pub fn run(args: &RunArgs) -> anyhow::Result<()> {
+    let scene = Arc::new(Scene::load(&args.scene)?);
+    let spec = UserSpec::parse(
+        &args.user,
+        parse_assist_at(args.assist_at.as_deref())?,
+        args.replay.as_deref(),
+        args.waypoints.as_deref(),
+    )?;
+    if !(args.seconds.is_finite() && args.seconds > 0.0) {
+        return Err(InputError::value(
+            "--seconds",
+            format!("expected a positive number, got {}", args.seconds),
+        )
+        .into());
+    }
+    let start = args
+        .pose
+        .as_deref()
+        .map(blendchair::geom::parse_pose_deg)
+        .transpose()
+        .map_err(|m| InputError::value("--pose", m))?;
+    let config = SimConfig {
+        seed: args.seed,
+        log: args.log.is_some(),
+        start,
+        ..SimConfig::default()
+    };
+    let mut sim = Sim::new(scene.clone(), config, spec.build()?)
+        .map_err(|e| InputError::value("--scene/--pose", e.to_string()))?;
+    let t0 = Instant::now();
+    sim.run_for(args.seconds);
+    let wall = t0.elapsed().as_secs_f64();
+    if let Some(path) = &args.log {
+        sim.world
+            .resource::<blendchair::record::RunLog>()
+            .write_csv(path)
+            .with_context(|| format!("writing the log {}", path.display()))?;
+    }
+    let odo = sim.odometry();
+    let pose = sim.pose();
+    let collisions = sim.collisions();
+    let summary = serde_json::json!({
+        "scene": scene.name(),
+        "user": args.user,
+        "seed": args.seed,
+        "sim_seconds": sim.time(),
+        "wall_seconds": wall,
+        "real_time_factor": sim.time() as f64 / wall.max(1e-9),
+        "ticks": sim.ticks(),
+        "collisions": collisions.len(),
+        "collision_events": collisions,
+        "min_clearance_m": odo.min_clearance,
+        "distance_m": odo.distance,
+        "final_pose": { "x": pose.x, "y": pose.y, "theta_deg": pose.theta.to_degrees() },
+    });
+    if args.json {
+        println!("{summary}");
+    } else {
+        println!(
+            "{} with user `{}`: {:.1} s simulated in {:.3} s ({:.0}× real time), {} ticks",
+            scene.name(),
+            args.user,
+            sim.time(),
+            wall,
+            sim.time() as f64 / wall.max(1e-9),
+            sim.ticks()
+        );
+        println!(
+            "  drove {:.2} m, ended at ({:.2}, {:.2}, {:.0}°)",
+            odo.distance,
+            pose.x,
+            pose.y,
+            pose.theta.to_degrees()
+        );
+        println!(
+            "  collisions: {}, minimum clearance {:.3} m",
+            collisions.len(),
+            odo.min_clearance
+        );
+        for c in collisions.iter().take(5) {
+            println!(
+                "    t = {:.2} s at ({:.2}, {:.2}) with solid #{} ({:?})",
+                c.t, c.x, c.y, c.solid, scene.solids[c.solid].kind
+            );
+        }
+        if let Some(p) = &args.log {
+            println!("  log: {}", p.display());
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,329 @@
+//! Scripted users: deterministic input sources for tests, demos and evaluation.
+//!
+//! | name | does |
+//! |---|---|
+//! | `idle` | leaves the stick centred (asks for assistance at t = 0 by default) |
+//! | `straight` | drives straight ahead at the cruise speed |
+//! | `hard-left` / `hard-right` | cruise speed with the stick hard left / right (the paper's stress test) |
+//! | `waypoints` | follows a polyline (by default through the scene's target doorway) with pure pursuit |
+//! | `replay` | replays the user commands of a logged run (`run --log` CSV) |
+//!
+//! Each can ask for assistance from a given time on (`--assist-at`).
+
+use std::path::{Path, PathBuf};
+
+use glam::Vec2;
+
+use super::{UserCommand, UserModel, UserObservation};
+use crate::error::InputError;
+use crate::geom::wrap_angle;
+
+/// The scripted users' names, as the CLI accepts them.
+pub const USER_NAMES: [&str; 6] = [
+    "idle",
+    "straight",
+    "hard-left",
+    "hard-right",
+    "waypoints",
+    "replay",
+];
+
+/// Cruise speed of scripted users, m/s (a moderate indoor speed).
+pub const CRUISE_SPEED: f32 = 0.5;
+/// Angular speed of a stick held hard left or right, rad/s (the chair's limit).
+pub const HARD_TURN_RATE: f32 = 1.2;
+/// Pure-pursuit look-ahead of the `waypoints` user, m.
+pub const LOOKAHEAD: f32 = 0.6;
+
+/// Which scripted behaviour.
+#[derive(Debug, Clone, PartialEq)]
+pub enum UserKind {
+    Idle,
+    Straight,
+    HardLeft,
+    HardRight,
+    /// Follow these points (world frame); empty = through the scene's target doorway.
+    Waypoints(Vec<Vec2>),
+    /// Replay the user columns of a run log.
+    Replay(PathBuf),
+}
+
+/// A scripted user and when it asks for assistance.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UserSpec {
+    pub kind: UserKind,
+    /// From this time on the assistance button is held; `None` = never.
+    pub assist_at: Option<f32>,
+}
+
+impl UserSpec {
+    /// Parses a CLI user name. `idle` asks for assistance at t = 0 unless told otherwise;
+    /// the others drive alone unless `assist_at` is given.
+    pub fn parse(
+        name: &str,
+        assist_at: Option<Option<f32>>,
+        replay: Option<&Path>,
+        waypoints: Option<&str>,
+    ) -> Result<Self, InputError> {
+        let kind = match name {
+            "idle" => UserKind::Idle,
+            "straight" => UserKind::Straight,
+            "hard-left" => UserKind::HardLeft,
+            "hard-right" => UserKind::HardRight,
+            "waypoints" => UserKind::Waypoints(match waypoints {
+                None => Vec::new(),
+                Some(s) => parse_polyline(s).map_err(|m| InputError::value("--waypoints", m))?,
+            }),
+            "replay" => UserKind::Replay(
+                replay
+                    .ok_or_else(|| {
+                        InputError::value(
+                            "--user replay",
+                            "needs --replay FILE.csv (a log written by `run --log`)",
+                        )
+                    })?
+                    .to_path_buf(),
+            ),
+            other => {
+                return Err(InputError::value(
+                    "--user",
+                    format!(
+                        "unknown user `{other}`; valid users are: {}",
+                        USER_NAMES.join(", ")
+                    ),
+                ));
+            }
+        };
+        let default_assist = matches!(kind, UserKind::Idle).then_some(0.0);
+        Ok(Self {
+            kind,
+            assist_at: assist_at.unwrap_or(default_assist),
+        })
+    }
+
+    /// Builds the input source. Replay logs are read (and validated) here.
+    pub fn build(&self) -> Result<Box<dyn UserModel>, InputError> {
+        Ok(match &self.kind {
+            UserKind::Replay(path) => Box::new(Replay::load(path)?),
+            kind => Box::new(ScriptedUser {
+                kind: kind.clone(),
+                assist_at: self.assist_at,
+                path: Vec::new(),
+            }),
+        })
+    }
+}
+
+fn parse_polyline(s: &str) -> Result<Vec<Vec2>, String> {
+    s.split(';')
+        .filter(|p| !p.trim().is_empty())
+        .map(|p| {
+            let xy: Vec<f32> = p
+                .split(',')
+                .map(|t| t.trim().parse::<f32>())
+                .collect::<Result<_, _>>()
+                .map_err(|_| format!("`{p}` is not x,y"))?;
+            match xy[..] {
+                [x, y] if x.is_finite() && y.is_finite() => Ok(Vec2::new(x, y)),
+                _ => Err(format!("`{p}` is not x,y")),
+            }
+        })
+        .collect()
+}
+
+/// The scripted users other than replay.
+pub struct ScriptedUser {
+    pub kind: UserKind,
+    pub assist_at: Option<f32>,
+    path: Vec<Vec2>,
+}
+
+impl UserModel for ScriptedUser {
+    fn name(&self) -> &str {
+        match self.kind {
+            UserKind::Idle => "idle",
+            UserKind::Straight => "straight",
+            UserKind::HardLeft => "hard-left",
+            UserKind::HardRight => "hard-right",
+            UserKind::Waypoints(_) => "waypoints",
+            UserKind::Replay(_) => "replay",
+        }
+    }
+
+    fn command(&mut self, obs: &UserObservation) -> UserCommand {
+        let (v, omega) = match &self.kind {
+            UserKind::Idle | UserKind::Replay(_) => (0.0, 0.0),
+            UserKind::Straight => (CRUISE_SPEED, 0.0),
+            UserKind::HardLeft => (CRUISE_SPEED, HARD_TURN_RATE),
+            UserKind::HardRight => (CRUISE_SPEED, -HARD_TURN_RATE),
+            UserKind::Waypoints(points) => {
+                if self.path.is_empty() {
+                    self.path = if points.is_empty() {
+                        doorway_path(obs)
+                    } else {
+                        points.clone()
+                    };
+                }
+                pure_pursuit(&self.path, obs)
+            }
+        };
+        UserCommand {
+            v,
+            omega,
+            assist: self.assist_at.is_some_and(|t| obs.t >= t),
+            connected: true,
+        }
+    }
+}
+
+/// Start → 1.2 m before the doorway → its centre → 1.5 m past it.
+fn doorway_path(obs: &UserObservation) -> Vec<Vec2> {
+    match obs.scene.truth {
+        Some(d) => vec![
+            obs.pose.position(),
+            d.center - d.normal * 1.2,
+            d.center,
+            d.center + d.normal * 1.5,
+        ],
+        None => vec![
+            obs.pose.position(),
+            obs.pose.position() + obs.pose.forward() * 3.0,
+        ],
+    }
+}
+
+/// Pure pursuit toward the look-ahead point on the polyline; stops at its end.
+fn pure_pursuit(path: &[Vec2], obs: &UserObservation) -> (f32, f32) {
+    let p = obs.pose.position();
+    let end = *path.last().unwrap_or(&p);
+    if p.distance(end) < 0.15 {
+        return (0.0, 0.0);
+    }
+    // Closest segment, then the first point LOOKAHEAD further along the path.
+    let mut best = (f32::INFINITY, 0usize, 0.0f32);
+    for i in 0..path.len().saturating_sub(1) {
+        let (a, b) = (path[i], path[i + 1]);
+        let e = b - a;
+        let t = if e.length_squared() > 0.0 {
+            ((p - a).dot(e) / e.length_squared()).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let d = p.distance(a + e * t);
+        if d < best.0 {
+            best = (d, i, t);
+        }
+    }
+    let mut remaining = LOOKAHEAD;
+    let (mut i, mut t) = (best.1, best.2);
+    let mut target = end;
+    while i + 1 < path.len() {
+        let (a, b) = (path[i], path[i + 1]);
+        let seg = a.distance(b);
+        let left = seg * (1.0 - t);
+        if left >= remaining {
+            target = a + (b - a) * (t + remaining / seg.max(1e-6));
+            break;
+        }
+        remaining -= left;
+        i += 1;
+        t = 0.0;
+    }
+    let local = obs.pose.inverse_transform_point(target);
+    let heading_err = wrap_angle(local.y.atan2(local.x));
+    let curvature = 2.0 * local.y / local.length_squared().max(1e-6);
+    let v = if heading_err.abs() > 1.0 {
+        0.1
+    } else {
+        CRUISE_SPEED * (1.0 - 0.5 * heading_err.abs())
+    };
+    (v, (v * curvature).clamp(-HARD_TURN_RATE, HARD_TURN_RATE))
+}
+
+/// Replays the user columns (`t`, `user_v`, `user_omega`, `user_assist`) of a run log.
+pub struct Replay {
+    rows: Vec<(f32, UserCommand)>,
+    next: usize,
+}
+
+impl Replay {
+    /// Reads a log written by `run --log`.
+    pub fn load(path: &Path) -> Result<Self, InputError> {
+        let mut rdr = csv::Reader::from_path(path)
+            .map_err(|e| InputError::new(path, format!("cannot read replay log: {e}")))?;
+        let headers = rdr
+            .headers()
+            .map_err(|e| InputError::new(path, format!("cannot read the header: {e}")))?
+            .clone();
+        let col = |name: &str| {
+            headers.iter().position(|h| h == name).ok_or_else(|| {
+                InputError::at(
+                    path,
+                    "header",
+                    format!(
+                        "missing column `{name}` (expected a log written by `blendchair run --log`)"
+                    ),
+                )
+            })
+        };
+        let (ct, cv, cw, ca) = (
+            col("t")?,
+            col("user_v")?,
+            col("user_omega")?,
+            col("user_assist")?,
+        );
+        let mut rows = Vec::new();
+        for (i, rec) in rdr.records().enumerate() {
+            let row = i + 2;
+            let rec =
+                rec.map_err(|e| InputError::at(path, format!("line {row}"), e.to_string()))?;
+            let num = |c: usize, name: &str| -> Result<f32, InputError> {
+                let s = rec.get(c).unwrap_or("");
+                s.trim()
+                    .parse::<f32>()
+                    .ok()
+                    .filter(|v| v.is_finite())
+                    .ok_or_else(|| {
+                        InputError::at(
+                            path,
+                            format!("line {row}, column {name}"),
+                            format!("expected a finite number, got `{s}`"),
+                        )
+                    })
+            };
+            let assist = matches!(rec.get(ca).map(str::trim), Some("true" | "1"));
+            rows.push((
+                num(ct, "t")?,
+                UserCommand {
+                    v: num(cv, "user_v")?,
+                    omega: num(cw, "user_omega")?,
+                    assist,
+                    connected: true,
+                },
+            ));
+        }
+        if rows.is_empty() {
+            return Err(InputError::new(path, "the replay log has no rows"));
+        }
+        Ok(Self { rows, next: 0 })
+    }
+}
+
+impl UserModel for Replay {
+    fn name(&self) -> &str {
+        "replay"
+    }
+
+    fn command(&mut self, obs: &UserObservation) -> UserCommand {
+        while self.next + 1 < self.rows.len() && self.rows[self.next + 1].0 <= obs.t + 1e-4 {
+            self.next += 1;
+        }
+        if obs.t > self.rows.last().map(|r| r.0).unwrap_or(0.0) + 0.1 {
+            return UserCommand {
+                connected: true,
+                ..Default::default()
+            };
+        }
+        self.rows[self.next].1
+    }
+}
