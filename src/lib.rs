@@ -15,5 +15,6 @@ pub mod record;
 pub mod scene;
 pub mod sensors;
 pub mod sim;
+pub mod teach;
 
 pub use error::InputError;

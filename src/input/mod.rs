@@ -6,6 +6,7 @@
 //! `connected: false`, which the simulation treats as "stop" (or planner-only while
 //! assistance runs).
 
+pub mod models;
 pub mod scripted;
 
 use bevy_ecs::prelude::Resource;
@@ -14,7 +15,8 @@ use serde::{Deserialize, Serialize};
 use crate::geom::Pose2;
 use crate::scene::Scene;
 
-pub use scripted::{ScriptedUser, UserKind, UserSpec};
+pub use models::{HumanParams, HumanStyle, HumanUser, StressTiming};
+pub use scripted::{ScriptedUser, USER_NAMES, UserKind, UserSpec};
 
 /// What the user asks for this tick.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Resource, Serialize, Deserialize)]

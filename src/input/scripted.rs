@@ -8,12 +8,16 @@
 //! | `waypoints` | follows a polyline (by default through the scene's target doorway) with pure pursuit |
 //! | `replay` | replays the user commands of a logged run (`run --log` CSV) |
 //!
+//! | `cooperative`, `tremor`, `inattentive` | seeded human-like models (see [`super::models`]) |
+//! | `hard-left@T`, `hard-right@T` | the stress test during phase T (approach, entry, exit, always), cooperative otherwise |
+//!
 //! Each can ask for assistance from a given time on (`--assist-at`).
 
 use std::path::{Path, PathBuf};
 
 use glam::Vec2;
 
+use super::models::{HumanParams, HumanStyle, HumanUser, StressTiming};
 use super::{UserCommand, UserModel, UserObservation};
 use crate::error::InputError;
 use crate::geom::wrap_angle;
@@ -46,6 +50,9 @@ pub enum UserKind {
     Waypoints(Vec<Vec2>),
     /// Replay the user columns of a run log.
     Replay(PathBuf),
+    /// A seeded human-like model (`cooperative`, `tremor`, `inattentive`, or a stress test
+    /// with its timing, e.g. `hard-left@exit`).
+    Human(HumanStyle),
 }
 
 /// A scripted user and when it asks for assistance.
@@ -54,6 +61,8 @@ pub struct UserSpec {
     pub kind: UserKind,
     /// From this time on the assistance button is held; `None` = never.
     pub assist_at: Option<f32>,
+    /// Seed of the human-like models' randomness.
+    pub seed: u64,
 }
 
 impl UserSpec {
@@ -65,11 +74,37 @@ impl UserSpec {
         replay: Option<&Path>,
         waypoints: Option<&str>,
     ) -> Result<Self, InputError> {
-        let kind = match name {
+        let (base, timing) = match name.split_once('@') {
+            Some((b, t)) => (
+                b,
+                Some(StressTiming::parse(t).map_err(|m| InputError::value("--user", m))?),
+            ),
+            None => (name, None),
+        };
+        if timing.is_some() && !matches!(base, "hard-left" | "hard-right") {
+            return Err(InputError::value(
+                "--user",
+                format!(
+                    "`{name}`: only hard-left and hard-right take a stress timing (@approach, @entry, @exit, @always)"
+                ),
+            ));
+        }
+        let kind = match base {
             "idle" => UserKind::Idle,
             "straight" => UserKind::Straight,
-            "hard-left" => UserKind::HardLeft,
-            "hard-right" => UserKind::HardRight,
+            "hard-left" if timing.is_none() => UserKind::HardLeft,
+            "hard-right" if timing.is_none() => UserKind::HardRight,
+            "hard-left" => UserKind::Human(HumanStyle::Stress {
+                side: 1.0,
+                timing: timing.unwrap_or(StressTiming::Always),
+            }),
+            "hard-right" => UserKind::Human(HumanStyle::Stress {
+                side: -1.0,
+                timing: timing.unwrap_or(StressTiming::Always),
+            }),
+            "cooperative" => UserKind::Human(HumanStyle::Cooperative),
+            "tremor" => UserKind::Human(HumanStyle::Tremor),
+            "inattentive" => UserKind::Human(HumanStyle::Inattentive),
             "waypoints" => UserKind::Waypoints(match waypoints {
                 None => Vec::new(),
                 Some(s) => parse_polyline(s).map_err(|m| InputError::value("--waypoints", m))?,
@@ -94,17 +129,59 @@ impl UserSpec {
                 ));
             }
         };
-        let default_assist = matches!(kind, UserKind::Idle).then_some(0.0);
+        let default_assist = matches!(
+            kind,
+            UserKind::Idle | UserKind::Human(HumanStyle::Inattentive)
+        )
+        .then_some(0.0);
         Ok(Self {
             kind,
             assist_at: assist_at.unwrap_or(default_assist),
+            seed: 0,
         })
+    }
+
+    /// The same user with another seed.
+    pub fn with_seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
+
+    /// The user's name as the CLI spells it.
+    pub fn name(&self) -> String {
+        match &self.kind {
+            UserKind::Idle => "idle".into(),
+            UserKind::Straight => "straight".into(),
+            UserKind::HardLeft => "hard-left".into(),
+            UserKind::HardRight => "hard-right".into(),
+            UserKind::Waypoints(_) => "waypoints".into(),
+            UserKind::Replay(_) => "replay".into(),
+            UserKind::Human(HumanStyle::Cooperative) => "cooperative".into(),
+            UserKind::Human(HumanStyle::Tremor) => "tremor".into(),
+            UserKind::Human(HumanStyle::Inattentive) => "inattentive".into(),
+            UserKind::Human(HumanStyle::Stress { side, timing }) => format!(
+                "{}@{}",
+                if *side > 0.0 {
+                    "hard-left"
+                } else {
+                    "hard-right"
+                },
+                timing.name()
+            ),
+        }
     }
 
     /// Builds the input source. Replay logs are read (and validated) here.
     pub fn build(&self) -> Result<Box<dyn UserModel>, InputError> {
         Ok(match &self.kind {
             UserKind::Replay(path) => Box::new(Replay::load(path)?),
+            UserKind::Human(style) => Box::new(HumanUser::new(
+                self.name(),
+                *style,
+                HumanParams::default(),
+                self.assist_at,
+                self.seed,
+            )),
             kind => Box::new(ScriptedUser {
                 kind: kind.clone(),
                 assist_at: self.assist_at,
@@ -146,13 +223,13 @@ impl UserModel for ScriptedUser {
             UserKind::HardLeft => "hard-left",
             UserKind::HardRight => "hard-right",
             UserKind::Waypoints(_) => "waypoints",
-            UserKind::Replay(_) => "replay",
+            UserKind::Replay(_) | UserKind::Human(_) => "replay",
         }
     }
 
     fn command(&mut self, obs: &UserObservation) -> UserCommand {
         let (v, omega) = match &self.kind {
-            UserKind::Idle | UserKind::Replay(_) => (0.0, 0.0),
+            UserKind::Idle | UserKind::Replay(_) | UserKind::Human(_) => (0.0, 0.0),
             UserKind::Straight => (CRUISE_SPEED, 0.0),
             UserKind::HardLeft => (CRUISE_SPEED, HARD_TURN_RATE),
             UserKind::HardRight => (CRUISE_SPEED, -HARD_TURN_RATE),
@@ -177,7 +254,7 @@ impl UserModel for ScriptedUser {
 }
 
 /// Start → 1.2 m before the doorway → its centre → 1.5 m past it.
-fn doorway_path(obs: &UserObservation) -> Vec<Vec2> {
+pub(crate) fn doorway_path(obs: &UserObservation) -> Vec<Vec2> {
     match obs.scene.truth {
         Some(d) => vec![
             obs.pose.position(),
@@ -193,7 +270,7 @@ fn doorway_path(obs: &UserObservation) -> Vec<Vec2> {
 }
 
 /// Pure pursuit toward the look-ahead point on the polyline; stops at its end.
-fn pure_pursuit(path: &[Vec2], obs: &UserObservation) -> (f32, f32) {
+pub(crate) fn pure_pursuit(path: &[Vec2], obs: &UserObservation) -> (f32, f32) {
     let p = obs.pose.position();
     let end = *path.last().unwrap_or(&p);
     if p.distance(end) < 0.15 {

@@ -349,3 +349,49 @@ fn positive(place: &str, what: &str, v: f32) -> Result<(), (String, String)> {
         ))
     }
 }
+
+/// The phases of a doorway traversal (paper Fig. 5): approaching the door, in it, leaving it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TaskPhase {
+    Approach,
+    Entry,
+    Exit,
+}
+
+impl TaskPhase {
+    pub const ALL: [TaskPhase; 3] = [TaskPhase::Approach, TaskPhase::Entry, TaskPhase::Exit];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            TaskPhase::Approach => "approach",
+            TaskPhase::Entry => "entry",
+            TaskPhase::Exit => "exit",
+        }
+    }
+}
+
+/// How far before the door plane (beyond the chair's half length) the entry phase starts, m.
+pub const ENTRY_LEAD: f32 = 0.3;
+
+impl DoorwayTruth {
+    /// Signed distance of a point past the door plane along the normal (negative before it).
+    pub fn signed_distance(&self, p: Vec2) -> f32 {
+        (p - self.center).dot(self.normal)
+    }
+
+    /// The traversal phase of a chair (centre `p`, footprint length `length`): approach
+    /// until its front is within [`ENTRY_LEAD`] of the wall's near face, entry while any
+    /// part of it is in the wall's thickness, exit once its rear has left the far face.
+    pub fn phase(&self, p: Vec2, length: f32) -> TaskPhase {
+        let s = self.signed_distance(p);
+        let half_wall = self.wall_thickness * 0.5;
+        if s + length * 0.5 < -half_wall - ENTRY_LEAD {
+            TaskPhase::Approach
+        } else if s - length * 0.5 < half_wall {
+            TaskPhase::Entry
+        } else {
+            TaskPhase::Exit
+        }
+    }
+}

@@ -2,4 +2,5 @@
 
 mod blend;
 mod scenes;
+mod teach;
 mod world;
