@@ -18,12 +18,30 @@ struct Cli {
 enum Command {
     /// Run one headless episode and print a summary.
     Run(cli::run::RunArgs),
+    /// Render a top-down frame of a scene (offscreen, wgpu) to a PNG.
+    Render(cli::render::RenderArgs),
+    /// Drive the chair live in a window (keyboard; gamepad with `--features gamepad`).
+    Drive(cli::drive::DriveArgs),
+    /// Run the evaluation campaign and write metrics.csv and report.md.
+    Evaluate(cli::evaluate::EvaluateArgs),
+    /// Record demonstrations with the scripted teacher.
+    Teach(cli::teach::TeachArgs),
+    /// Fit the GMM to demonstrations and write the model file.
+    Train(cli::train::TrainArgs),
+    /// Query a model's GMR: σ_l, σ_r for rows of d_l, d_f, d_r, v_x.
+    Gmr(cli::gmr::GmrArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Run(a) => cli::run::run(a),
+        Command::Teach(a) => cli::teach::run(a),
+        Command::Evaluate(a) => cli::evaluate::run(a),
+        Command::Render(a) => cli::render::run(a),
+        Command::Drive(a) => cli::drive::run(a),
+        Command::Train(a) => cli::train::run(a),
+        Command::Gmr(a) => cli::gmr::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -147,7 +147,8 @@ pub fn select_sigma(omega_p: f32, omega_h: f32, sigma_l: f32, sigma_r: f32) -> O
 
 /// Eq. 2 with the edge cases of the module docs.
 pub fn beta(delta_omega: f32, sigma_t: f32) -> f32 {
-    if !(delta_omega > 0.0) {
+    // NaN or zero Δω: nothing to arbitrate (written so that NaN takes this branch).
+    if delta_omega.is_nan() || delta_omega <= 0.0 {
         return 1.0;
     }
     if !(sigma_t.is_finite() && sigma_t > 0.0) {

@@ -1,3 +1,9 @@
 //! Command-line front end: one module per subcommand. Only this binary uses `anyhow`.
 
+pub mod drive;
+pub mod evaluate;
+pub mod gmr;
+pub mod render;
 pub mod run;
+pub mod teach;
+pub mod train;

@@ -42,6 +42,52 @@ pub struct RunArgs {
     /// Start pose `x,y,theta_deg` instead of the scene's.
     #[arg(long)]
     pub pose: Option<String>,
+    /// Blender while assistance runs: variance (the paper), distance, user, planner.
+    #[arg(long, default_value = "variance")]
+    pub blend: String,
+    /// The learned model (JSON) for `--blend variance`.
+    #[arg(long, default_value = "assets/model.json")]
+    pub model: PathBuf,
+    /// Where the doorway goal comes from: `detector` (the depth-cloud detector) or `truth`
+    /// (the scene's ground truth, an oracle for ablations).
+    #[arg(long, default_value = "detector")]
+    pub doorway: String,
+}
+
+/// Builds the assistance configuration from the CLI's `--blend`, `--model`, `--doorway`.
+pub fn assist_config(
+    blend: &str,
+    model: &std::path::Path,
+    doorway: &str,
+) -> anyhow::Result<blendchair::sim::AssistConfig> {
+    use blendchair::blend::BlendMode;
+    use blendchair::sim::{AssistConfig, DoorwaySource};
+    let mode = BlendMode::parse(blend).map_err(|m| InputError::value("--blend", m))?;
+    let doorway_source = match doorway {
+        "detector" => DoorwaySource::Detector,
+        "truth" => DoorwaySource::GroundTruth,
+        other => {
+            return Err(InputError::value(
+                "--doorway",
+                format!("unknown doorway source `{other}`; valid: detector, truth"),
+            )
+            .into());
+        }
+    };
+    let model = if mode == BlendMode::Variance {
+        Some(Arc::new(blendchair::learning::load_gmr(
+            model,
+            blendchair::learning::gmr::CovarianceMode::Paper,
+        )?))
+    } else {
+        None
+    };
+    Ok(AssistConfig {
+        mode,
+        model,
+        doorway_source,
+        ..AssistConfig::default()
+    })
 }
 
 /// Parses `--assist-at`: a time in seconds or `never`.
@@ -84,10 +130,12 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         .map(blendchair::geom::parse_pose_deg)
         .transpose()
         .map_err(|m| InputError::value("--pose", m))?;
+    let assist = assist_config(&args.blend, &args.model, &args.doorway)?;
     let config = SimConfig {
         seed: args.seed,
         log: args.log.is_some(),
         start,
+        assist,
         ..SimConfig::default()
     };
     let mut sim = Sim::new(scene.clone(), config, spec.build()?)
@@ -104,7 +152,15 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     let odo = sim.odometry();
     let pose = sim.pose();
     let collisions = sim.collisions();
-    let summary = serde_json::json!({
+    let a = sim.assistance();
+    let goal = a.goal;
+    let goal_error = goal.map(|g| g.position().distance(pose.position()));
+    let goal_heading_error = goal.map(|g| {
+        blendchair::geom::wrap_angle(pose.theta - g.theta)
+            .to_degrees()
+            .abs()
+    });
+    let mut summary = serde_json::json!({
         "scene": scene.name(),
         "user": args.user,
         "seed": args.seed,
@@ -117,7 +173,17 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         "min_clearance_m": odo.min_clearance,
         "distance_m": odo.distance,
         "final_pose": { "x": pose.x, "y": pose.y, "theta_deg": pose.theta.to_degrees() },
+        "blend": args.blend,
+        "assist_state": a.state,
+        "reached_goal": a.reached_at.is_some(),
+        "goal_error_m": goal_error,
+        "goal_heading_error_deg": goal_heading_error,
+        "time_to_goal_s": a.reached_at,
+        "planner_status": a.plan.map(|p| format!("{:?}", p.status)),
     });
+    if !a.reason.is_empty() && a.goal.is_none() {
+        summary["doorway_reason"] = serde_json::Value::from(a.reason.clone());
+    }
     if args.json {
         println!("{summary}");
     } else {

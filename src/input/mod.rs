@@ -6,6 +6,9 @@
 //! `connected: false`, which the simulation treats as "stop" (or planner-only while
 //! assistance runs).
 
+pub mod gamepad;
+pub mod keyboard;
+pub mod live;
 pub mod models;
 pub mod scripted;
 

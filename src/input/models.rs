@@ -123,7 +123,7 @@ impl HumanUser {
             style,
             params,
             assist_at,
-            rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5EED_0F_05E2),
+            rng: ChaCha8Rng::seed_from_u64(seed ^ 0x005E_ED0F_05E2),
             path: Vec::new(),
             delayed: VecDeque::new(),
             error: 0.0,

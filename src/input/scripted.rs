@@ -253,14 +253,14 @@ impl UserModel for ScriptedUser {
     }
 }
 
-/// Start → 1.2 m before the doorway → its centre → 1.5 m past it.
+/// Start → 1.2 m before the doorway → its centre → 1 m past it (where the paper's goal is).
 pub(crate) fn doorway_path(obs: &UserObservation) -> Vec<Vec2> {
     match obs.scene.truth {
         Some(d) => vec![
             obs.pose.position(),
             d.center - d.normal * 1.2,
             d.center,
-            d.center + d.normal * 1.5,
+            d.center + d.normal * 1.0,
         ],
         None => vec![
             obs.pose.position(),

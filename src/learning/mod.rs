@@ -1,1 +1,241 @@
-//! Learning from demonstration: the demonstration format, GMM fitting by EM, GMR.
+//! Learning from demonstration (Sec. III-A, III-C and IV-C of the paper): the demonstration
+//! format, fitting a Gaussian mixture model by EM, Gaussian mixture regression (GMR) and the
+//! model file.
+//!
+//! The learning space is 6-D: the inputs ξᴵ = (d_l, d_f, d_r, v_x) — the three sensor features
+//! and the translational speed — and the outputs ξᴼ = (ω_l, ω_r), the counter-clockwise and
+//! clockwise angular speeds, ω_l = max(ω, 0) and ω_r = max(−ω, 0) (Sec. III-A). The *variance*
+//! of the outputs given the inputs is what the blender needs: GMR turns the fitted mixture into
+//! σ_l, σ_r for any input, fast enough for every control tick.
+//!
+//! The pipeline, and the modules that implement it:
+//!
+//! 1. [`demo`]: demonstrations recorded by the teacher (or a person) as CSV files with JSON
+//!    sidecars; [`demo::load_demo_dir`] and [`demo::samples`] turn them into 6-D samples.
+//! 2. [`gmm`]: EM for a full-covariance GMM ([`gmm::fit`], [`gmm::fit_auto_k`] by BIC).
+//! 3. [`gmr`]: the regression of Eqs. 4–7 ([`gmr::Gmr::query`]).
+//! 4. [`model`]: the JSON model file that carries a fitted mixture from `train` to the
+//!    controller (and to Python).
+//!
+//! [`train_model`] runs steps 1–2 and packs the result as a [`model::ModelFile`], which is what
+//! `blendchair train` calls. A controller loads a model with [`load_gmr`].
+//!
+//! ```
+//! use blendchair::learning::{gmm, gmr::{CovarianceMode, Gmr}, synthetic};
+//!
+//! let demos = synthetic::demos(4, 120, 7);
+//! let samples = blendchair::learning::demo::samples(&demos);
+//! let fitted = gmm::fit(&samples, &gmm::EmParams::default()).unwrap();
+//! let regression = Gmr::new(&fitted, CovarianceMode::Paper).unwrap();
+//! let out = regression.query([1.0, 2.0, 1.0, 0.3]);
+//! assert!(out.sigma[0] > 0.0 && out.sigma[1] > 0.0);
+//! ```
+
+pub mod demo;
+pub mod gmm;
+pub mod gmr;
+pub mod model;
+pub mod synthetic;
+mod table;
+
+use std::fmt;
+use std::ops::RangeInclusive;
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+
+use crate::error::InputError;
+
+/// Dimension of the learning space: 4 inputs and 2 outputs (Sec. III-A, III-C).
+pub const DIM: usize = 6;
+
+/// Names of the six learning dimensions, in the column order used by demonstrations and the
+/// model file.
+pub const FEATURE_NAMES: [&str; DIM] = ["d_l", "d_f", "d_r", "v_x", "omega_l", "omega_r"];
+
+/// Indices of the GMR inputs ξᴵ = (d_l, d_f, d_r, v_x) in [`FEATURE_NAMES`].
+pub const INPUT_INDICES: [usize; 4] = [0, 1, 2, 3];
+
+/// Indices of the GMR outputs ξᴼ = (ω_l, ω_r) in [`FEATURE_NAMES`].
+pub const OUTPUT_INDICES: [usize; 2] = [4, 5];
+
+/// The range of K that `--components auto` tries, choosing the one with the lowest BIC.
+pub const AUTO_COMPONENTS: RangeInclusive<usize> = 1..=8;
+
+/// Something that went wrong while learning: bad input files, or data EM cannot fit.
+#[derive(Debug, thiserror::Error)]
+pub enum LearningError {
+    /// A demonstration, model or query file (or a command-line value) is malformed.
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// There are no samples to fit.
+    #[error("no samples to fit: the demonstrations hold no rows")]
+    NoSamples,
+    /// A sample holds NaN or an infinity.
+    #[error("sample {index} has a non-finite value in column {column}")]
+    NonFinite {
+        /// Index of the sample (0-based).
+        index: usize,
+        /// Name of the column.
+        column: &'static str,
+    },
+    /// A parameter of the fit (or of a mixture) is out of its range.
+    #[error("invalid parameter: {0}")]
+    InvalidParameter(String),
+    /// A covariance matrix is not symmetric positive definite even after regularisation.
+    #[error("the covariance of component {component} is not positive definite")]
+    NotPositiveDefinite {
+        /// Index of the component (0-based).
+        component: usize,
+    },
+    /// Writing a file failed.
+    #[error("cannot write {}: {source}", path.display())]
+    Io {
+        /// The file that could not be written.
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+}
+
+impl LearningError {
+    /// The [`InputError`] inside, if this error is about a user's file or value.
+    pub fn input_error(&self) -> Option<&InputError> {
+        match self {
+            LearningError::Input(e) => Some(e),
+            _ => None,
+        }
+    }
+}
+
+/// How many mixture components to fit: a fixed K, or K chosen by BIC over
+/// [`AUTO_COMPONENTS`]. Parses from `3` or `auto` (the `--components` option).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Components {
+    /// Exactly this many components (at least 1). The paper uses 3 (Sec. III-C, IV-C).
+    Fixed(usize),
+    /// The K in [`AUTO_COMPONENTS`] with the lowest BIC.
+    Auto,
+}
+
+impl Default for Components {
+    /// Three components, as in the paper (Sec. III-C: "K is empirically set to 3").
+    fn default() -> Self {
+        Components::Fixed(3)
+    }
+}
+
+impl FromStr for Components {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let s = s.trim();
+        if s.eq_ignore_ascii_case("auto") {
+            return Ok(Components::Auto);
+        }
+        match s.parse::<usize>() {
+            Ok(k) if k >= 1 => Ok(Components::Fixed(k)),
+            _ => Err(format!(
+                "expected a number of components ≥ 1 or `auto`, got `{s}`"
+            )),
+        }
+    }
+}
+
+impl fmt::Display for Components {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Components::Fixed(k) => write!(f, "{k}"),
+            Components::Auto => write!(f, "auto"),
+        }
+    }
+}
+
+/// The result of [`train_model`]: the model file to save and what the fit saw.
+#[derive(Debug, Clone)]
+pub struct Trained {
+    /// The model, ready for [`model::ModelFile::save`].
+    pub model: model::ModelFile,
+    /// The fitted mixture (the same numbers as `model`, with its fit report).
+    pub gmm: gmm::Gmm,
+    /// Number of demonstrations read.
+    pub n_demos: usize,
+    /// Number of 6-D samples fitted.
+    pub n_samples: usize,
+    /// `(K, BIC)` for every K tried; one entry unless `Components::Auto` was asked for.
+    pub bic_scores: Vec<(usize, f64)>,
+}
+
+/// Loads every demonstration in `demos_dir` and fits a model with `components` components
+/// from `seed` (the other EM settings are [`gmm::EmParams::default`]). Nothing is written:
+/// save the returned model with [`model::ModelFile::save`].
+pub fn train_model(
+    demos_dir: &Path,
+    components: Components,
+    seed: u64,
+) -> Result<Trained, LearningError> {
+    let demos = demo::load_demo_dir(demos_dir)?;
+    let params = gmm::EmParams {
+        seed,
+        ..gmm::EmParams::default()
+    };
+    train_model_from(&demos, components, &params)
+}
+
+/// Fits a model to already loaded demonstrations; `params.components` is replaced by
+/// `components`.
+pub fn train_model_from(
+    demos: &[demo::Demo],
+    components: Components,
+    params: &gmm::EmParams,
+) -> Result<Trained, LearningError> {
+    let samples = demo::samples(demos);
+    if samples.is_empty() {
+        return Err(LearningError::NoSamples);
+    }
+    let (fitted, bic_scores) = match components {
+        Components::Fixed(k) => {
+            let fitted = gmm::fit(
+                &samples,
+                &gmm::EmParams {
+                    components: k,
+                    ..params.clone()
+                },
+            )?;
+            let score = (fitted.k(), fitted.bic(&samples));
+            (fitted, vec![score])
+        }
+        Components::Auto => gmm::fit_auto_k(&samples, AUTO_COMPONENTS, params)?,
+    };
+    let report = fitted.fit_report().cloned();
+    let training = model::TrainingInfo {
+        n_samples: samples.len(),
+        n_demos: demos.len(),
+        components: fitted.k(),
+        components_requested: components.to_string(),
+        seed: params.seed,
+        log_likelihood: fitted.log_likelihood(&samples),
+        bic: fitted.bic(&samples),
+        regularisation: report.as_ref().map_or(0.0, |r| r.regularisation),
+        iterations: report.as_ref().map_or(0, |r| r.iterations),
+        converged: report.as_ref().is_some_and(|r| r.converged),
+        demos: demos.iter().map(|d| d.name.clone()).collect(),
+    };
+    let model = model::ModelFile::from_gmm(&fitted, Some(training));
+    Ok(Trained {
+        model,
+        gmm: fitted,
+        n_demos: demos.len(),
+        n_samples: samples.len(),
+        bic_scores,
+    })
+}
+
+/// Loads a model file and builds the regression the controller queries every tick.
+pub fn load_gmr(path: impl AsRef<Path>, mode: gmr::CovarianceMode) -> Result<gmr::Gmr, InputError> {
+    let path = path.as_ref();
+    let file = model::ModelFile::load(path)?;
+    let mixture = file
+        .to_gmm()
+        .map_err(|e| InputError::new(path, e.to_string()))?;
+    gmr::Gmr::new(&mixture, mode).map_err(|e| InputError::new(path, e.to_string()))
+}

@@ -1,1 +1,619 @@
-//! The local planner (move_base role): dynamic-window rollouts on the costmap.
+//! The local planner, in move_base's role (Sec. IV-B): dynamic-window rollouts of
+//! (v, ω) on the inflated rolling costmap, toward the doorway goal, at 20 Hz. Its output
+//! (v_P, ω_P) is the "safe command" blending pulls the user toward (Sec. III-B, Eq. 3).
+//!
+//! Each cycle ([`LocalPlanner::plan`]):
+//! 1. Checks its input: a non-finite pose or velocity, or a pose off the costmap, is
+//!    [`PlannerStatus::InvalidPose`]; a non-finite goal, a goal farther than
+//!    `max_goal_distance`, a goal whose cell is lethal or inscribed, or a goal where the
+//!    chair's footprint would overlap a lethal cell is [`PlannerStatus::InvalidGoal`].
+//!    Every status other than `Driving` comes with a zero command.
+//! 2. Builds (or reuses, when neither the costmap revision nor the goal changed) the
+//!    cost-weighted Dijkstra field from the goal ([`path::NavField`], seeded with a final
+//!    approach line back from the goal along its heading, so paths arrive lined up with
+//!    a doorway) and the footprint tables ([`dwa::FootprintChecker`]), and descends the
+//!    field from the chair to get the grid path. No path from the chair is
+//!    [`PlannerStatus::NoPath`].
+//! 3. Within the xy goal tolerance it turns in place to the goal heading, then reports
+//!    [`PlannerStatus::GoalReached`] (10 cm, 10°).
+//! 4. Otherwise samples targets over the whole admissible (v, ω) range, simulates each
+//!    for `sim_time` seconds ramping from the current velocity under the chair's
+//!    acceleration limits (as a plain arc, and turning for `turn_time` then straight),
+//!    drops every rollout whose rectangular footprint ever overlaps a
+//!    lethal cell (so it never commands into lethal cost) or whose target speed is above
+//!    what the cost along it allows (slow near obstacles), and scores the rest:
+//!    cost-to-go at the end (progress along the grid path), distance of the end and of a
+//!    point ahead of it from the path (stay on it, aligned), the highest inflated cost met,
+//!    and near the goal the heading error. The command is the best rollout's velocity
+//!    after one control period, which lies inside the dynamic window. No admissible
+//!    rollout is [`PlannerStatus::NoFeasibleTrajectory`].
+//!
+//! A goal beyond the rolling window (the doorway goal is 1 m past a door seen up to 4 m
+//! away; the window reaches 3 m) is planned to through the window's edge, as if the
+//! space beyond were unknown; the window catches up with it as the chair drives.
+//!
+//! ```
+//! use blendchair::chair::ChairParams;
+//! use blendchair::geom::Pose2;
+//! use blendchair::perception::{Costmap, CostmapParams, OccupancyGrid, OccupancyParams};
+//! use blendchair::planner::{LocalPlanner, PlannerParams, PlannerStatus};
+//! use blendchair::scene::Scene;
+//! let scene = Scene::load("scenes/open_doorway.ron").unwrap();
+//! let chair = ChairParams::default();
+//! let grid = OccupancyGrid::from_scene(&scene, scene.start.position(), OccupancyParams::default()).unwrap();
+//! let costmap = Costmap::from_grid(&grid, CostmapParams::default(), &chair).unwrap();
+//! let mut planner = LocalPlanner::new(PlannerParams::default(), chair);
+//! // The doorway goal: 1 m past the door's centre, heading through it.
+//! let goal = Pose2::new(0.0, 4.0, std::f32::consts::FRAC_PI_2);
+//! let out = planner.plan(&costmap, scene.start, (0.0, 0.0), goal);
+//! assert_eq!(out.status, PlannerStatus::Driving);
+//! assert!(out.v > 0.0);
+//! ```
+
+pub mod dwa;
+pub mod path;
+
+use glam::Vec2;
+use serde::{Deserialize, Serialize};
+
+use self::dwa::{FootprintChecker, RolloutLimits, approach, rollout};
+use self::path::{FieldError, FieldParams, NavField, polyline_distance};
+use crate::chair::ChairParams;
+use crate::error::InputError;
+use crate::geom::{Pose2, wrap_angle};
+use crate::perception::costmap::{Costmap, INSCRIBED};
+
+/// Parameters of the local planner, with defaults for an indoor power wheelchair.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PlannerParams {
+    /// How often the planner runs, Hz (move_base's `controller_frequency`: 20 Hz).
+    pub control_rate: f32,
+    /// Top speed the planner commands in open space, m/s (below the chair's 1.0 m/s: a
+    /// passenger is on board, and indoor chairs are driven at walking pace).
+    pub max_speed: f32,
+    /// Top speed where the inflated cost reaches 252 (touching the inscribed radius),
+    /// m/s; the allowed speed falls linearly with the highest cost along a rollout from
+    /// `max_speed` at cost 0. Through a 0.86 m doorway (cost ≈ 200 on its centre line) this
+    /// allows about 0.35–0.45 m/s (issue: ≤ ~0.6 m/s in doorways).
+    pub slow_speed: f32,
+    /// Lowest speed the planner commands, m/s: 0 means it never reverses (turning in
+    /// place stays allowed).
+    pub min_speed: f32,
+    /// Top angular speed the planner commands, rad/s (≤ the chair's limit).
+    pub max_angular_speed: f32,
+    /// Rollout horizon, seconds (DWB's `sim_time`, 1.7 s).
+    pub sim_time: f32,
+    /// Besides the plain arc (the turn held for the whole horizon), each turning target is
+    /// also rolled out turning for only this long and then driving straight, seconds:
+    /// constant arcs cannot express "correct the heading by a few degrees, then go", which
+    /// is what lining up with a doorway takes.
+    pub turn_time: f32,
+    /// Longest step between checked poses of a rollout, seconds.
+    pub sim_step: f32,
+    /// Linear speed targets sampled across `[min_speed, max_speed]` (plus the current
+    /// speed).
+    pub v_samples: u32,
+    /// Angular speed targets sampled across `[−max_angular_speed, max_angular_speed]`
+    /// (plus the current turn rate).
+    pub w_samples: u32,
+    /// Margin added around the footprint rectangle for the collision check, metres
+    /// (costmap_2d's `footprint_padding`, 0.01 m; a little more here for a passenger).
+    pub footprint_padding: f32,
+    /// Goal position tolerance, metres (issue: 10 cm).
+    pub xy_goal_tolerance: f32,
+    /// Goal heading tolerance, radians (issue: 10°).
+    pub yaw_goal_tolerance: f32,
+    /// Once the position tolerance was met, it stays met (latched, as move_base's
+    /// `latch_xy_goal_tolerance`) while within this multiple of it, so turning in place
+    /// to the goal heading is not undone by centimetres of drift.
+    pub latch_slack: f32,
+    /// Distance ahead of the chair's centre of the point that should also lie on the
+    /// path, metres (DWB's `forward_point_distance`, 0.325 m): it aligns the chair with
+    /// the path, and at the goal with the goal heading.
+    pub forward_point_distance: f32,
+    /// Weight of the cost-to-go at a rollout's end (per cost-weighted metre).
+    pub progress_weight: f32,
+    /// Weight of the end's distance from the path (per metre).
+    pub path_weight: f32,
+    /// Weight of the forward point's distance from the path (per metre).
+    pub align_weight: f32,
+    /// Weight of the highest inflated cost along a rollout (per 252).
+    pub obstacle_weight: f32,
+    /// Weight of the fraction of a rollout spent on unknown cells.
+    pub unknown_weight: f32,
+    /// Weight of the end's heading error to the goal heading (per radian), applied when
+    /// the end is within `final_approach_distance` of the goal.
+    pub heading_weight: f32,
+    /// Distance from the goal within which the goal heading is scored, metres.
+    pub final_approach_distance: f32,
+    /// Speed limit near the goal: at most this gain times the distance to the goal, 1/s.
+    pub arrival_gain: f32,
+    /// The arrival limit never goes below this, m/s.
+    pub arrival_min_speed: f32,
+    /// Weight of the inflated cost in the grid path's step cost: a step costs its length
+    /// times `1 + cost_weight · cost / 252`.
+    pub cost_weight: f32,
+    /// Extra step cost of unknown cells (and of the space beyond the window), per metre.
+    pub unknown_penalty: f32,
+    /// Length of the final approach line back from the goal against its heading, metres
+    /// ([`path::FieldParams::approach_length`]): 2 m puts its start 1 m in front of a
+    /// doorway whose goal is 1 m past it.
+    pub approach_length: f32,
+    /// Cost-to-go per metre along the approach line ([`path::FieldParams::approach_rate`]).
+    pub approach_rate: f32,
+    /// Goals farther than this from the chair are "off the costmap", metres: the local
+    /// planner works within its window and a short horizon beyond (a doorway seen at the
+    /// Kinect's 4 m range plus the 1 m to the goal, with margin).
+    pub max_goal_distance: f32,
+}
+
+impl Default for PlannerParams {
+    fn default() -> Self {
+        Self {
+            control_rate: 20.0,
+            max_speed: 0.8,
+            slow_speed: 0.25,
+            min_speed: 0.0,
+            max_angular_speed: 1.0,
+            sim_time: 1.5,
+            turn_time: 0.5,
+            sim_step: 0.1,
+            v_samples: 6,
+            w_samples: 11,
+            footprint_padding: 0.02,
+            xy_goal_tolerance: 0.10,
+            yaw_goal_tolerance: 10f32.to_radians(),
+            latch_slack: 1.5,
+            forward_point_distance: 0.4,
+            progress_weight: 1.0,
+            path_weight: 1.0,
+            align_weight: 1.0,
+            obstacle_weight: 0.05,
+            unknown_weight: 0.3,
+            heading_weight: 0.3,
+            final_approach_distance: 0.6,
+            arrival_gain: 0.6,
+            arrival_min_speed: 0.05,
+            cost_weight: 3.0,
+            unknown_penalty: 0.5,
+            approach_length: 2.0,
+            approach_rate: 1.0,
+            max_goal_distance: 6.0,
+        }
+    }
+}
+
+impl PlannerParams {
+    /// Checks the parameters; the error names the field (`planner.<field>`).
+    pub fn validate(&self) -> Result<(), InputError> {
+        let positive = [
+            ("control_rate", self.control_rate),
+            ("max_speed", self.max_speed),
+            ("max_angular_speed", self.max_angular_speed),
+            ("sim_time", self.sim_time),
+            ("sim_step", self.sim_step),
+            ("turn_time", self.turn_time),
+            ("xy_goal_tolerance", self.xy_goal_tolerance),
+            ("yaw_goal_tolerance", self.yaw_goal_tolerance),
+            ("max_goal_distance", self.max_goal_distance),
+        ];
+        for (name, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(InputError::value(
+                    format!("planner.{name}"),
+                    format!("must be a positive number, got {v}"),
+                ));
+            }
+        }
+        let non_negative = [
+            ("slow_speed", self.slow_speed),
+            ("footprint_padding", self.footprint_padding),
+            ("forward_point_distance", self.forward_point_distance),
+            ("progress_weight", self.progress_weight),
+            ("path_weight", self.path_weight),
+            ("align_weight", self.align_weight),
+            ("obstacle_weight", self.obstacle_weight),
+            ("unknown_weight", self.unknown_weight),
+            ("heading_weight", self.heading_weight),
+            ("final_approach_distance", self.final_approach_distance),
+            ("arrival_gain", self.arrival_gain),
+            ("arrival_min_speed", self.arrival_min_speed),
+            ("cost_weight", self.cost_weight),
+            ("unknown_penalty", self.unknown_penalty),
+            ("approach_length", self.approach_length),
+            ("approach_rate", self.approach_rate),
+        ];
+        for (name, v) in non_negative {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(InputError::value(
+                    format!("planner.{name}"),
+                    format!("must be zero or a positive number, got {v}"),
+                ));
+            }
+        }
+        if !(self.min_speed.is_finite() && self.min_speed <= 0.0) {
+            return Err(InputError::value(
+                "planner.min_speed",
+                format!("must be zero or negative (reverse), got {}", self.min_speed),
+            ));
+        }
+        if self.slow_speed > self.max_speed {
+            return Err(InputError::value(
+                "planner.slow_speed",
+                format!("{} is above max_speed {}", self.slow_speed, self.max_speed),
+            ));
+        }
+        if !(self.latch_slack.is_finite() && self.latch_slack >= 1.0) {
+            return Err(InputError::value(
+                "planner.latch_slack",
+                format!("must be at least 1, got {}", self.latch_slack),
+            ));
+        }
+        if self.v_samples < 2 || self.w_samples < 3 {
+            return Err(InputError::value(
+                "planner.v_samples",
+                format!(
+                    "need at least 2 speed and 3 turn-rate samples, got {} and {}",
+                    self.v_samples, self.w_samples
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The control period, seconds.
+    pub fn control_period(&self) -> f32 {
+        1.0 / self.control_rate
+    }
+}
+
+/// What the planner is doing, or why it stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum PlannerStatus {
+    /// Moving toward the goal.
+    Driving,
+    /// Within the position and heading tolerances: stopped.
+    GoalReached,
+    /// No grid path connects the chair with the goal (e.g. the doorway is blocked).
+    NoPath,
+    /// A path exists but no sampled trajectory is collision-free: stopped.
+    NoFeasibleTrajectory,
+    /// The goal is not finite, inside an obstacle (its cell lethal or inscribed, or the
+    /// footprint at the goal on a lethal cell), or off the costmap (farther than
+    /// `max_goal_distance`).
+    InvalidGoal,
+    /// The pose or velocity is not finite, or the pose is off the costmap.
+    InvalidPose,
+}
+
+impl PlannerStatus {
+    /// Whether the chair is meant to be stopped.
+    pub fn is_stopped(self) -> bool {
+        self != PlannerStatus::Driving
+    }
+}
+
+/// One cycle's command.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanOutput {
+    /// Linear speed command v_P, m/s.
+    pub v: f32,
+    /// Angular speed command ω_P, rad/s (positive turns left).
+    pub omega: f32,
+    pub status: PlannerStatus,
+}
+
+impl PlanOutput {
+    fn stop(status: PlannerStatus) -> Self {
+        Self {
+            v: 0.0,
+            omega: 0.0,
+            status,
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+struct Cache {
+    revision: u64,
+    /// The goal the field was built for (position and heading: the approach line).
+    goal: Pose2,
+    field: Result<NavField, FieldError>,
+    checker: FootprintChecker,
+}
+
+/// The local planner. Keeps its cached field and goal latch between cycles.
+#[derive(Debug, Clone)]
+pub struct LocalPlanner {
+    params: PlannerParams,
+    chair: ChairParams,
+    cache: Option<Cache>,
+    path: Vec<Vec2>,
+    latched_goal: Option<Pose2>,
+    field_builds: u64,
+}
+
+impl LocalPlanner {
+    /// A planner for a chair. Call [`PlannerParams::validate`] on parameters that come
+    /// from a user before building one.
+    pub fn new(params: PlannerParams, chair: ChairParams) -> Self {
+        Self {
+            params,
+            chair,
+            cache: None,
+            path: Vec::new(),
+            latched_goal: None,
+            field_builds: 0,
+        }
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &PlannerParams {
+        &self.params
+    }
+
+    /// The grid path of the last cycle that had one (world points, chair to goal).
+    pub fn path(&self) -> &[Vec2] {
+        &self.path
+    }
+
+    /// How many times the Dijkstra field was (re)built, for tests of the cache.
+    pub fn field_builds(&self) -> u64 {
+        self.field_builds
+    }
+
+    /// Forgets the cached field and the goal latch.
+    pub fn reset(&mut self) {
+        self.cache = None;
+        self.path.clear();
+        self.latched_goal = None;
+    }
+
+    fn padded_half_extents(&self) -> Vec2 {
+        self.chair.half_extents() + Vec2::splat(self.params.footprint_padding)
+    }
+
+    /// One planning cycle. See the module documentation.
+    pub fn plan(
+        &mut self,
+        costmap: &Costmap,
+        pose: Pose2,
+        velocity: (f32, f32),
+        goal: Pose2,
+    ) -> PlanOutput {
+        let p = self.params;
+        if !pose.is_finite() || !velocity.0.is_finite() || !velocity.1.is_finite() {
+            return PlanOutput::stop(PlannerStatus::InvalidPose);
+        }
+        let geom = *costmap.geometry();
+        if geom.is_empty() || !geom.contains(pose.position()) {
+            return PlanOutput::stop(PlannerStatus::InvalidPose);
+        }
+        if !goal.is_finite() || goal.position().distance(pose.position()) > p.max_goal_distance {
+            return PlanOutput::stop(PlannerStatus::InvalidGoal);
+        }
+        let goal_xy = goal.position();
+        let stale = self
+            .cache
+            .as_ref()
+            .is_none_or(|c| c.revision != costmap.revision() || c.goal != goal);
+        if stale {
+            let checker = match self.cache.take() {
+                Some(c) if c.revision == costmap.revision() => c.checker,
+                _ => FootprintChecker::new(costmap, self.padded_half_extents()),
+            };
+            let fp = FieldParams {
+                cost_weight: p.cost_weight,
+                unknown_penalty: p.unknown_penalty,
+                approach_length: p.approach_length,
+                approach_rate: p.approach_rate,
+            };
+            let field = NavField::compute(costmap, goal, &fp);
+            self.field_builds += 1;
+            self.cache = Some(Cache {
+                revision: costmap.revision(),
+                goal,
+                field,
+                checker,
+            });
+        }
+        let cache = self.cache.as_ref().expect("cache was just filled");
+        if let Some(c) = costmap.cost_at(goal_xy)
+            && (c == INSCRIBED || c == crate::perception::costmap::LETHAL)
+        {
+            return PlanOutput::stop(PlannerStatus::InvalidGoal);
+        }
+        if geom.contains(goal_xy) && cache.checker.collides(goal) {
+            return PlanOutput::stop(PlannerStatus::InvalidGoal);
+        }
+        let field = match &cache.field {
+            Ok(f) => f,
+            Err(FieldError::GoalInObstacle) => return PlanOutput::stop(PlannerStatus::InvalidGoal),
+            Err(FieldError::NoEntry) => return PlanOutput::stop(PlannerStatus::NoPath),
+        };
+
+        // Goal tolerance, latched.
+        if self.latched_goal.is_some_and(|g| g != goal) {
+            self.latched_goal = None;
+        }
+        let dist = goal_xy.distance(pose.position());
+        let yaw_err = wrap_angle(goal.theta - pose.theta);
+        if dist <= p.xy_goal_tolerance {
+            self.latched_goal = Some(goal);
+        } else if dist > p.xy_goal_tolerance * p.latch_slack {
+            self.latched_goal = None;
+        }
+        if self.latched_goal.is_some() {
+            if yaw_err.abs() <= p.yaw_goal_tolerance {
+                return PlanOutput::stop(PlannerStatus::GoalReached);
+            }
+            return self.turn_in_place(&cache.checker, pose, velocity, yaw_err);
+        }
+
+        let Some(path) = field.path_from(pose.position(), 3) else {
+            self.path.clear();
+            return PlanOutput::stop(PlannerStatus::NoPath);
+        };
+        // The part of the path within reach of the rollouts, extended past the goal along
+        // the goal heading so the forward point lines up with it on the final approach.
+        let reach = p.sim_time * p.max_speed + p.forward_point_distance + 0.5;
+        let mut near: Vec<Vec2> = Vec::with_capacity(path.len() + 1);
+        let mut acc = 0.0;
+        let mut reached_goal = true;
+        for (i, q) in path.iter().enumerate() {
+            if i > 0 {
+                acc += q.distance(path[i - 1]);
+            }
+            near.push(*q);
+            if acc > reach {
+                reached_goal = false;
+                break;
+            }
+        }
+        if reached_goal {
+            near.push(goal_xy + goal.forward() * (1.5 * p.forward_point_distance));
+        }
+
+        let lim = RolloutLimits {
+            linear_accel: self.chair.max_linear_accel,
+            linear_decel: self.chair.max_linear_decel,
+            angular_accel: self.chair.max_angular_accel,
+            horizon: p.sim_time,
+            max_step: p.sim_step,
+            max_displacement: 1.5 * geom.resolution,
+            circumscribed: self.padded_half_extents().length(),
+        };
+        let arrival_cap = (p.arrival_gain * dist).max(p.arrival_min_speed);
+        let v_hi = p
+            .max_speed
+            .min(self.chair.max_forward_speed)
+            .min(arrival_cap);
+        let v_lo = p.min_speed.max(-self.chair.max_reverse_speed);
+        let w_hi = p.max_angular_speed.min(self.chair.max_angular_speed);
+        let mut v_targets: Vec<f32> = (0..p.v_samples)
+            .map(|i| v_lo + (v_hi - v_lo) * i as f32 / (p.v_samples - 1) as f32)
+            .collect();
+        if v_lo < 0.0 {
+            v_targets.push(0.0);
+        }
+        v_targets.push(velocity.0.clamp(v_lo, v_hi));
+        let mut w_targets: Vec<f32> = (0..p.w_samples)
+            .map(|i| -w_hi + 2.0 * w_hi * i as f32 / (p.w_samples - 1) as f32)
+            .collect();
+        w_targets.push(velocity.1.clamp(-w_hi, w_hi));
+        let mut best: Option<(f32, (f32, f32))> = None;
+        for &vt in &v_targets {
+            for &wt in &w_targets {
+                // The plain arc, and for a turning target also "turn, then straight".
+                for turn in [p.sim_time, p.turn_time] {
+                    if turn < p.sim_time && wt == 0.0 {
+                        continue;
+                    }
+                    let r = rollout(
+                        &cache.checker,
+                        costmap,
+                        pose,
+                        velocity,
+                        (vt, wt),
+                        turn,
+                        &lim,
+                    );
+                    if r.collided {
+                        continue;
+                    }
+                    let allowed = p.max_speed
+                        - (p.max_speed - p.slow_speed) * (r.max_cost as f32 / 252.0).min(1.0);
+                    if vt.abs() > allowed + 1e-4 {
+                        continue;
+                    }
+                    let progress = field.value_at(r.end.position());
+                    if !progress.is_finite() {
+                        continue;
+                    }
+                    let fwd_point = r.end.position() + r.end.forward() * p.forward_point_distance;
+                    let mut score = p.progress_weight * progress
+                        + p.path_weight * polyline_distance(r.end.position(), &near)
+                        + p.align_weight * polyline_distance(fwd_point, &near)
+                        + p.obstacle_weight * (r.max_cost as f32 / 252.0)
+                        + p.unknown_weight * r.unknown_fraction;
+                    if r.end.position().distance(goal_xy) < p.final_approach_distance {
+                        score += p.heading_weight * wrap_angle(r.end.theta - goal.theta).abs();
+                    }
+                    if best.is_none_or(|(b, _)| score < b) {
+                        best = Some((score, (vt, wt)));
+                    }
+                }
+            }
+        }
+        self.path = path;
+        let Some((_, (vt, wt))) = best else {
+            return PlanOutput::stop(PlannerStatus::NoFeasibleTrajectory);
+        };
+        let dt = p.control_period();
+        let v = approach(
+            velocity.0,
+            vt,
+            self.chair.max_linear_accel,
+            self.chair.max_linear_decel,
+            dt,
+        );
+        let omega = approach(
+            velocity.1,
+            wt,
+            self.chair.max_angular_accel,
+            self.chair.max_angular_accel,
+            dt,
+        );
+        PlanOutput {
+            v,
+            omega,
+            status: PlannerStatus::Driving,
+        }
+    }
+
+    /// Turns toward the goal heading in place, if the footprint can sweep there.
+    fn turn_in_place(
+        &self,
+        checker: &FootprintChecker,
+        pose: Pose2,
+        velocity: (f32, f32),
+        yaw_err: f32,
+    ) -> PlanOutput {
+        let p = &self.params;
+        // Check the sweep to the goal heading in steps of at most 2°.
+        let steps = ((yaw_err.abs() / 2f32.to_radians()).ceil() as usize).max(1);
+        let sweep_ok = (1..=steps).all(|k| {
+            !checker.collides(Pose2::new(
+                pose.x,
+                pose.y,
+                pose.theta + yaw_err * k as f32 / steps as f32,
+            ))
+        });
+        if !sweep_ok {
+            return PlanOutput::stop(PlannerStatus::NoFeasibleTrajectory);
+        }
+        let alpha = self.chair.max_angular_accel;
+        let w_hi = p.max_angular_speed.min(self.chair.max_angular_speed);
+        // Fast enough to get there, slow enough to stop at the goal heading.
+        let w_des = yaw_err.signum()
+            * w_hi
+                .min((alpha * yaw_err.abs()).sqrt())
+                .min(2.0 * yaw_err.abs())
+                .max(0.1);
+        let dt = p.control_period();
+        let v = approach(
+            velocity.0,
+            0.0,
+            self.chair.max_linear_accel,
+            self.chair.max_linear_decel,
+            dt,
+        );
+        let omega = approach(velocity.1, w_des, alpha, alpha, dt);
+        PlanOutput {
+            v,
+            omega,
+            status: PlannerStatus::Driving,
+        }
+    }
+}

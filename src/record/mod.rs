@@ -4,8 +4,11 @@
 //! `user_v`, `user_omega`, `user_assist`, `user_connected`; the blended drive command
 //! `cmd_v`, `cmd_omega`; the motors after acceleration limits `motor_v`, `motor_omega`;
 //! the executed speeds `exec_v`, `exec_omega`; the six IR ranges `ir_*` (m; empty when out
-//! of range or lost); `clearance` (m, exact footprint-to-scene distance) and the running
-//! `collisions` count.
+//! of range or lost); the features `d_l`, `d_f`, `d_r` (m); assistance: `assist_state`
+//! (off, no-doorway, active, reached), the planner's `planner_v`, `planner_omega`,
+//! `planner_status`, the blender's `beta`, GMR's `sigma_l`, `sigma_r`, the `sigma_t` used in
+//! Eq. 2 and `delta_omega`; `clearance` (m, exact footprint-to-scene distance) and the
+//! running `collisions` count.
 
 use std::path::Path;
 
@@ -35,6 +38,18 @@ pub struct LogRow {
     pub ir_r_front: Option<f32>,
     pub ir_r_mid: Option<f32>,
     pub ir_r_rear: Option<f32>,
+    pub d_l: f32,
+    pub d_f: f32,
+    pub d_r: f32,
+    pub assist_state: crate::sim::AssistState,
+    pub planner_v: Option<f32>,
+    pub planner_omega: Option<f32>,
+    pub planner_status: Option<String>,
+    pub beta: f32,
+    pub sigma_l: f32,
+    pub sigma_r: f32,
+    pub sigma_t: f32,
+    pub delta_omega: f32,
     pub clearance: f32,
     pub collisions: u32,
 }

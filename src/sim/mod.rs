@@ -24,6 +24,7 @@
 //! assert!(sim.pose().y > 0.5);
 //! ```
 
+pub mod assist;
 pub mod physics;
 pub mod systems;
 
@@ -41,6 +42,9 @@ use crate::input::{UserCommand, UserInput, UserModel};
 use crate::record::RunLog;
 use crate::scene::Scene;
 use crate::sensors::ir::{IrParams, IrReading};
+pub use assist::{
+    AssistConfig, AssistState, Assistance, DoorwaySource, Perception, PerceptionConfig,
+};
 pub use physics::Physics;
 
 /// The phases of one tick, chained in this order.
@@ -207,6 +211,10 @@ pub struct SimConfig {
     pub log: bool,
     /// Override the scene's start pose.
     pub start: Option<Pose2>,
+    /// Depth camera, occupancy grid, costmap, features.
+    pub perception: PerceptionConfig,
+    /// Blending, planner and doorway goal.
+    pub assist: AssistConfig,
 }
 
 impl Default for SimConfig {
@@ -220,6 +228,8 @@ impl Default for SimConfig {
             clearance_horizon: 3.0,
             log: false,
             start: None,
+            perception: PerceptionConfig::default(),
+            assist: AssistConfig::default(),
         }
     }
 }
@@ -272,7 +282,25 @@ impl Sim {
                 start.theta.to_degrees()
             )));
         }
+        if config.assist.mode == crate::blend::BlendMode::Variance && config.assist.model.is_none()
+        {
+            return Err(SimError::Config(
+                "the variance blender needs a learned model (--model FILE.json)".into(),
+            ));
+        }
+        config
+            .assist
+            .planner
+            .validate()
+            .map_err(|e| SimError::Config(e.to_string()))?;
+        let perception =
+            Perception::new(config.perception.clone(), &config.chair, start.position())?;
+        let assistance = Assistance::new(config.assist.clone(), config.chair);
+        let costmap_hz = config.perception.costmap_hz;
         let mut world = World::new();
+        world.insert_resource(perception);
+        world.insert_resource(assistance);
+        world.insert_resource(DemoRecorder::default());
         world.insert_resource(SimClock {
             tick: 0,
             dt,
@@ -333,7 +361,24 @@ impl Sim {
             systems::sense_ir
                 .in_set(SimSystems::Sense)
                 .run_if(every(ir_hz)),
-            systems::blend_user_only
+            assist::update_costmap
+                .in_set(SimSystems::Perceive)
+                .run_if(every(costmap_hz)),
+            assist::integrate_ir
+                .in_set(SimSystems::Perceive)
+                .run_if(every(ir_hz))
+                .before(assist::update_costmap),
+            assist::compute_features
+                .in_set(SimSystems::Perceive)
+                .run_if(every(control_hz))
+                .after(assist::update_costmap),
+            assist::detect_doorway
+                .in_set(SimSystems::Detect)
+                .run_if(every(control_hz)),
+            assist::plan_to_goal
+                .in_set(SimSystems::Plan)
+                .run_if(every(control_hz)),
+            assist::blend_commands
                 .in_set(SimSystems::Blend)
                 .run_if(every(control_hz)),
             systems::actuate.in_set(SimSystems::Actuate),
@@ -345,6 +390,9 @@ impl Sim {
                 .chain()
                 .in_set(SimSystems::Physics),
             systems::record_log.in_set(SimSystems::Record),
+            systems::record_demonstration
+                .in_set(SimSystems::Record)
+                .run_if(every(control_hz)),
         ));
         Ok(Self { world, schedule })
     }
@@ -424,6 +472,45 @@ impl Sim {
     /// Injected faults (tests write these before running).
     pub fn faults_mut(&mut self) -> Mut<'_, SensorFaults> {
         self.world.resource_mut::<SensorFaults>()
+    }
+}
+
+/// A demonstration being recorded (Record phase, control rate), if any.
+#[derive(Resource, Default)]
+pub struct DemoRecorder {
+    pub writer: Option<crate::learning::demo::DemoWriter>,
+    /// The first write error, if writing failed (recording then stops).
+    pub error: Option<String>,
+    /// Time the recording started, s.
+    pub started_at: f32,
+}
+
+impl Sim {
+    /// Starts recording a demonstration into `writer` from now on.
+    pub fn start_recording(&mut self, writer: crate::learning::demo::DemoWriter) {
+        let t = self.time();
+        let mut r = self.world.resource_mut::<DemoRecorder>();
+        r.writer = Some(writer);
+        r.error = None;
+        r.started_at = t;
+    }
+
+    /// Stops recording and hands the writer back (to `finish` or discard).
+    pub fn stop_recording(
+        &mut self,
+    ) -> (Option<crate::learning::demo::DemoWriter>, Option<String>) {
+        let mut r = self.world.resource_mut::<DemoRecorder>();
+        (r.writer.take(), r.error.take())
+    }
+
+    /// The assistance state.
+    pub fn assistance(&self) -> &Assistance {
+        self.world.resource::<Assistance>()
+    }
+
+    /// The perception state.
+    pub fn perception(&self) -> &Perception {
+        self.world.resource::<Perception>()
     }
 }
 

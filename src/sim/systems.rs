@@ -63,15 +63,6 @@ pub fn sense_ir(
     }
 }
 
-/// Blend (until assistance exists): the user drives directly.
-pub fn blend_user_only(cmd: Res<UserCommand>, mut drive: Single<&mut DriveCommand, With<Chair>>) {
-    drive.0 = if cmd.is_usable() {
-        Twist::new(cmd.v, cmd.omega)
-    } else {
-        Twist::ZERO
-    };
-}
-
 /// Actuate: moves the motors toward the drive command within the acceleration limits and
 /// hands the result to the physics body.
 pub fn actuate(
@@ -141,12 +132,15 @@ pub fn measure_clearance(
 }
 
 /// Record: one log row per tick when logging is on.
+#[allow(clippy::too_many_arguments)]
 pub fn record_log(
     mut log: ResMut<RunLog>,
     clock: Res<SimClock>,
     cmd: Res<UserCommand>,
     odo: Res<Odometry>,
     collisions: Res<Collisions>,
+    assist: Res<Assistance>,
+    perception: Res<Perception>,
     chair: Single<
         (
             &ChairPose,
@@ -184,7 +178,47 @@ pub fn record_log(
         ir_r_front: irv(3),
         ir_r_mid: irv(4),
         ir_r_rear: irv(5),
+        d_l: perception.features.d_l,
+        d_f: perception.features.d_f,
+        d_r: perception.features.d_r,
+        assist_state: assist.state,
+        planner_v: assist.plan.map(|p| p.v),
+        planner_omega: assist.plan.map(|p| p.omega),
+        planner_status: assist.plan.map(|p| format!("{:?}", p.status)),
+        beta: assist.blend.beta,
+        sigma_l: assist.sigma.0,
+        sigma_r: assist.sigma.1,
+        sigma_t: assist.blend.sigma_t,
+        delta_omega: assist.blend.delta_omega,
         clearance: odo.clearance,
         collisions: collisions.events.len() as u32,
     });
+}
+
+/// Record (control rate): one demonstration row, when a recording is on. A write error
+/// stops the recording and is kept for the front end to report.
+pub fn record_demonstration(
+    mut rec: ResMut<DemoRecorder>,
+    clock: Res<SimClock>,
+    cmd: Res<UserCommand>,
+    perception: Res<Perception>,
+    chair: Single<(&ChairPose, &ChairVelocity), With<Chair>>,
+) {
+    let started = rec.started_at;
+    let Some(writer) = rec.writer.as_mut() else {
+        return;
+    };
+    let (pose, vel) = *chair;
+    let f = perception.features;
+    let row = crate::learning::demo::DemoRow::from_state(
+        (clock.time() - started) as f64,
+        pose.0,
+        [cmd.v, cmd.omega],
+        [vel.0.v, vel.0.omega],
+        [f.d_l, f.d_f, f.d_r],
+    );
+    if let Err(e) = writer.push(&row) {
+        rec.error = Some(e.to_string());
+        rec.writer = None;
+    }
 }

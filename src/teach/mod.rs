@@ -86,8 +86,8 @@ pub fn exit_candidates(scene: &Scene, chair: &ChairParams, margin: f32) -> Vec<P
         (2.0, -0.6, -0.7),
         (1.6, 0.25, 0.3),
         (1.6, -0.25, -0.3),
-        (0.86, 1.6, 1.5708),
-        (0.86, -1.6, -1.5708),
+        (0.86, 1.6, std::f32::consts::FRAC_PI_2),
+        (0.86, -1.6, -std::f32::consts::FRAC_PI_2),
     ] {
         let p = d.center + d.normal * dist + d.normal.perp() * lateral;
         let pose = Pose2::new(p.x, p.y, base + turn);

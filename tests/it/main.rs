@@ -1,6 +1,13 @@
 //! The one integration-test binary (one link, one binary: see DESIGN.md). One module per concern.
 
 mod blend;
+mod depth;
+mod doorway;
+mod eval;
+mod learning;
+mod perception;
+mod planner;
+mod render;
 mod scenes;
 mod teach;
 mod world;

@@ -179,8 +179,12 @@ fn ir_readings_match_the_geometry_within_the_noise() {
             );
             sums[i] += v;
         }
-        for i in 3..6 {
-            assert_eq!(r[i], IrReading::NoReturn, "right sensors see nothing");
+        for (i, reading) in r.iter().enumerate().skip(3) {
+            assert_eq!(
+                *reading,
+                IrReading::NoReturn,
+                "right sensor {i} sees nothing"
+            );
         }
     }
     for s in sums {

@@ -1,0 +1,75 @@
+//! `blendchair train`: fit the GMM of Sec. III-C to a directory of demonstrations and save the
+//! model file. The fit happens before anything is written, and the file is replaced
+//! atomically, so a failed fit never overwrites an existing model.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use blendchair::learning::{self, Components, LearningError};
+
+/// Arguments of `blendchair train`.
+#[derive(clap::Args, Debug)]
+pub struct TrainArgs {
+    /// Directory of demonstrations (`NAME.csv` with `NAME.json` sidecars).
+    #[arg(long, value_name = "DIR")]
+    pub demos: PathBuf,
+    /// Model file to write (JSON).
+    #[arg(long, value_name = "FILE.json")]
+    pub out: PathBuf,
+    /// Number of Gaussian components, or `auto` to choose K by BIC (the paper uses 3).
+    #[arg(long, value_name = "K|auto", default_value_t = Components::default())]
+    pub components: Components,
+    /// Seed of the EM initialisation (k-means++).
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub seed: u64,
+}
+
+/// Runs `blendchair train`: loads, fits, saves and prints a short summary.
+pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
+    let trained =
+        learning::train_model(&args.demos, args.components, args.seed).map_err(into_anyhow)?;
+    trained
+        .model
+        .save(&args.out)
+        .map_err(into_anyhow)
+        .with_context(|| format!("saving the model to {}", args.out.display()))?;
+    let info = trained.model.training.as_ref();
+    let ll = info.map_or(f64::NAN, |t| t.log_likelihood);
+    let bic = info.map_or(f64::NAN, |t| t.bic);
+    println!(
+        "samples:        {} from {} demonstrations",
+        trained.n_samples, trained.n_demos
+    );
+    if trained.bic_scores.len() > 1 {
+        let scores: Vec<String> = trained
+            .bic_scores
+            .iter()
+            .map(|(k, b)| format!("K={k}: {b:.1}"))
+            .collect();
+        println!("BIC by K:       {}", scores.join(", "));
+    }
+    println!("components:     {}", trained.gmm.k());
+    println!(
+        "log-likelihood: {ll:.3} ({:.4} per sample)",
+        ll / trained.n_samples as f64
+    );
+    println!("BIC:            {bic:.3}");
+    if let Some(report) = trained.gmm.fit_report() {
+        let state = if report.converged {
+            "converged"
+        } else {
+            "stopped at the iteration limit"
+        };
+        println!("EM:             {} iterations, {state}", report.iterations);
+    }
+    println!("model written:  {}", args.out.display());
+    Ok(())
+}
+
+/// Keeps an `InputError` at the top of the chain, where the binary looks for it.
+fn into_anyhow(e: LearningError) -> anyhow::Error {
+    match e {
+        LearningError::Input(input) => anyhow::Error::new(input),
+        other => anyhow::Error::new(other),
+    }
+}

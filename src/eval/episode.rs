@@ -1,0 +1,232 @@
+//! One evaluation episode: a scene, a start pose, a blender and a user model, run headless
+//! until the goal is reached, the chair is stuck, or time runs out; then its metrics.
+
+use std::sync::Arc;
+
+use serde::Serialize;
+
+use crate::blend::BlendMode;
+use crate::geom::Pose2;
+use crate::input::UserSpec;
+use crate::record::RunLog;
+use crate::scene::{Scene, TaskPhase};
+use crate::sim::{AssistConfig, AssistState, Sim, SimConfig};
+
+/// Episode limits and metric definitions.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EpisodeParams {
+    /// Longest an episode may run, s.
+    pub timeout: f32,
+    /// The user "disagrees" with the planner when |ω_H − ω_P| exceeds this, rad/s; only
+    /// those control ticks count toward authority.
+    pub disagreement: f32,
+}
+
+impl Default for EpisodeParams {
+    fn default() -> Self {
+        Self {
+            timeout: 40.0,
+            disagreement: 0.1,
+        }
+    }
+}
+
+/// One row of `metrics.csv`.
+#[derive(Debug, Clone, Serialize)]
+pub struct EpisodeMetrics {
+    pub scene: String,
+    pub blend: String,
+    pub user: String,
+    pub start: usize,
+    pub seed: u64,
+    /// Reached the goal without a collision.
+    pub success: bool,
+    pub reached_goal: bool,
+    pub collisions: usize,
+    pub min_clearance_m: f32,
+    /// Time to the goal, or the time the episode ran.
+    pub time_s: f32,
+    pub path_length_m: f32,
+    /// RMS angular jerk of the executed command, rad/s³ (smoothness).
+    pub jerk: f32,
+    /// Mean β over the control ticks with assistance active.
+    pub mean_beta: f32,
+    /// Mean of |ω_exec − ω_P| / |ω_H − ω_P| over ticks where the user disagrees with the
+    /// planner (1 = the user's ω is executed, 0 = the planner's). Empty when never disagreeing.
+    pub authority: Option<f32>,
+    pub authority_approach: Option<f32>,
+    pub authority_entry: Option<f32>,
+    pub authority_exit: Option<f32>,
+    /// Empty when the episode ran; else why it failed to run.
+    pub error: String,
+}
+
+/// The per-tick trace of an episode, for plots.
+#[derive(Debug, Clone, Default)]
+pub struct Trace {
+    pub t: Vec<f32>,
+    pub user_omega: Vec<f32>,
+    pub exec_omega: Vec<f32>,
+    pub planner_omega: Vec<f32>,
+    pub beta: Vec<f32>,
+    pub phase: Vec<Option<TaskPhase>>,
+}
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct EpisodeSpec {
+    pub scene: Arc<Scene>,
+    pub start_index: usize,
+    pub start: Pose2,
+    pub blend: BlendMode,
+    pub user: UserSpec,
+    pub seed: u64,
+    pub assist: AssistConfig,
+}
+
+/// Runs one episode; a configuration error becomes a failed row, not a panic.
+pub fn run_episode(spec: &EpisodeSpec, p: &EpisodeParams) -> (EpisodeMetrics, Trace) {
+    let mut m = EpisodeMetrics {
+        scene: spec.scene.name().to_string(),
+        blend: spec.blend.name().to_string(),
+        user: spec.user.name(),
+        start: spec.start_index,
+        seed: spec.seed,
+        success: false,
+        reached_goal: false,
+        collisions: 0,
+        min_clearance_m: 0.0,
+        time_s: 0.0,
+        path_length_m: 0.0,
+        jerk: 0.0,
+        mean_beta: 0.0,
+        authority: None,
+        authority_approach: None,
+        authority_entry: None,
+        authority_exit: None,
+        error: String::new(),
+    };
+    let user = match spec.user.clone().with_seed(spec.seed).build() {
+        Ok(u) => u,
+        Err(e) => {
+            m.error = e.to_string();
+            return (m, Trace::default());
+        }
+    };
+    let config = SimConfig {
+        seed: spec.seed,
+        start: Some(spec.start),
+        log: true,
+        assist: AssistConfig {
+            mode: spec.blend,
+            ..spec.assist.clone()
+        },
+        ..SimConfig::default()
+    };
+    let mut sim = match Sim::new(spec.scene.clone(), config, user) {
+        Ok(s) => s,
+        Err(e) => {
+            m.error = e.to_string();
+            return (m, Trace::default());
+        }
+    };
+    // The episode ends the tick the goal is reached (assistance then hands back to the user).
+    while sim.time() < p.timeout && sim.assistance().state != AssistState::Reached {
+        sim.step();
+    }
+    let a = sim.assistance();
+    m.reached_goal = a.reached_at.is_some();
+    m.collisions = sim.collisions().len();
+    m.success = m.reached_goal && m.collisions == 0;
+    m.time_s = a.reached_at.unwrap_or(sim.time());
+    let odo = sim.odometry();
+    m.min_clearance_m = odo.min_clearance;
+    m.path_length_m = odo.distance;
+    let truth = spec.scene.truth;
+    let length = SimConfig::default().chair.length;
+    let log = sim.world.resource::<RunLog>();
+    let mut trace = Trace::default();
+    let (mut betas, mut auth_all) = (Vec::new(), Vec::new());
+    let mut auth_phase: [Vec<f32>; 3] = Default::default();
+    let mut last: Option<(f32, f32, f32)> = None; // (t, ω, dω/dt)
+    let mut jerk_sq = Vec::new();
+    for r in log
+        .rows
+        .iter()
+        .filter(|r| ((r.t * 20.0).round() - r.t * 20.0).abs() < 1e-3)
+    {
+        let phase = truth.map(|d| d.phase(glam::Vec2::new(r.x, r.y), length));
+        let active = r.assist_state == AssistState::Active;
+        if let (Some(pw), true) = (r.planner_omega, active) {
+            betas.push(r.beta);
+            let dis = (r.user_omega - pw).abs();
+            if dis > p.disagreement {
+                let a = ((r.cmd_omega - pw).abs() / dis).min(1.0);
+                auth_all.push(a);
+                if let Some(ph) = phase {
+                    auth_phase[ph as usize].push(a);
+                }
+            }
+        }
+        if let Some((t0, w0, dw0)) = last {
+            let dt = r.t - t0;
+            if dt > 0.0 {
+                let dw = (r.cmd_omega - w0) / dt;
+                jerk_sq.push(((dw - dw0) / dt).powi(2));
+                last = Some((r.t, r.cmd_omega, dw));
+            }
+        } else {
+            last = Some((r.t, r.cmd_omega, 0.0));
+        }
+        trace.t.push(r.t);
+        trace.user_omega.push(r.user_omega);
+        trace.exec_omega.push(r.cmd_omega);
+        trace
+            .planner_omega
+            .push(r.planner_omega.unwrap_or(f32::NAN));
+        trace.beta.push(if active { r.beta } else { f32::NAN });
+        trace.phase.push(phase);
+    }
+    let mean = |v: &[f32]| {
+        if v.is_empty() {
+            None
+        } else {
+            Some(v.iter().sum::<f32>() / v.len() as f32)
+        }
+    };
+    m.mean_beta = mean(&betas).unwrap_or(f32::NAN);
+    m.authority = mean(&auth_all);
+    m.authority_approach = mean(&auth_phase[0]);
+    m.authority_entry = mean(&auth_phase[1]);
+    m.authority_exit = mean(&auth_phase[2]);
+    m.jerk = mean(&jerk_sq).map(f32::sqrt).unwrap_or(0.0);
+    (m, trace)
+}
+
+/// `n` start poses 2–4 m before the doorway, laterally within ±0.5 m and turned up to ±30°
+/// off the doorway normal, all clear of the scene; deterministic in `seed`.
+pub fn start_poses(scene: &Scene, n: usize, seed: u64) -> Vec<Pose2> {
+    use rand::{Rng, SeedableRng};
+    let Some(d) = scene.truth else {
+        return vec![scene.start; n];
+    };
+    let chair = crate::chair::ChairParams::default();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x0057_A275);
+    let mut out = Vec::new();
+    let mut tries = 0;
+    while out.len() < n && tries < 10_000 {
+        tries += 1;
+        let back = rng.random_range(2.0f32..4.0);
+        let lateral = rng.random_range(-0.5f32..0.5);
+        let turn = rng.random_range(-30f32..30.0).to_radians();
+        let p = d.center - d.normal * back + d.normal.perp() * lateral;
+        let pose = Pose2::new(p.x, p.y, d.normal.to_angle() + turn);
+        if crate::teach::footprint_clearance(scene, &chair, pose) > 0.15 {
+            out.push(pose);
+        }
+    }
+    while out.len() < n {
+        out.push(scene.start);
+    }
+    out
+}

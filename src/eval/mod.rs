@@ -1,0 +1,15 @@
+//! Headless evaluation: the paper's claims as measured numbers.
+//!
+//! A campaign runs the matrix scenes × blenders × users × start poses in parallel (rayon
+//! across episodes; each episode is single-threaded and deterministic in its seed), writes
+//! one row per episode to `metrics.csv`, and a `report.md` that states each of the paper's
+//! claims (C1–C5) as a number with its spread, plus the sweeps that make the comparison
+//! fair (the distance blender's gain, the variance blender's σ multiplier) and a learning
+//! curve over the number of demonstrations.
+
+pub mod campaign;
+pub mod episode;
+pub mod report;
+
+pub use campaign::{Campaign, CampaignResult};
+pub use episode::{EpisodeMetrics, EpisodeParams, EpisodeSpec, run_episode, start_poses};

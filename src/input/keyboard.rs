@@ -1,0 +1,151 @@
+//! The keyboard as a joystick: pure functions from keys to commands and actions.
+//!
+//! | key | does |
+//! |---|---|
+//! | ↑ / W, ↓ / S | forward / reverse at [`KeyboardParams`]' speeds |
+//! | ← / A, → / D | turn left / right |
+//! | Space | ask for assistance, or end it (the pad's Cross/South) |
+//! | R | start / stop recording a demonstration |
+//! | Enter / K | keep the demonstration that just ended |
+//! | Delete / X | discard it |
+//! | Backspace | reset the scene (the pad's Start) |
+//! | Esc | quit |
+
+use winit::keyboard::KeyCode;
+
+use super::live::Action;
+
+/// Keyboard driving speeds. Each is a named parameter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KeyboardParams {
+    /// Forward speed while forward is held, m/s.
+    pub forward_speed: f32,
+    /// Reverse speed while back is held (positive), m/s.
+    pub reverse_speed: f32,
+    /// Angular speed while left or right is held, rad/s.
+    pub turn_rate: f32,
+}
+
+impl Default for KeyboardParams {
+    fn default() -> Self {
+        Self {
+            forward_speed: 0.6,
+            reverse_speed: 0.3,
+            turn_rate: 0.8,
+        }
+    }
+}
+
+/// A key that drives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum DriveKey {
+    Forward,
+    Back,
+    Left,
+    Right,
+}
+
+/// The drive key of a physical key, if it is one.
+pub fn drive_key(code: KeyCode) -> Option<DriveKey> {
+    match code {
+        KeyCode::ArrowUp | KeyCode::KeyW => Some(DriveKey::Forward),
+        KeyCode::ArrowDown | KeyCode::KeyS => Some(DriveKey::Back),
+        KeyCode::ArrowLeft | KeyCode::KeyA => Some(DriveKey::Left),
+        KeyCode::ArrowRight | KeyCode::KeyD => Some(DriveKey::Right),
+        _ => None,
+    }
+}
+
+/// The action of a physical key pressed (not repeated), if it has one.
+pub fn action_key(code: KeyCode) -> Option<Action> {
+    match code {
+        KeyCode::Space => Some(Action::ToggleAssist),
+        KeyCode::KeyR => Some(Action::ToggleRecord),
+        KeyCode::Enter | KeyCode::NumpadEnter | KeyCode::KeyK => Some(Action::Keep),
+        KeyCode::Delete | KeyCode::KeyX => Some(Action::Discard),
+        KeyCode::Backspace => Some(Action::Reset),
+        KeyCode::Escape => Some(Action::Quit),
+        _ => None,
+    }
+}
+
+/// Which drive keys are held.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct HeldKeys {
+    pub forward: bool,
+    pub back: bool,
+    pub left: bool,
+    pub right: bool,
+}
+
+impl HeldKeys {
+    /// A drive key went down or up.
+    pub fn set(&mut self, key: DriveKey, down: bool) {
+        match key {
+            DriveKey::Forward => self.forward = down,
+            DriveKey::Back => self.back = down,
+            DriveKey::Left => self.left = down,
+            DriveKey::Right => self.right = down,
+        }
+    }
+
+    /// Releases everything (the window lost focus: keys released elsewhere never arrive).
+    pub fn clear(&mut self) {
+        *self = Self::default();
+    }
+}
+
+/// The (v, ω) of the held keys: opposite keys cancel.
+pub fn keyboard_command(keys: &HeldKeys, p: &KeyboardParams) -> (f32, f32) {
+    let v = match (keys.forward, keys.back) {
+        (true, false) => p.forward_speed,
+        (false, true) => -p.reverse_speed,
+        _ => 0.0,
+    };
+    let omega = match (keys.left, keys.right) {
+        (true, false) => p.turn_rate,
+        (false, true) => -p.turn_rate,
+        _ => 0.0,
+    };
+    (v, omega)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn arrows_and_wasd_drive() {
+        let p = KeyboardParams::default();
+        let mut k = HeldKeys::default();
+        assert_eq!(keyboard_command(&k, &p), (0.0, 0.0));
+        k.set(drive_key(KeyCode::ArrowUp).unwrap(), true);
+        assert_eq!(keyboard_command(&k, &p), (0.6, 0.0));
+        k.set(drive_key(KeyCode::KeyA).unwrap(), true);
+        assert_eq!(keyboard_command(&k, &p), (0.6, 0.8));
+        k.set(drive_key(KeyCode::KeyD).unwrap(), true);
+        assert_eq!(
+            keyboard_command(&k, &p),
+            (0.6, 0.0),
+            "left and right cancel"
+        );
+        k.set(DriveKey::Forward, false);
+        k.set(drive_key(KeyCode::KeyS).unwrap(), true);
+        k.set(DriveKey::Left, false);
+        assert_eq!(keyboard_command(&k, &p), (-0.3, -0.8));
+        k.clear();
+        assert_eq!(keyboard_command(&k, &p), (0.0, 0.0));
+        assert_eq!(drive_key(KeyCode::KeyQ), None);
+    }
+
+    #[test]
+    fn action_keys() {
+        assert_eq!(action_key(KeyCode::Space), Some(Action::ToggleAssist));
+        assert_eq!(action_key(KeyCode::KeyR), Some(Action::ToggleRecord));
+        assert_eq!(action_key(KeyCode::Enter), Some(Action::Keep));
+        assert_eq!(action_key(KeyCode::Delete), Some(Action::Discard));
+        assert_eq!(action_key(KeyCode::Backspace), Some(Action::Reset));
+        assert_eq!(action_key(KeyCode::Escape), Some(Action::Quit));
+        assert_eq!(action_key(KeyCode::ArrowUp), None);
+    }
+}

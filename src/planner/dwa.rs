@@ -1,0 +1,434 @@
+//! Dynamic-window rollouts: the footprint check against lethal cells and the forward
+//! simulation of one sampled (v, ω) target under the chair's acceleration limits.
+//!
+//! **Footprint check.** The chair's rectangle (padded by `footprint_padding`) collides
+//! when it overlaps any lethal cell's square — an exact rectangle-against-cells test,
+//! not circles or the inscribed radius, so a 0.65 m chair fits a 0.86 m doorway exactly
+//! as far as the grid allows. It is done row by row: for each cell row the rectangle
+//! covers, the x-range of the rectangle inside the row's strip is computed from its edges,
+//! and a per-row "next lethal cell to the right" table answers whether a lethal cell lies
+//! in that range in O(1). Poses farther from every lethal cell than the rectangle's
+//! circumscribed radius (by the costmap's distance transform), or whose three covering
+//! circles are each clear of lethal cells, skip the exact test.
+
+use glam::Vec2;
+
+use crate::geom::Pose2;
+use crate::perception::costmap::{Costmap, LETHAL, NO_INFORMATION};
+use crate::perception::grid::{GridGeometry, floor_i32};
+
+/// Lethal-cell lookup for exact footprint checks, built once per costmap revision.
+#[derive(Debug, Clone)]
+pub struct FootprintChecker {
+    geom: GridGeometry,
+    /// For each cell, the column of the first lethal cell at or right of it in its row
+    /// (`size.x` when none).
+    next_lethal: Vec<u16>,
+    /// Distance from each cell centre to the nearest lethal cell centre, metres.
+    dist: Vec<f32>,
+    /// Half extents of the padded footprint.
+    half: Vec2,
+    circumscribed: f32,
+    /// Half the spacing of the three covering circles, and their radius.
+    cover_half_step: f32,
+    cover_radius: f32,
+}
+
+impl FootprintChecker {
+    /// Builds the tables for a costmap and a padded footprint.
+    pub fn new(costmap: &Costmap, half_extents: Vec2) -> Self {
+        let geom = *costmap.geometry();
+        let (w, h) = (geom.size.x as usize, geom.size.y as usize);
+        let costs = costmap.costs();
+        let mut next_lethal = vec![0u16; w * h];
+        for y in 0..h {
+            let mut next = w as u16;
+            for x in (0..w).rev() {
+                if costs[y * w + x] == LETHAL {
+                    next = x as u16;
+                }
+                next_lethal[y * w + x] = next;
+            }
+        }
+        let dist = (0..w * h)
+            .map(|i| costmap.distance_to_lethal_index(i))
+            .collect();
+        Self {
+            geom,
+            next_lethal,
+            dist,
+            half: half_extents,
+            circumscribed: half_extents.length(),
+            cover_half_step: half_extents.x / 3.0,
+            cover_radius: Vec2::new(half_extents.x / 3.0, half_extents.y).length(),
+        }
+    }
+
+    /// Whether the footprint at `pose` overlaps a lethal cell. Parts of the footprint off
+    /// the window are not checked (unknown space).
+    pub fn collides(&self, pose: Pose2) -> bool {
+        self.collides_at(pose.position(), Vec2::from_angle(pose.theta))
+    }
+
+    /// [`Self::collides`] for a position and a unit heading vector `(cos θ, sin θ)`.
+    pub fn collides_at(&self, p: Vec2, heading: Vec2) -> bool {
+        let g = &self.geom;
+        let u = g.to_cell_units(p);
+        let (w, h) = (g.size.x as i32, g.size.y as i32);
+        let (cx, cy) = (floor_i32(u.x), floor_i32(u.y));
+        let slack = g.resolution * std::f32::consts::SQRT_2;
+        if cx >= 0 && cy >= 0 && cx < w && cy < h {
+            let d = self.dist[(cy * w + cx) as usize];
+            if d - slack > self.circumscribed {
+                return false;
+            }
+        }
+        // Second tier: three circles along the footprint's axis cover it; if each is clear
+        // of every lethal cell, so is the footprint.
+        let step = heading * (2.0 * self.cover_half_step / g.resolution);
+        let clear = |q: Vec2| {
+            let (x, y) = (floor_i32(q.x), floor_i32(q.y));
+            x >= 0
+                && y >= 0
+                && x < w
+                && y < h
+                && self.dist[(y * w + x) as usize] - slack > self.cover_radius
+        };
+        if clear(u) && clear(u + step) && clear(u - step) {
+            return false;
+        }
+        let inv = 1.0 / g.resolution;
+        let fwd = heading * (self.half.x * inv);
+        let left = heading.perp() * (self.half.y * inv);
+        // Corners in cell units, counter-clockwise.
+        let corners = [
+            u - fwd - left,
+            u + fwd - left,
+            u + fwd + left,
+            u - fwd + left,
+        ];
+        // The lowest corner; from it the right chain runs counter-clockwise to the top
+        // corner (opposite it) and the left chain clockwise.
+        let mut b = 0;
+        for k in 1..4 {
+            if corners[k].y < corners[b].y {
+                b = k;
+            }
+        }
+        let bot = corners[b];
+        let rgt = corners[(b + 1) % 4];
+        let top = corners[(b + 2) % 4];
+        let lft = corners[(b + 3) % 4];
+        let row0 = floor_i32(bot.y).max(0);
+        let row1 = floor_i32(top.y).min(h - 1);
+        let slope = |a: Vec2, c: Vec2| {
+            let dy = c.y - a.y;
+            if dy.abs() < 1e-6 {
+                0.0
+            } else {
+                (c.x - a.x) / dy
+            }
+        };
+        let (s_bl, s_lt, s_br, s_rt) = (
+            slope(bot, lft),
+            slope(lft, top),
+            slope(bot, rgt),
+            slope(rgt, top),
+        );
+        let left_x = |y: f32| {
+            if y <= lft.y {
+                bot.x + (y - bot.y) * s_bl
+            } else {
+                lft.x + (y - lft.y) * s_lt
+            }
+        };
+        let right_x = |y: f32| {
+            if y <= rgt.y {
+                bot.x + (y - bot.y) * s_br
+            } else {
+                rgt.x + (y - rgt.y) * s_rt
+            }
+        };
+        for row in row0..=row1 {
+            let ya = (row as f32).max(bot.y);
+            let yb = (row as f32 + 1.0).min(top.y);
+            let mut xmin = left_x(ya).min(left_x(yb));
+            if lft.y >= ya && lft.y <= yb {
+                xmin = xmin.min(lft.x);
+            }
+            let mut xmax = right_x(ya).max(right_x(yb));
+            if rgt.y >= ya && rgt.y <= yb {
+                xmax = xmax.max(rgt.x);
+            }
+            let c0 = floor_i32(xmin).max(0);
+            let c1 = floor_i32(xmax).min(w - 1);
+            if c0 <= c1 && (self.next_lethal[(row * w + c0) as usize] as i32) <= c1 {
+                return true;
+            }
+        }
+        false
+    }
+}
+
+/// Rotates a unit vector by a small angle `a` (|a| ≲ 0.1 rad) with a Taylor series, which
+/// is exact to float precision there and much cheaper than `sin_cos`.
+#[inline]
+fn rotate_small(v: Vec2, a: f32) -> Vec2 {
+    let a2 = a * a;
+    let c = 1.0 - a2 * (0.5 - a2 / 24.0);
+    let s = a * (1.0 - a2 / 6.0);
+    Vec2::new(c * v.x - s * v.y, s * v.x + c * v.y)
+}
+
+/// Moves `v` toward `target` by at most one time step's worth of acceleration: `accel`
+/// when speeding up, `decel` when slowing toward zero.
+pub fn approach(v: f32, target: f32, accel: f32, decel: f32, dt: f32) -> f32 {
+    let dv = target - v;
+    let braking = v * dv < 0.0;
+    let limit = if braking { decel } else { accel } * dt;
+    v + dv.clamp(-limit, limit)
+}
+
+/// Unicycle step with the midpoint heading.
+pub fn integrate(pose: Pose2, v: f32, omega: f32, dt: f32) -> Pose2 {
+    let mid = pose.theta + 0.5 * omega * dt;
+    Pose2::new(
+        pose.x + v * mid.cos() * dt,
+        pose.y + v * mid.sin() * dt,
+        crate::geom::wrap_angle(pose.theta + omega * dt),
+    )
+}
+
+/// The result of one rollout.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rollout {
+    /// The sampled target (v, ω).
+    pub target: (f32, f32),
+    /// The pose at the end of the horizon.
+    pub end: Pose2,
+    /// The highest known costmap cost under the centre along the way (unknown cells are
+    /// counted in `unknown_fraction` instead).
+    pub max_cost: u8,
+    /// Fraction of the checked poses whose centre was on an unknown cell (or off the
+    /// window).
+    pub unknown_fraction: f32,
+    /// Whether the footprint hit a lethal cell somewhere along the horizon.
+    pub collided: bool,
+}
+
+/// Limits for a rollout.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RolloutLimits {
+    pub linear_accel: f32,
+    pub linear_decel: f32,
+    pub angular_accel: f32,
+    /// Horizon, seconds.
+    pub horizon: f32,
+    /// Largest step between checked poses, seconds.
+    pub max_step: f32,
+    /// Largest footprint displacement between checked poses, metres.
+    pub max_displacement: f32,
+    /// Circumscribed radius of the footprint, metres (for the displacement bound).
+    pub circumscribed: f32,
+}
+
+/// Simulates a target (v, ω) from the current state, ramping under the acceleration
+/// limits, checking the footprint at every step; stops at the first collision. After
+/// `turn_time` seconds the angular target becomes 0 ("turn, then go straight"), so a
+/// rollout can express a heading correction followed by driving along the new heading.
+pub fn rollout(
+    checker: &FootprintChecker,
+    costmap: &Costmap,
+    start: Pose2,
+    vel: (f32, f32),
+    target: (f32, f32),
+    turn_time: f32,
+    lim: &RolloutLimits,
+) -> Rollout {
+    let rate =
+        vel.0.abs().max(target.0.abs()) + vel.1.abs().max(target.1.abs()) * lim.circumscribed;
+    let dt = if rate > 1e-6 {
+        (lim.max_displacement / rate).min(lim.max_step)
+    } else {
+        lim.max_step
+    };
+    let steps = ((lim.horizon / dt).ceil() as usize).max(1);
+    let dt = lim.horizon / steps as f32;
+    let (mut v, mut w) = vel;
+    let mut pos = start.position();
+    let mut theta = start.theta;
+    let mut heading = Vec2::from_angle(theta);
+    let mut max_cost = 0u8;
+    let mut unknown = 0usize;
+    let geom = costmap.geometry();
+    let costs = costmap.costs();
+    let (gw, gh) = (geom.size.x as i32, geom.size.y as i32);
+    let mut collided = false;
+    for k in 0..steps {
+        let wt = if (k as f32 + 0.5) * dt < turn_time {
+            target.1
+        } else {
+            0.0
+        };
+        let (v0, w0) = (v, w);
+        v = approach(v, target.0, lim.linear_accel, lim.linear_decel, dt);
+        w = approach(w, wt, lim.angular_accel, lim.angular_accel, dt);
+        // Unicycle step with the mean speeds over the step and the midpoint heading
+        // (exact for the piecewise-linear velocity ramps).
+        let turn = 0.5 * (w0 + w) * dt;
+        pos += rotate_small(heading, 0.5 * turn) * (0.5 * (v0 + v) * dt);
+        heading = rotate_small(heading, turn);
+        theta += turn;
+        let u = geom.to_cell_units(pos);
+        let (cx, cy) = (floor_i32(u.x), floor_i32(u.y));
+        if cx >= 0 && cy >= 0 && cx < gw && cy < gh {
+            match costs[(cy * gw + cx) as usize] {
+                NO_INFORMATION => unknown += 1,
+                c => max_cost = max_cost.max(c),
+            }
+        } else {
+            unknown += 1;
+        }
+        if checker.collides_at(pos, heading) {
+            collided = true;
+            break;
+        }
+    }
+    let pose = Pose2::new(pos.x, pos.y, crate::geom::wrap_angle(theta));
+    Rollout {
+        target,
+        end: pose,
+        max_cost,
+        unknown_fraction: unknown as f32 / steps as f32,
+        collided,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::chair::ChairParams;
+    use crate::perception::costmap::CostmapParams;
+    use crate::perception::occupancy::{OccupancyGrid, OccupancyParams};
+    use crate::scene::Scene;
+    use rand::{Rng, SeedableRng};
+
+    const SCENE: &str = r#"(version: 1, name: "t", walls: [],
+        obstacles: [
+            Cylinder(center: (0.9, 0.2), radius: 0.07, height: 1.0),
+            Box(center: (-0.8, 0.6), size: (0.3, 0.05), yaw_deg: 30.0, height: 1.0),
+            Box(center: (0.1, -1.0), size: (0.9, 0.12), height: 1.0),
+        ],
+        start: (x: 0.0, y: 0.0, theta_deg: 0.0))"#;
+
+    /// Whether the rectangle (centre, heading, half extents) overlaps the axis-aligned
+    /// square (centre, half side), by separating axes.
+    fn rect_overlaps_square(p: Vec2, h: Vec2, half: Vec2, c: Vec2, s: f32) -> bool {
+        let axes = [Vec2::X, Vec2::Y, h, h.perp()];
+        let corners = [
+            p + h * half.x + h.perp() * half.y,
+            p + h * half.x - h.perp() * half.y,
+            p - h * half.x + h.perp() * half.y,
+            p - h * half.x - h.perp() * half.y,
+        ];
+        let sq = [
+            c + Vec2::new(s, s),
+            c + Vec2::new(s, -s),
+            c + Vec2::new(-s, s),
+            c + Vec2::new(-s, -s),
+        ];
+        axes.iter().all(|a| {
+            let (r0, r1) = corners
+                .iter()
+                .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), q| {
+                    (lo.min(a.dot(*q)), hi.max(a.dot(*q)))
+                });
+            let (s0, s1) = sq
+                .iter()
+                .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), q| {
+                    (lo.min(a.dot(*q)), hi.max(a.dot(*q)))
+                });
+            r0 < s1 && s0 < r1
+        })
+    }
+
+    #[test]
+    fn footprint_check_matches_brute_force_rectangle_against_lethal_cells() {
+        let scene = Scene::parse(SCENE, "test.ron").unwrap();
+        let grid =
+            OccupancyGrid::from_scene(&scene, Vec2::ZERO, OccupancyParams::default()).unwrap();
+        let costmap =
+            Costmap::from_grid(&grid, CostmapParams::default(), &ChairParams::default()).unwrap();
+        let half = ChairParams::default().half_extents() + Vec2::splat(0.02);
+        let checker = FootprintChecker::new(&costmap, half);
+        let g = *costmap.geometry();
+        let lethal: Vec<Vec2> = (0..g.len())
+            .filter(|&i| costmap.costs()[i] == LETHAL)
+            .map(|i| g.cell_center(g.cell(i)))
+            .collect();
+        assert!(lethal.len() > 20);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let (mut hits, mut misses) = (0, 0);
+        for _ in 0..3000 {
+            let p = Vec2::new(rng.random_range(-1.6..1.6), rng.random_range(-1.6..1.6));
+            let theta: f32 = rng.random_range(-3.2..3.2);
+            let h = Vec2::from_angle(theta);
+            let brute = lethal
+                .iter()
+                .any(|c| rect_overlaps_square(p, h, half, *c, 0.5 * g.resolution));
+            let fast = checker.collides(Pose2::new(p.x, p.y, theta));
+            if brute != fast {
+                // Only a graze within float rounding of an edge may differ.
+                let graze = lethal.iter().any(|c| {
+                    rect_overlaps_square(p, h, half + Vec2::splat(1e-4), *c, 0.5 * g.resolution)
+                }) && !lethal.iter().any(|c| {
+                    rect_overlaps_square(p, h, half - Vec2::splat(1e-4), *c, 0.5 * g.resolution)
+                });
+                assert!(
+                    graze,
+                    "pose ({p}, {theta}): brute force {brute}, checker {fast}"
+                );
+            }
+            if brute { hits += 1 } else { misses += 1 }
+        }
+        assert!(hits > 300 && misses > 300, "{hits} hits, {misses} misses");
+    }
+
+    #[test]
+    fn rollout_respects_the_acceleration_limits_and_turns_then_goes_straight() {
+        let scene = Scene::parse(SCENE, "test.ron").unwrap();
+        let grid =
+            OccupancyGrid::from_scene(&scene, Vec2::ZERO, OccupancyParams::default()).unwrap();
+        let costmap =
+            Costmap::from_grid(&grid, CostmapParams::default(), &ChairParams::default()).unwrap();
+        let checker = FootprintChecker::new(&costmap, ChairParams::default().half_extents());
+        let lim = RolloutLimits {
+            linear_accel: 1.0,
+            linear_decel: 2.0,
+            angular_accel: 3.0,
+            horizon: 1.5,
+            max_step: 0.1,
+            max_displacement: 0.075,
+            circumscribed: 0.62,
+        };
+        // From rest, target 0.5 m/s straight: 0.5 s ramp (0.125 m) then 1 s at 0.5 m/s.
+        let start = Pose2::new(-0.2, -0.3, 0.0);
+        let r = rollout(&checker, &costmap, start, (0.0, 0.0), (0.5, 0.0), 1.5, &lim);
+        assert!(!r.collided);
+        assert!((r.end.x - (start.x + 0.625)).abs() < 0.005, "{:?}", r.end);
+        // Turning in place at 0.6 rad/s for 0.5 s, then stopping the turn: ≈ 0.3 rad less
+        // the ramps (0.2 s up, 0.2 s down at 3 rad/s²: −0.06 + 0.06 = 0 net).
+        let r = rollout(&checker, &costmap, start, (0.0, 0.0), (0.0, 0.6), 0.5, &lim);
+        assert!((r.end.theta - 0.3).abs() < 0.03, "{:?}", r.end);
+        // Driving south into the long box (its north face at y = −0.94) collides once the
+        // padded front reaches it, not before.
+        let south = Pose2::new(0.1, -0.1, -std::f32::consts::FRAC_PI_2);
+        let r = rollout(&checker, &costmap, south, (0.0, 0.0), (0.8, 0.0), 1.5, &lim);
+        assert!(r.collided, "{r:?}");
+        assert!(
+            r.end.y - 0.525 < -0.9 + 0.01 && r.end.y - 0.525 > -0.95 - 0.08,
+            "{:?}",
+            r.end
+        );
+    }
+}

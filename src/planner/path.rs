@@ -1,0 +1,502 @@
+//! The grid path to the goal: a cost-weighted Dijkstra "navigation function" over the
+//! local costmap, computed from the goal outward (a wavefront), and the path that descends
+//! it from the chair.
+//!
+//! A step between neighbouring cells (8-connected) costs its length times
+//! `1 + cost_weight · cost / 252`, averaged over its two cells, so the path keeps to the
+//! middle of free space and enters a doorway along its centre line, where the inflated
+//! cost is lowest. Lethal and inscribed cells are impassable (the chair's centre cannot be
+//! there); unknown cells cost `1 + unknown_penalty` per metre. A goal beyond the window is
+//! reached through the window's edge: each passable edge cell is seeded with its straight
+//! line distance to the goal at the unknown-space rate, as if the space beyond were
+//! unknown.
+//!
+//! A final approach line along the goal heading is seeded as well (see
+//! [`FieldParams::approach_length`]), so the path arrives along the goal heading.
+//!
+//! The field only depends on the costmap and the goal, so the planner caches it between
+//! cycles and recomputes it only when either changes (the costmap updates at 5 Hz, the
+//! planner runs at 20 Hz).
+
+use std::cmp::Reverse;
+
+use glam::{IVec2, UVec2, Vec2};
+
+use crate::geom::Pose2;
+use crate::perception::costmap::{Costmap, INSCRIBED, LETHAL, NO_INFORMATION};
+use crate::perception::grid::GridGeometry;
+
+/// Why a field could not be built for a goal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FieldError {
+    /// The goal's cell is lethal or inscribed: the chair's centre cannot be there.
+    GoalInObstacle,
+    /// The goal is off the window and no edge cell is passable.
+    NoEntry,
+}
+
+/// How the field is built.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FieldParams {
+    /// Weight of the inflated cost in a step's cost (see the module documentation).
+    pub cost_weight: f32,
+    /// Extra per-metre cost of unknown cells and of the space beyond the window.
+    pub unknown_penalty: f32,
+    /// Length of the final approach line, metres: the segment running back from the
+    /// goal against the goal heading is seeded with cost-to-go `approach_rate` per metre
+    /// along it, so paths join it and arrive along the goal heading. For the doorway goal
+    /// (1 m past the door along its normal) the line runs through the door's centre and
+    /// out in front of it: the chair lines up with the opening before its front enters.
+    pub approach_length: f32,
+    /// Cost-to-go per metre along the approach line. At the free-space rate (1.0) the line
+    /// is exempt from the inflated cost that makes the rest of a doorway expensive, so
+    /// paths join it early rather than cutting in at the door.
+    pub approach_rate: f32,
+}
+
+/// The per-metre traversal factor of a cell's cost, `None` when impassable.
+pub fn step_factor(cost: u8, cost_weight: f32, unknown_penalty: f32) -> Option<f32> {
+    match cost {
+        NO_INFORMATION => Some(1.0 + unknown_penalty),
+        LETHAL | INSCRIBED => None,
+        c => Some(1.0 + cost_weight * c as f32 / (INSCRIBED - 1) as f32),
+    }
+}
+
+/// Cost-to-go to the goal over the window, in cost-weighted metres.
+#[derive(Debug, Clone)]
+pub struct NavField {
+    geom: GridGeometry,
+    values: Vec<f32>,
+    goal: Vec2,
+    goal_inside: bool,
+}
+
+impl NavField {
+    /// Runs Dijkstra from the goal over the costmap. With `approach` set, the final
+    /// approach line is seeded too (see [`FieldParams::approach_length`]).
+    pub fn compute(costmap: &Costmap, goal: Pose2, fp: &FieldParams) -> Result<Self, FieldError> {
+        let (cost_weight, unknown_penalty) = (fp.cost_weight, fp.unknown_penalty);
+        let goal_pose = goal;
+        let goal = goal.position();
+        let geom = *costmap.geometry();
+        let n = geom.len();
+        let costs = costmap.costs();
+        let lut: Vec<f32> = (0..=255u8)
+            .map(|c| step_factor(c, cost_weight, unknown_penalty).unwrap_or(f32::INFINITY))
+            .collect();
+        let factors: Vec<f32> = costs.iter().map(|&c| lut[c as usize]).collect();
+        let mut values = vec![f32::INFINITY; n];
+        let mut heap: Vec<(Reverse<u32>, u32)> = Vec::new();
+        let goal_cell = geom.cell_of(goal);
+        let (w, h) = (geom.size.x as i32, geom.size.y as i32);
+        match goal_cell {
+            Some(c) => {
+                let i = geom.index(c);
+                if !factors[i].is_finite() {
+                    return Err(FieldError::GoalInObstacle);
+                }
+                values[i] = goal.distance(geom.cell_center(c)) * factors[i];
+                heap.push((Reverse(values[i].to_bits()), i as u32));
+                // The final approach line, back from the goal against its heading, as far
+                // as it stays passable and on the window.
+                let back = -goal_pose.forward();
+                let step = geom.resolution * 0.5;
+                let n = (fp.approach_length / step).floor() as usize;
+                for k in 1..=n {
+                    let s = k as f32 * step;
+                    let Some(c) = geom.cell_of(goal + back * s) else {
+                        break;
+                    };
+                    let j = geom.index(c);
+                    if !factors[j].is_finite() {
+                        break;
+                    }
+                    let v = values[i] + s * fp.approach_rate;
+                    if v < values[j] {
+                        values[j] = v;
+                        heap.push((Reverse(v.to_bits()), j as u32));
+                    }
+                }
+            }
+            None => {
+                let outside = 1.0 + unknown_penalty;
+                let mut seed = |x: i32, y: i32| {
+                    let c = UVec2::new(x as u32, y as u32);
+                    let i = geom.index(c);
+                    if factors[i].is_finite() {
+                        let v = goal.distance(geom.cell_center(c)) * outside;
+                        if v < values[i] {
+                            values[i] = v;
+                            heap.push((Reverse(v.to_bits()), i as u32));
+                        }
+                    }
+                };
+                for x in 0..w {
+                    seed(x, 0);
+                    seed(x, h - 1);
+                }
+                for y in 0..h {
+                    seed(0, y);
+                    seed(w - 1, y);
+                }
+                if heap.is_empty() {
+                    return Err(FieldError::NoEntry);
+                }
+            }
+        }
+        // Dijkstra on a copy padded with one impassable cell all round, so the neighbour
+        // loop needs no bounds checks, with a bucket queue (Dial's algorithm): every step
+        // costs at least one bucket width (a straight step of length `res` at factor ≥ 1),
+        // so the cells of the current bucket are final and their order does not matter;
+        // the result is exactly Dijkstra's, in linear time.
+        let (pw, ph) = (w as usize + 2, h as usize + 2);
+        let pad = |i: usize| (i / w as usize + 1) * pw + i % w as usize + 1;
+        let mut pf = vec![f32::INFINITY; pw * ph];
+        let mut pv = vec![f32::INFINITY; pw * ph];
+        for i in 0..n {
+            pf[pad(i)] = factors[i];
+        }
+        let res = geom.resolution;
+        let delta = res * 0.999;
+        let max_factor = lut
+            .iter()
+            .copied()
+            .filter(|f| f.is_finite())
+            .fold(1.0f32, f32::max);
+        // A power of two, so a slot is a mask away.
+        let ring_len = (((std::f32::consts::SQRT_2 * res * max_factor / delta).ceil() as usize)
+            + 2)
+        .next_power_of_two();
+        let mask = ring_len - 1;
+        let mut ring: Vec<Vec<u32>> = vec![Vec::new(); ring_len];
+        let mut seeds: Vec<(f32, usize)> = heap
+            .into_iter()
+            .map(|(Reverse(bits), i)| (f32::from_bits(bits), pad(i as usize)))
+            .collect();
+        seeds.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut next_seed = 0usize;
+        let mut queued = 0usize;
+        let mut done = vec![false; pw * ph];
+        let half_diag = 0.5 * std::f32::consts::SQRT_2 * res;
+        let half_res = 0.5 * res;
+        let pwi = pw as isize;
+        let straight = [1isize, -1, pwi, -pwi];
+        // Diagonal offsets with the two straight neighbours they pass between.
+        let diagonal = [
+            (pwi + 1, 1isize, pwi),
+            (pwi - 1, -1, pwi),
+            (-pwi + 1, 1, -pwi),
+            (-pwi - 1, -1, -pwi),
+        ];
+        let inv_delta = 1.0 / delta;
+        let bucket_of = |v: f32| (v * inv_delta) as usize;
+        let mut k = seeds.first().map_or(0, |s| bucket_of(s.0));
+        loop {
+            // Bring in the seeds that fall in the ring's reach.
+            while next_seed < seeds.len() && bucket_of(seeds[next_seed].0) < k + ring_len - 1 {
+                let (v, i) = seeds[next_seed];
+                if v < pv[i] {
+                    pv[i] = v;
+                    ring[bucket_of(v) & mask].push(i as u32);
+                    queued += 1;
+                }
+                next_seed += 1;
+            }
+            if queued == 0 {
+                if next_seed >= seeds.len() {
+                    break;
+                }
+                k = bucket_of(seeds[next_seed].0);
+                continue;
+            }
+            let mut bucket = std::mem::take(&mut ring[k & mask]);
+            queued -= bucket.len();
+            for &i in &bucket {
+                let i = i as usize;
+                let v = pv[i];
+                if done[i] || bucket_of(v) != k {
+                    continue;
+                }
+                done[i] = true;
+                let fi = pf[i];
+                for off in straight {
+                    let j = (i as isize + off) as usize;
+                    let nv = v + half_res * (fi + pf[j]);
+                    if nv < pv[j] {
+                        pv[j] = nv;
+                        ring[bucket_of(nv) & mask].push(j as u32);
+                        queued += 1;
+                    }
+                }
+                for (off, a, b) in diagonal {
+                    let j = (i as isize + off) as usize;
+                    let fj = pf[j];
+                    // No diagonal steps between two impassable cells (corner cutting).
+                    if !fj.is_finite()
+                        || !(pf[(i as isize + a) as usize].is_finite()
+                            || pf[(i as isize + b) as usize].is_finite())
+                    {
+                        continue;
+                    }
+                    let nv = v + half_diag * (fi + fj);
+                    if nv < pv[j] {
+                        pv[j] = nv;
+                        ring[bucket_of(nv) & mask].push(j as u32);
+                        queued += 1;
+                    }
+                }
+            }
+            bucket.clear();
+            // Reuse the allocation unless something was pushed into this slot meanwhile
+            // (impossible: every step leaves the current bucket).
+            if ring[k & mask].is_empty() {
+                ring[k & mask] = bucket;
+            }
+            k += 1;
+        }
+        for (i, out) in values.iter_mut().enumerate() {
+            *out = pv[pad(i)];
+        }
+        Ok(Self {
+            geom,
+            values,
+            goal,
+            goal_inside: goal_cell.is_some(),
+        })
+    }
+
+    /// The window the field covers.
+    pub fn geometry(&self) -> &GridGeometry {
+        &self.geom
+    }
+
+    /// The goal it leads to.
+    pub fn goal(&self) -> Vec2 {
+        self.goal
+    }
+
+    /// Whether the goal lies inside the window.
+    pub fn goal_inside(&self) -> bool {
+        self.goal_inside
+    }
+
+    /// Cost-to-go of a cell (infinity when impassable or cut off from the goal).
+    pub fn value(&self, c: UVec2) -> f32 {
+        self.values[self.geom.index(c)]
+    }
+
+    /// Cost-to-go at a world point, bilinearly interpolated between the surrounding cell
+    /// centres that have a value (infinity off the window or where none has).
+    pub fn value_at(&self, p: Vec2) -> f32 {
+        let u = self.geom.to_cell_units(p) - Vec2::splat(0.5);
+        if !u.is_finite() {
+            return f32::INFINITY;
+        }
+        let base = u.floor();
+        let f = u - base;
+        let (bx, by) = (base.x as i32, base.y as i32);
+        let mut acc = 0.0;
+        let mut wsum = 0.0;
+        for (dx, dy, wgt) in [
+            (0, 0, (1.0 - f.x) * (1.0 - f.y)),
+            (1, 0, f.x * (1.0 - f.y)),
+            (0, 1, (1.0 - f.x) * f.y),
+            (1, 1, f.x * f.y),
+        ] {
+            if let Some(c) = self.geom.local(IVec2::new(bx + dx, by + dy)) {
+                let v = self.values[self.geom.index(c)];
+                if v.is_finite() && wgt > 0.0 {
+                    acc += v * wgt;
+                    wsum += wgt;
+                }
+            }
+        }
+        if wsum > 1e-6 {
+            acc / wsum
+        } else {
+            f32::INFINITY
+        }
+    }
+
+    /// The path from `p` to the goal by steepest descent over the cells (8-connected), as
+    /// world points: the cell centres, then the goal. If `p`'s own cell is impassable the
+    /// path starts at the best passable cell within `search_cells`. `None` when no cell
+    /// near `p` reaches the goal.
+    pub fn path_from(&self, p: Vec2, search_cells: i32) -> Option<Vec<Vec2>> {
+        let start = self.geom.global_cell(p)? - self.geom.origin_cell;
+        let mut best: Option<(f32, UVec2)> = self
+            .geom
+            .local(start)
+            .filter(|&c| self.value(c).is_finite())
+            .map(|c| (self.value(c), c));
+        if best.is_none() {
+            for dy in -search_cells..=search_cells {
+                for dx in -search_cells..=search_cells {
+                    if let Some(c) = self.geom.local(start + IVec2::new(dx, dy)) {
+                        // The nearest passable cell; the lower cost-to-go among equals.
+                        let v = self.value(c);
+                        let key = (dx * dx + dy * dy) as f32 + 1e-6 * v;
+                        if v.is_finite() && best.is_none_or(|(b, _)| key < b) {
+                            best = Some((key, c));
+                        }
+                    }
+                }
+            }
+        }
+        let (_, mut c) = best?;
+        let mut path = vec![self.geom.cell_center(c)];
+        let limit = self.geom.len();
+        for _ in 0..limit {
+            let v = self.value(c);
+            let mut next: Option<(f32, UVec2)> = None;
+            for (dx, dy) in [
+                (1, 0),
+                (-1, 0),
+                (0, 1),
+                (0, -1),
+                (1, 1),
+                (1, -1),
+                (-1, 1),
+                (-1, -1),
+            ] {
+                if let Some(nc) = self.geom.local(c.as_ivec2() + IVec2::new(dx, dy)) {
+                    let nv = self.value(nc);
+                    if nv < v && next.is_none_or(|(b, _)| nv < b) {
+                        next = Some((nv, nc));
+                    }
+                }
+            }
+            match next {
+                Some((_, nc)) => {
+                    c = nc;
+                    path.push(self.geom.cell_center(c));
+                }
+                None => break,
+            }
+        }
+        path.push(self.goal);
+        Some(path)
+    }
+}
+
+/// Distance from `p` to a polyline (infinity for an empty one).
+pub fn polyline_distance(p: Vec2, line: &[Vec2]) -> f32 {
+    match line {
+        [] => f32::INFINITY,
+        [a] => p.distance(*a),
+        _ => line
+            .windows(2)
+            .map(|s| {
+                let (a, b) = (s[0], s[1]);
+                let e = b - a;
+                let l2 = e.length_squared();
+                let t = if l2 > 0.0 {
+                    ((p - a).dot(e) / l2).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                p.distance_squared(a + e * t)
+            })
+            .fold(f32::INFINITY, f32::min)
+            .sqrt(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::chair::ChairParams;
+    use crate::perception::costmap::CostmapParams;
+    use crate::perception::occupancy::{OccupancyGrid, OccupancyParams};
+    use crate::scene::Scene;
+
+    fn costmap(ron: &str) -> Costmap {
+        let scene = Scene::parse(ron, "test.ron").unwrap();
+        let grid =
+            OccupancyGrid::from_scene(&scene, Vec2::ZERO, OccupancyParams::default()).unwrap();
+        Costmap::from_grid(&grid, CostmapParams::default(), &ChairParams::default()).unwrap()
+    }
+
+    const FREE: FieldParams = FieldParams {
+        cost_weight: 3.0,
+        unknown_penalty: 0.5,
+        approach_length: 0.0,
+        approach_rate: 1.0,
+    };
+
+    #[test]
+    fn in_free_space_the_field_is_the_octile_distance_and_the_path_is_straight() {
+        let cm = costmap(
+            r#"(version: 1, name: "t", walls: [], start: (x: 0.0, y: 0.0, theta_deg: 0.0))"#,
+        );
+        let goal = Pose2::new(1.025, 0.525, 0.0);
+        let f = NavField::compute(&cm, goal, &FREE).unwrap();
+        for p in [
+            Vec2::new(-1.475, 0.525),
+            Vec2::new(-0.975, -1.475),
+            Vec2::new(1.025, 2.525),
+        ] {
+            let d = (p - goal.position()).abs() / 0.05;
+            let octile = (d.max_element() - d.min_element()
+                + std::f32::consts::SQRT_2 * d.min_element())
+                * 0.05;
+            assert!(
+                (f.value_at(p) - octile).abs() < 1e-3,
+                "at {p}: {} vs {octile}",
+                f.value_at(p)
+            );
+        }
+        let path = f.path_from(Vec2::new(-1.475, 0.525), 3).unwrap();
+        assert!(path.iter().all(|q| (q.y - 0.525).abs() < 1e-4), "{path:?}");
+        assert_eq!(*path.last().unwrap(), goal.position());
+        assert!((polyline_distance(Vec2::new(0.0, 1.0), &path) - 0.475).abs() < 1e-4);
+    }
+
+    #[test]
+    fn walls_cut_the_field_and_a_goal_in_an_obstacle_is_refused() {
+        // A closed room around the goal: nothing outside reaches it.
+        let cm = costmap(
+            r#"(version: 1, name: "t", walls: [
+            (from: (0.0, 0.0), to: (1.5, 0.0)), (from: (1.5, 0.0), to: (1.5, 1.5)),
+            (from: (1.5, 1.5), to: (0.0, 1.5)), (from: (0.0, 1.5), to: (0.0, 0.0))],
+            start: (x: -1.0, y: -1.0, theta_deg: 0.0))"#,
+        );
+        let f = NavField::compute(&cm, Pose2::new(0.75, 0.75, 0.0), &FREE).unwrap();
+        assert!(f.value_at(Vec2::new(0.75, 0.5)).is_finite());
+        assert!(f.value_at(Vec2::new(-1.0, -1.0)).is_infinite());
+        assert!(f.path_from(Vec2::new(-1.0, -1.0), 3).is_none());
+        assert_eq!(
+            NavField::compute(&cm, Pose2::new(1.5, 0.75, 0.0), &FREE).unwrap_err(),
+            FieldError::GoalInObstacle
+        );
+        // A goal beyond the window is reached through its edge.
+        let f = NavField::compute(&cm, Pose2::new(-5.0, -1.0, 0.0), &FREE).unwrap();
+        let v = f.value_at(Vec2::new(-1.0, -1.0));
+        // 1.975 m of free space to the window's west edge cell (x = −2.975), then 2.025 m
+        // of "unknown" beyond at 1.5 per metre.
+        assert!((v - (1.975 + 2.025 * 1.5)).abs() < 0.02, "{v}");
+    }
+
+    #[test]
+    fn the_approach_line_pulls_the_path_onto_the_goal_heading() {
+        let cm = costmap(
+            r#"(version: 1, name: "t", walls: [(from: (-3.0, 1.0), to: (3.0, 1.0), doorways: [(id: "d", offset: 3.0, width: 0.9)])],
+            start: (x: 0.0, y: 0.0, theta_deg: 90.0))"#,
+        );
+        let goal = Pose2::new(0.0, 2.0, std::f32::consts::FRAC_PI_2);
+        let with = NavField::compute(
+            &cm,
+            goal,
+            &FieldParams {
+                approach_length: 2.0,
+                ..FREE
+            },
+        )
+        .unwrap();
+        // From 0.6 m off the door's axis, the path is on the axis 0.3 m before the wall.
+        let path = with.path_from(Vec2::new(0.6, -0.5), 3).unwrap();
+        let at = path.iter().find(|q| q.y >= 0.64).unwrap();
+        assert!(at.x.abs() <= 0.05, "{at}");
+    }
+}

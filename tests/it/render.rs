@@ -1,0 +1,309 @@
+//! Issue 8: offscreen rendering with structural pixel checks on the software adapter, live
+//! input's safety stop in a running simulation, and a live-recorded demonstration through
+//! `train`.
+//!
+//! The GPU tests need an adapter (CI installs Mesa's software drivers). Without one they
+//! fail with a message saying what to install, unless `BLENDCHAIR_SKIP_GPU=1` is set.
+
+use std::sync::Arc;
+
+use blendchair::geom::Pose2;
+use blendchair::input::UserCommand;
+use blendchair::input::live::{LiveCell, LiveInput, LiveParams, LiveSample};
+use blendchair::learning::demo::{DemoMeta, DemoSource, DemoWriter, SpeedClass};
+use blendchair::render::{Camera, FrameInput, OffscreenRenderer, RenderError, RgbaImage, Style};
+use blendchair::scene::{Footprint, Scene, SolidKind};
+use blendchair::sim::{Sim, SimConfig};
+use glam::{UVec2, Vec2};
+
+/// An offscreen renderer, or `None` when there is no adapter and the skip is asked for.
+fn renderer(w: u32, h: u32, style: Style) -> Option<OffscreenRenderer> {
+    let gpu = match blendchair::render::Gpu::headless() {
+        Ok(g) => g,
+        Err(e @ RenderError::NoAdapter(_)) => {
+            if std::env::var("BLENDCHAIR_SKIP_GPU").as_deref() == Ok("1") {
+                eprintln!("skipping a GPU test (BLENDCHAIR_SKIP_GPU=1): {e}");
+                return None;
+            }
+            panic!(
+                "{e}\n(set BLENDCHAIR_SKIP_GPU=1 to skip the GPU tests on a machine without one)"
+            );
+        }
+        Err(e) => panic!("{e}"),
+    };
+    Some(OffscreenRenderer::with_gpu(gpu, w, h, style).expect("an offscreen target"))
+}
+
+fn rgba8(c: [f32; 4]) -> [u8; 4] {
+    c.map(|x| (x * 255.0).round() as u8)
+}
+
+/// Whether a pixel has a palette colour (within one step per channel: the GPU's float →
+/// 8-bit conversion may round x.5 either way).
+fn same(p: &[u8], c: [f32; 4]) -> bool {
+    p.iter().zip(rgba8(c)).all(|(a, b)| a.abs_diff(b) <= 1)
+}
+
+macro_rules! assert_colour {
+    ($pixel:expr, $colour:expr) => {
+        assert_colour!($pixel, $colour, "")
+    };
+    ($pixel:expr, $colour:expr, $($msg:tt)*) => {{
+        let p = $pixel;
+        assert!(same(&p, $colour), "{:?} is not {:?}: {}", p, rgba8($colour), format!($($msg)*));
+    }};
+}
+
+fn scene(name: &str) -> Arc<Scene> {
+    Arc::new(Scene::load(format!("scenes/{name}.ron")).unwrap())
+}
+
+fn at(img: &RgbaImage, cam: &Camera, p: Vec2) -> [u8; 4] {
+    let size = UVec2::new(img.width, img.height);
+    let px = cam.world_to_pixel(p, size);
+    img.pixel(px.x.floor() as u32, px.y.floor() as u32)
+}
+
+#[test]
+fn render_walls_chair_and_background() {
+    let style = Style {
+        hud: false,
+        ..Style::default()
+    };
+    let Some(mut r) = renderer(320, 240, style) else {
+        return;
+    };
+    let scene = scene("open_doorway");
+    let size = r.size();
+    let cam = Camera::fit_scene(&scene, size);
+    // The chair faces east (0°) at (0.5, 1.0): 1.05 m along x, 0.65 m along y.
+    let pose = Pose2::new(0.5, 1.0, 0.0);
+    let frame = FrameInput::from_scene(scene.clone(), Default::default(), pose);
+    let img = r.render(&cam, &frame).unwrap();
+    assert_eq!((img.width, img.height), (320, 240));
+    let pal = style.palette;
+
+    // Every wall's footprint centroid has the wall colour.
+    let mut walls = 0;
+    for s in scene.solids.iter().filter(|s| s.kind == SolidKind::Wall) {
+        let Footprint::Polygon(pts) = &s.footprint else {
+            continue;
+        };
+        let c = pts.iter().copied().sum::<Vec2>() / pts.len() as f32;
+        // Only walls at least 3 px thick have an unambiguous interior pixel.
+        let (lo, hi) = s.aabb();
+        if (hi - lo).min_element() / cam.meters_per_pixel < 3.0 {
+            continue;
+        }
+        assert_colour!(at(&img, &cam, c), pal.wall, "wall centre {c}");
+        walls += 1;
+    }
+    assert!(walls >= 3, "only {walls} walls checked");
+
+    // The chair is drawn where its pose is, with its heading: 0.4 m ahead and behind the
+    // centre is chair, 0.45 m to the side (outside the 0.325 m half-width) is not, although
+    // it would be for a chair facing north.
+    assert_colour!(at(&img, &cam, pose.position()), pal.chair);
+    assert_colour!(
+        at(&img, &cam, pose.transform_point(Vec2::new(-0.4, 0.0))),
+        pal.chair
+    );
+    assert_colour!(
+        at(&img, &cam, pose.transform_point(Vec2::new(0.75, 0.0))),
+        pal.background
+    );
+    assert_colour!(
+        at(&img, &cam, pose.transform_point(Vec2::new(0.0, 0.45))),
+        pal.background
+    );
+    assert_colour!(
+        at(&img, &cam, pose.transform_point(Vec2::new(0.0, -0.45))),
+        pal.background
+    );
+    // The front mark sits in the forward half.
+    assert_colour!(
+        at(&img, &cam, pose.transform_point(Vec2::new(0.42, 0.0))),
+        pal.chair_front
+    );
+
+    // Background elsewhere: the far corners of the frame and open floor in the room.
+    assert_colour!(img.pixel(0, 0), pal.background);
+    assert_colour!(img.pixel(319, 239), pal.background);
+    assert_colour!(at(&img, &cam, Vec2::new(-1.5, 0.5)), pal.background);
+
+    // Most pixels are background, and the chair covers about its area.
+    let count = |c: [f32; 4]| img.pixels.chunks(4).filter(|p| same(p, c)).count();
+    let chair_px = count(pal.chair) as f32;
+    let area_px = 1.05 * 0.65 / cam.meters_per_pixel.powi(2);
+    assert!(
+        chair_px > 0.75 * area_px && chair_px < area_px,
+        "{chair_px} vs {area_px}"
+    );
+    assert!(count(pal.background) > img.pixels.len() / 8);
+}
+
+#[test]
+fn render_a_running_sim_shows_what_was_sensed() {
+    let Some(mut r) = renderer(320, 240, Style::default()) else {
+        return;
+    };
+    let scene = scene("wall_right");
+    let user = blendchair::input::UserSpec::parse("straight", None, None, None)
+        .unwrap()
+        .build()
+        .unwrap();
+    let mut sim = Sim::new(scene.clone(), SimConfig::default(), user).unwrap();
+    sim.run_for(0.5);
+    let mut frame = FrameInput::from_sim(&sim);
+    frame.hud.recording = true;
+    let cam = Camera::fit_scene(&scene, r.size());
+    let img = r.render(&cam, &frame).unwrap();
+    let pal = Style::default().palette;
+    let count = |c: [f32; 4]| img.pixels.chunks(4).filter(|p| same(p, c)).count();
+    assert!(count(pal.cloud) > 50, "depth points: {}", count(pal.cloud));
+    assert!(count(pal.free) > 100, "free cells: {}", count(pal.free));
+    assert!(count(pal.user_arrow) > 10, "the user-command arrow");
+    // The REC indicator: a red block in the top-right corner.
+    let rec = (220..320)
+        .flat_map(|x| (0..30).map(move |y| (x, y)))
+        .filter(|&(x, y)| same(&img.pixel(x, y), pal.rec))
+        .count();
+    assert!(rec > 50, "REC pixels: {rec}");
+    // The HUD panel darkens the top-left corner.
+    assert!(img.pixel(1, 1)[0] < 100);
+    let out = tempfile::tempdir().unwrap();
+    let path = out.path().join("frame.png");
+    img.write_png(&path).unwrap();
+    assert!(std::fs::metadata(&path).unwrap().len() > 1000);
+}
+
+fn live_sim(cell: &LiveCell, config: SimConfig) -> Sim {
+    let user = Box::new(LiveInput::new(cell.clone(), LiveParams::default()));
+    Sim::new(scene("open_doorway"), config, user).unwrap()
+}
+
+/// Steps until time `t`, refreshing the live sample each tick when `fresh`.
+fn drive_until(sim: &mut Sim, cell: &LiveCell, cmd: UserCommand, fresh: bool, t: f32) {
+    while sim.time() < t - 1e-4 {
+        if fresh {
+            cell.set(LiveSample {
+                command: cmd,
+                stamp: sim.time(),
+            });
+        }
+        sim.step();
+    }
+}
+
+#[test]
+fn live_input_stale_or_disconnected_stops_within_a_control_tick() {
+    let cell = LiveCell::new();
+    let mut sim = live_sim(&cell, SimConfig::default());
+    let go = UserCommand::drive(0.6, 0.0);
+    drive_until(&mut sim, &cell, go, true, 1.0);
+    assert!(
+        sim.drive_command().v > 0.5,
+        "driving: {:?}",
+        sim.drive_command()
+    );
+    let last = cell.get().stamp;
+    // The input stops: up to 0.5 s later the chair still drives on the last command…
+    drive_until(&mut sim, &cell, go, false, last + 0.5 - 0.01);
+    assert!(sim.drive_command().v > 0.5);
+    // …and within one control tick (0.05 s) after the sample turns stale, it is told to stop.
+    drive_until(&mut sim, &cell, go, false, last + 0.5 + 0.05 + 0.011);
+    assert_eq!(sim.drive_command().v, 0.0);
+    assert!(!sim.world.resource::<UserCommand>().connected);
+    // Reconnecting (a fresh sample) resumes.
+    let t = sim.time() + 0.06;
+    drive_until(&mut sim, &cell, go, true, t);
+    assert!(sim.drive_command().v > 0.5);
+    // A disconnect stops the chair at the next control tick, and the chair comes to rest.
+    cell.set(LiveSample {
+        command: UserCommand {
+            connected: false,
+            ..go
+        },
+        stamp: sim.time(),
+    });
+    let t0 = sim.time();
+    drive_until(&mut sim, &cell, go, false, t0 + 0.051);
+    assert_eq!(sim.drive_command().v, 0.0);
+    sim.run_for(0.6);
+    assert!(
+        sim.velocity().v.abs() < 1e-3,
+        "stopped: {:?}",
+        sim.velocity()
+    );
+}
+
+#[test]
+fn a_live_recorded_demonstration_trains() {
+    let dir = tempfile::tempdir().unwrap();
+    let cell = LiveCell::new();
+    let mut sim = live_sim(&cell, SimConfig::default());
+    let scene = sim.scene();
+    let path = dir.path().join("human_open_doorway_001.csv");
+    let meta = DemoMeta::new(
+        scene.name(),
+        sim.pose(),
+        SpeedClass::Mixed,
+        DemoSource::Human,
+    );
+    sim.start_recording(DemoWriter::create(&path, &meta).unwrap());
+    // Forward, then a gentle left and right weave, as a person would drive.
+    for (i, omega) in [0.0, 0.3, -0.3, 0.0].into_iter().enumerate() {
+        drive_until(
+            &mut sim,
+            &cell,
+            UserCommand::drive(0.5, omega),
+            true,
+            0.6 * (i + 1) as f32,
+        );
+    }
+    let (writer, err) = sim.stop_recording();
+    assert!(err.is_none());
+    let rows = writer.unwrap().finish().unwrap();
+    // 2.4 s at the 20 Hz control rate.
+    assert!((47..=49).contains(&rows), "{rows} rows");
+    let demos = blendchair::learning::demo::load_demo_dir(dir.path()).unwrap();
+    assert_eq!(demos.len(), 1);
+    assert_eq!(demos[0].meta.source, DemoSource::Human);
+    let trained = blendchair::learning::train_model(
+        dir.path(),
+        blendchair::learning::Components::Fixed(1),
+        0,
+    )
+    .unwrap();
+    assert_eq!(trained.n_demos, 1);
+    assert_eq!(trained.n_samples, rows);
+}
+
+/// The live window under a display (CI: `xvfb-run -a cargo test --test it render::window -- --ignored`).
+#[test]
+#[ignore = "needs a display: run under xvfb-run"]
+fn window_opens_for_a_few_frames() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_blendchair"))
+        .args([
+            "drive",
+            "--scene",
+            "scenes/open_doorway.ron",
+            "--blend",
+            "user",
+            "--frames",
+            "20",
+            "--width",
+            "320",
+            "--height",
+            "240",
+        ])
+        .output()
+        .unwrap();
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(out.status.success(), "{text}");
+    assert!(text.contains("20 frames"), "{text}");
+}
