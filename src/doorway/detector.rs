@@ -288,7 +288,7 @@ impl DetectorParams {
 /// claims an absurd range).
 const MAX_REACH_M: f32 = 12.0;
 
-/// The fitted floor: heights above it are `levelled.z − offset`.
+/// The fitted floor, in the chair frame: the points p with `normal·p = offset`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GroundPlane {
     /// Unit normal in the chair frame (≈ +z).
@@ -299,7 +299,8 @@ pub struct GroundPlane {
     pub inliers: usize,
 }
 
-/// A wall found in the levelled floor plan: points q with `normal·q = rho` lie on its face.
+/// A wall found in the levelled floor plan (the chair frame corrected for the mount's pitch
+/// error): the floor-plan points q with `normal·q = rho` lie on its near face.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WallLine {
     /// Unit normal, pointing away from the camera.

@@ -300,6 +300,12 @@ impl Costmap {
         self.dist2[self.geom.index(c)].sqrt() * self.geom.resolution
     }
 
+    /// Squared distances from each cell centre to the nearest lethal cell centre, in
+    /// cells² (exact integers; infinity without lethal cells), row-major.
+    pub fn distances_squared(&self) -> &[f32] {
+        &self.dist2
+    }
+
     /// [`Self::distance_to_lethal`] by storage index.
     pub fn distance_to_lethal_index(&self, i: usize) -> f32 {
         self.dist2[i].sqrt() * self.geom.resolution

@@ -24,14 +24,17 @@ pub struct FootprintChecker {
     /// For each cell, the column of the first lethal cell at or right of it in its row
     /// (`size.x` when none).
     next_lethal: Vec<u16>,
-    /// Distance from each cell centre to the nearest lethal cell centre, metres.
-    dist: Vec<f32>,
+    /// Squared distance from each cell centre to the nearest lethal cell centre, cells².
+    dist2: Vec<f32>,
     /// Half extents of the padded footprint.
     half: Vec2,
-    circumscribed: f32,
-    /// Half the spacing of the three covering circles, and their radius.
+    /// Half the spacing of the three covering circles.
     cover_half_step: f32,
-    cover_radius: f32,
+    /// Squared distances (cells²) a cell's nearest lethal cell must exceed for the whole
+    /// footprint, or a covering circle, centred in it to be clear: (radius + one cell
+    /// diagonal)².
+    clear_all2: f32,
+    clear_cover2: f32,
 }
 
 impl FootprintChecker {
@@ -50,17 +53,18 @@ impl FootprintChecker {
                 next_lethal[y * w + x] = next;
             }
         }
-        let dist = (0..w * h)
-            .map(|i| costmap.distance_to_lethal_index(i))
-            .collect();
+        let slack = std::f32::consts::SQRT_2;
+        let inv = 1.0 / geom.resolution;
+        let circumscribed = half_extents.length() * inv + slack;
+        let cover = Vec2::new(half_extents.x / 3.0, half_extents.y).length() * inv + slack;
         Self {
             geom,
             next_lethal,
-            dist,
+            dist2: costmap.distances_squared().to_vec(),
             half: half_extents,
-            circumscribed: half_extents.length(),
             cover_half_step: half_extents.x / 3.0,
-            cover_radius: Vec2::new(half_extents.x / 3.0, half_extents.y).length(),
+            clear_all2: circumscribed * circumscribed,
+            clear_cover2: cover * cover,
         }
     }
 
@@ -76,12 +80,13 @@ impl FootprintChecker {
         let u = g.to_cell_units(p);
         let (w, h) = (g.size.x as i32, g.size.y as i32);
         let (cx, cy) = (floor_i32(u.x), floor_i32(u.y));
-        let slack = g.resolution * std::f32::consts::SQRT_2;
-        if cx >= 0 && cy >= 0 && cx < w && cy < h {
-            let d = self.dist[(cy * w + cx) as usize];
-            if d - slack > self.circumscribed {
-                return false;
-            }
+        if cx >= 0
+            && cy >= 0
+            && cx < w
+            && cy < h
+            && self.dist2[(cy * w + cx) as usize] > self.clear_all2
+        {
+            return false;
         }
         // Second tier: three circles along the footprint's axis cover it; if each is clear
         // of every lethal cell, so is the footprint.
@@ -92,7 +97,7 @@ impl FootprintChecker {
                 && y >= 0
                 && x < w
                 && y < h
-                && self.dist[(y * w + x) as usize] - slack > self.cover_radius
+                && self.dist2[(y * w + x) as usize] > self.clear_cover2
         };
         if clear(u) && clear(u + step) && clear(u - step) {
             return false;

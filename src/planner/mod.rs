@@ -409,7 +409,12 @@ impl LocalPlanner {
                 approach_length: p.approach_length,
                 approach_rate: p.approach_rate,
             };
-            let field = NavField::compute(costmap, goal, &fp);
+            // Rollout ends lie within `sim_time · max_speed` of the chair, and the chair moves
+            // on before the next costmap update: the field is needed that far (in
+            // cost-weighted metres) beyond the chair's own cost-to-go.
+            let reach = p.sim_time * p.max_speed + p.forward_point_distance + 0.5;
+            let margin = reach * (1.0 + p.cost_weight.max(p.unknown_penalty)) * 1.1;
+            let field = NavField::compute_near(costmap, goal, &fp, Some((pose.position(), margin)));
             self.field_builds += 1;
             self.cache = Some(Cache {
                 revision: costmap.revision(),

@@ -73,9 +73,23 @@ pub struct NavField {
 }
 
 impl NavField {
-    /// Runs Dijkstra from the goal over the costmap. With `approach` set, the final
-    /// approach line is seeded too (see [`FieldParams::approach_length`]).
+    /// Runs Dijkstra from the goal over the whole window, the final approach line seeded
+    /// too (see [`FieldParams::approach_length`]).
     pub fn compute(costmap: &Costmap, goal: Pose2, fp: &FieldParams) -> Result<Self, FieldError> {
+        Self::compute_near(costmap, goal, fp, None)
+    }
+
+    /// [`Self::compute`], stopping early once every cell whose cost-to-go is within
+    /// `margin` of the chair's own is final (`near = Some((chair, margin))`); cells beyond
+    /// stay infinite. A planner whose rollouts reach `r` metres needs a margin of about
+    /// `r` times the highest step factor. If the chair's cell is impassable the whole
+    /// window is computed.
+    pub fn compute_near(
+        costmap: &Costmap,
+        goal: Pose2,
+        fp: &FieldParams,
+        near: Option<(Vec2, f32)>,
+    ) -> Result<Self, FieldError> {
         let (cost_weight, unknown_penalty) = (fp.cost_weight, fp.unknown_penalty);
         let goal_pose = goal;
         let goal = goal.position();
@@ -192,7 +206,18 @@ impl NavField {
         let inv_delta = 1.0 / delta;
         let bucket_of = |v: f32| (v * inv_delta) as usize;
         let mut k = seeds.first().map_or(0, |s| bucket_of(s.0));
+        let chair = near.and_then(|(p, m)| geom.cell_of(p).map(|c| (pad(geom.index(c)), m)));
+        let mut stop_after = usize::MAX;
         loop {
+            if k > stop_after {
+                break;
+            }
+            if let Some((ci, margin)) = chair
+                && stop_after == usize::MAX
+                && done[ci]
+            {
+                stop_after = bucket_of(pv[ci] + margin);
+            }
             // Bring in the seeds that fall in the ring's reach.
             while next_seed < seeds.len() && bucket_of(seeds[next_seed].0) < k + ring_len - 1 {
                 let (v, i) = seeds[next_seed];

@@ -86,8 +86,10 @@ pub struct AssistConfig {
     pub doorway_source: DoorwaySource,
     /// The goal lies this far past the doorway along its normal, m (paper Sec. III: 1 m).
     pub goal_distance: f32,
-    /// Doorway re-detection rate while assistance runs, Hz.
-    pub redetect_hz: f32,
+    /// The doorway detector.
+    pub detector: crate::doorway::DetectorParams,
+    /// Doorway tracking while assistance runs (re-detection rate, gating, loss timeout).
+    pub tracker: crate::doorway::TrackerParams,
     /// Safety guard (not in the paper): before a blended command is executed, it is rolled
     /// out for [`AssistConfig::guard_horizon`] on the costmap with the chair's footprint;
     /// if that would touch a lethal cell, the planner's command is executed instead (β = 0
@@ -106,7 +108,13 @@ impl Default for AssistConfig {
             planner: PlannerParams::default(),
             doorway_source: DoorwaySource::Detector,
             goal_distance: 1.0,
-            redetect_hz: 1.0,
+            detector: crate::doorway::DetectorParams::default(),
+            // Hold the goal while the chair drives through and past the door (the camera no
+            // longer sees it then; the goal is held in the world frame by odometry).
+            tracker: crate::doorway::TrackerParams {
+                lost_timeout_s: 15.0,
+                ..crate::doorway::TrackerParams::default()
+            },
             guard: true,
             guard_horizon: 1.0,
         }
@@ -200,6 +208,10 @@ pub struct Assistance {
     pub guarded: bool,
     /// Control ticks on which the guard overrode the blend.
     pub guard_count: u32,
+    /// The tracked doorway (world frame), from the detector.
+    pub tracker: crate::doorway::DoorwayTracker,
+    /// The latest detection attempt's result (chair frame), for front ends to show.
+    pub last_detection_result: Option<crate::doorway::DetectionResult>,
     last_detection: Option<f32>,
     checker: Option<(u64, crate::planner::dwa::FootprintChecker)>,
 }
@@ -207,7 +219,15 @@ pub struct Assistance {
 impl Assistance {
     pub fn new(config: AssistConfig, chair: ChairParams) -> Self {
         let planner = LocalPlanner::new(config.planner, chair);
+        let tracker = crate::doorway::DoorwayTracker::new(crate::doorway::TrackerParams {
+            goal: crate::doorway::GoalParams {
+                goal_distance_m: config.goal_distance,
+            },
+            ..config.tracker
+        });
         Self {
+            tracker,
+            last_detection_result: None,
             config,
             state: AssistState::Off,
             goal: None,
@@ -306,12 +326,19 @@ pub fn compute_features(
     perception.features = f;
 }
 
-/// Detect (control rate): while assistance is requested, find the doorway and hold the goal.
+/// Detect (control rate): while assistance is requested, find the doorway in a
+/// full-resolution depth frame (at the tracker's re-detection rate) and hold its goal in the
+/// world frame. No doorway, or a lost one, is reported in `Assistance::reason`.
+#[allow(clippy::too_many_arguments)]
 pub fn detect_doorway(
     mut assist: ResMut<Assistance>,
     cmd: Res<UserCommand>,
     clock: Res<SimClock>,
     scene: Res<SceneRes>,
+    perception: Res<Perception>,
+    faults: Res<SensorFaults>,
+    mut rng: ResMut<SimRng>,
+    chair: Single<&ChairPose, With<Chair>>,
 ) {
     let a = &mut *assist;
     if !cmd.assist {
@@ -322,6 +349,7 @@ pub fn detect_doorway(
             a.reached_at = None;
             a.last_detection = None;
             a.planner.reset();
+            a.tracker.reset();
         }
         return;
     }
@@ -329,29 +357,60 @@ pub fn detect_doorway(
         return;
     }
     let t = clock.time();
-    let due = a
-        .last_detection
-        .is_none_or(|t0| t - t0 >= 1.0 / a.config.redetect_hz);
-    if !due {
-        return;
-    }
-    a.last_detection = Some(t);
     match a.config.doorway_source {
-        DoorwaySource::GroundTruth => match scene.0.truth.filter(|d| !d.closed) {
-            Some(d) => {
-                let g = d.center + d.normal * a.config.goal_distance;
-                a.goal = Some(Pose2::new(g.x, g.y, d.normal.to_angle()));
-                a.state = AssistState::Active;
+        DoorwaySource::GroundTruth => {
+            if a.last_detection.is_some() {
+                return;
             }
-            None => {
-                a.reason = "the scene has no open target doorway".into();
-                a.state = AssistState::NoDoorway;
+            a.last_detection = Some(t);
+            match scene.0.truth.filter(|d| !d.closed) {
+                Some(d) => {
+                    let g = d.center + d.normal * a.config.goal_distance;
+                    a.goal = Some(Pose2::new(g.x, g.y, d.normal.to_angle()));
+                    a.state = AssistState::Active;
+                }
+                None => {
+                    a.reason = "the scene has no open target doorway".into();
+                    a.state = AssistState::NoDoorway;
+                }
             }
-        },
+        }
         DoorwaySource::Detector => {
-            a.reason = "the doorway detector is not wired in yet".into();
-            if a.goal.is_none() {
-                a.state = AssistState::NoDoorway;
+            if !a.tracker.is_due(t as f64) {
+                return;
+            }
+            a.last_detection = Some(t);
+            let pose = chair.0;
+            let result = if SensorFaults::in_window(&faults.depth_dropout, t) {
+                let camera = perception.config.depth.camera_model();
+                crate::doorway::detect(&depth::PointCloud::dropout(&camera), &a.config.detector)
+            } else {
+                let cloud =
+                    depth::capture(&scene.0, pose, &perception.config.depth, &mut rng.depth);
+                crate::doorway::detect(&cloud, &a.config.detector)
+            };
+            let found = result.best().map(|d| d.to_world(pose));
+            let status = a.tracker.update(found, t as f64);
+            if let Some(reason) = &result.reason {
+                a.reason = reason.to_string();
+            }
+            a.last_detection_result = Some(result);
+            match a.tracker.goal() {
+                Some(goal) => {
+                    a.goal = Some(goal);
+                    a.state = AssistState::Active;
+                }
+                None => {
+                    if status == crate::doorway::TrackStatus::Lost {
+                        a.reason = format!(
+                            "the doorway was lost (not seen for {:.0} s)",
+                            a.tracker.params().lost_timeout_s
+                        );
+                    }
+                    a.goal = None;
+                    a.plan = None;
+                    a.state = AssistState::NoDoorway;
+                }
             }
         }
     }

@@ -45,6 +45,10 @@ pub struct TeacherParams {
     pub lookahead: f32,
     /// Distance before the door plane of the approach waypoint, m.
     pub pre_door: f32,
+    /// Largest lateral acceleration v·ω the teacher shows, m/s²: what a clinician finds
+    /// comfortable for a seated passenger (ride-comfort studies put it at 0.3–0.5 m/s²).
+    /// It makes the shown range narrower at higher speed.
+    pub max_lateral_accel: f32,
 }
 
 impl Default for TeacherParams {
@@ -58,6 +62,7 @@ impl Default for TeacherParams {
             margin: 0.05,
             lookahead: 0.5,
             pre_door: 1.3,
+            max_lateral_accel: 0.35,
         }
     }
 }
@@ -232,6 +237,7 @@ impl UserModel for Teacher {
             .amplitudes
             .iter()
             .copied()
+            .filter(|&a| a * v.abs() <= self.params.max_lateral_accel)
             .find(|&a| {
                 self.safe(obs.scene, pose, v, w_track + a, hold)
                     && self.safe(obs.scene, pose, v, w_track - a, hold)

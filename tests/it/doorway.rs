@@ -419,3 +419,103 @@ fn a_few_degrees_of_camera_pitch_error_are_absorbed_by_the_ground_fit() {
         }
     }
 }
+
+#[test]
+fn of_two_doorways_in_view_the_nearer_is_chosen_and_both_are_reported() {
+    let text = "(version: 1, name: \"two\", walls: [(from: (-3.0, 3.0), to: (3.0, 3.0), doorways: [
+        (id: \"left\", offset: 2.2, width: 0.86), (id: \"right\", offset: 3.9, width: 0.9)])],
+        start: (x: 0.3, y: -0.5, theta_deg: 90.0), target_doorway: Some(\"right\"))";
+    let scene = Scene::parse(text, "test").unwrap();
+    let cloud = capture(
+        &scene,
+        scene.start,
+        &DepthCameraParams::default(),
+        &mut ChaCha8Rng::seed_from_u64(2),
+    );
+    let res = detect(&cloud, &DetectorParams::default());
+    let world: Vec<Doorway> = res
+        .doorways
+        .iter()
+        .map(|d| d.to_world(scene.start))
+        .collect();
+    assert_eq!(world.len(), 2, "{world:?}");
+    let (ce, _, we) = errors(&world[0], &scene.truth.unwrap());
+    assert!(ce < 0.05 && we < 0.05, "chose {:?}", world[0]);
+    let left = scene.doorways[0];
+    assert!(world[1].center.distance(left.center) < 0.05 && (world[1].width - 0.86).abs() < 0.05);
+}
+
+#[test]
+fn a_low_obstacle_standing_in_the_opening_occupies_the_door_volume() {
+    // A 0.3 m high box in the opening leaves most rays through the gap free (so the gap is
+    // found and measured) but puts points inside the door volume.
+    let base = std::fs::read_to_string("scenes/open_doorway.ron").unwrap();
+    let text = base.replace(
+        "obstacles: [",
+        "obstacles: [\n        Box(center: (0.0, 3.0), size: (0.5, 0.1), height: 0.3),",
+    );
+    let scene = Scene::parse(&text, "test").unwrap();
+    let cloud = capture(
+        &scene,
+        scene.start,
+        &DepthCameraParams::default(),
+        &mut ChaCha8Rng::seed_from_u64(4),
+    );
+    let res = detect(&cloud, &DetectorParams::default());
+    assert!(res.doorways.is_empty(), "{:?}", res.doorways);
+    match res.reason {
+        Some(NoDoorway::GapOccupied { points }) => assert!(points > 100, "{points}"),
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn looking_around_the_paper_rooms_finds_only_real_doorways() {
+    // From a grid of poses and headings in each room, every doorway reported must be one of
+    // the scene's open doorways of door width: corners, the cabinet, the back wall and the
+    // walls after the door are never doorways.
+    let cam = DepthCameraParams {
+        width: 320,
+        height: 240,
+        ..DepthCameraParams::default()
+    };
+    let (mut frames, mut found) = (0, 0);
+    for name in [
+        "open_doorway",
+        "wall_left",
+        "wall_right",
+        "hallway",
+        "closed_door",
+        "narrow_gap",
+    ] {
+        let scene = Scene::load(format!("scenes/{name}.ron")).unwrap();
+        let real: Vec<&DoorwayTruth> = scene
+            .doorways
+            .iter()
+            .filter(|d| !d.closed && d.width >= 0.8)
+            .collect();
+        for x in [-1.5f32, 0.0, 1.5] {
+            for y in [-0.2f32, 1.0, 2.0] {
+                for k in 0..8 {
+                    let pose = Pose2::new(x, y, (k as f32 * 45.0).to_radians());
+                    if !pose_is_free(&scene, pose) {
+                        continue;
+                    }
+                    frames += 1;
+                    let cloud = capture(&scene, pose, &cam, &mut ChaCha8Rng::seed_from_u64(k));
+                    for d in detect(&cloud, &DetectorParams::default()).doorways {
+                        let d = d.to_world(pose);
+                        found += 1;
+                        assert!(
+                            real.iter().any(|t| t.center.distance(d.center) < 0.1
+                                && (t.width - d.width).abs() < 0.1),
+                            "{name} from {pose:?}: false doorway {d:?}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+    eprintln!("looking around: {found} doorways reported in {frames} frames, all real");
+    assert!(frames > 300 && found >= 10, "{found} in {frames}");
+}

@@ -1,5 +1,6 @@
 //! The one integration-test binary (one link, one binary: see DESIGN.md). One module per concern.
 
+mod assist;
 mod blend;
 mod depth;
 mod doorway;
