@@ -24,6 +24,10 @@ enum Command {
     Drive(cli::drive::DriveArgs),
     /// Run the evaluation campaign and write metrics.csv and report.md.
     Evaluate(cli::evaluate::EvaluateArgs),
+    /// Detect doorways in the depth cloud at a pose.
+    Detect(cli::detect::DetectArgs),
+    /// Write what the chair perceives at a pose: point cloud (PLY), occupancy and costmap (PGM, CSV).
+    Inspect(cli::inspect::InspectArgs),
     /// Record demonstrations with the scripted teacher.
     Teach(cli::teach::TeachArgs),
     /// Fit the GMM to demonstrations and write the model file.
@@ -39,6 +43,8 @@ fn main() -> ExitCode {
         Command::Teach(a) => cli::teach::run(a),
         Command::Evaluate(a) => cli::evaluate::run(a),
         Command::Render(a) => cli::render::run(a),
+        Command::Detect(a) => cli::detect::run(a),
+        Command::Inspect(a) => cli::inspect::run(a),
         Command::Drive(a) => cli::drive::run(a),
         Command::Train(a) => cli::train::run(a),
         Command::Gmr(a) => cli::gmr::run(a),

@@ -38,7 +38,9 @@ pub struct Doorway {
     pub normal: Vec2,
     /// Clear width between the jambs, metres.
     pub width: f32,
-    /// How sure the detector is, in [0, 1].
+    /// How sure the detector is, in [0, 1]: a weighted sum of how much of the gap was seen
+    /// through, how much wall was seen beside each jamb (up to 20 cm), how empty the door
+    /// volume is against its threshold, plus a bonus when the lintel was seen.
     pub confidence: f32,
 }
 

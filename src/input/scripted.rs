@@ -23,13 +23,16 @@ use crate::error::InputError;
 use crate::geom::wrap_angle;
 
 /// The scripted users' names, as the CLI accepts them.
-pub const USER_NAMES: [&str; 6] = [
+pub const USER_NAMES: [&str; 9] = [
     "idle",
     "straight",
     "hard-left",
     "hard-right",
     "waypoints",
     "replay",
+    "cooperative",
+    "tremor",
+    "inattentive",
 ];
 
 /// Cruise speed of scripted users, m/s (a moderate indoor speed).
@@ -123,7 +126,7 @@ impl UserSpec {
                 return Err(InputError::value(
                     "--user",
                     format!(
-                        "unknown user `{other}`; valid users are: {}",
+                        "unknown user `{other}`; valid users are: {} (hard-left and hard-right also take a stress timing: @approach, @entry, @exit, @always)",
                         USER_NAMES.join(", ")
                     ),
                 ));

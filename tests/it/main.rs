@@ -2,6 +2,7 @@
 
 mod assist;
 mod blend;
+mod cli;
 mod depth;
 mod doorway;
 mod eval;

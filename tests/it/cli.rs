@@ -1,0 +1,169 @@
+//! The command line as a user meets it: JSON summaries, exit code 2 on bad input.
+
+use std::process::Command;
+
+fn blendchair(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_blendchair"))
+        .args(args)
+        .output()
+        .expect("runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn run_json_has_the_documented_fields() {
+    let (code, out, err) = blendchair(&[
+        "run",
+        "--scene",
+        "scenes/open_doorway.ron",
+        "--user",
+        "idle",
+        "--blend",
+        "planner",
+        "--seconds",
+        "14",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    for k in [
+        "sim_seconds",
+        "wall_seconds",
+        "real_time_factor",
+        "ticks",
+        "collisions",
+        "min_clearance_m",
+        "distance_m",
+        "reached_goal",
+        "goal_error_m",
+        "goal_heading_error_deg",
+        "time_to_goal_s",
+    ] {
+        assert!(v.get(k).is_some(), "missing {k} in {out}");
+    }
+    assert_eq!(v["ticks"], 1400);
+    assert_eq!(v["reached_goal"], true, "{out}");
+    assert!(v["goal_error_m"].as_f64().unwrap() <= 0.1);
+}
+
+#[test]
+fn run_log_is_a_csv_with_features_and_blending_columns() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("log.csv");
+    let (code, _, err) = blendchair(&[
+        "run",
+        "--scene",
+        "scenes/wall_left.ron",
+        "--user",
+        "cooperative",
+        "--assist-at",
+        "0",
+        "--seconds",
+        "3",
+        "--log",
+        log.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let mut rdr = csv::Reader::from_path(&log).unwrap();
+    let h = rdr.headers().unwrap().clone();
+    for c in [
+        "t",
+        "x",
+        "y",
+        "theta",
+        "user_v",
+        "user_omega",
+        "cmd_v",
+        "cmd_omega",
+        "exec_v",
+        "exec_omega",
+        "ir_l_front",
+        "d_l",
+        "d_f",
+        "d_r",
+        "beta",
+        "sigma_l",
+        "sigma_r",
+        "delta_omega",
+    ] {
+        assert!(h.iter().any(|x| x == c), "missing {c}");
+    }
+    assert_eq!(rdr.records().count(), 300);
+}
+
+#[test]
+fn bad_input_exits_with_code_2_and_says_where() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.ron");
+    std::fs::write(&bad, "(version: 1, name: \"x\", walls: [(from: (0.0, 2.0) to: (1.0, 2.0))], start: (x: 0.0, y: 0.0, theta_deg: 0.0))").unwrap();
+    let (code, _, err) = blendchair(&["run", "--scene", bad.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(err.contains("bad.ron: line 1, column"), "{err}");
+    let (code, _, err) = blendchair(&["run", "--scene", "scenes/hallway.ron", "--user", "nope"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("cooperative") && err.contains("hard-left"),
+        "{err}"
+    );
+    let (code, _, err) = blendchair(&[
+        "evaluate",
+        "--blend",
+        "nope",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("variance, distance, user, planner"));
+    let model = dir.path().join("model.json");
+    std::fs::write(&model, "{\"priors\": [1.0]}").unwrap();
+    let (code, _, err) = blendchair(&[
+        "run",
+        "--scene",
+        "scenes/hallway.ron",
+        "--blend",
+        "variance",
+        "--model",
+        model.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("model.json"), "{err}");
+}
+
+#[test]
+fn detect_json_reports_errors_against_the_ground_truth() {
+    let (code, out, err) = blendchair(&["detect", "--scene", "scenes/hallway.ron", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    assert_eq!(v["doorways"].as_array().unwrap().len(), 1, "{out}");
+    assert!(v["center_error_m"].as_f64().unwrap() <= 0.05, "{out}");
+    assert!(v["heading_error_deg"].as_f64().unwrap() <= 3.0, "{out}");
+    assert!(v["width_error_m"].as_f64().unwrap() <= 0.05, "{out}");
+    let (code, out, _) = blendchair(&["detect", "--scene", "scenes/closed_door.ron", "--json"]);
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    assert!(
+        v["doorways"].as_array().unwrap().is_empty() && v["reason"].is_string(),
+        "{out}"
+    );
+}
+
+#[test]
+fn inspect_writes_files_a_person_can_open() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, _, err) = blendchair(&[
+        "inspect",
+        "--scene",
+        "scenes/open_doorway.ron",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let ply = std::fs::read_to_string(dir.path().join("cloud.ply")).unwrap();
+    assert!(ply.starts_with("ply"));
+    let pgm = std::fs::read(dir.path().join("costmap.pgm")).unwrap();
+    assert!(pgm.starts_with(b"P5") || pgm.starts_with(b"P2"));
+}
