@@ -147,15 +147,38 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
     let report_path = args.out.join("report.md");
     blendchair::error::write_atomically(&report_path, text.as_bytes())
         .with_context(|| format!("writing {}", report_path.display()))?;
+    let plots = args.out.join("plots");
+    std::fs::create_dir_all(&plots).with_context(|| format!("creating {}", plots.display()))?;
+    let mut n_plots = 0usize;
+    for (scene, blend, user, trace) in &result.traces {
+        if blend != "variance" || trace.t.is_empty() {
+            continue;
+        }
+        let distance = result
+            .traces
+            .iter()
+            .find(|(s, b, u, _)| s == scene && b == "distance" && u == user)
+            .map(|x| &x.3);
+        let file = plots.join(format!("{scene}_{}.png", user.replace('@', "_")));
+        blendchair::eval::plot::fig5(
+            &file,
+            &format!("{scene} {}", user.replace('@', " at ")),
+            trace,
+            distance,
+        )
+        .with_context(|| format!("writing {}", file.display()))?;
+        n_plots += 1;
+    }
     let c = report::claims(&result);
     println!(
         "{} episodes in {:.1} s; C1: {} collisions of `variance` under stress in {} episodes",
         result.episodes, result.wall_seconds, c.c1_collisions, c.c1_episodes
     );
     println!(
-        "report: {}\nmetrics: {}",
+        "report: {}\nmetrics: {}\nplots: {n_plots} in {}",
         report_path.display(),
-        metrics.display()
+        metrics.display(),
+        plots.display()
     );
     Ok(())
 }

@@ -38,11 +38,20 @@ pub struct EpisodeMetrics {
     pub blend: String,
     pub user: String,
     pub start: usize,
+    /// The start pose (so `run --pose x,y,θ --seed S` reproduces the episode).
+    pub start_x: f32,
+    pub start_y: f32,
+    pub start_theta_deg: f32,
     pub seed: u64,
     /// Reached the goal without a collision.
     pub success: bool,
     pub reached_goal: bool,
+    /// Whether assistance ever had a doorway goal (false: the detector never found the door,
+    /// and the user drove alone).
+    pub doorway_found: bool,
     pub collisions: usize,
+    /// Collisions that began while assistance was active (blending running).
+    pub collisions_assisted: usize,
     pub min_clearance_m: f32,
     /// Time to the goal, or the time the episode ran.
     pub time_s: f32,
@@ -91,10 +100,15 @@ pub fn run_episode(spec: &EpisodeSpec, p: &EpisodeParams) -> (EpisodeMetrics, Tr
         blend: spec.blend.name().to_string(),
         user: spec.user.name(),
         start: spec.start_index,
+        start_x: spec.start.x,
+        start_y: spec.start.y,
+        start_theta_deg: spec.start.theta.to_degrees(),
         seed: spec.seed,
         success: false,
         reached_goal: false,
+        doorway_found: false,
         collisions: 0,
+        collisions_assisted: 0,
         min_clearance_m: 0.0,
         time_s: 0.0,
         path_length_m: 0.0,
@@ -150,6 +164,14 @@ pub fn run_episode(spec: &EpisodeSpec, p: &EpisodeParams) -> (EpisodeMetrics, Tr
     let mut auth_phase: [Vec<f32>; 3] = Default::default();
     let mut last: Option<(f32, f32, f32)> = None; // (t, ω, dω/dt)
     let mut jerk_sq = Vec::new();
+    let mut last_collisions = 0;
+    for r in &log.rows {
+        if r.collisions > last_collisions && r.assist_state == AssistState::Active {
+            m.collisions_assisted += (r.collisions - last_collisions) as usize;
+        }
+        last_collisions = r.collisions;
+        m.doorway_found |= matches!(r.assist_state, AssistState::Active | AssistState::Reached);
+    }
     for r in log
         .rows
         .iter()

@@ -9,6 +9,7 @@
 
 pub mod campaign;
 pub mod episode;
+pub mod plot;
 pub mod report;
 
 pub use campaign::{Campaign, CampaignResult};

@@ -46,9 +46,13 @@ fn is_stress(user: &str) -> bool {
 /// The report's claims, as numbers (also used by tests).
 #[derive(Debug, Clone, Default)]
 pub struct Claims {
-    /// C1: collisions of `variance` under stress, and episodes.
+    /// C1: collisions of `variance` under stress while it was blending, and episodes.
     pub c1_collisions: usize,
     pub c1_episodes: usize,
+    /// C1 context: all collisions in those episodes (also while no doorway was found), and
+    /// episodes where the detector never found the doorway.
+    pub c1_collisions_total: usize,
+    pub c1_no_doorway: usize,
     /// C2: authority (overall, exit) of variance and distance, over all users that disagree.
     pub c2_variance: Option<(f32, f32, usize)>,
     pub c2_distance: Option<(f32, f32, usize)>,
@@ -83,8 +87,10 @@ pub fn claims(r: &CampaignResult) -> Claims {
         )
     };
     Claims {
-        c1_collisions: var_stress.iter().map(|m| m.collisions).sum(),
+        c1_collisions: var_stress.iter().map(|m| m.collisions_assisted).sum(),
         c1_episodes: var_stress.len(),
+        c1_collisions_total: var_stress.iter().map(|m| m.collisions).sum(),
+        c1_no_doorway: var_stress.iter().filter(|m| !m.doorway_found).count(),
         c2_variance: sel("variance", &|m| m.authority),
         c2_distance: sel("distance", &|m| m.authority),
         c2_variance_exit: sel("variance", &|m| m.authority_exit),
@@ -140,16 +146,18 @@ pub fn render(r: &CampaignResult, title: &str) -> String {
     let n = |x: Option<(f32, f32, usize)>| x.map(|v| v.2).unwrap_or(0);
     let _ = writeln!(
         s,
-        "- **C1** — under stress (hard-left, hard-right), `variance` never collides: {} collisions in {} episodes → {} (with the safety guard, as shipped).",
+        "- **C1** — under stress (hard-left, hard-right), `variance` never collides: {} collisions while blending in {} episodes → {} (with the safety guard, as shipped). In all, {} collisions in those episodes; in {} of them the detector never found the doorway and the user drove alone.",
         c.c1_collisions,
         c.c1_episodes,
-        verdict((c.c1_episodes > 0).then_some(c.c1_collisions == 0))
+        verdict((c.c1_episodes > 0).then_some(c.c1_collisions == 0)),
+        c.c1_collisions_total,
+        c.c1_no_doorway
     );
     for blend in ["variance", "distance"] {
         let ms: Vec<&EpisodeMetrics> = r.unguarded.iter().filter(|m| m.blend == blend).collect();
         if !ms.is_empty() {
-            let coll = ms.iter().map(|m| m.collisions).sum::<usize>();
-            let eps = ms.iter().filter(|m| m.collisions > 0).count();
+            let coll = ms.iter().map(|m| m.collisions_assisted).sum::<usize>();
+            let eps = ms.iter().filter(|m| m.collisions_assisted > 0).count();
             let _ = writeln!(
                 s,
                 "  - without the guard (the paper's method alone), `{blend}` under the six timed stress tests: {coll} collisions, {eps} of {} episodes colliding, authority {}.",

@@ -212,6 +212,8 @@ pub struct Assistance {
     pub tracker: crate::doorway::DoorwayTracker,
     /// The latest detection attempt's result (chair frame), for front ends to show.
     pub last_detection_result: Option<crate::doorway::DetectionResult>,
+    /// The last doorway the tracker held (world frame).
+    pub last_doorway: Option<crate::doorway::Doorway>,
     last_detection: Option<f32>,
     checker: Option<(u64, crate::planner::dwa::FootprintChecker)>,
 }
@@ -228,6 +230,7 @@ impl Assistance {
         Self {
             tracker,
             last_detection_result: None,
+            last_doorway: None,
             config,
             state: AssistState::Off,
             goal: None,
@@ -350,6 +353,7 @@ pub fn detect_doorway(
             a.last_detection = None;
             a.planner.reset();
             a.tracker.reset();
+            a.last_doorway = None;
         }
         return;
     }
@@ -397,23 +401,47 @@ pub fn detect_doorway(
             a.last_detection_result = Some(result);
             match a.tracker.goal() {
                 Some(goal) => {
+                    a.last_doorway = a.tracker.doorway();
                     a.goal = Some(goal);
                     a.state = AssistState::Active;
                 }
                 None => {
-                    if status == crate::doorway::TrackStatus::Lost {
-                        a.reason = format!(
-                            "the doorway was lost (not seen for {:.0} s)",
-                            a.tracker.params().lost_timeout_s
-                        );
+                    // A doorway the camera cannot see from here (the chair is in it or past
+                    // it, or it is beside the chair) is not lost: its goal stays held in the
+                    // world frame. Only a doorway that should be in view and is not seen is.
+                    let out_of_view = a.goal.is_some()
+                        && a.last_doorway.is_some_and(|d| {
+                            !in_camera_view(&perception.config.depth, pose, d.center)
+                        });
+                    if out_of_view {
+                        a.reason =
+                            "holding the goal: the doorway is out of the camera's view".into();
+                    } else {
+                        if status == crate::doorway::TrackStatus::Lost {
+                            a.reason = format!(
+                                "the doorway was lost (not seen for {:.0} s)",
+                                a.tracker.params().lost_timeout_s
+                            );
+                        }
+                        a.goal = None;
+                        a.plan = None;
+                        a.state = AssistState::NoDoorway;
                     }
-                    a.goal = None;
-                    a.plan = None;
-                    a.state = AssistState::NoDoorway;
                 }
             }
         }
     }
+}
+
+/// Whether a world point is inside the depth camera's horizontal field of view and range
+/// from a chair pose.
+fn in_camera_view(cam: &DepthCameraParams, pose: Pose2, p: Vec2) -> bool {
+    let origin = pose.transform_point(Vec2::new(cam.mount_x_m, cam.mount_y_m));
+    let local = Pose2::new(origin.x, origin.y, pose.theta).inverse_transform_point(p);
+    let bearing = local.y.atan2(local.x).abs();
+    local.x > cam.min_range_m
+        && local.length() < cam.max_range_m
+        && bearing < (cam.hfov_deg * 0.5).to_radians()
 }
 
 /// Plan (control rate): the local planner's command toward the goal.
