@@ -98,8 +98,11 @@ impl Default for BlendParams {
     }
 }
 
-/// Default gain of the distance blender (see [`BlendParams::distance_gain`]).
-pub const DEFAULT_DISTANCE_GAIN: f32 = 1.0;
+/// Default gain of the distance blender (see [`BlendParams::distance_gain`]): the largest of
+/// the swept gains {0.25, 0.5, 1, 2, 4} with no collision while blending under the six timed
+/// hard-left/right stress tests in the four paper scenes, safety guard off (`evaluate`'s gain
+/// sweep; 4 collided once).
+pub const DEFAULT_DISTANCE_GAIN: f32 = 2.0;
 
 /// What a blender may look at.
 #[derive(Debug, Clone, Copy, PartialEq)]

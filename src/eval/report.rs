@@ -223,7 +223,7 @@ pub fn render(r: &CampaignResult, title: &str) -> String {
                 s,
                 "| {k} | {} | {} | {:.0}% | {} | {} |",
                 ms.len(),
-                ms.iter().map(|m| m.collisions).sum::<usize>(),
+                ms.iter().map(|m| m.collisions_assisted).sum::<usize>(),
                 100.0 * ms.iter().filter(|m| m.success).count() as f32 / ms.len() as f32,
                 fmt_ms(mean_std(ms.iter().filter_map(|m| m.authority))),
                 fmt_ms(mean_std(ms.iter().map(|m| m.min_clearance_m)))
@@ -252,7 +252,7 @@ pub fn render(r: &CampaignResult, title: &str) -> String {
         }
         let _ = writeln!(
             s,
-            "## {name}\n\nAuthority against collisions, with the safety guard off: compare the blenders at equal safety.\n\n| {unit} | episodes | collisions | colliding episodes | authority | min clearance (m) |\n|---|---|---|---|---|---|"
+            "## {name}\n\nAuthority against collisions (while blending), with the safety guard off: compare the blenders at equal safety.\n\n| {unit} | episodes | collisions | colliding episodes | authority | min clearance (m) |\n|---|---|---|---|---|---|"
         );
         for (g, ms) in &by {
             let _ = writeln!(
@@ -260,8 +260,8 @@ pub fn render(r: &CampaignResult, title: &str) -> String {
                 "| {} | {} | {} | {} | {} | {} |",
                 g.trim_start_matches('0'),
                 ms.len(),
-                ms.iter().map(|m| m.collisions).sum::<usize>(),
-                ms.iter().filter(|m| m.collisions > 0).count(),
+                ms.iter().map(|m| m.collisions_assisted).sum::<usize>(),
+                ms.iter().filter(|m| m.collisions_assisted > 0).count(),
                 fmt_ms(mean_std(ms.iter().filter_map(|m| m.authority))),
                 fmt_ms(mean_std(ms.iter().map(|m| m.min_clearance_m)))
             );

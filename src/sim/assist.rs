@@ -37,6 +37,9 @@ pub struct PerceptionConfig {
     pub voxel: f32,
     /// Costmap update rate, Hz (move_base's local costmap: 5 Hz).
     pub costmap_hz: f32,
+    /// Run the perception systems at all (off: physics and IR only, for pure teleoperation
+    /// studies and benchmarks; assistance then refuses to start).
+    pub enabled: bool,
     pub occupancy: OccupancyParams,
     pub costmap: CostmapParams,
     pub features: FeatureParams,
@@ -56,6 +59,7 @@ impl Default for PerceptionConfig {
             costmap_decimation: 4,
             voxel: 0.05,
             costmap_hz: 5.0,
+            enabled: true,
             occupancy,
             costmap: CostmapParams::default(),
             features: FeatureParams::default(),

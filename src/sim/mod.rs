@@ -297,6 +297,12 @@ impl Sim {
             Perception::new(config.perception.clone(), &config.chair, start.position())?;
         let assistance = Assistance::new(config.assist.clone(), config.chair);
         let costmap_hz = config.perception.costmap_hz;
+        let perceive = config.perception.enabled;
+        if !perceive && config.assist.mode != crate::blend::BlendMode::User {
+            return Err(SimError::Config(
+                "assistance needs perception: enable it or use the `user` blender".into(),
+            ));
+        }
         let mut world = World::new();
         world.insert_resource(perception);
         world.insert_resource(assistance);
@@ -363,14 +369,17 @@ impl Sim {
                 .run_if(every(ir_hz)),
             assist::update_costmap
                 .in_set(SimSystems::Perceive)
-                .run_if(every(costmap_hz)),
+                .run_if(every(costmap_hz))
+                .run_if(move || perceive),
             assist::integrate_ir
                 .in_set(SimSystems::Perceive)
                 .run_if(every(ir_hz))
+                .run_if(move || perceive)
                 .before(assist::update_costmap),
             assist::compute_features
                 .in_set(SimSystems::Perceive)
                 .run_if(every(control_hz))
+                .run_if(move || perceive)
                 .after(assist::update_costmap),
             assist::detect_doorway
                 .in_set(SimSystems::Detect)
