@@ -11,5 +11,6 @@ mod perception;
 mod planner;
 mod render;
 mod scenes;
+mod shipped;
 mod teach;
 mod world;
