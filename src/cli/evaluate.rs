@@ -46,6 +46,52 @@ pub struct EvaluateArgs {
     /// Longest episode, s.
     #[arg(long, default_value_t = 40.0)]
     pub timeout: f32,
+    /// Also render image sequences (PNG, 5 frames per second of simulated time) of the first
+    /// start of every scene × user with the variance blender, into OUT/frames/.
+    #[arg(long)]
+    pub frames: bool,
+}
+
+/// Re-runs the variance blender's first episodes, rendering frames offscreen.
+fn write_frames(
+    campaign: &Campaign,
+    params: &EpisodeParams,
+    dir: &std::path::Path,
+) -> anyhow::Result<usize> {
+    use blendchair::render::{Camera, FrameInput, OffscreenRenderer};
+    let (w, h) = (960u32, 540u32);
+    let mut renderer = OffscreenRenderer::new(w, h)?;
+    let mut count = 0;
+    for spec in campaign.first_episodes(BlendMode::Variance) {
+        let seq = dir.join(format!(
+            "{}_{}",
+            spec.scene.name(),
+            spec.user.name().replace('@', "_")
+        ));
+        std::fs::create_dir_all(&seq).with_context(|| format!("creating {}", seq.display()))?;
+        let camera = Camera::fit_scene(&spec.scene, glam::UVec2::new(w, h));
+        let mut error = None;
+        let mut n = 0usize;
+        blendchair::eval::run_episode_observed(&spec, params, &mut |sim| {
+            if error.is_some() || sim.ticks() % 20 != 0 {
+                return;
+            }
+            let path = seq.join(format!("{n:04}.png"));
+            let result = renderer
+                .render(&camera, &FrameInput::from_sim(sim))
+                .map_err(anyhow::Error::from)
+                .and_then(|img| img.write_png(&path).map_err(anyhow::Error::from));
+            match result {
+                Ok(()) => n += 1,
+                Err(e) => error = Some(e.context(format!("rendering {}", path.display()))),
+            }
+        });
+        if let Some(e) = error {
+            return Err(e);
+        }
+        count += n;
+    }
+    Ok(count)
 }
 
 pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
@@ -168,6 +214,11 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
         )
         .with_context(|| format!("writing {}", file.display()))?;
         n_plots += 1;
+    }
+    if args.frames {
+        let dir = args.out.join("frames");
+        let n = write_frames(&campaign, &campaign.params, &dir)?;
+        println!("frames: {n} in {}", dir.display());
     }
     let c = report::claims(&result);
     println!(

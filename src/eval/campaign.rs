@@ -178,6 +178,20 @@ impl Campaign {
         jobs
     }
 
+    /// The main matrix's start-0 episodes of one blender (for image sequences).
+    pub fn first_episodes(&self, blend: BlendMode) -> Vec<EpisodeSpec> {
+        let mut jobs = self.jobs();
+        jobs.retain(|j| matches!(j.tag, Tag::Main) && j.keep_trace && j.spec.blend == blend);
+        jobs.into_iter()
+            .map(|mut j| {
+                if j.spec.blend == BlendMode::Variance && j.spec.assist.model.is_none() {
+                    j.spec.assist.model = Some(self.model.clone());
+                }
+                j.spec
+            })
+            .collect()
+    }
+
     /// Number of episodes the campaign will run.
     pub fn episode_count(&self) -> usize {
         self.jobs().len()

@@ -95,6 +95,16 @@ pub struct EpisodeSpec {
 
 /// Runs one episode; a configuration error becomes a failed row, not a panic.
 pub fn run_episode(spec: &EpisodeSpec, p: &EpisodeParams) -> (EpisodeMetrics, Trace) {
+    run_episode_observed(spec, p, &mut |_| {})
+}
+
+/// [`run_episode`], calling `observe` with the world after every tick (front ends use it to
+/// render frames; it must only read).
+pub fn run_episode_observed(
+    spec: &EpisodeSpec,
+    p: &EpisodeParams,
+    observe: &mut dyn FnMut(&Sim),
+) -> (EpisodeMetrics, Trace) {
     let mut m = EpisodeMetrics {
         scene: spec.scene.name().to_string(),
         blend: spec.blend.name().to_string(),
@@ -147,6 +157,7 @@ pub fn run_episode(spec: &EpisodeSpec, p: &EpisodeParams) -> (EpisodeMetrics, Tr
     // The episode ends the tick the goal is reached (assistance then hands back to the user).
     while sim.time() < p.timeout && sim.assistance().state != AssistState::Reached {
         sim.step();
+        observe(&sim);
     }
     let a = sim.assistance();
     m.reached_goal = a.reached_at.is_some();

@@ -13,4 +13,6 @@ pub mod plot;
 pub mod report;
 
 pub use campaign::{Campaign, CampaignResult};
-pub use episode::{EpisodeMetrics, EpisodeParams, EpisodeSpec, run_episode, start_poses};
+pub use episode::{
+    EpisodeMetrics, EpisodeParams, EpisodeSpec, run_episode, run_episode_observed, start_poses,
+};

@@ -167,3 +167,55 @@ fn inspect_writes_files_a_person_can_open() {
     let pgm = std::fs::read(dir.path().join("costmap.pgm")).unwrap();
     assert!(pgm.starts_with(b"P5") || pgm.starts_with(b"P2"));
 }
+
+#[test]
+fn evaluate_writes_metrics_report_plots_and_frames() {
+    if std::env::var("BLENDCHAIR_SKIP_GPU").as_deref() == Ok("1") {
+        eprintln!("BLENDCHAIR_SKIP_GPU=1: skipping the frames of this test");
+    }
+    let frames = std::env::var("BLENDCHAIR_SKIP_GPU").as_deref() != Ok("1");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().to_str().unwrap();
+    let mut args = vec![
+        "evaluate",
+        "--scenes",
+        "scenes/wall_right.ron",
+        "--blend",
+        "variance",
+        "distance",
+        "--users",
+        "cooperative",
+        "--starts",
+        "1",
+        "--sweep-starts",
+        "0",
+        "--doorway",
+        "truth",
+        "--timeout",
+        "20",
+        "--out",
+        out,
+    ];
+    if frames {
+        args.push("--frames");
+    }
+    let (code, stdout, err) = blendchair(&args);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("report:"), "{stdout}");
+    let report = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+    assert!(report.contains("**C1**") && report.contains("wall_right"));
+    assert_eq!(
+        csv::Reader::from_path(dir.path().join("metrics.csv"))
+            .unwrap()
+            .records()
+            .count(),
+        2
+    );
+    let png = std::fs::read(dir.path().join("plots/wall_right_cooperative.png")).unwrap();
+    assert!(png.starts_with(b"\x89PNG"));
+    if frames {
+        let seq = dir.path().join("frames/wall_right_cooperative");
+        let n = std::fs::read_dir(&seq).unwrap().count();
+        assert!(n >= 10, "{n} frames");
+    }
+}
