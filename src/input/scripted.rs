@@ -279,7 +279,22 @@ pub(crate) fn pure_pursuit(path: &[Vec2], obs: &UserObservation) -> (f32, f32) {
     if p.distance(end) < 0.15 {
         return (0.0, 0.0);
     }
-    // Closest segment, then the first point LOOKAHEAD further along the path.
+    let target = lookahead_point(path, p, LOOKAHEAD);
+    let local = obs.pose.inverse_transform_point(target);
+    let heading_err = wrap_angle(local.y.atan2(local.x));
+    let curvature = 2.0 * local.y / local.length_squared().max(1e-6);
+    let v = if heading_err.abs() > 1.0 {
+        0.1
+    } else {
+        CRUISE_SPEED * (1.0 - 0.5 * heading_err.abs())
+    };
+    (v, (v * curvature).clamp(-HARD_TURN_RATE, HARD_TURN_RATE))
+}
+
+/// The point `lookahead` metres further along the polyline than the point on it closest to
+/// `p` (the path's end if it is nearer). Shared by the scripted users and the teacher.
+pub fn lookahead_point(path: &[Vec2], p: Vec2, lookahead: f32) -> Vec2 {
+    let Some(&end) = path.last() else { return p };
     let mut best = (f32::INFINITY, 0usize, 0.0f32);
     for i in 0..path.len().saturating_sub(1) {
         let (a, b) = (path[i], path[i + 1]);
@@ -294,30 +309,19 @@ pub(crate) fn pure_pursuit(path: &[Vec2], obs: &UserObservation) -> (f32, f32) {
             best = (d, i, t);
         }
     }
-    let mut remaining = LOOKAHEAD;
-    let (mut i, mut t) = (best.1, best.2);
-    let mut target = end;
+    let (mut i, mut t, mut left) = (best.1, best.2, lookahead);
     while i + 1 < path.len() {
         let (a, b) = (path[i], path[i + 1]);
-        let seg = a.distance(b);
-        let left = seg * (1.0 - t);
-        if left >= remaining {
-            target = a + (b - a) * (t + remaining / seg.max(1e-6));
-            break;
+        let seg = a.distance(b).max(1e-6);
+        let rest = seg * (1.0 - t);
+        if rest >= left {
+            return a + (b - a) * (t + left / seg);
         }
-        remaining -= left;
+        left -= rest;
         i += 1;
         t = 0.0;
     }
-    let local = obs.pose.inverse_transform_point(target);
-    let heading_err = wrap_angle(local.y.atan2(local.x));
-    let curvature = 2.0 * local.y / local.length_squared().max(1e-6);
-    let v = if heading_err.abs() > 1.0 {
-        0.1
-    } else {
-        CRUISE_SPEED * (1.0 - 0.5 * heading_err.abs())
-    };
-    (v, (v * curvature).clamp(-HARD_TURN_RATE, HARD_TURN_RATE))
+    end
 }
 
 /// Replays the user columns (`t`, `user_v`, `user_omega`, `user_assist`) of a run log.

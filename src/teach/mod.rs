@@ -16,6 +16,7 @@ use glam::Vec2;
 
 use crate::chair::ChairParams;
 use crate::geom::{Pose2, wrap_angle};
+use crate::input::scripted::lookahead_point;
 use crate::input::{UserCommand, UserModel, UserObservation};
 use crate::scene::Scene;
 
@@ -262,34 +263,4 @@ impl UserModel for Teacher {
             omega.clamp(-self.chair.max_angular_speed, self.chair.max_angular_speed),
         )
     }
-}
-
-fn lookahead_point(path: &[Vec2], p: Vec2, lookahead: f32) -> Vec2 {
-    let mut best = (f32::INFINITY, 0usize, 0.0f32);
-    for i in 0..path.len() - 1 {
-        let (a, b) = (path[i], path[i + 1]);
-        let e = b - a;
-        let t = if e.length_squared() > 0.0 {
-            ((p - a).dot(e) / e.length_squared()).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        let d = p.distance(a + e * t);
-        if d < best.0 {
-            best = (d, i, t);
-        }
-    }
-    let (mut i, mut t, mut left) = (best.1, best.2, lookahead);
-    while i + 1 < path.len() {
-        let (a, b) = (path[i], path[i + 1]);
-        let seg = a.distance(b).max(1e-6);
-        let rest = seg * (1.0 - t);
-        if rest >= left {
-            return a + (b - a) * (t + left / seg);
-        }
-        left -= rest;
-        i += 1;
-        t = 0.0;
-    }
-    *path.last().unwrap()
 }
