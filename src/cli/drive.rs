@@ -45,15 +45,9 @@ pub struct DriveArgs {
     /// Scene file (RON), e.g. scenes/open_doorway.ron.
     #[arg(long)]
     pub scene: PathBuf,
-    /// The learned model (JSON) for `--blend variance`.
-    #[arg(long, default_value = "assets/model.json")]
-    pub model: PathBuf,
-    /// Blender while assistance runs: variance (the paper), distance, user, planner.
-    #[arg(long, default_value = "variance")]
-    pub blend: String,
-    /// Where the doorway goal comes from: detector or truth.
-    #[arg(long, default_value = "detector")]
-    pub doorway: String,
+    /// Blender, model and doorway source while assistance runs.
+    #[command(flatten)]
+    pub assist: super::AssistArgs,
     /// Directory for demonstrations recorded with R / Triangle.
     #[arg(long)]
     pub record: Option<PathBuf>,
@@ -76,7 +70,7 @@ pub struct DriveArgs {
 
 pub fn run(args: &DriveArgs) -> anyhow::Result<()> {
     let scene = Arc::new(Scene::load(&args.scene)?);
-    let assist = crate::cli::run::assist_config(&args.blend, &args.model, &args.doorway)?;
+    let assist = args.assist.config()?;
     let config = SimConfig {
         seed: args.seed,
         assist,

@@ -32,12 +32,7 @@ pub struct InspectArgs {
 
 pub fn run(args: &InspectArgs) -> anyhow::Result<()> {
     let scene = Arc::new(Scene::load(&args.scene)?);
-    let start = args
-        .pose
-        .as_deref()
-        .map(blendchair::geom::parse_pose_deg)
-        .transpose()
-        .map_err(|m| InputError::value("--pose", m))?;
+    let start = super::pose_arg(args.pose.as_deref())?;
     let user = UserSpec::parse("idle", Some(None), None, None)?.build()?;
     let config = SimConfig {
         seed: args.seed,

@@ -9,3 +9,37 @@ pub mod render;
 pub mod run;
 pub mod teach;
 pub mod train;
+
+use std::path::PathBuf;
+
+use blendchair::InputError;
+use blendchair::geom::Pose2;
+
+/// The assistance options shared by `run`, `render` and `drive`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct AssistArgs {
+    /// Blender while assistance runs: variance (the paper), distance, user, planner.
+    #[arg(long, default_value = "variance")]
+    pub blend: String,
+    /// The learned model (JSON) for `--blend variance`.
+    #[arg(long, default_value = "assets/model.json")]
+    pub model: PathBuf,
+    /// Where the doorway goal comes from: `detector` (the depth-cloud detector) or `truth`
+    /// (the scene's ground truth, an oracle for ablations).
+    #[arg(long, default_value = "detector")]
+    pub doorway: String,
+}
+
+impl AssistArgs {
+    /// The assistance configuration these options describe (the model is loaded and checked).
+    pub fn config(&self) -> anyhow::Result<blendchair::sim::AssistConfig> {
+        run::assist_config(&self.blend, &self.model, &self.doorway)
+    }
+}
+
+/// Parses an optional `--pose x,y,theta_deg`.
+pub fn pose_arg(s: Option<&str>) -> Result<Option<Pose2>, InputError> {
+    s.map(blendchair::geom::parse_pose_deg)
+        .transpose()
+        .map_err(|m| InputError::value("--pose", m))
+}

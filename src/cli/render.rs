@@ -32,15 +32,9 @@ pub struct RenderArgs {
     /// When the user asks for assistance: seconds, or `never` (default: never).
     #[arg(long, default_value = "never")]
     pub assist_at: String,
-    /// Blender while assistance runs: variance, distance, user, planner.
-    #[arg(long, default_value = "variance")]
-    pub blend: String,
-    /// The learned model (JSON) for `--blend variance`.
-    #[arg(long, default_value = "assets/model.json")]
-    pub model: PathBuf,
-    /// Where the doorway goal comes from: detector or truth.
-    #[arg(long, default_value = "detector")]
-    pub doorway: String,
+    /// Blender, model and doorway source while assistance runs.
+    #[command(flatten)]
+    pub assist: super::AssistArgs,
     /// Seed for sensor noise and user models.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -67,15 +61,10 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
             InputError::value("--width/--height", "the frame needs at least 1×1 pixels").into(),
         );
     }
-    let start = args
-        .pose
-        .as_deref()
-        .map(blendchair::geom::parse_pose_deg)
-        .transpose()
-        .map_err(|m| InputError::value("--pose", m))?;
+    let start = super::pose_arg(args.pose.as_deref())?;
     let assist_at = crate::cli::run::parse_assist_at(Some(&args.assist_at))?;
     let user = UserSpec::parse(&args.user, assist_at, None, None)?;
-    let assist = crate::cli::run::assist_config(&args.blend, &args.model, &args.doorway)?;
+    let assist = args.assist.config()?;
     let config = SimConfig {
         seed: args.seed,
         start,

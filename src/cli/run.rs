@@ -42,16 +42,9 @@ pub struct RunArgs {
     /// Start pose `x,y,theta_deg` instead of the scene's.
     #[arg(long)]
     pub pose: Option<String>,
-    /// Blender while assistance runs: variance (the paper), distance, user, planner.
-    #[arg(long, default_value = "variance")]
-    pub blend: String,
-    /// The learned model (JSON) for `--blend variance`.
-    #[arg(long, default_value = "assets/model.json")]
-    pub model: PathBuf,
-    /// Where the doorway goal comes from: `detector` (the depth-cloud detector) or `truth`
-    /// (the scene's ground truth, an oracle for ablations).
-    #[arg(long, default_value = "detector")]
-    pub doorway: String,
+    /// Blender, model and doorway source while assistance runs.
+    #[command(flatten)]
+    pub assist: super::AssistArgs,
 }
 
 /// Builds the assistance configuration from the CLI's `--blend`, `--model`, `--doorway`.
@@ -124,13 +117,8 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         )
         .into());
     }
-    let start = args
-        .pose
-        .as_deref()
-        .map(blendchair::geom::parse_pose_deg)
-        .transpose()
-        .map_err(|m| InputError::value("--pose", m))?;
-    let assist = assist_config(&args.blend, &args.model, &args.doorway)?;
+    let start = super::pose_arg(args.pose.as_deref())?;
+    let assist = args.assist.config()?;
     let config = SimConfig {
         seed: args.seed,
         log: args.log.is_some(),
@@ -173,7 +161,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         "min_clearance_m": odo.min_clearance,
         "distance_m": odo.distance,
         "final_pose": { "x": pose.x, "y": pose.y, "theta_deg": pose.theta.to_degrees() },
-        "blend": args.blend,
+        "blend": args.assist.blend,
         "assist_state": a.state,
         "reached_goal": a.reached_at.is_some(),
         "goal_error_m": goal_error,
