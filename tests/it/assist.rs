@@ -209,3 +209,56 @@ fn without_assistance_the_user_drives_directly() {
         blendchair::input::scripted::HARD_TURN_RATE
     );
 }
+
+#[test]
+fn planner_only_reaches_the_goal_from_twelve_starts_in_every_scene_in_the_full_simulation() {
+    for name in ["open_doorway", "wall_left", "wall_right", "hallway"] {
+        let scene = Arc::new(Scene::load(format!("scenes/{name}.ron")).unwrap());
+        let truth = scene.truth.unwrap();
+        let goal = truth.center + truth.normal * 1.0;
+        for (k, start) in blendchair::eval::start_poses(&scene, 12, 11)
+            .into_iter()
+            .enumerate()
+        {
+            let assist = AssistConfig {
+                mode: BlendMode::Planner,
+                doorway_source: DoorwaySource::GroundTruth,
+                ..AssistConfig::default()
+            };
+            let mut s = Sim::new(
+                scene.clone(),
+                SimConfig {
+                    assist,
+                    start: Some(start),
+                    seed: k as u64,
+                    ..SimConfig::default()
+                },
+                idle(),
+            )
+            .unwrap();
+            run_until_reached(&mut s, 40.0);
+            let at = format!("{name} start {k} {start:?}");
+            assert_eq!(
+                s.assistance().state,
+                AssistState::Reached,
+                "{at}: {:?}",
+                s.assistance().plan
+            );
+            let pose = s.pose();
+            assert!(
+                pose.position().distance(goal) <= 0.10 + 1e-3,
+                "{at}: {pose:?}"
+            );
+            let heading = blendchair::geom::wrap_angle(pose.theta - truth.normal.to_angle())
+                .abs()
+                .to_degrees();
+            assert!(heading <= 10.0, "{at}: heading error {heading}°");
+            assert!(s.collisions().is_empty(), "{at}: {:?}", s.collisions());
+            assert!(
+                s.odometry().min_clearance >= 0.05,
+                "{at}: clearance {}",
+                s.odometry().min_clearance
+            );
+        }
+    }
+}

@@ -144,3 +144,45 @@ fn a_small_campaign_writes_a_report_and_metrics_that_parse() {
         assert!(text.contains(c), "report lacks {c}");
     }
 }
+
+/// C1 is a safety requirement: the default campaign's stress episodes of the variance blender
+/// (same scenes, users, start poses and seeds as `evaluate`'s defaults, detector on) never
+/// collide while blending.
+#[test]
+fn c1_holds_on_the_default_campaigns_stress_episodes() {
+    let scenes = SCENES
+        .iter()
+        .map(|n| Arc::new(Scene::load(format!("scenes/{n}.ron")).unwrap()))
+        .collect();
+    let model = Arc::new(
+        blendchair::learning::load_gmr("assets/model.json", CovarianceMode::Paper).unwrap(),
+    );
+    let assist = AssistConfig {
+        model: Some(model.clone()),
+        ..AssistConfig::default()
+    };
+    let campaign = Campaign {
+        scenes,
+        blends: vec![BlendMode::Variance],
+        users: ["hard-left@exit", "hard-right@exit"]
+            .iter()
+            .map(|u| UserSpec::parse(u, Some(Some(0.0)), None, None).unwrap())
+            .collect(),
+        starts: 8,
+        seed: 0,
+        model,
+        assist,
+        params: EpisodeParams::default(),
+        gain_sweep: Vec::new(),
+        sigma_sweep: Vec::new(),
+        learning_curve: Vec::new(),
+        sweep_starts: 0,
+    };
+    let result = campaign.run(&|| {});
+    let c = report::claims(&result);
+    assert_eq!(c.c1_episodes, 64);
+    assert_eq!(
+        c.c1_collisions, 0,
+        "variance collided while blending under stress"
+    );
+}
