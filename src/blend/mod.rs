@@ -184,30 +184,24 @@ pub fn blend(mode: BlendMode, x: &BlendInputs, p: &BlendParams) -> BlendOutput {
             sigma_t: 0.0,
             delta_omega,
         },
-        BlendMode::Variance => {
-            let sigma =
-                select_sigma(x.planner.omega, x.user.omega, x.sigma_l, x.sigma_r).unwrap_or(0.0);
-            let sigma_t = p.sigma_multiplier * sigma.max(0.0);
-            let b = beta(delta_omega, sigma_t);
-            BlendOutput {
-                command: mix(x.user, x.planner, b),
-                beta: b,
-                sigma_t,
-                delta_omega,
-            }
-        }
-        BlendMode::Distance => {
-            let norm_speed = if x.max_speed > 0.0 {
-                (x.speed.abs() / x.max_speed).min(1.0)
+        BlendMode::Variance | BlendMode::Distance => {
+            let sigma_t = if mode == BlendMode::Variance {
+                let sigma = select_sigma(x.planner.omega, x.user.omega, x.sigma_l, x.sigma_r)
+                    .unwrap_or(0.0);
+                p.sigma_multiplier * sigma.max(0.0)
             } else {
-                0.0
+                let norm_speed = if x.max_speed > 0.0 {
+                    (x.speed.abs() / x.max_speed).min(1.0)
+                } else {
+                    0.0
+                };
+                let d = if x.nearest_obstacle.is_finite() {
+                    x.nearest_obstacle.max(0.0)
+                } else {
+                    0.0
+                };
+                p.distance_gain * d * norm_speed
             };
-            let d = if x.nearest_obstacle.is_finite() {
-                x.nearest_obstacle.max(0.0)
-            } else {
-                0.0
-            };
-            let sigma_t = p.distance_gain * d * norm_speed;
             let b = beta(delta_omega, sigma_t);
             BlendOutput {
                 command: mix(x.user, x.planner, b),
