@@ -93,20 +93,10 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<()> {
         reason = result.reason.map(|r| format!("no doorway: {r}"));
     }
     out["doorways"] = json!(doorways.iter().map(doorway_json).collect::<Vec<_>>());
-    let errors = doorways.first().zip(scene.truth).map(|(d, t)| {
-        let heading = d
-            .normal
-            .normalize_or_zero()
-            .dot(t.normal)
-            .clamp(-1.0, 1.0)
-            .acos()
-            .to_degrees();
-        (
-            d.center.distance(t.center),
-            heading,
-            (d.width - t.width).abs(),
-        )
-    });
+    let errors = doorways
+        .first()
+        .zip(scene.truth)
+        .map(|(d, t)| d.errors_against(&t));
     if let Some((c, h, w)) = errors {
         out["center_error_m"] = json!(c);
         out["heading_error_deg"] = json!(h);

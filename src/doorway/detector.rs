@@ -64,6 +64,23 @@ impl Doorway {
         }
     }
 
+    /// Errors of this (world-frame) doorway against a ground truth: centre distance (m),
+    /// angle between the normals (degrees), width difference (m).
+    pub fn errors_against(&self, truth: &crate::scene::DoorwayTruth) -> (f32, f32, f32) {
+        let heading = self
+            .normal
+            .normalize_or_zero()
+            .dot(truth.normal)
+            .clamp(-1.0, 1.0)
+            .acos()
+            .to_degrees();
+        (
+            self.center.distance(truth.center),
+            heading,
+            (self.width - truth.width).abs(),
+        )
+    }
+
     /// Heading of the normal, radians.
     pub fn heading(&self) -> f32 {
         self.normal.y.atan2(self.normal.x)

@@ -21,18 +21,7 @@ const PAPER_SCENES: [&str; 4] = ["open_doorway", "wall_left", "wall_right", "hal
 
 /// Errors of a detection against the truth: centre (m), heading (degrees), width (m).
 fn errors(d: &Doorway, t: &DoorwayTruth) -> (f32, f32, f32) {
-    let heading = d
-        .normal
-        .normalize()
-        .dot(t.normal)
-        .clamp(-1.0, 1.0)
-        .acos()
-        .to_degrees();
-    (
-        d.center.distance(t.center),
-        heading,
-        (d.width - t.width).abs(),
-    )
+    d.errors_against(t)
 }
 
 /// The chair pose that puts the camera `dist` metres from the doorway centre, `off_deg`
