@@ -132,8 +132,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     sim.run_for(args.seconds);
     let wall = t0.elapsed().as_secs_f64();
     if let Some(path) = &args.log {
-        sim.world
-            .resource::<blendchair::record::RunLog>()
+        sim.run_log()
             .write_csv(path)
             .with_context(|| format!("writing the log {}", path.display()))?;
     }

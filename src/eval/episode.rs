@@ -169,7 +169,7 @@ pub fn run_episode_observed(
     m.path_length_m = odo.distance;
     let truth = spec.scene.truth;
     let length = SimConfig::default().chair.length;
-    let log = sim.world.resource::<RunLog>();
+    let log = sim.run_log();
     let mut trace = Trace::default();
     let (mut betas, mut auth_all) = (Vec::new(), Vec::new());
     let mut auth_phase: [Vec<f32>; 3] = Default::default();

@@ -49,7 +49,7 @@ use crate::perception::grid::GridGeometry;
 use crate::perception::occupancy::CellState;
 use crate::scene::Scene;
 use crate::sensors::ir::IrReading;
-use crate::sim::{AssistState, DemoRecorder, Sim, SimConfig};
+use crate::sim::{AssistState, Sim};
 
 pub use draw::Vertex;
 pub use offscreen::{OffscreenRenderer, RgbaImage};
@@ -413,7 +413,7 @@ impl FrameInput {
 
     /// A frame of a running simulation (reads only).
     pub fn from_sim(sim: &Sim) -> Self {
-        let config = sim.world.resource::<SimConfig>();
+        let config = sim.config();
         let pose = sim.pose();
         let mut f = Self::from_scene(sim.scene(), config.chair, pose);
         f.ir = sim
@@ -443,11 +443,11 @@ impl FrameInput {
         });
         let a = sim.assistance();
         f.goal = a.goal;
-        f.user = Some(*sim.world.resource::<UserCommand>());
+        f.user = Some(sim.user_command());
         f.drive = Some(sim.drive_command());
         let variance = a.config.mode == crate::blend::BlendMode::Variance;
         f.sigma = (variance && a.state == AssistState::Active).then_some(a.sigma);
-        let rec = sim.world.resource::<DemoRecorder>();
+        let rec = sim.recording();
         f.hud = Hud {
             mode: a.config.mode.name().into(),
             assist: assist_name(a.state).into(),
@@ -455,8 +455,8 @@ impl FrameInput {
             sigma_t: a.blend.sigma_t,
             velocity: sim.velocity(),
             time: sim.time(),
-            recording: rec.writer.is_some(),
-            recorded_rows: rec.writer.as_ref().map_or(0, |w| w.rows()),
+            recording: rec.is_some(),
+            recorded_rows: rec.unwrap_or(0),
             lines: Vec::new(),
         };
         f

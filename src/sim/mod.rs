@@ -245,7 +245,7 @@ pub enum SimError {
 
 /// One simulation run: the ECS world and its schedule.
 pub struct Sim {
-    pub world: World,
+    world: World,
     schedule: Schedule,
 }
 
@@ -520,6 +520,27 @@ impl Sim {
     /// The perception state.
     pub fn perception(&self) -> &Perception {
         self.world.resource::<Perception>()
+    }
+
+    /// The run's configuration.
+    pub fn config(&self) -> &SimConfig {
+        self.world.resource::<SimConfig>()
+    }
+
+    /// The user's command at the latest control tick.
+    pub fn user_command(&self) -> UserCommand {
+        *self.world.resource::<UserCommand>()
+    }
+
+    /// Whether a demonstration is being recorded, and its rows so far.
+    pub fn recording(&self) -> Option<usize> {
+        let r = self.world.resource::<DemoRecorder>();
+        r.writer.as_ref().map(|w| w.rows())
+    }
+
+    /// The per-tick log (empty unless `SimConfig::log`).
+    pub fn run_log(&self) -> &RunLog {
+        self.world.resource::<RunLog>()
     }
 }
 

@@ -213,7 +213,7 @@ fn live_input_stale_or_disconnected_stops_within_a_control_tick() {
     // …and within one control tick (0.05 s) after the sample turns stale, it is told to stop.
     drive_until(&mut sim, &cell, go, false, last + 0.5 + 0.05 + 0.011);
     assert_eq!(sim.drive_command().v, 0.0);
-    assert!(!sim.world.resource::<UserCommand>().connected);
+    assert!(!sim.user_command().connected);
     // Reconnecting (a fresh sample) resumes.
     let t = sim.time() + 0.06;
     drive_until(&mut sim, &cell, go, true, t);
