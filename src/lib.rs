@@ -2,6 +2,7 @@
 //! blends its user's commands with an autonomous planner by learned task variance
 //! (Goil, Derry & Argall). See README.md for the architecture.
 
+pub mod assist;
 pub mod blend;
 pub mod chair;
 pub mod doorway;

@@ -61,7 +61,9 @@ pub fn run(args: &InspectArgs) -> anyhow::Result<()> {
         ("costmap.csv", "costmap values"),
     ];
     depth::write_ply(&args.out.join(files[0].0), &cloud).context("writing cloud.ply")?;
-    let p = sim.perception();
+    let p = sim
+        .perception()
+        .context("perception is off in this configuration")?;
     p.grid
         .write_pgm(&args.out.join(files[1].0))
         .context("writing occupancy.pgm")?;
@@ -74,7 +76,7 @@ pub fn run(args: &InspectArgs) -> anyhow::Result<()> {
     p.costmap
         .write_csv(&args.out.join(files[4].0))
         .context("writing costmap.csv")?;
-    let f = p.features;
+    let f = sim.features();
     println!(
         "{} at ({:.2}, {:.2}, {:.0}°): d_l {:.2} m, d_f {:.2} m, d_r {:.2} m; {} valid depth points",
         scene.name(),

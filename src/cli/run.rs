@@ -168,8 +168,8 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         "time_to_goal_s": a.reached_at,
         "planner_status": a.plan.map(|p| format!("{:?}", p.status)),
     });
-    if !a.reason.is_empty() && a.goal.is_none() {
-        summary["doorway_reason"] = serde_json::Value::from(a.reason.clone());
+    if let Some(reason) = a.reason.filter(|_| a.goal.is_none()) {
+        summary["doorway_reason"] = serde_json::Value::from(reason.to_string());
     }
     if args.json {
         println!("{summary}");

@@ -8,7 +8,6 @@ use serde::Serialize;
 use crate::blend::BlendMode;
 use crate::geom::Pose2;
 use crate::input::UserSpec;
-use crate::record::RunLog;
 use crate::scene::{Scene, TaskPhase};
 use crate::sim::{AssistConfig, AssistState, Sim, SimConfig};
 

@@ -12,7 +12,6 @@
 
 use std::path::Path;
 
-use bevy_ecs::prelude::Resource;
 use serde::Serialize;
 
 /// One tick of the run log.
@@ -41,10 +40,10 @@ pub struct LogRow {
     pub d_l: f32,
     pub d_f: f32,
     pub d_r: f32,
-    pub assist_state: crate::sim::AssistState,
+    pub assist_state: crate::assist::AssistState,
     pub planner_v: Option<f32>,
     pub planner_omega: Option<f32>,
-    pub planner_status: Option<String>,
+    pub planner_status: Option<crate::planner::PlannerStatus>,
     pub beta: f32,
     pub sigma_l: f32,
     pub sigma_r: f32,
@@ -55,9 +54,8 @@ pub struct LogRow {
 }
 
 /// The in-memory log of a run.
-#[derive(Debug, Default, Resource)]
+#[derive(Debug, Default, Clone)]
 pub struct RunLog {
-    pub enabled: bool,
     pub rows: Vec<LogRow>,
 }
 

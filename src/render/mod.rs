@@ -431,16 +431,17 @@ impl FrameInput {
                 }
             })
             .collect();
-        let p = sim.perception();
-        f.cloud = p.cloud.iter().map(|q| Vec2::new(q.x, q.y)).collect();
-        f.grid = Some(GridLayer {
-            geometry: *p.grid.geometry(),
-            cells: p.grid.cells().map(|(_, s, _)| s).collect(),
-        });
-        f.costmap = Some(CostLayer {
-            geometry: *p.costmap.geometry(),
-            costs: p.costmap.costs().to_vec(),
-        });
+        if let Some(p) = sim.perception() {
+            f.cloud = p.cloud.iter().map(|q| Vec2::new(q.x, q.y)).collect();
+            f.grid = Some(GridLayer {
+                geometry: *p.grid.geometry(),
+                cells: p.grid.cells().map(|(_, s, _)| s).collect(),
+            });
+            f.costmap = Some(CostLayer {
+                geometry: *p.costmap.geometry(),
+                costs: p.costmap.costs().to_vec(),
+            });
+        }
         let a = sim.assistance();
         f.goal = a.goal;
         f.user = Some(sim.user_command());

@@ -1,11 +1,12 @@
-//! Perception and assistance inside the world: the rolling grid, costmap and features; the
-//! doorway goal; the local planner; and the blender that mixes user and planner.
+//! The assistance plugin: the doorway goal, the local planner and the blender, as thin
+//! systems over the plain types of [`crate::assist`].
 //!
-//! Rates (named in [`PerceptionConfig`] and [`AssistConfig`]): the costmap is fed a
-//! decimated, voxel-filtered depth cloud and updated at 5 Hz (move_base's local costmap
-//! rate); IR readings are fused at their 50 Hz; features, planner and blending run at the
-//! 20 Hz control rate; the doorway detector reads the full-resolution cloud when assistance
-//! starts and at its re-detection rate while it runs.
+//! Phases, at the control rate: `Detect` ([`detect_doorway`]: feeds the state machine from
+//! the detector's frame or the scene's ground truth; the goal is held in the world frame by
+//! the tracker), `Plan` ([`plan_to_goal`]) and `Blend` ([`blend_commands`]: arbitration, then
+//! the safety guard). Each concern keeps its own resource: [`AssistStatus`] (the state
+//! machine and its goal), [`DoorwayTrack`], [`PlannerState`], [`BlendTelemetry`] and
+//! [`Guard`]. With the `user` blender only `Blend` runs (the user drives).
 //!
 //! Safety, by construction: a planner that stops (no path, no feasible trajectory, bad
 //! goal or pose) stops the chair; a user device that disconnects during assistance leaves
@@ -14,61 +15,27 @@
 use std::sync::Arc;
 
 use bevy_ecs::prelude::*;
-use glam::{Vec2, Vec3};
+use glam::Vec2;
 
-use super::*;
-use crate::blend::{BlendInputs, BlendMode, BlendOutput, BlendParams, blend};
+use super::components::*;
+use super::perception::Perception;
+use super::plugin::{SimBuilder, SimPlugin};
+use super::sensing::DetectorFrame;
+use super::{Sim, SimClock, SimConfig, SimError, SimSystems, every};
+use crate::assist::{
+    ArbiterInputs, AssistEvent, AssistMachine, AssistReason, AssistState, GuardParams,
+    GuardVerdict, SafetyGuard, arbitrate,
+};
+use crate::blend::{BlendMode, BlendOutput, BlendParams};
+use crate::chair::{ChairParams, Twist};
+use crate::doorway::{
+    DetectionResult, DetectorParams, Doorway, DoorwayTracker, TrackStatus, TrackerParams,
+};
+use crate::geom::Pose2;
+use crate::input::UserCommand;
 use crate::learning::gmr::Gmr;
-use crate::perception::costmap::{Costmap, CostmapParams};
-use crate::perception::features::{self, FeatureParams, Features};
-use crate::perception::occupancy::{IrRay, OccupancyGrid, OccupancyParams};
 use crate::planner::{LocalPlanner, PlanOutput, PlannerParams, PlannerStatus};
-use crate::sensors::depth::{self, DepthCameraParams};
-
-/// Perception configuration.
-#[derive(Debug, Clone)]
-pub struct PerceptionConfig {
-    /// The depth camera at full resolution (the doorway detector's input).
-    pub depth: DepthCameraParams,
-    /// The costmap's depth frames are rendered at 1/`costmap_decimation` of the full
-    /// resolution in each axis (the same field of view), like a driver's decimation filter.
-    pub costmap_decimation: u32,
-    /// Voxel size of the costmap's cloud, m (move_base feeds a voxel-filtered cloud).
-    pub voxel: f32,
-    /// Costmap update rate, Hz (move_base's local costmap: 5 Hz).
-    pub costmap_hz: f32,
-    /// Run the perception systems at all (off: physics and IR only, for pure teleoperation
-    /// studies and benchmarks; assistance then refuses to start).
-    pub enabled: bool,
-    pub occupancy: OccupancyParams,
-    pub costmap: CostmapParams,
-    pub features: FeatureParams,
-}
-
-impl Default for PerceptionConfig {
-    fn default() -> Self {
-        // Evidence decays slowly in the world: the Kinect cannot see closer than 0.8 m, so a
-        // wall beside a chair that stops or turns in place is known only from memory and
-        // the side IR sensors (move_base's obstacle layer keeps marks until rays clear them).
-        let occupancy = OccupancyParams {
-            decay_half_life: WORLD_DECAY_HALF_LIFE,
-            ..OccupancyParams::default()
-        };
-        Self {
-            depth: DepthCameraParams::default(),
-            costmap_decimation: 4,
-            voxel: 0.05,
-            costmap_hz: 5.0,
-            enabled: true,
-            occupancy,
-            costmap: CostmapParams::default(),
-            features: FeatureParams::default(),
-        }
-    }
-}
-
-/// Half-life of occupancy evidence in the simulated chair's grid, s.
-pub const WORLD_DECAY_HALF_LIFE: f32 = 30.0;
+use crate::sensors::depth::DepthCameraParams;
 
 /// Where the assistance goal comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -80,7 +47,7 @@ pub enum DoorwaySource {
 }
 
 /// Assistance configuration.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Resource)]
 pub struct AssistConfig {
     pub mode: BlendMode,
     pub blend: BlendParams,
@@ -88,19 +55,19 @@ pub struct AssistConfig {
     pub model: Option<Arc<Gmr>>,
     pub planner: PlannerParams,
     pub doorway_source: DoorwaySource,
-    /// The goal lies this far past the doorway along its normal, m (paper Sec. III: 1 m).
-    pub goal_distance: f32,
     /// The doorway detector.
-    pub detector: crate::doorway::DetectorParams,
-    /// Doorway tracking while assistance runs (re-detection rate, gating, loss timeout).
-    pub tracker: crate::doorway::TrackerParams,
+    pub detector: DetectorParams,
+    /// Doorway tracking while assistance runs (re-detection rate, gating, loss timeout) and
+    /// the goal past the doorway (`tracker.goal.goal_distance_m`, paper Sec. III: 1 m; the
+    /// one place that distance is set, for the detector and the ground truth alike).
+    pub tracker: TrackerParams,
     /// Safety guard (not in the paper): before a blended command is executed, it is rolled
-    /// out for [`AssistConfig::guard_horizon`] on the costmap with the chair's footprint;
-    /// if that would touch a lethal cell, the planner's command is executed instead (β = 0
+    /// out on the costmap with the chair's footprint ([`AssistConfig::guard_params`]); if
+    /// that would touch a lethal cell, the planner's command is executed instead (β = 0
     /// for that tick). The evaluation measures the paper's blenders with and without it.
     pub guard: bool,
-    /// Look-ahead of the safety guard, s.
-    pub guard_horizon: f32,
+    /// The guard's rollout horizon and step.
+    pub guard_params: GuardParams,
 }
 
 impl Default for AssistConfig {
@@ -111,325 +78,226 @@ impl Default for AssistConfig {
             model: None,
             planner: PlannerParams::default(),
             doorway_source: DoorwaySource::Detector,
-            goal_distance: 1.0,
-            detector: crate::doorway::DetectorParams::default(),
+            detector: DetectorParams::default(),
             // Hold the goal while the chair drives through and past the door (the camera no
             // longer sees it then; the goal is held in the world frame by odometry).
-            tracker: crate::doorway::TrackerParams {
+            tracker: TrackerParams {
                 lost_timeout_s: 15.0,
-                ..crate::doorway::TrackerParams::default()
+                ..TrackerParams::default()
             },
             guard: true,
-            guard_horizon: 1.0,
+            guard_params: GuardParams::default(),
         }
     }
 }
 
-/// What assistance is doing.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum AssistState {
-    /// Not requested: the user drives.
-    #[default]
-    Off,
-    /// Requested, but no doorway (yet): the user drives, and the status says why.
-    NoDoorway,
-    /// Driving to the goal, blending.
-    Active,
-    /// The goal was reached: assistance ended; the user drives again.
-    Reached,
-}
+impl AssistConfig {
+    /// The goal's distance past the doorway, m.
+    pub fn goal_distance(&self) -> f32 {
+        self.tracker.goal.goal_distance_m
+    }
 
-/// The live perception state.
-#[derive(Resource)]
-pub struct Perception {
-    pub grid: OccupancyGrid,
-    pub costmap: Costmap,
-    pub features: Features,
-    /// The latest decimated cloud fed to the grid (world frame).
-    pub cloud: Vec<Vec3>,
-    pub config: PerceptionConfig,
-    /// Camera parameters of the costmap's frames.
-    costmap_camera: DepthCameraParams,
-}
-
-impl Perception {
-    pub fn new(
-        config: PerceptionConfig,
-        chair: &ChairParams,
-        center: Vec2,
-    ) -> Result<Self, SimError> {
-        config
-            .depth
+    /// Checks what assistance needs before a run starts.
+    pub fn validate(&self) -> Result<(), SimError> {
+        if self.mode == BlendMode::Variance && self.model.is_none() {
+            return Err(SimError::Config(
+                "the variance blender needs a learned model (--model FILE.json)".into(),
+            ));
+        }
+        self.planner
             .validate()
-            .map_err(|e| SimError::Config(e.to_string()))?;
-        let d = config.costmap_decimation.max(1);
-        let costmap_camera = DepthCameraParams {
-            width: (config.depth.width / d).max(1),
-            height: (config.depth.height / d).max(1),
-            ..config.depth
-        };
-        let grid = OccupancyGrid::new(config.occupancy, center)
-            .map_err(|e| SimError::Config(e.to_string()))?;
-        let mut costmap =
-            Costmap::new(config.costmap, chair).map_err(|e| SimError::Config(e.to_string()))?;
-        costmap.update(&grid);
-        let cap = config.features.max_distance;
-        Ok(Self {
-            grid,
-            costmap,
-            features: Features {
-                d_l: cap,
-                d_f: cap,
-                d_r: cap,
-            },
-            cloud: Vec::new(),
-            config,
-            costmap_camera,
-        })
+            .map_err(|e| SimError::Config(e.to_string()))
     }
 }
 
-/// The live assistance state.
-#[derive(Resource)]
-pub struct Assistance {
-    pub config: AssistConfig,
-    pub state: AssistState,
-    /// The goal pose in the world frame, while there is one.
-    pub goal: Option<Pose2>,
+/// The state machine: state, goal (world frame), reason.
+#[derive(Resource, Debug, Default)]
+pub struct AssistStatus(pub AssistMachine);
+
+/// The tracked doorway and the detector's latest result.
+#[derive(Resource, Debug)]
+pub struct DoorwayTrack {
+    pub tracker: DoorwayTracker,
+    /// The latest detection attempt's result (chair frame), for front ends to show.
+    pub last_result: Option<DetectionResult>,
+    /// The last doorway the tracker held (world frame).
+    pub last_doorway: Option<Doorway>,
+    /// When the ground-truth goal was taken, s.
+    pub taken_at: Option<f32>,
+}
+
+impl DoorwayTrack {
+    fn reset(&mut self) {
+        self.tracker.reset();
+        self.last_doorway = None;
+        self.taken_at = None;
+    }
+}
+
+/// The local planner and its latest output.
+#[derive(Resource, Debug)]
+pub struct PlannerState {
     pub planner: LocalPlanner,
-    /// The planner's latest output.
     pub plan: Option<PlanOutput>,
-    /// The blender's latest output.
+}
+
+/// What the blender did at the latest control tick.
+#[derive(Resource, Debug, Clone, Copy)]
+pub struct BlendTelemetry {
     pub blend: BlendOutput,
-    /// GMR's (σ_l, σ_r) at the latest control tick.
+    /// GMR's (σ_l, σ_r) at the latest blended control tick.
     pub sigma: (f32, f32),
-    /// When the goal was reached, s.
-    pub reached_at: Option<f32>,
-    /// Why there is no doorway, when there is none.
-    pub reason: String,
-    /// Whether the safety guard overrode the blend at the latest control tick.
+    /// Whether the safety guard overrode the blend at the latest blended control tick.
     pub guarded: bool,
     /// Control ticks on which the guard overrode the blend.
     pub guard_count: u32,
-    /// The tracked doorway (world frame), from the detector.
-    pub tracker: crate::doorway::DoorwayTracker,
-    /// The latest detection attempt's result (chair frame), for front ends to show.
-    pub last_detection_result: Option<crate::doorway::DetectionResult>,
-    /// The last doorway the tracker held (world frame).
-    pub last_doorway: Option<crate::doorway::Doorway>,
-    last_detection: Option<f32>,
-    checker: Option<(u64, crate::planner::dwa::FootprintChecker)>,
 }
 
-impl Assistance {
-    pub fn new(config: AssistConfig, chair: ChairParams) -> Self {
-        let planner = LocalPlanner::new(config.planner, chair);
-        let tracker = crate::doorway::DoorwayTracker::new(crate::doorway::TrackerParams {
-            goal: crate::doorway::GoalParams {
-                goal_distance_m: config.goal_distance,
-            },
-            ..config.tracker
-        });
-        Self {
-            tracker,
-            last_detection_result: None,
-            last_doorway: None,
-            config,
-            state: AssistState::Off,
-            goal: None,
-            planner,
-            plan: None,
-            blend: BlendOutput::default(),
-            sigma: (0.0, 0.0),
-            reached_at: None,
-            reason: String::new(),
-            guarded: false,
-            guard_count: 0,
-            last_detection: None,
-            checker: None,
-        }
-    }
-}
+/// The safety guard.
+#[derive(Resource, Debug)]
+pub struct Guard(pub SafetyGuard);
 
-/// Sense + Perceive (costmap rate): render a decimated depth frame, voxel-filter it, fuse
-/// it into the rolling grid, let old evidence decay, and re-inflate the costmap.
-pub fn update_costmap(
-    mut perception: ResMut<Perception>,
-    scene: Res<SceneRes>,
-    clock: Res<SimClock>,
-    faults: Res<SensorFaults>,
-    mut rng: ResMut<SimRng>,
-    chair: Single<&ChairPose, With<Chair>>,
-) {
-    let pose = chair.0;
-    let p = &mut *perception;
-    p.grid.recenter(pose.position());
-    p.grid.decay(1.0 / p.config.costmap_hz);
-    p.cloud.clear();
-    if !SensorFaults::in_window(&faults.depth_dropout, clock.time()) {
-        let frame = depth::capture(&scene.0, pose, &p.costmap_camera, &mut rng.depth);
-        let points = depth::voxel_downsample(&frame, p.config.voxel);
-        p.cloud
-            .extend(points.iter().filter(|q| q.is_finite()).map(|q| {
-                let xy = pose.transform_point(Vec2::new(q.x, q.y));
-                Vec3::new(xy.x, xy.y, q.z)
-            }));
-        let origin = pose.transform_point(Vec2::new(
-            p.config.depth.mount_x_m,
-            p.config.depth.mount_y_m,
-        ));
-        let cloud = std::mem::take(&mut p.cloud);
-        p.grid.integrate_depth(origin, &cloud);
-        p.cloud = cloud;
-    }
-    p.costmap.update(&p.grid);
-}
+/// Adds goal finding, planning and blending.
+pub struct AssistancePlugin;
 
-/// Perceive (IR rate): fuse the IR readings into the grid. Lost samples are skipped; a
-/// "too near" reading marks an obstacle at the minimum range.
-pub fn integrate_ir(
-    mut perception: ResMut<Perception>,
-    config: Res<SimConfig>,
-    chair: Single<(&ChairPose, &IrReadings), With<Chair>>,
-) {
-    let (pose, readings) = *chair;
-    let p = &config.ir;
-    let rays: Vec<IrRay> = readings
-        .0
-        .iter()
-        .enumerate()
-        .filter_map(|(i, r)| {
-            let (origin, direction) = p.ray(i, pose.0);
-            let range = match r {
-                IrReading::Range(x) => Some(*x),
-                IrReading::TooNear => Some(p.min_range),
-                IrReading::NoReturn => None,
-                IrReading::Invalid => return None,
-            };
-            Some(IrRay {
-                origin,
-                direction,
-                range,
-                max_range: p.max_range,
+impl SimPlugin for AssistancePlugin {
+    fn build(self, sim: &mut SimBuilder) -> Result<(), SimError> {
+        let config = sim.config();
+        let (assist, chair, control_hz) =
+            (config.assist.clone(), config.chair, config.rates.control_hz);
+        sim.insert_resource(AssistStatus::default())
+            .insert_resource(DoorwayTrack {
+                tracker: DoorwayTracker::new(assist.tracker),
+                last_result: None,
+                last_doorway: None,
+                taken_at: None,
             })
-        })
-        .collect();
-    perception.grid.integrate_ir(&rays);
+            .insert_resource(PlannerState {
+                planner: LocalPlanner::new(assist.planner, chair),
+                plan: None,
+            })
+            .insert_resource(BlendTelemetry {
+                blend: BlendOutput::default(),
+                sigma: (0.0, 0.0),
+                guarded: false,
+                guard_count: 0,
+            })
+            .insert_resource(Guard(SafetyGuard::new(assist.guard_params)));
+        if assist.mode != BlendMode::User {
+            sim.add_systems(SimSystems::Detect, detect_doorway.run_if(every(control_hz)))
+                .add_systems(SimSystems::Plan, plan_to_goal.run_if(every(control_hz)));
+        }
+        sim.insert_resource(assist)
+            .add_systems(SimSystems::Blend, blend_commands.run_if(every(control_hz)));
+        Ok(())
+    }
 }
 
-/// Perceive (control rate): the features d_l, d_f, d_r.
-pub fn compute_features(
-    mut perception: ResMut<Perception>,
-    config: Res<SimConfig>,
-    chair: Single<&ChairPose, With<Chair>>,
-) {
-    let f = features::compute(
-        &perception.grid,
-        chair.0,
-        &config.chair,
-        &perception.config.features,
-    );
-    perception.features = f;
+/// Whether the doorway detector runs on this control tick: the button is held, assistance
+/// has not ended, the detector is the goal source and the tracker is due to re-detect.
+pub fn detector_due(
+    cmd: &UserCommand,
+    config: &AssistConfig,
+    status: &AssistStatus,
+    track: &DoorwayTrack,
+    t: f32,
+) -> bool {
+    cmd.assist
+        && config.mode != BlendMode::User
+        && status.0.wants_goal()
+        && config.doorway_source == DoorwaySource::Detector
+        && track.tracker.is_due(t as f64)
 }
 
-/// Detect (control rate): while assistance is requested, find the doorway in a
-/// full-resolution depth frame (at the tracker's re-detection rate) and hold its goal in the
-/// world frame. No doorway, or a lost one, is reported in `Assistance::reason`.
+/// Detect (control rate): while assistance is requested, find the doorway in the sensing
+/// plugin's full-resolution frame (or take the scene's ground truth) and hold its goal in
+/// the world frame. Releasing the button resets assistance.
 #[allow(clippy::too_many_arguments)]
 pub fn detect_doorway(
-    mut assist: ResMut<Assistance>,
+    mut status: ResMut<AssistStatus>,
+    mut track: ResMut<DoorwayTrack>,
+    mut planner: ResMut<PlannerState>,
+    mut frame: Option<ResMut<DetectorFrame>>,
+    config: Res<AssistConfig>,
+    sim_config: Res<SimConfig>,
     cmd: Res<UserCommand>,
     clock: Res<SimClock>,
     scene: Res<SceneRes>,
-    perception: Res<Perception>,
-    faults: Res<SensorFaults>,
-    mut rng: ResMut<SimRng>,
     chair: Single<&ChairPose, With<Chair>>,
 ) {
-    let a = &mut *assist;
+    let m = &mut status.0;
     if !cmd.assist {
-        if a.state != AssistState::Off {
-            a.state = AssistState::Off;
-            a.goal = None;
-            a.plan = None;
-            a.reached_at = None;
-            a.last_detection = None;
-            a.planner.reset();
-            a.tracker.reset();
-            a.last_doorway = None;
+        let (_, transition) = m.step(AssistEvent::Released);
+        if transition.is_some() {
+            planner.plan = None;
+            planner.planner.reset();
+            track.reset();
         }
         return;
     }
-    if a.config.mode == BlendMode::User || a.state == AssistState::Reached {
+    if !m.wants_goal() {
         return;
     }
     let t = clock.time();
-    match a.config.doorway_source {
+    match config.doorway_source {
         DoorwaySource::GroundTruth => {
-            if a.last_detection.is_some() {
+            if track.taken_at.is_some() {
                 return;
             }
-            a.last_detection = Some(t);
-            match scene.0.truth.filter(|d| !d.closed) {
+            track.taken_at = Some(t);
+            let event = match scene.0.truth.filter(|d| !d.closed) {
                 Some(d) => {
-                    let g = d.center + d.normal * a.config.goal_distance;
-                    a.goal = Some(Pose2::new(g.x, g.y, d.normal.to_angle()));
-                    a.state = AssistState::Active;
+                    let g = d.center + d.normal * config.goal_distance();
+                    AssistEvent::GoalFound(Pose2::new(g.x, g.y, d.normal.to_angle()))
                 }
-                None => {
-                    a.reason = "the scene has no open target doorway".into();
-                    a.state = AssistState::NoDoorway;
-                }
-            }
+                None => AssistEvent::NoGoal(AssistReason::NoTruthDoorway),
+            };
+            m.step(event);
         }
         DoorwaySource::Detector => {
-            if !a.tracker.is_due(t as f64) {
+            let Some(cloud) = frame.as_mut().and_then(|f| f.0.take()) else {
                 return;
-            }
-            a.last_detection = Some(t);
-            let pose = chair.0;
-            let result = if SensorFaults::in_window(&faults.depth_dropout, t) {
-                let camera = perception.config.depth.camera_model();
-                crate::doorway::detect(&depth::PointCloud::dropout(&camera), &a.config.detector)
-            } else {
-                let cloud =
-                    depth::capture(&scene.0, pose, &perception.config.depth, &mut rng.depth);
-                crate::doorway::detect(&cloud, &a.config.detector)
             };
+            let pose = chair.0;
+            let result = crate::doorway::detect(&cloud, &config.detector);
             let found = result.best().map(|d| d.to_world(pose));
-            let status = a.tracker.update(found, t as f64);
+            let t64 = t as f64;
+            let track = &mut *track;
+            let tracked = track.tracker.update(found, t64);
             if let Some(reason) = &result.reason {
-                a.reason = reason.to_string();
+                m.step(AssistEvent::Note(AssistReason::NotDetected {
+                    detail: reason.clone(),
+                }));
             }
-            a.last_detection_result = Some(result);
-            match a.tracker.goal() {
+            track.last_result = Some(result);
+            match track.tracker.goal() {
                 Some(goal) => {
-                    a.last_doorway = a.tracker.doorway();
-                    a.goal = Some(goal);
-                    a.state = AssistState::Active;
+                    track.last_doorway = track.tracker.doorway();
+                    m.step(AssistEvent::GoalFound(goal));
                 }
                 None => {
                     // A doorway the camera cannot see from here (the chair is in it or past
                     // it, or it is beside the chair) is not lost: its goal stays held in the
                     // world frame. Only a doorway that should be in view and is not seen is.
-                    let out_of_view = a.goal.is_some()
-                        && a.last_doorway.is_some_and(|d| {
-                            !in_camera_view(&perception.config.depth, pose, d.center)
-                        });
+                    let camera = &sim_config.perception.depth;
+                    let out_of_view = m.goal().is_some()
+                        && track
+                            .last_doorway
+                            .is_some_and(|d| !in_camera_view(camera, pose, d.center));
                     if out_of_view {
-                        a.reason =
-                            "holding the goal: the doorway is out of the camera's view".into();
+                        m.step(AssistEvent::GoalHeld);
                     } else {
-                        if status == crate::doorway::TrackStatus::Lost {
-                            a.reason = format!(
-                                "the doorway was lost (not seen for {:.0} s)",
-                                a.tracker.params().lost_timeout_s
-                            );
-                        }
-                        a.goal = None;
-                        a.plan = None;
-                        a.state = AssistState::NoDoorway;
+                        let reason = if tracked == TrackStatus::Lost {
+                            Some(AssistReason::Lost {
+                                after_s: track.tracker.params().lost_timeout_s,
+                            })
+                        } else {
+                            m.reason().cloned()
+                        };
+                        m.step(AssistEvent::NoGoal(
+                            reason.unwrap_or(AssistReason::InvalidDetection),
+                        ));
+                        planner.plan = None;
                     }
                 }
             }
@@ -448,126 +316,141 @@ fn in_camera_view(cam: &DepthCameraParams, pose: Pose2, p: Vec2) -> bool {
         && bearing < (cam.hfov_deg * 0.5).to_radians()
 }
 
-/// Plan (control rate): the local planner's command toward the goal.
+/// Plan (control rate): the local planner's command toward the goal; a reached goal ends
+/// assistance.
 pub fn plan_to_goal(
-    mut assist: ResMut<Assistance>,
+    mut status: ResMut<AssistStatus>,
+    mut planner: ResMut<PlannerState>,
     perception: Res<Perception>,
     clock: Res<SimClock>,
     chair: Single<(&ChairPose, &ChairVelocity), With<Chair>>,
 ) {
-    let a = &mut *assist;
-    if a.state != AssistState::Active {
+    let m = &mut status.0;
+    if m.state() != AssistState::Active {
         return;
     }
-    let Some(goal) = a.goal else { return };
+    let Some(goal) = m.goal() else { return };
     let (pose, vel) = *chair;
-    let out = a
+    let p = &mut *planner;
+    let out = p
         .planner
         .plan(&perception.costmap, pose.0, (vel.0.v, vel.0.omega), goal);
     if out.status == PlannerStatus::GoalReached {
-        a.state = AssistState::Reached;
-        a.reached_at = Some(clock.time());
+        m.step(AssistEvent::GoalReached { t: clock.time() });
     }
-    a.plan = Some(out);
+    p.plan = Some(out);
 }
 
-/// Blend (control rate): the drive command. Off / no doorway / reached → the user drives;
-/// active → the chosen blender; a stopped planner → stop; a lost user device → planner only.
+/// Blend (control rate): the drive command by [`arbitrate`], then the safety guard.
+#[allow(clippy::too_many_arguments)]
 pub fn blend_commands(
-    mut assist: ResMut<Assistance>,
+    mut telemetry: ResMut<BlendTelemetry>,
+    mut guard: ResMut<Guard>,
+    status: Res<AssistStatus>,
+    planner: Res<PlannerState>,
+    config: Res<AssistConfig>,
+    sim_config: Res<SimConfig>,
+    features: Res<SensedFeatures>,
     cmd: Res<UserCommand>,
-    perception: Res<Perception>,
-    config: Res<SimConfig>,
+    perception: Option<Res<Perception>>,
     chair: Single<(&ChairPose, &ChairVelocity, &mut DriveCommand), With<Chair>>,
 ) {
     let (pose, vel, mut drive) = chair.into_inner();
-    let a = &mut *assist;
-    let user = if cmd.is_usable() {
-        Some(Twist::new(cmd.v, cmd.omega))
-    } else {
-        None
-    };
-    let active_plan = a.plan.filter(|_| a.state == AssistState::Active);
-    let Some(plan) = active_plan else {
-        drive.0 = user.unwrap_or(Twist::ZERO);
-        a.blend = BlendOutput {
-            command: drive.0,
-            beta: 1.0,
-            sigma_t: f32::INFINITY,
-            delta_omega: 0.0,
-        };
-        return;
-    };
-    if plan.status != PlannerStatus::Driving {
-        drive.0 = Twist::ZERO;
-        a.blend = BlendOutput {
-            command: Twist::ZERO,
-            beta: 0.0,
-            sigma_t: 0.0,
-            delta_omega: 0.0,
-        };
-        return;
+    let chair_params: &ChairParams = &sim_config.chair;
+    let arb = arbitrate(&ArbiterInputs {
+        user: cmd.is_usable().then(|| Twist::new(cmd.v, cmd.omega)),
+        plan: planner
+            .plan
+            .filter(|_| status.0.state() == AssistState::Active),
+        mode: config.mode,
+        params: &config.blend,
+        model: config.model.as_deref(),
+        features: features.0,
+        speed: vel.0.v,
+        max_speed: chair_params.max_forward_speed,
+    });
+    let t = &mut *telemetry;
+    t.blend = arb.blend;
+    if let Some(sigma) = arb.sigma {
+        t.sigma = sigma;
     }
-    let planner = Twist::new(plan.v, plan.omega);
-    let Some(user) = user else {
-        drive.0 = planner;
-        a.blend = BlendOutput {
-            command: planner,
-            beta: 0.0,
-            sigma_t: 0.0,
-            delta_omega: 0.0,
-        };
-        return;
-    };
-    let f = perception.features;
-    let speed = vel.0.v;
-    let sigma = match (&a.config.model, a.config.mode) {
-        (Some(m), BlendMode::Variance) => {
-            let o = m.query([f.d_l, f.d_f, f.d_r, speed]);
-            (o.sigma[0], o.sigma[1])
-        }
-        _ => (0.0, 0.0),
-    };
-    a.sigma = sigma;
-    let inputs = BlendInputs {
-        user,
-        planner,
-        sigma_l: sigma.0,
-        sigma_r: sigma.1,
-        nearest_obstacle: f.d_l.min(f.d_f).min(f.d_r),
-        speed,
-        max_speed: config.chair.max_forward_speed,
-    };
-    a.blend = blend(a.config.mode, &inputs, &a.config.blend);
-    a.guarded = false;
-    if a.config.guard && a.blend.command != planner {
-        let rev = perception.costmap.revision();
-        if a.checker.as_ref().is_none_or(|(r, _)| *r != rev) {
-            a.checker = Some((
-                rev,
-                crate::planner::dwa::FootprintChecker::new(
-                    &perception.costmap,
-                    config.chair.half_extents(),
+    if let Some(planner_cmd) = arb.planner {
+        t.guarded = false;
+        if config.guard && t.blend.command != planner_cmd {
+            let verdict = match &perception {
+                Some(p) => guard.0.check(
+                    &p.costmap,
+                    chair_params.half_extents(),
+                    pose.0,
+                    t.blend.command,
                 ),
-            ));
-        }
-        let checker = &a.checker.as_ref().expect("just built").1;
-        let dt = 0.1;
-        let mut p = pose.0;
-        let c = a.blend.command;
-        let unsafe_blend = (0..(a.config.guard_horizon / dt).ceil() as usize).any(|_| {
-            p = crate::planner::dwa::integrate(p, c.v, c.omega, dt);
-            checker.collides(p)
-        });
-        if unsafe_blend {
-            a.guarded = true;
-            a.guard_count += 1;
-            a.blend = BlendOutput {
-                command: planner,
-                beta: 0.0,
-                ..a.blend
+                None => GuardVerdict::Unsafe { after_s: 0.0 },
             };
+            if !verdict.is_safe() {
+                t.guarded = true;
+                t.guard_count += 1;
+                t.blend = BlendOutput {
+                    command: planner_cmd,
+                    beta: 0.0,
+                    ..t.blend
+                };
+            }
         }
     }
-    drive.0 = a.blend.command;
+    drive.0 = t.blend.command;
+}
+
+/// A read-only view of assistance for front ends and the evaluation.
+#[derive(Debug, Clone, Copy)]
+pub struct AssistanceView<'a> {
+    pub config: &'a AssistConfig,
+    pub state: AssistState,
+    /// The goal pose in the world frame, while there is one.
+    pub goal: Option<Pose2>,
+    /// The planner's latest output.
+    pub plan: Option<PlanOutput>,
+    /// The blender's latest output.
+    pub blend: BlendOutput,
+    /// GMR's (σ_l, σ_r) at the latest blended control tick.
+    pub sigma: (f32, f32),
+    /// When the goal was reached, s.
+    pub reached_at: Option<f32>,
+    /// Why there is no goal (or why it is held).
+    pub reason: Option<&'a AssistReason>,
+    /// Whether the safety guard overrode the latest blend.
+    pub guarded: bool,
+    /// Control ticks on which the guard overrode the blend.
+    pub guard_count: u32,
+    /// The tracked doorway (world frame).
+    pub tracker: &'a DoorwayTracker,
+    /// The latest detection attempt's result (chair frame).
+    pub last_detection_result: Option<&'a DetectionResult>,
+    /// The last doorway the tracker held (world frame).
+    pub last_doorway: Option<Doorway>,
+}
+
+impl Sim {
+    /// The assistance state.
+    pub fn assistance(&self) -> AssistanceView<'_> {
+        let w = &self.world;
+        let m = &w.resource::<AssistStatus>().0;
+        let track = w.resource::<DoorwayTrack>();
+        let planner = w.resource::<PlannerState>();
+        let tel = w.resource::<BlendTelemetry>();
+        AssistanceView {
+            config: w.resource::<AssistConfig>(),
+            state: m.state(),
+            goal: m.goal(),
+            plan: planner.plan,
+            blend: tel.blend,
+            sigma: tel.sigma,
+            reached_at: m.reached_at(),
+            reason: m.reason(),
+            guarded: tel.guarded,
+            guard_count: tel.guard_count,
+            tracker: &track.tracker,
+            last_detection_result: track.last_result.as_ref(),
+            last_doorway: track.last_doorway,
+        }
+    }
 }

@@ -11,8 +11,16 @@
 //! where their own clock advances ([`every`]). Every front end — headless `run`,
 //! `evaluate`, the live window — builds a `Sim` and calls the same `step`.
 //!
+//! The world is assembled from one plugin per concern ([`SimPlugin`]), each owning its
+//! resources and systems in its phase: [`InputPlugin`] (Input), [`SensingPlugin`] (Sense:
+//! IR and the depth frames), [`PerceptionPlugin`] (Perceive; left out when perception is
+//! off), [`AssistancePlugin`] (Detect, Plan, Blend), [`PhysicsPlugin`] (Actuate, Physics)
+//! and [`RecordingPlugin`] (Record). The world is private: front ends read it through
+//! `Sim`'s accessors.
+//!
 //! Architecture invariant: nothing here knows about windows, GPUs or gamepads; a run is
-//! deterministic given its scene, its input source and its seed.
+//! deterministic given its scene, its input source and its seed; in debug builds a schedule
+//! in which two systems of a phase touch the same data in no stated order is refused.
 //!
 //! ```
 //! use std::sync::Arc;
@@ -25,48 +33,58 @@
 //! ```
 
 pub mod assist;
+pub mod components;
+pub mod input;
+pub mod motion;
+pub mod perception;
 pub mod physics;
-pub mod systems;
+pub mod plugin;
+pub mod recording;
+pub mod sensing;
 
 use std::sync::Arc;
 
 use bevy_ecs::prelude::*;
-use bevy_ecs::schedule::SingleThreadedExecutor;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use thiserror::Error;
 
+pub use crate::assist::AssistState;
 use crate::chair::{ChairParams, Twist};
 use crate::geom::Pose2;
-use crate::input::{UserCommand, UserInput, UserModel};
-use crate::record::RunLog;
+use crate::input::{UserCommand, UserModel};
 use crate::scene::Scene;
 use crate::sensors::ir::{IrParams, IrReading};
-pub use assist::{
-    AssistConfig, AssistState, Assistance, DoorwaySource, Perception, PerceptionConfig,
-};
+pub use assist::{AssistConfig, AssistancePlugin, AssistanceView, DoorwaySource};
+pub use components::*;
+pub use input::InputPlugin;
+pub use motion::PhysicsPlugin;
+pub use perception::{Perception, PerceptionConfig, PerceptionPlugin, WORLD_DECAY_HALF_LIFE};
 pub use physics::Physics;
+pub use plugin::{SimBuilder, SimPlugin};
+pub use recording::{DemoRecorder, RecordingPlugin};
+pub use sensing::SensingPlugin;
 
 /// The phases of one tick, chained in this order.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum SimSystems {
-    /// Input sources write the `UserCommand`.
+    /// [`InputPlugin`]: the input source writes the `UserCommand` (control rate).
     Input,
-    /// Sensors sample the world.
+    /// [`SensingPlugin`]: IR readings; the depth frames for the costmap and the detector.
     Sense,
-    /// Occupancy grid, costmap and features.
+    /// [`PerceptionPlugin`]: occupancy grid, costmap and features from those frames.
     Perceive,
-    /// Doorway detection and the assistance goal.
+    /// [`AssistancePlugin`]: doorway detection on the detector's frame; the goal.
     Detect,
-    /// The local planner's command.
+    /// [`AssistancePlugin`]: the local planner's command.
     Plan,
-    /// Blending user and planner into the drive command.
+    /// [`AssistancePlugin`]: arbitration and blending into the drive command; the guard.
     Blend,
-    /// Acceleration-limited drive.
+    /// [`PhysicsPlugin`]: acceleration-limited drive.
     Actuate,
-    /// The rapier step, collisions, clearance.
+    /// [`PhysicsPlugin`]: the rapier step, collisions, clearance.
     Physics,
-    /// Logs and demonstrations.
+    /// [`RecordingPlugin`]: logs and demonstrations.
     Record,
 }
 
@@ -121,84 +139,10 @@ pub fn every(hz: f32) -> impl FnMut(Res<SimClock>) -> bool + Clone {
     move |clock: Res<SimClock>| clock.due(hz)
 }
 
-/// Marks the wheelchair entity.
-#[derive(Component, Debug, Default)]
-pub struct Chair;
-
-/// The chair's pose, read back from physics each tick.
-#[derive(Component, Debug, Clone, Copy, Default)]
-pub struct ChairPose(pub Pose2);
-
-/// The chair's executed speeds (from its motion over the last tick).
-#[derive(Component, Debug, Clone, Copy, Default)]
-pub struct ChairVelocity(pub Twist);
-
-/// The target (v, ω) the Blend phase hands to actuation.
-#[derive(Component, Debug, Clone, Copy, Default)]
-pub struct DriveCommand(pub Twist);
-
-/// What the motors are doing (the target after acceleration limits).
-#[derive(Component, Debug, Clone, Copy, Default)]
-pub struct Actuator(pub Twist);
-
-/// The latest reading of each IR sensor, in mount order.
-#[derive(Component, Debug, Clone, Default)]
-pub struct IrReadings(pub Vec<IrReading>);
-
-/// Collisions: every start of contact between the chair and the scene.
-#[derive(Debug, Clone, Default, Resource)]
-pub struct Collisions {
-    pub events: Vec<CollisionEvent>,
-    /// Solids in contact at the last tick (to detect new contacts).
-    pub touching: Vec<usize>,
-}
-
-/// One collision: when, where (the contact point) and with what.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct CollisionEvent {
-    pub t: f32,
-    pub x: f32,
-    pub y: f32,
-    /// Index into `Scene::solids`.
-    pub solid: usize,
-}
-
-/// Running motion statistics.
-#[derive(Debug, Clone, Copy, Resource)]
-pub struct Odometry {
-    /// Path length driven, m.
-    pub distance: f32,
-    /// Smallest clearance seen between the footprint and the scene, m.
-    pub min_clearance: f32,
-    /// Clearance at the last tick, m.
-    pub clearance: f32,
-}
-
-/// Per-stream random generators, all derived from the run's seed.
-#[derive(Resource)]
-pub struct SimRng {
-    pub ir: ChaCha8Rng,
-    pub depth: ChaCha8Rng,
-}
-
-/// Faults injected for tests and robustness studies.
-#[derive(Debug, Clone, Default, Resource)]
-pub struct SensorFaults {
-    /// IR readings are lost (Invalid) during these [start, end) windows, s.
-    pub ir_dropout: Vec<(f32, f32)>,
-    /// The depth camera returns no valid pixel during these windows, s.
-    pub depth_dropout: Vec<(f32, f32)>,
-}
-
-impl SensorFaults {
-    pub fn in_window(windows: &[(f32, f32)], t: f32) -> bool {
-        windows.iter().any(|&(a, b)| t >= a && t < b)
-    }
-}
-
 /// Everything configurable about a run. Defaults are the paper's or the issue's values.
 #[derive(Debug, Clone, Resource)]
 pub struct SimConfig {
+    /// The seed of every noise stream of the run.
     pub seed: u64,
     pub rates: Rates,
     pub chair: ChairParams,
@@ -241,6 +185,9 @@ pub enum SimError {
     Config(String),
     #[error("the start pose overlaps the scene: {0}")]
     Start(String),
+    /// A bug: two systems of one phase touch the same data in no stated order.
+    #[error("the schedule is ambiguous: {0}")]
+    Schedule(String),
 }
 
 /// One simulation run: the ECS world and its schedule.
@@ -250,12 +197,24 @@ pub struct Sim {
 }
 
 impl Sim {
-    /// Builds a simulation of `scene` with an input source.
+    /// Builds a simulation of `scene` with an input source: [`Sim::builder`] with the
+    /// standard plugins, built.
     pub fn new(
         scene: Arc<Scene>,
         config: SimConfig,
         user: Box<dyn UserModel>,
     ) -> Result<Self, SimError> {
+        Self::builder(scene, config, user)?.build()
+    }
+
+    /// The configuration checked, the chair spawned and each concern's plugin added
+    /// (perception only when [`PerceptionConfig::enabled`]); add plugins of your own to the
+    /// builder before [`SimBuilder::build`].
+    pub fn builder(
+        scene: Arc<Scene>,
+        config: SimConfig,
+        user: Box<dyn UserModel>,
+    ) -> Result<SimBuilder, SimError> {
         config.chair.validate().map_err(SimError::Config)?;
         config.ir.validate().map_err(SimError::Config)?;
         if !(config.rates.physics_hz > 0.0
@@ -271,139 +230,55 @@ impl Sim {
         if !start.is_finite() {
             return Err(SimError::Start("the start pose is not finite".into()));
         }
-        let dt = 1.0 / config.rates.physics_hz;
-        let physics = Physics::new(&scene, &config.chair, start, dt);
-        let c0 = physics.clearance(start, config.clearance_horizon);
-        if c0 <= 0.0 {
-            return Err(SimError::Start(format!(
-                "the chair at ({:.2}, {:.2}, {:.0}°) touches a solid",
-                start.x,
-                start.y,
-                start.theta.to_degrees()
-            )));
-        }
-        if config.assist.mode == crate::blend::BlendMode::Variance && config.assist.model.is_none()
-        {
-            return Err(SimError::Config(
-                "the variance blender needs a learned model (--model FILE.json)".into(),
-            ));
-        }
-        config
-            .assist
-            .planner
-            .validate()
-            .map_err(|e| SimError::Config(e.to_string()))?;
-        let perception =
-            Perception::new(config.perception.clone(), &config.chair, start.position())?;
-        let assistance = Assistance::new(config.assist.clone(), config.chair);
-        let costmap_hz = config.perception.costmap_hz;
+        let seed = config.seed;
+        let feature_cap = config.perception.features.max_distance;
+        let ir_count = config.ir.mounts.len();
         let perceive = config.perception.enabled;
-        if !perceive && config.assist.mode != crate::blend::BlendMode::User {
-            return Err(SimError::Config(
-                "assistance needs perception: enable it or use the `user` blender".into(),
-            ));
-        }
-        let mut world = World::new();
-        world.insert_resource(perception);
-        world.insert_resource(assistance);
-        world.insert_resource(DemoRecorder::default());
-        world.insert_resource(SimClock {
+        let blends = config.assist.mode != crate::blend::BlendMode::User;
+        let rates = config.rates;
+        let mut b = SimBuilder::new(config);
+        b.insert_resource(SimClock {
             tick: 0,
-            dt,
-            physics_hz: config.rates.physics_hz as f64,
-        });
-        world.insert_resource(config.rates);
-        world.insert_resource(SceneRes(scene));
-        world.insert_resource(physics);
-        world.insert_resource(UserCommand::default());
-        world.insert_resource(UserInput(user));
-        world.insert_resource(Collisions::default());
-        world.insert_resource(Odometry {
-            distance: 0.0,
-            min_clearance: c0,
-            clearance: c0,
-        });
-        world.insert_resource(SimRng {
-            ir: ChaCha8Rng::seed_from_u64(config.seed.wrapping_mul(0x9E37_79B9).wrapping_add(1)),
-            depth: ChaCha8Rng::seed_from_u64(config.seed.wrapping_mul(0x9E37_79B9).wrapping_add(2)),
-        });
-        world.insert_resource(SensorFaults::default());
-        world.insert_resource(RunLog {
-            enabled: config.log,
-            rows: Vec::new(),
-        });
-        world.spawn((
+            dt: 1.0 / rates.physics_hz,
+            physics_hz: rates.physics_hz as f64,
+        })
+        .insert_resource(rates)
+        .insert_resource(SceneRes(scene))
+        .insert_resource(IrRng(ChaCha8Rng::seed_from_u64(
+            seed.wrapping_mul(0x9E37_79B9).wrapping_add(1),
+        )))
+        .insert_resource(DepthRng(ChaCha8Rng::seed_from_u64(
+            seed.wrapping_mul(0x9E37_79B9).wrapping_add(2),
+        )))
+        .insert_resource(SensedFeatures(crate::perception::features::Features {
+            d_l: feature_cap,
+            d_f: feature_cap,
+            d_r: feature_cap,
+        }));
+        b.world_mut().spawn((
             Chair,
             ChairPose(start),
             ChairVelocity::default(),
             DriveCommand::default(),
             Actuator::default(),
-            IrReadings(vec![IrReading::NoReturn; config.ir.mounts.len()]),
+            IrReadings(vec![IrReading::NoReturn; ir_count]),
         ));
-        let control_hz = config.rates.control_hz;
-        let ir_hz = config.ir.rate_hz;
-        world.insert_resource(config);
-
-        let mut schedule = Schedule::default();
-        schedule.set_executor(SingleThreadedExecutor::new());
-        schedule.configure_sets(
-            (
-                SimSystems::Input,
-                SimSystems::Sense,
-                SimSystems::Perceive,
-                SimSystems::Detect,
-                SimSystems::Plan,
-                SimSystems::Blend,
-                SimSystems::Actuate,
-                SimSystems::Physics,
-                SimSystems::Record,
-            )
-                .chain(),
-        );
-        schedule.add_systems((
-            systems::read_user_input
-                .in_set(SimSystems::Input)
-                .run_if(every(control_hz)),
-            systems::sense_ir
-                .in_set(SimSystems::Sense)
-                .run_if(every(ir_hz)),
-            assist::update_costmap
-                .in_set(SimSystems::Perceive)
-                .run_if(every(costmap_hz))
-                .run_if(move || perceive),
-            assist::integrate_ir
-                .in_set(SimSystems::Perceive)
-                .run_if(every(ir_hz))
-                .run_if(move || perceive)
-                .before(assist::update_costmap),
-            assist::compute_features
-                .in_set(SimSystems::Perceive)
-                .run_if(every(control_hz))
-                .run_if(move || perceive)
-                .after(assist::update_costmap),
-            assist::detect_doorway
-                .in_set(SimSystems::Detect)
-                .run_if(every(control_hz)),
-            assist::plan_to_goal
-                .in_set(SimSystems::Plan)
-                .run_if(every(control_hz)),
-            assist::blend_commands
-                .in_set(SimSystems::Blend)
-                .run_if(every(control_hz)),
-            systems::actuate.in_set(SimSystems::Actuate),
-            (
-                systems::step_physics,
-                systems::detect_collisions,
-                systems::measure_clearance,
-            )
-                .chain()
-                .in_set(SimSystems::Physics),
-            systems::record_log.in_set(SimSystems::Record),
-            systems::record_demonstration
-                .in_set(SimSystems::Record)
-                .run_if(every(control_hz)),
-        ));
-        Ok(Self { world, schedule })
+        b.add_plugin(PhysicsPlugin { start })?;
+        b.config().assist.validate()?;
+        if perceive {
+            b.add_plugin(PerceptionPlugin {
+                center: start.position(),
+            })?;
+        } else if blends {
+            return Err(SimError::Config(
+                "assistance needs perception: enable it or use the `user` blender".into(),
+            ));
+        }
+        b.add_plugin(InputPlugin { user })?
+            .add_plugin(SensingPlugin)?
+            .add_plugin(AssistancePlugin)?
+            .add_plugin(RecordingPlugin)?;
+        Ok(b)
     }
 
     /// Advances one tick.
@@ -484,42 +359,15 @@ impl Sim {
     }
 }
 
-/// A demonstration being recorded (Record phase, control rate), if any.
-#[derive(Resource, Default)]
-pub struct DemoRecorder {
-    pub writer: Option<crate::learning::demo::DemoWriter>,
-    /// The first write error, if writing failed (recording then stops).
-    pub error: Option<String>,
-    /// Time the recording started, s.
-    pub started_at: f32,
-}
-
 impl Sim {
-    /// Starts recording a demonstration into `writer` from now on.
-    pub fn start_recording(&mut self, writer: crate::learning::demo::DemoWriter) {
-        let t = self.time();
-        let mut r = self.world.resource_mut::<DemoRecorder>();
-        r.writer = Some(writer);
-        r.error = None;
-        r.started_at = t;
+    /// The perception state (`None` when perception is off).
+    pub fn perception(&self) -> Option<&Perception> {
+        self.world.get_resource::<Perception>()
     }
 
-    /// Stops recording and hands the writer back (to `finish` or discard).
-    pub fn stop_recording(
-        &mut self,
-    ) -> (Option<crate::learning::demo::DemoWriter>, Option<String>) {
-        let mut r = self.world.resource_mut::<DemoRecorder>();
-        (r.writer.take(), r.error.take())
-    }
-
-    /// The assistance state.
-    pub fn assistance(&self) -> &Assistance {
-        self.world.resource::<Assistance>()
-    }
-
-    /// The perception state.
-    pub fn perception(&self) -> &Perception {
-        self.world.resource::<Perception>()
+    /// The sensor features d_l, d_f, d_r at the latest control tick.
+    pub fn features(&self) -> crate::perception::features::Features {
+        self.world.resource::<SensedFeatures>().0
     }
 
     /// The run's configuration.
@@ -531,19 +379,4 @@ impl Sim {
     pub fn user_command(&self) -> UserCommand {
         *self.world.resource::<UserCommand>()
     }
-
-    /// Whether a demonstration is being recorded, and its rows so far.
-    pub fn recording(&self) -> Option<usize> {
-        let r = self.world.resource::<DemoRecorder>();
-        r.writer.as_ref().map(|w| w.rows())
-    }
-
-    /// The per-tick log (empty unless `SimConfig::log`).
-    pub fn run_log(&self) -> &RunLog {
-        self.world.resource::<RunLog>()
-    }
 }
-
-/// The scene, shared read-only.
-#[derive(Resource, Clone)]
-pub struct SceneRes(pub Arc<Scene>);

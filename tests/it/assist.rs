@@ -50,7 +50,7 @@ fn the_detected_doorway_leads_the_planner_through_every_paper_scene() {
         assert_eq!(
             a.state,
             AssistState::Reached,
-            "{name}: {:?} ({})",
+            "{name}: {:?} ({:?})",
             a.plan,
             a.reason
         );
@@ -83,8 +83,8 @@ fn a_closed_door_gives_no_goal_and_the_chair_stays() {
     let a = s.assistance();
     assert_eq!(a.state, AssistState::NoDoorway);
     assert!(
-        a.goal.is_none() && !a.reason.is_empty(),
-        "reason: {}",
+        a.goal.is_none() && a.reason.is_some(),
+        "reason: {:?}",
         a.reason
     );
     assert!(

@@ -4,6 +4,7 @@ mod assist;
 mod blend;
 mod cli;
 mod depth;
+mod determinism;
 mod doorway;
 mod eval;
 mod learning;

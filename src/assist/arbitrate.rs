@@ -1,0 +1,177 @@
+//! Arbitration: which command drives the chair this control tick.
+//!
+//! - No active plan (assistance off, no doorway, goal reached): the user drives, or the
+//!   chair stops when the user's device is unusable.
+//! - A plan whose planner stopped (no path, no feasible trajectory, bad goal or pose): the
+//!   chair stops (β = 0).
+//! - An active, driving plan and no usable user command: the planner alone (β = 0).
+//! - Otherwise the chosen blender (`crate::blend`), with σ from the learned model for the
+//!   variance blender.
+//!
+//! The safety guard ([`super::guard`]) is applied afterwards by the caller.
+
+use crate::blend::{BlendInputs, BlendMode, BlendOutput, BlendParams, blend};
+use crate::chair::Twist;
+use crate::learning::gmr::Gmr;
+use crate::perception::features::Features;
+use crate::planner::{PlanOutput, PlannerStatus};
+
+/// Everything arbitration reads.
+#[derive(Debug, Clone, Copy)]
+pub struct ArbiterInputs<'a> {
+    /// The user's command, `None` when the device is disconnected or its command unusable.
+    pub user: Option<Twist>,
+    /// The planner's latest output while assistance is active, else `None`.
+    pub plan: Option<PlanOutput>,
+    pub mode: BlendMode,
+    pub params: &'a BlendParams,
+    /// The learned model (the variance blender's σ); ignored by the other blenders.
+    pub model: Option<&'a Gmr>,
+    pub features: Features,
+    /// The chair's executed forward speed, m/s.
+    pub speed: f32,
+    /// The chair's top forward speed, m/s.
+    pub max_speed: f32,
+}
+
+/// The arbitration's result: the blend (command, β, σᵗ, Δω), GMR's (σ_l, σ_r) when it was
+/// queried this tick, and the planner's command when a blend between user and planner ran
+/// (what the safety guard falls back to).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Arbitration {
+    pub blend: BlendOutput,
+    pub sigma: Option<(f32, f32)>,
+    pub planner: Option<Twist>,
+}
+
+/// Decides the drive command (see the module docs for the rules).
+pub fn arbitrate(x: &ArbiterInputs) -> Arbitration {
+    let Some(plan) = x.plan else {
+        let command = x.user.unwrap_or(Twist::ZERO);
+        return Arbitration {
+            blend: BlendOutput {
+                command,
+                beta: 1.0,
+                sigma_t: f32::INFINITY,
+                delta_omega: 0.0,
+            },
+            sigma: None,
+            planner: None,
+        };
+    };
+    if plan.status != PlannerStatus::Driving {
+        return Arbitration {
+            blend: BlendOutput {
+                command: Twist::ZERO,
+                beta: 0.0,
+                sigma_t: 0.0,
+                delta_omega: 0.0,
+            },
+            sigma: None,
+            planner: None,
+        };
+    }
+    let planner = Twist::new(plan.v, plan.omega);
+    let Some(user) = x.user else {
+        return Arbitration {
+            blend: BlendOutput {
+                command: planner,
+                beta: 0.0,
+                sigma_t: 0.0,
+                delta_omega: 0.0,
+            },
+            sigma: None,
+            planner: None,
+        };
+    };
+    let f = x.features;
+    let sigma = match (x.model, x.mode) {
+        (Some(m), BlendMode::Variance) => {
+            let o = m.query([f.d_l, f.d_f, f.d_r, x.speed]);
+            (o.sigma[0], o.sigma[1])
+        }
+        _ => (0.0, 0.0),
+    };
+    let inputs = BlendInputs {
+        user,
+        planner,
+        sigma_l: sigma.0,
+        sigma_r: sigma.1,
+        nearest_obstacle: f.d_l.min(f.d_f).min(f.d_r),
+        speed: x.speed,
+        max_speed: x.max_speed,
+    };
+    Arbitration {
+        blend: blend(x.mode, &inputs, x.params),
+        sigma: Some(sigma),
+        planner: Some(planner),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn inputs(user: Option<Twist>, plan: Option<PlanOutput>) -> ArbiterInputs<'static> {
+        static PARAMS: std::sync::LazyLock<BlendParams> =
+            std::sync::LazyLock::new(BlendParams::default);
+        ArbiterInputs {
+            user,
+            plan,
+            mode: BlendMode::Distance,
+            params: &PARAMS,
+            model: None,
+            features: Features {
+                d_l: 0.5,
+                d_f: 2.0,
+                d_r: 0.5,
+            },
+            speed: 0.4,
+            max_speed: 1.0,
+        }
+    }
+
+    fn plan(status: PlannerStatus) -> PlanOutput {
+        PlanOutput {
+            v: 0.5,
+            omega: -0.2,
+            status,
+        }
+    }
+
+    #[test]
+    fn without_a_plan_the_user_drives_or_the_chair_stops() {
+        let u = Twist::new(0.3, 0.1);
+        let a = arbitrate(&inputs(Some(u), None));
+        assert_eq!((a.blend.command, a.blend.beta), (u, 1.0));
+        assert_eq!(arbitrate(&inputs(None, None)).blend.command, Twist::ZERO);
+    }
+
+    #[test]
+    fn a_stopped_planner_stops_the_chair_whatever_the_user_does() {
+        for s in [
+            PlannerStatus::NoPath,
+            PlannerStatus::NoFeasibleTrajectory,
+            PlannerStatus::InvalidGoal,
+            PlannerStatus::InvalidPose,
+            PlannerStatus::GoalReached,
+        ] {
+            let a = arbitrate(&inputs(Some(Twist::new(1.0, 0.0)), Some(plan(s))));
+            assert_eq!((a.blend.command, a.blend.beta), (Twist::ZERO, 0.0), "{s:?}");
+        }
+    }
+
+    #[test]
+    fn a_lost_user_leaves_the_planner_alone_and_a_present_one_is_blended() {
+        let p = plan(PlannerStatus::Driving);
+        let a = arbitrate(&inputs(None, Some(p)));
+        assert_eq!(
+            (a.blend.command, a.blend.beta),
+            (Twist::new(0.5, -0.2), 0.0)
+        );
+        let b = arbitrate(&inputs(Some(Twist::new(0.5, 0.4)), Some(p)));
+        assert_eq!(b.planner, Some(Twist::new(0.5, -0.2)));
+        assert!(b.blend.beta > 0.0 && b.blend.beta < 1.0, "{b:?}");
+        assert_eq!(b.sigma, Some((0.0, 0.0)));
+    }
+}

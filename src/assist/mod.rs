@@ -1,0 +1,28 @@
+//! Assistance as plain types: the state machine that decides whether the chair is being
+//! assisted ([`state`]), the typed reasons it reports when it is not, the safety guard that
+//! vets a blended command before it is executed ([`guard`]), and the arbitration that turns
+//! the user's and the planner's commands into the drive command ([`arbitrate`]).
+//!
+//! Nothing here knows about the ECS: the simulation's assistance systems (`sim::assist`)
+//! feed these types from resources and write their results back, and every rule lives
+//! here, unit-tested without a `World`.
+//!
+//! ```
+//! use blendchair::assist::{AssistEvent, AssistMachine, AssistState};
+//! use blendchair::geom::Pose2;
+//! let mut m = AssistMachine::default();
+//! let goal = Pose2::new(0.0, 4.0, 1.57);
+//! let (state, t) = m.step(AssistEvent::GoalFound(goal));
+//! assert_eq!(state, AssistState::Active);
+//! assert_eq!(t.map(|t| t.to), Some(AssistState::Active));
+//! let (state, _) = m.step(AssistEvent::GoalReached { t: 9.5 });
+//! assert_eq!((state, m.reached_at()), (AssistState::Reached, Some(9.5)));
+//! ```
+
+pub mod arbitrate;
+pub mod guard;
+pub mod state;
+
+pub use arbitrate::{ArbiterInputs, arbitrate};
+pub use guard::{GuardParams, GuardVerdict, SafetyGuard};
+pub use state::{AssistEvent, AssistMachine, AssistReason, AssistState, Transition};

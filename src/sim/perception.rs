@@ -1,0 +1,200 @@
+//! The perception plugin: the rolling occupancy grid, the inflated costmap and the
+//! features d_l, d_f, d_r, fed by the sensing plugin's frames.
+//!
+//! Phase `Perceive`: [`integrate_ir`] (IR rate) → [`update_costmap`] (costmap rate: the
+//! voxel-filtered [`CostmapFrame`] is fused, old evidence decays, the costmap is
+//! re-inflated, like move_base's local costmap at 5 Hz) → [`compute_features`] (control
+//! rate). Left out entirely when [`PerceptionConfig::enabled`] is false.
+
+use bevy_ecs::prelude::*;
+use glam::{Vec2, Vec3};
+
+use super::components::*;
+use super::plugin::{SimBuilder, SimPlugin};
+use super::sensing::CostmapFrame;
+use super::{SimConfig, SimError, SimSystems, every};
+use crate::chair::ChairParams;
+use crate::perception::costmap::{Costmap, CostmapParams};
+use crate::perception::features::{self, FeatureParams};
+use crate::perception::occupancy::{IrRay, OccupancyGrid, OccupancyParams};
+use crate::sensors::depth::{self, DepthCameraParams};
+use crate::sensors::ir::IrReading;
+
+/// Perception configuration.
+#[derive(Debug, Clone)]
+pub struct PerceptionConfig {
+    /// The depth camera at full resolution (the doorway detector's input).
+    pub depth: DepthCameraParams,
+    /// The costmap's depth frames are rendered at 1/`costmap_decimation` of the full
+    /// resolution in each axis (the same field of view), like a driver's decimation filter.
+    pub costmap_decimation: u32,
+    /// Voxel size of the costmap's cloud, m (move_base feeds a voxel-filtered cloud).
+    pub voxel: f32,
+    /// Costmap update rate, Hz (move_base's local costmap: 5 Hz).
+    pub costmap_hz: f32,
+    /// Run the perception systems at all (off: physics and IR only, for pure teleoperation
+    /// studies and benchmarks; assistance then refuses to start).
+    pub enabled: bool,
+    pub occupancy: OccupancyParams,
+    pub costmap: CostmapParams,
+    pub features: FeatureParams,
+}
+
+impl Default for PerceptionConfig {
+    fn default() -> Self {
+        // Evidence decays slowly in the world: the Kinect cannot see closer than 0.8 m, so a
+        // wall beside a chair that stops or turns in place is known only from memory and
+        // the side IR sensors (move_base's obstacle layer keeps marks until rays clear them).
+        let occupancy = OccupancyParams {
+            decay_half_life: WORLD_DECAY_HALF_LIFE,
+            ..OccupancyParams::default()
+        };
+        Self {
+            depth: DepthCameraParams::default(),
+            costmap_decimation: 4,
+            voxel: 0.05,
+            costmap_hz: 5.0,
+            enabled: true,
+            occupancy,
+            costmap: CostmapParams::default(),
+            features: FeatureParams::default(),
+        }
+    }
+}
+
+/// Half-life of occupancy evidence in the simulated chair's grid, s.
+pub const WORLD_DECAY_HALF_LIFE: f32 = 30.0;
+
+/// The live perception state.
+#[derive(Resource)]
+pub struct Perception {
+    pub grid: OccupancyGrid,
+    pub costmap: Costmap,
+    /// The latest decimated cloud fed to the grid (world frame).
+    pub cloud: Vec<Vec3>,
+    pub config: PerceptionConfig,
+}
+
+impl Perception {
+    /// The grid centred on `center` and its costmap, or why the configuration cannot run.
+    pub fn new(
+        config: PerceptionConfig,
+        chair: &ChairParams,
+        center: Vec2,
+    ) -> Result<Self, SimError> {
+        config
+            .depth
+            .validate()
+            .map_err(|e| SimError::Config(e.to_string()))?;
+        let grid = OccupancyGrid::new(config.occupancy, center)
+            .map_err(|e| SimError::Config(e.to_string()))?;
+        let mut costmap =
+            Costmap::new(config.costmap, chair).map_err(|e| SimError::Config(e.to_string()))?;
+        costmap.update(&grid);
+        Ok(Self {
+            grid,
+            costmap,
+            cloud: Vec::new(),
+            config,
+        })
+    }
+}
+
+/// Adds the grid, the costmap and the features.
+pub struct PerceptionPlugin {
+    /// Where the grid is first centred (the chair's start).
+    pub center: Vec2,
+}
+
+impl SimPlugin for PerceptionPlugin {
+    fn build(self, sim: &mut SimBuilder) -> Result<(), SimError> {
+        let config = sim.config();
+        let (chair, p) = (config.chair, config.perception.clone());
+        let (ir_hz, control_hz, costmap_hz) =
+            (config.ir.rate_hz, config.rates.control_hz, p.costmap_hz);
+        let perception = Perception::new(p, &chair, self.center)?;
+        sim.insert_resource(perception).add_systems(
+            SimSystems::Perceive,
+            (
+                integrate_ir.run_if(every(ir_hz)),
+                update_costmap.run_if(every(costmap_hz)),
+                compute_features.run_if(every(control_hz)),
+            )
+                .chain(),
+        );
+        Ok(())
+    }
+}
+
+/// Perceive (costmap rate): voxel-filter the sensing plugin's decimated frame, fuse it
+/// into the rolling grid, let old evidence decay, and re-inflate the costmap.
+pub fn update_costmap(mut perception: ResMut<Perception>, frame: Res<CostmapFrame>) {
+    let pose = frame.pose;
+    let p = &mut *perception;
+    p.grid.recenter(pose.position());
+    p.grid.decay(1.0 / p.config.costmap_hz);
+    p.cloud.clear();
+    if let Some(frame) = &frame.cloud {
+        let points = depth::voxel_downsample(frame, p.config.voxel);
+        p.cloud
+            .extend(points.iter().filter(|q| q.is_finite()).map(|q| {
+                let xy = pose.transform_point(Vec2::new(q.x, q.y));
+                Vec3::new(xy.x, xy.y, q.z)
+            }));
+        let origin = pose.transform_point(Vec2::new(
+            p.config.depth.mount_x_m,
+            p.config.depth.mount_y_m,
+        ));
+        let cloud = std::mem::take(&mut p.cloud);
+        p.grid.integrate_depth(origin, &cloud);
+        p.cloud = cloud;
+    }
+    p.costmap.update(&p.grid);
+}
+
+/// Perceive (IR rate): fuse the IR readings into the grid. Lost samples are skipped; a
+/// "too near" reading marks an obstacle at the minimum range.
+pub fn integrate_ir(
+    mut perception: ResMut<Perception>,
+    config: Res<SimConfig>,
+    chair: Single<(&ChairPose, &IrReadings), With<Chair>>,
+) {
+    let (pose, readings) = *chair;
+    let p = &config.ir;
+    let rays: Vec<IrRay> = readings
+        .0
+        .iter()
+        .enumerate()
+        .filter_map(|(i, r)| {
+            let (origin, direction) = p.ray(i, pose.0);
+            let range = match r {
+                IrReading::Range(x) => Some(*x),
+                IrReading::TooNear => Some(p.min_range),
+                IrReading::NoReturn => None,
+                IrReading::Invalid => return None,
+            };
+            Some(IrRay {
+                origin,
+                direction,
+                range,
+                max_range: p.max_range,
+            })
+        })
+        .collect();
+    perception.grid.integrate_ir(&rays);
+}
+
+/// Perceive (control rate): the features d_l, d_f, d_r.
+pub fn compute_features(
+    perception: Res<Perception>,
+    config: Res<SimConfig>,
+    mut features: ResMut<SensedFeatures>,
+    chair: Single<&ChairPose, With<Chair>>,
+) {
+    features.0 = features::compute(
+        &perception.grid,
+        chair.0,
+        &config.chair,
+        &perception.config.features,
+    );
+}

@@ -1,0 +1,152 @@
+//! The sensing plugin: the six side IR sensors and the front depth camera.
+//!
+//! Phase `Sense`: [`sense_ir`] at the IR rate; with perception on, the depth camera's
+//! frames as resources — [`capture_costmap_frame`] renders the decimated frame the
+//! costmap reads (costmap rate) into [`CostmapFrame`], then [`capture_detector_frame`]
+//! renders the full-resolution frame into [`DetectorFrame`] on the control ticks where the
+//! doorway detector will run. `Perceive` and `Detect` read these and capture nothing. The
+//! two captures draw from one noise stream, always in this order.
+
+use bevy_ecs::prelude::*;
+
+use super::assist::{AssistConfig, AssistStatus, DoorwaySource, DoorwayTrack, detector_due};
+use super::components::*;
+use super::plugin::{SimBuilder, SimPlugin};
+use super::{Physics, SimClock, SimConfig, SimError, SimSystems, every};
+use crate::blend::BlendMode;
+use crate::geom::Pose2;
+use crate::input::UserCommand;
+use crate::sensors::depth::{self, DepthCameraParams, PointCloud};
+use crate::sensors::ir::{self, IrReading};
+
+/// The depth camera at its two resolutions.
+#[derive(Resource, Debug, Clone)]
+pub struct DepthCameras {
+    /// Full resolution: the doorway detector's frames.
+    pub full: DepthCameraParams,
+    /// Decimated (the same field of view): the costmap's frames.
+    pub costmap: DepthCameraParams,
+}
+
+/// The latest decimated depth frame for the costmap, `None` during a depth dropout.
+#[derive(Resource, Debug, Default)]
+pub struct CostmapFrame {
+    pub cloud: Option<PointCloud>,
+    /// The chair's pose when it was captured.
+    pub pose: Pose2,
+}
+
+/// A full-resolution depth frame for the doorway detector, present only on the ticks
+/// where the detector runs (it takes the frame).
+#[derive(Resource, Debug, Default)]
+pub struct DetectorFrame(pub Option<PointCloud>);
+
+/// Adds the IR sensors and, with perception on, the depth camera.
+pub struct SensingPlugin;
+
+impl SimPlugin for SensingPlugin {
+    fn build(self, sim: &mut SimBuilder) -> Result<(), SimError> {
+        let config = sim.config().clone();
+        sim.insert_resource(SensorFaults::default())
+            .add_systems(SimSystems::Sense, sense_ir.run_if(every(config.ir.rate_hz)));
+        if !config.perception.enabled {
+            return Ok(());
+        }
+        let p = &config.perception;
+        let d = p.costmap_decimation.max(1);
+        let cameras = DepthCameras {
+            full: p.depth,
+            costmap: DepthCameraParams {
+                width: (p.depth.width / d).max(1),
+                height: (p.depth.height / d).max(1),
+                ..p.depth
+            },
+        };
+        sim.insert_resource(cameras)
+            .insert_resource(CostmapFrame::default())
+            .add_systems(
+                SimSystems::Sense,
+                capture_costmap_frame.run_if(every(p.costmap_hz)),
+            );
+        let detects = config.assist.mode != BlendMode::User
+            && config.assist.doorway_source == DoorwaySource::Detector;
+        if detects {
+            sim.insert_resource(DetectorFrame::default()).add_systems(
+                SimSystems::Sense,
+                capture_detector_frame
+                    .run_if(every(config.rates.control_hz))
+                    .after(capture_costmap_frame),
+            );
+        }
+        Ok(())
+    }
+}
+
+/// Sense: samples the six IR sensors by ray casts against the solids spanning their height.
+pub fn sense_ir(
+    physics: Res<Physics>,
+    config: Res<SimConfig>,
+    scene: Res<SceneRes>,
+    clock: Res<SimClock>,
+    faults: Res<SensorFaults>,
+    mut rng: ResMut<IrRng>,
+    chair: Single<(&ChairPose, &mut IrReadings), With<Chair>>,
+) {
+    let (pose, mut readings) = chair.into_inner();
+    let p = &config.ir;
+    let dropped = SensorFaults::in_window(&faults.ir_dropout, clock.time());
+    let keep = |i: usize| scene.0.solids[i].spans_height(p.height);
+    for (i, r) in readings.0.iter_mut().enumerate() {
+        if dropped {
+            *r = IrReading::Invalid;
+            continue;
+        }
+        let (origin, dir) = p.ray(i, pose.0);
+        let truth = physics.cast_ray(origin, dir, p.max_range * 1.2, &keep);
+        *r = ir::measure(truth, p, &mut rng.0);
+    }
+}
+
+/// Sense (costmap rate): the decimated depth frame, unless the camera is dropped out.
+pub fn capture_costmap_frame(
+    cameras: Res<DepthCameras>,
+    scene: Res<SceneRes>,
+    clock: Res<SimClock>,
+    faults: Res<SensorFaults>,
+    mut rng: ResMut<DepthRng>,
+    mut frame: ResMut<CostmapFrame>,
+    chair: Single<&ChairPose, With<Chair>>,
+) {
+    let pose = chair.0;
+    frame.pose = pose;
+    frame.cloud = (!SensorFaults::in_window(&faults.depth_dropout, clock.time()))
+        .then(|| depth::capture(&scene.0, pose, &cameras.costmap, &mut rng.0));
+}
+
+/// Sense (control rate): the full-resolution frame, on the ticks where the detector runs
+/// ([`detector_due`]); during a dropout, a frame of invalid pixels.
+#[allow(clippy::too_many_arguments)]
+pub fn capture_detector_frame(
+    cameras: Res<DepthCameras>,
+    scene: Res<SceneRes>,
+    clock: Res<SimClock>,
+    faults: Res<SensorFaults>,
+    cmd: Res<UserCommand>,
+    status: Res<AssistStatus>,
+    track: Res<DoorwayTrack>,
+    config: Res<AssistConfig>,
+    mut rng: ResMut<DepthRng>,
+    mut frame: ResMut<DetectorFrame>,
+    chair: Single<&ChairPose, With<Chair>>,
+) {
+    let t = clock.time();
+    frame.0 = None;
+    if !detector_due(&cmd, &config, &status, &track, t) {
+        return;
+    }
+    frame.0 = Some(if SensorFaults::in_window(&faults.depth_dropout, t) {
+        PointCloud::dropout(&cameras.full.camera_model())
+    } else {
+        depth::capture(&scene.0, chair.0, &cameras.full, &mut rng.0)
+    });
+}
