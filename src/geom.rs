@@ -1,4 +1,5 @@
-//! Plane geometry shared by every concern: poses, frames and angles.
+//! Plane geometry shared by every concern: poses, frames, angles, and the sampled
+//! clearance of a footprint in a distance field.
 //!
 //! Conventions (used everywhere in blendchair):
 //! - World frame: x east, y north, z up, metres. Angles in radians, counter-clockwise
@@ -12,17 +13,21 @@ use serde::{Deserialize, Serialize};
 /// A planar pose: position and heading.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Pose2 {
+    /// East, m.
     pub x: f32,
+    /// North, m.
     pub y: f32,
     /// Heading in radians, counter-clockwise from the world x axis.
     pub theta: f32,
 }
 
 impl Pose2 {
+    /// The pose at (x, y) with heading `theta` (radians).
     pub const fn new(x: f32, y: f32, theta: f32) -> Self {
         Self { x, y, theta }
     }
 
+    /// The position (x, y).
     pub fn position(&self) -> Vec2 {
         Vec2::new(self.x, self.y)
     }
@@ -52,6 +57,7 @@ impl Pose2 {
         Vec2::from_angle(self.theta).rotate(v)
     }
 
+    /// Whether every number is finite.
     pub fn is_finite(&self) -> bool {
         self.x.is_finite() && self.y.is_finite() && self.theta.is_finite()
     }
@@ -65,6 +71,28 @@ pub fn wrap_angle(a: f32) -> f32 {
         r += two_pi;
     }
     r
+}
+
+/// Spacing of the samples along a footprint's boundary in [`sampled_clearance`], m.
+pub const CLEARANCE_SAMPLE_SPACING: f32 = 0.05;
+
+/// Smallest value of the distance field `distance` over the boundary of the polygon
+/// `corners` (given in the pose's frame) placed at `pose`, sampled every
+/// [`CLEARANCE_SAMPLE_SPACING`] along each edge from its first corner.
+///
+/// The sampled clearance for queries without a physics world (the teacher's look-ahead,
+/// start poses); the simulation measures its clearance exactly with parry.
+pub fn sampled_clearance(corners: &[Vec2], pose: Pose2, distance: impl Fn(Vec2) -> f32) -> f32 {
+    let mut best = f32::INFINITY;
+    for i in 0..corners.len() {
+        let (a, b) = (corners[i], corners[(i + 1) % corners.len()]);
+        let n = ((a.distance(b) / CLEARANCE_SAMPLE_SPACING).ceil() as usize).max(1);
+        for k in 0..n {
+            let p = pose.transform_point(a + (b - a) * (k as f32 / n as f32));
+            best = best.min(distance(p));
+        }
+    }
+    best
 }
 
 /// Parses `x,y,theta` (theta in degrees, as a person types it) into a pose.

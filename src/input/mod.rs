@@ -6,10 +6,12 @@
 //! `connected: false`, which the simulation treats as "stop" (or planner-only while
 //! assistance runs).
 
+pub mod assist_at;
 pub mod gamepad;
 pub mod keyboard;
 pub mod live;
 pub mod models;
+pub mod pursuit;
 pub mod scripted;
 
 use bevy_ecs::prelude::Resource;
@@ -18,6 +20,7 @@ use serde::{Deserialize, Serialize};
 use crate::geom::Pose2;
 use crate::scene::Scene;
 
+pub use assist_at::AssistAt;
 pub use models::{HumanParams, HumanStyle, HumanUser, StressTiming};
 pub use scripted::{ScriptedUser, USER_NAMES, UserKind, UserSpec};
 

@@ -16,12 +16,14 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
-use super::scripted::{CRUISE_SPEED, HARD_TURN_RATE, doorway_path, pure_pursuit};
+use super::pursuit::{CRUISE_SPEED, HARD_TURN_RATE, doorway_path, follow_path};
 use super::{UserCommand, UserModel, UserObservation};
+use crate::chair::ChairParams;
 use crate::scene::TaskPhase;
 
-/// Parameters of the human-like user models. Defaults are plausible for a powered-chair
-/// user with a proportional joystick.
+/// Parameters of the human-like user models. [`HumanParams::for_run`]'s values are
+/// plausible for a powered-chair user with a proportional joystick; the chair's length and
+/// the control period come from the run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HumanParams {
     /// Reaction lag between seeing and steering, s.
@@ -42,8 +44,10 @@ pub struct HumanParams {
     pub dt: f32,
 }
 
-impl Default for HumanParams {
-    fn default() -> Self {
+impl HumanParams {
+    /// The models' parameters for a run with this chair whose input sources are called at
+    /// `control_hz` (the run's `SimConfig::chair` and `rates.control_hz`).
+    pub fn for_run(chair: &ChairParams, control_hz: f32) -> Self {
         Self {
             lag: 0.3,
             error_sigma: 0.15,
@@ -51,8 +55,8 @@ impl Default for HumanParams {
             tremor_hz: 5.0,
             tremor_amplitude: 0.4,
             tremor_noise: 0.1,
-            chair_length: 1.05,
-            dt: 0.05,
+            chair_length: chair.length,
+            dt: 1.0 / control_hz,
         }
     }
 }
@@ -60,11 +64,14 @@ impl Default for HumanParams {
 /// When the stress test holds the stick hard over.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum StressTiming {
+    /// The whole episode.
     Always,
+    /// While the chair is in this traversal phase.
     During(TaskPhase),
 }
 
 impl StressTiming {
+    /// Parses `approach`, `entry`, `exit` or `always`.
     pub fn parse(s: &str) -> Result<Self, String> {
         match s {
             "always" => Ok(StressTiming::Always),
@@ -77,6 +84,7 @@ impl StressTiming {
         }
     }
 
+    /// The timing's name as [`StressTiming::parse`] reads it.
     pub fn name(self) -> &'static str {
         match self {
             StressTiming::Always => "always",
@@ -88,12 +96,17 @@ impl StressTiming {
 /// What the human-like model adds on top of cooperative steering.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum HumanStyle {
+    /// Steers toward the doorway with lag and a wandering error.
     Cooperative,
+    /// `Cooperative` plus tremor and white noise on ω.
     Tremor,
+    /// Asks for assistance and leaves the stick centred.
     Inattentive,
     /// Stick hard over to this side (+1 left, −1 right) during the window.
     Stress {
+        /// +1 left, −1 right.
         side: f32,
+        /// When the stick is held over.
         timing: StressTiming,
     },
 }
@@ -111,6 +124,8 @@ pub struct HumanUser {
 }
 
 impl HumanUser {
+    /// A human-like user of this style asking for assistance from `assist_at` on, its
+    /// randomness seeded by `seed`.
     pub fn new(
         name: impl Into<String>,
         style: HumanStyle,
@@ -135,7 +150,7 @@ impl HumanUser {
         if self.path.is_empty() {
             self.path = doorway_path(obs);
         }
-        let now = pure_pursuit(&self.path, obs);
+        let now = follow_path(&self.path, obs);
         let lag_ticks = (self.params.lag / self.params.dt).round() as usize;
         self.delayed.push_back(now);
         let (v, w) = if self.delayed.len() > lag_ticks {

@@ -18,9 +18,10 @@ use std::path::{Path, PathBuf};
 use glam::Vec2;
 
 use super::models::{HumanParams, HumanStyle, HumanUser, StressTiming};
+use super::pursuit::{doorway_path, follow_path};
 use super::{UserCommand, UserModel, UserObservation};
+use crate::chair::ChairParams;
 use crate::error::InputError;
-use crate::geom::wrap_angle;
 
 /// The scripted users' names, as the CLI accepts them.
 pub const USER_NAMES: [&str; 9] = [
@@ -35,12 +36,12 @@ pub const USER_NAMES: [&str; 9] = [
     "inattentive",
 ];
 
-/// Cruise speed of scripted users, m/s (a moderate indoor speed).
-pub const CRUISE_SPEED: f32 = 0.5;
-/// Angular speed of a stick held hard left or right, rad/s (the chair's limit).
-pub const HARD_TURN_RATE: f32 = 1.2;
-/// Pure-pursuit look-ahead of the `waypoints` user, m.
-pub const LOOKAHEAD: f32 = 0.6;
+pub use super::pursuit::{CRUISE_SPEED, HARD_TURN_RATE, LOOKAHEAD};
+
+/// The control rate of the default run, Hz: what [`UserSpec::build`] assumes the sources
+/// are called at. The same value as `sim::Rates::default().control_hz` (a test holds them
+/// equal; `input` cannot name `sim`, which depends on it). Runs use [`UserSpec::build_for`].
+pub const DEFAULT_CONTROL_HZ: f32 = 20.0;
 
 /// Which scripted behaviour.
 #[derive(Debug, Clone, PartialEq)]
@@ -61,6 +62,7 @@ pub enum UserKind {
 /// A scripted user and when it asks for assistance.
 #[derive(Debug, Clone, PartialEq)]
 pub struct UserSpec {
+    /// Which behaviour.
     pub kind: UserKind,
     /// From this time on the assistance button is held; `None` = never.
     pub assist_at: Option<f32>,
@@ -174,14 +176,26 @@ impl UserSpec {
         }
     }
 
-    /// Builds the input source. Replay logs are read (and validated) here.
+    /// Builds the input source for a default run (`ChairParams::default()`, called at
+    /// [`DEFAULT_CONTROL_HZ`]). Replay logs are read (and validated) here.
     pub fn build(&self) -> Result<Box<dyn UserModel>, InputError> {
+        self.build_for(&ChairParams::default(), DEFAULT_CONTROL_HZ)
+    }
+
+    /// Builds the input source for a run with this chair whose sources are called at
+    /// `control_hz` (the run's `SimConfig::chair` and `rates.control_hz`). Replay logs are
+    /// read (and validated) here.
+    pub fn build_for(
+        &self,
+        chair: &ChairParams,
+        control_hz: f32,
+    ) -> Result<Box<dyn UserModel>, InputError> {
         Ok(match &self.kind {
             UserKind::Replay(path) => Box::new(Replay::load(path)?),
             UserKind::Human(style) => Box::new(HumanUser::new(
                 self.name(),
                 *style,
-                HumanParams::default(),
+                HumanParams::for_run(chair, control_hz),
                 self.assist_at,
                 self.seed,
             )),
@@ -213,7 +227,9 @@ fn parse_polyline(s: &str) -> Result<Vec<Vec2>, String> {
 
 /// The scripted users other than replay.
 pub struct ScriptedUser {
+    /// Which behaviour.
     pub kind: UserKind,
+    /// From this time on the assistance button is held; `None` = never.
     pub assist_at: Option<f32>,
     path: Vec<Vec2>,
 }
@@ -244,7 +260,7 @@ impl UserModel for ScriptedUser {
                         points.clone()
                     };
                 }
-                pure_pursuit(&self.path, obs)
+                follow_path(&self.path, obs)
             }
         };
         UserCommand {
@@ -254,74 +270,6 @@ impl UserModel for ScriptedUser {
             connected: true,
         }
     }
-}
-
-/// Start → 1.2 m before the doorway → its centre → 1 m past it (where the paper's goal is).
-pub(crate) fn doorway_path(obs: &UserObservation) -> Vec<Vec2> {
-    match obs.scene.truth {
-        Some(d) => vec![
-            obs.pose.position(),
-            d.center - d.normal * 1.2,
-            d.center,
-            d.center + d.normal * 1.0,
-        ],
-        None => vec![
-            obs.pose.position(),
-            obs.pose.position() + obs.pose.forward() * 3.0,
-        ],
-    }
-}
-
-/// Pure pursuit toward the look-ahead point on the polyline; stops at its end.
-pub(crate) fn pure_pursuit(path: &[Vec2], obs: &UserObservation) -> (f32, f32) {
-    let p = obs.pose.position();
-    let end = *path.last().unwrap_or(&p);
-    if p.distance(end) < 0.15 {
-        return (0.0, 0.0);
-    }
-    let target = lookahead_point(path, p, LOOKAHEAD);
-    let local = obs.pose.inverse_transform_point(target);
-    let heading_err = wrap_angle(local.y.atan2(local.x));
-    let curvature = 2.0 * local.y / local.length_squared().max(1e-6);
-    let v = if heading_err.abs() > 1.0 {
-        0.1
-    } else {
-        CRUISE_SPEED * (1.0 - 0.5 * heading_err.abs())
-    };
-    (v, (v * curvature).clamp(-HARD_TURN_RATE, HARD_TURN_RATE))
-}
-
-/// The point `lookahead` metres further along the polyline than the point on it closest to
-/// `p` (the path's end if it is nearer). Shared by the scripted users and the teacher.
-pub fn lookahead_point(path: &[Vec2], p: Vec2, lookahead: f32) -> Vec2 {
-    let Some(&end) = path.last() else { return p };
-    let mut best = (f32::INFINITY, 0usize, 0.0f32);
-    for i in 0..path.len().saturating_sub(1) {
-        let (a, b) = (path[i], path[i + 1]);
-        let e = b - a;
-        let t = if e.length_squared() > 0.0 {
-            ((p - a).dot(e) / e.length_squared()).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        let d = p.distance(a + e * t);
-        if d < best.0 {
-            best = (d, i, t);
-        }
-    }
-    let (mut i, mut t, mut left) = (best.1, best.2, lookahead);
-    while i + 1 < path.len() {
-        let (a, b) = (path[i], path[i + 1]);
-        let seg = a.distance(b).max(1e-6);
-        let rest = seg * (1.0 - t);
-        if rest >= left {
-            return a + (b - a) * (t + left / seg);
-        }
-        left -= rest;
-        i += 1;
-        t = 0.0;
-    }
-    end
 }
 
 /// Replays the user columns (`t`, `user_v`, `user_omega`, `user_assist`) of a run log.

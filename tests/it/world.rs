@@ -325,3 +325,22 @@ fn unknown_user_lists_the_valid_ones() {
         "{e}"
     );
 }
+
+#[test]
+fn human_users_take_the_control_period_and_chair_length_from_the_run() {
+    use blendchair::input::HumanParams;
+    use blendchair::input::scripted::DEFAULT_CONTROL_HZ;
+    use blendchair::sim::Rates;
+    assert_eq!(DEFAULT_CONTROL_HZ, Rates::default().control_hz);
+    let config = SimConfig::default();
+    let p = HumanParams::for_run(&config.chair, config.rates.control_hz);
+    // The values these parameters had as literals, bit for bit.
+    assert_eq!(p.dt.to_bits(), 0.05f32.to_bits());
+    assert_eq!(p.chair_length.to_bits(), 1.05f32.to_bits());
+    let long = ChairParams {
+        length: 1.3,
+        ..ChairParams::default()
+    };
+    let p = HumanParams::for_run(&long, 50.0);
+    assert_eq!((p.dt, p.chair_length), (0.02, 1.3));
+}
