@@ -1,9 +1,12 @@
-//! Errors about files and values a user gives us.
+//! The library's two kinds of mistakes, and atomic writes.
 //!
 //! Every loader (scene, demonstration, model, configuration) reports a bad file as an
 //! [`InputError`]: the file, the place inside it (line and column, row and column name,
-//! JSON path…) and what was expected. The binary maps an `InputError` anywhere in an
-//! error chain to exit code 2, so scripts can tell "your input is wrong" from "we broke".
+//! JSON path…) and what was expected. A parameter set wrong in code (a default or a
+//! built-in table out of range) is a [`ConfigError`]: a bug. The binary maps an
+//! `InputError` anywhere in an error chain to [`InputError::EXIT_CODE`] (2) and everything
+//! else, a `ConfigError` included, to [`ConfigError::EXIT_CODE`] (1), so scripts can tell
+//! "your input is wrong" from "we broke".
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -20,6 +23,9 @@ pub struct InputError {
 }
 
 impl InputError {
+    /// The exit code of a command that fails on bad input (like clap's usage errors).
+    pub const EXIT_CODE: u8 = 2;
+
     /// A problem with a whole file (no finer place known).
     pub fn new(path: impl AsRef<Path>, message: impl Into<String>) -> Self {
         Self {
@@ -65,6 +71,29 @@ impl fmt::Display for InputError {
             (false, true) => write!(f, "{}: {}", self.path.display(), self.message),
             (true, false) => write!(f, "{}: {}", self.place, self.message),
             (true, true) => write!(f, "{}", self.message),
+        }
+    }
+}
+
+/// A parameter mistake in code, not in anything a user gave: a bug.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("invalid parameter `{parameter}` (a bug, not your input): {message}")]
+pub struct ConfigError {
+    /// The parameter, e.g. `TeacherParams::horizon`.
+    pub parameter: String,
+    /// What is wrong with its value.
+    pub message: String,
+}
+
+impl ConfigError {
+    /// The exit code of a command that fails on a bug (any failure that is not bad input).
+    pub const EXIT_CODE: u8 = 1;
+
+    /// A mistake in `parameter`.
+    pub fn new(parameter: impl Into<String>, message: impl Into<String>) -> Self {
+        Self {
+            parameter: parameter.into(),
+            message: message.into(),
         }
     }
 }

@@ -6,17 +6,22 @@ use super::ChairParams;
 /// (rad/s, counter-clockwise positive).
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Twist {
+    /// Translational speed, m/s.
     pub v: f32,
+    /// Angular speed, rad/s.
     pub omega: f32,
 }
 
 impl Twist {
+    /// Standing still.
     pub const ZERO: Twist = Twist { v: 0.0, omega: 0.0 };
 
+    /// The twist (v, ω).
     pub const fn new(v: f32, omega: f32) -> Self {
         Self { v, omega }
     }
 
+    /// Whether both speeds are finite.
     pub fn is_finite(&self) -> bool {
         self.v.is_finite() && self.omega.is_finite()
     }

@@ -10,20 +10,32 @@
 //! footprint a safety margin away from everything, judged on the true scene geometry (a
 //! clinician sees the room). Tight spaces and higher speeds therefore show a narrower range,
 //! open space at low speed a wide one — because of geometry, not because anything says so.
-//! It never collides (tested).
+//! It never collides (tested). [`campaign`] records a directory of demonstrations with it.
 
 use glam::Vec2;
 
+pub mod campaign;
+
 use crate::chair::ChairParams;
-use crate::geom::{Pose2, wrap_angle};
-use crate::input::scripted::lookahead_point;
+use crate::error::ConfigError;
+use crate::geom::{Pose2, sampled_clearance};
+use crate::input::pursuit::{PursuitGains, TurnRounding, pure_pursuit};
 use crate::input::{UserCommand, UserModel, UserObservation};
 use crate::scene::Scene;
+
+pub use campaign::{DemoSummary, TeachCampaign, TeachError, TeachReport};
+
+/// Heading error at which the teacher's slowdown saturates, rad.
+const HEADING_ERROR_LIMIT: f32 = 1.0;
+/// Floor of the squared distance to the look-ahead point in the teacher's curvature, m².
+const MIN_LOOKAHEAD_DISTANCE_SQ: f32 = 1e-4;
 
 /// The teacher's speed classes (Sec. IV-C: "moderate and slow translational speeds").
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum TeachSpeed {
+    /// [`TeacherParams::slow_speed`].
     Slow,
+    /// [`TeacherParams::moderate_speed`].
     Moderate,
 }
 
@@ -44,6 +56,11 @@ pub struct TeacherParams {
     pub margin: f32,
     /// Pure-pursuit look-ahead, m.
     pub lookahead: f32,
+    /// Fraction of the cruise speed given up per radian of heading error (saturating at a
+    /// radian).
+    pub slowdown_per_rad: f32,
+    /// Time step of the safety look-ahead's rollout, s.
+    pub rollout_step: f32,
     /// Distance before the door plane of the approach waypoint, m.
     pub pre_door: f32,
     /// Largest lateral acceleration v·ω the teacher shows, m/s²: what a clinician finds
@@ -62,9 +79,54 @@ impl Default for TeacherParams {
             horizon: 1.2,
             margin: 0.05,
             lookahead: 0.5,
+            slowdown_per_rad: 0.6,
+            rollout_step: 0.1,
             pre_door: 1.3,
             max_lateral_accel: 0.35,
         }
+    }
+}
+
+impl TeacherParams {
+    /// Problems with the parameters, if any: speeds, rates, times and distances positive
+    /// and finite, the margin and the amplitudes finite and not negative, the slowdown a
+    /// fraction.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let positive = [
+            ("slow_speed", self.slow_speed),
+            ("moderate_speed", self.moderate_speed),
+            ("weave_hz", self.weave_hz),
+            ("horizon", self.horizon),
+            ("lookahead", self.lookahead),
+            ("pre_door", self.pre_door),
+            ("max_lateral_accel", self.max_lateral_accel),
+            ("rollout_step", self.rollout_step),
+        ];
+        for (name, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(ConfigError::new(
+                    format!("TeacherParams::{name}"),
+                    format!("must be a positive finite number, got {v}"),
+                ));
+            }
+        }
+        let not_negative = std::iter::once(("margin", self.margin))
+            .chain(self.amplitudes.iter().map(|&a| ("amplitudes", a)));
+        for (name, v) in not_negative {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(ConfigError::new(
+                    format!("TeacherParams::{name}"),
+                    format!("must be a finite number ≥ 0, got {v}"),
+                ));
+            }
+        }
+        if !(0.0..=1.0).contains(&self.slowdown_per_rad) {
+            return Err(ConfigError::new(
+                "TeacherParams::slowdown_per_rad",
+                format!("must be in [0, 1], got {}", self.slowdown_per_rad),
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -73,6 +135,7 @@ impl Default for TeacherParams {
 pub struct TeachPlan {
     /// Exit pose past the door.
     pub exit: Pose2,
+    /// How fast the teacher drives.
     pub speed: TeachSpeed,
     /// Weave phase offset, rad (so demonstrations differ).
     pub phase: f32,
@@ -116,19 +179,12 @@ pub fn exit_candidates(scene: &Scene, chair: &ChairParams, margin: f32) -> Vec<P
 }
 
 /// Smallest distance from the footprint's boundary to any solid the chair could hit, m
-/// (sampled every 5 cm along the boundary; for the teacher's margin checks).
+/// (sampled along the boundary, [`sampled_clearance`]; for the teacher's margin checks and
+/// start poses).
 pub fn footprint_clearance(scene: &Scene, chair: &ChairParams, pose: Pose2) -> f32 {
-    let c = chair.footprint_corners();
-    let mut best = f32::INFINITY;
-    for i in 0..4 {
-        let (a, b) = (c[i], c[(i + 1) % 4]);
-        let n = ((a.distance(b) / 0.05).ceil() as usize).max(1);
-        for k in 0..n {
-            let p = pose.transform_point(a + (b - a) * (k as f32 / n as f32));
-            best = best.min(scene.nearest_solid_distance(p, 0.0, chair.height));
-        }
-    }
-    best
+    sampled_clearance(&chair.footprint_corners(), pose, |p| {
+        scene.nearest_solid_distance(p, 0.0, chair.height)
+    })
 }
 
 /// The teacher as an input source.
@@ -141,6 +197,7 @@ pub struct Teacher {
 }
 
 impl Teacher {
+    /// The teacher for one demonstration with this chair.
     pub fn new(params: TeacherParams, chair: ChairParams, plan: TeachPlan) -> Self {
         Self {
             params,
@@ -162,7 +219,7 @@ impl Teacher {
     /// the margin over the look-ahead horizon (a turn is only shown if the chair can recover
     /// from it).
     fn safe(&self, scene: &Scene, pose: Pose2, v: f32, omega: f32, hold: f32) -> bool {
-        let dt = 0.1;
+        let dt = self.params.rollout_step;
         let steps = (self.params.horizon / dt).ceil() as usize;
         let mut p = pose;
         for k in 0..steps {
@@ -185,13 +242,17 @@ impl Teacher {
 
     /// Pure pursuit on the path: (v, ω) toward the look-ahead point.
     fn track(&self, pose: Pose2, cruise: f32) -> (f32, f32) {
-        let target = lookahead_point(&self.path, pose.position(), self.params.lookahead);
-        let local = pose.inverse_transform_point(target);
-        let heading_err = wrap_angle(local.y.atan2(local.x));
-        let v = cruise * (1.0 - 0.6 * heading_err.abs().min(1.0));
-        let w = (2.0 * v * local.y / local.length_squared().max(1e-4))
-            .clamp(-self.chair.max_angular_speed, self.chair.max_angular_speed);
-        (v, w)
+        let gains = PursuitGains {
+            lookahead: self.params.lookahead,
+            cruise,
+            slowdown_per_rad: self.params.slowdown_per_rad,
+            heading_error_limit: HEADING_ERROR_LIMIT,
+            beyond_limit_speed: None,
+            min_distance_sq: MIN_LOOKAHEAD_DISTANCE_SQ,
+            max_turn_rate: self.chair.max_angular_speed,
+            rounding: TurnRounding::SpeedFirst,
+        };
+        pure_pursuit(&self.path, pose, &gains)
     }
 
     /// Whether the demonstration has reached its exit.

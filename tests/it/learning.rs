@@ -877,3 +877,59 @@ fn components_parse_from_the_command_line() {
         Ok(CovarianceMode::TotalVariance)
     );
 }
+
+#[test]
+fn a_tiny_teach_campaign_writes_demonstrations_that_load() {
+    use blendchair::teach::{TeachCampaign, TeachSpeed};
+    let dir = tempfile::tempdir().unwrap();
+    let campaign = TeachCampaign {
+        per_scene: 2,
+        ..TeachCampaign::new(vec!["scenes/open_doorway.ron".into()], dir.path())
+    };
+    let mut seen = Vec::new();
+    let report = campaign.run(&mut |d| seen.push(d.clone())).unwrap();
+    assert_eq!(
+        report.demos, seen,
+        "every demonstration is reported as it is written"
+    );
+    assert_eq!(report.demos.len(), 2);
+    assert_eq!(report.demos[0].speed, TeachSpeed::Slow);
+    assert_eq!(report.demos[1].speed, TeachSpeed::Moderate);
+    let demos = demo::load_demo_dir(dir.path()).unwrap();
+    assert_eq!(demos.len(), 2);
+    for (d, s) in demos.iter().zip(&report.demos) {
+        assert_eq!(d.meta.scene, "open_doorway");
+        assert_eq!(d.meta.source, DemoSource::Teacher);
+        assert_eq!(d.rows.len(), s.rows, "{}", s.file.display());
+        assert!(s.rows > 100 && s.min_clearance > 0.0, "{s:?}");
+    }
+}
+
+#[test]
+fn a_teach_campaign_refuses_bad_scenes_as_input_and_bad_parameters_as_bugs() {
+    use blendchair::error::ConfigError;
+    use blendchair::teach::{TeachCampaign, TeachError};
+    let dir = tempfile::tempdir().unwrap();
+    let missing = TeachCampaign::new(vec![dir.path().join("nowhere.ron")], dir.path());
+    assert!(matches!(
+        blendchair::teach::campaign::run(&missing),
+        Err(TeachError::Input(_))
+    ));
+    let closed = TeachCampaign::new(vec!["scenes/closed_door.ron".into()], dir.path());
+    match blendchair::teach::campaign::run(&closed) {
+        Err(TeachError::Input(e)) => assert_eq!(e.place, "target_doorway"),
+        other => panic!("{other:?}"),
+    }
+    let mut broken = TeachCampaign::new(vec!["scenes/open_doorway.ron".into()], dir.path());
+    broken.teacher.horizon = f32::NAN;
+    match blendchair::teach::campaign::run(&broken) {
+        Err(TeachError::Config(e)) => assert_eq!(e.parameter, "TeacherParams::horizon"),
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(ConfigError::EXIT_CODE, 1);
+    assert_eq!(InputError::EXIT_CODE, 2);
+    assert!(
+        std::fs::read_dir(dir.path()).unwrap().next().is_none(),
+        "nothing written"
+    );
+}
