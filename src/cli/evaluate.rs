@@ -173,6 +173,7 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
         },
         learning_curve,
         sweep_starts: args.sweep_starts,
+        chair: blendchair::sim::SimConfig::default().chair,
     };
     let n = campaign.episode_count();
     let bar = indicatif::ProgressBar::new(n as u64);

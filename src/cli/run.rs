@@ -6,7 +6,8 @@ use std::time::Instant;
 
 use anyhow::Context;
 use blendchair::InputError;
-use blendchair::input::UserSpec;
+use blendchair::eval::summary::{RunLabels, RunSummary};
+use blendchair::input::{AssistAt, UserSpec};
 use blendchair::scene::Scene;
 use blendchair::sim::{Sim, SimConfig};
 
@@ -83,30 +84,17 @@ pub fn assist_config(
     })
 }
 
-/// Parses `--assist-at`: a time in seconds or `never`.
+/// Parses `--assist-at`: a time in seconds or `never`. Kept for one release so other front
+/// ends compile; use [`AssistAt::parse`].
 pub fn parse_assist_at(s: Option<&str>) -> Result<Option<Option<f32>>, InputError> {
-    match s {
-        None => Ok(None),
-        Some("never") => Ok(Some(None)),
-        Some(t) => t
-            .parse::<f32>()
-            .ok()
-            .filter(|v| v.is_finite() && *v >= 0.0)
-            .map(|v| Some(Some(v)))
-            .ok_or_else(|| {
-                InputError::value(
-                    "--assist-at",
-                    format!("expected seconds ≥ 0 or `never`, got `{t}`"),
-                )
-            }),
-    }
+    AssistAt::parse(s).map(AssistAt::as_override)
 }
 
 pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     let scene = Arc::new(Scene::load(&args.scene)?);
     let spec = UserSpec::parse(
         &args.user,
-        parse_assist_at(args.assist_at.as_deref())?,
+        AssistAt::parse(args.assist_at.as_deref())?.as_override(),
         args.replay.as_deref(),
         args.waypoints.as_deref(),
     )?;
@@ -126,7 +114,8 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         assist,
         ..SimConfig::default()
     };
-    let mut sim = Sim::new(scene.clone(), config, spec.build()?)
+    let user = spec.build_for(&config.chair, config.rates.control_hz)?;
+    let mut sim = Sim::new(scene.clone(), config, user)
         .map_err(|e| InputError::value("--scene/--pose", e.to_string()))?;
     let t0 = Instant::now();
     sim.run_for(args.seconds);
@@ -136,74 +125,52 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
             .write_csv(path)
             .with_context(|| format!("writing the log {}", path.display()))?;
     }
-    let odo = sim.odometry();
-    let pose = sim.pose();
-    let collisions = sim.collisions();
-    let a = sim.assistance();
-    let goal = a.goal;
-    let goal_error = goal.map(|g| g.position().distance(pose.position()));
-    let goal_heading_error = goal.map(|g| {
-        blendchair::geom::wrap_angle(pose.theta - g.theta)
-            .to_degrees()
-            .abs()
-    });
-    let mut summary = serde_json::json!({
-        "scene": scene.name(),
-        "user": args.user,
-        "seed": args.seed,
-        "sim_seconds": sim.time(),
-        "wall_seconds": wall,
-        "real_time_factor": sim.time() as f64 / wall.max(1e-9),
-        "ticks": sim.ticks(),
-        "collisions": collisions.len(),
-        "collision_events": collisions,
-        "min_clearance_m": odo.min_clearance,
-        "distance_m": odo.distance,
-        "final_pose": { "x": pose.x, "y": pose.y, "theta_deg": pose.theta.to_degrees() },
-        "blend": args.assist.blend,
-        "assist_state": a.state,
-        "reached_goal": a.reached_at.is_some(),
-        "goal_error_m": goal_error,
-        "goal_heading_error_deg": goal_heading_error,
-        "time_to_goal_s": a.reached_at,
-        "planner_status": a.plan.map(|p| format!("{:?}", p.status)),
-    });
-    if !a.reason.is_empty() && a.goal.is_none() {
-        summary["doorway_reason"] = serde_json::Value::from(a.reason.clone());
-    }
+    let summary = RunSummary::from_sim(&sim);
     if args.json {
-        println!("{summary}");
+        let labels = RunLabels {
+            user: &args.user,
+            blend: &args.assist.blend,
+            wall_seconds: wall,
+        };
+        println!("{}", summary.to_json(&labels));
     } else {
-        println!(
-            "{} with user `{}`: {:.1} s simulated in {:.3} s ({:.0}× real time), {} ticks",
-            scene.name(),
-            args.user,
-            sim.time(),
-            wall,
-            sim.time() as f64 / wall.max(1e-9),
-            sim.ticks()
-        );
-        println!(
-            "  drove {:.2} m, ended at ({:.2}, {:.2}, {:.0}°)",
-            odo.distance,
-            pose.x,
-            pose.y,
-            pose.theta.to_degrees()
-        );
-        println!(
-            "  collisions: {}, minimum clearance {:.3} m",
-            collisions.len(),
-            odo.min_clearance
-        );
-        for c in collisions.iter().take(5) {
-            println!(
-                "    t = {:.2} s at ({:.2}, {:.2}) with solid #{} ({:?})",
-                c.t, c.x, c.y, c.solid, scene.solids[c.solid].kind
-            );
-        }
-        if let Some(p) = &args.log {
-            println!("  log: {}", p.display());
-        }
+        print_summary(args, &scene, &summary, wall);
     }
     Ok(())
+}
+
+/// The human-readable summary.
+fn print_summary(args: &RunArgs, scene: &Scene, summary: &RunSummary, wall: f64) {
+    let pose = summary.final_pose;
+    let collisions = &summary.collisions;
+    println!(
+        "{} with user `{}`: {:.1} s simulated in {:.3} s ({:.0}× real time), {} ticks",
+        scene.name(),
+        args.user,
+        summary.sim_seconds,
+        wall,
+        summary.sim_seconds as f64 / wall.max(1e-9),
+        summary.ticks
+    );
+    println!(
+        "  drove {:.2} m, ended at ({:.2}, {:.2}, {:.0}°)",
+        summary.distance_m,
+        pose.x,
+        pose.y,
+        pose.theta.to_degrees()
+    );
+    println!(
+        "  collisions: {}, minimum clearance {:.3} m",
+        collisions.len(),
+        summary.min_clearance_m
+    );
+    for c in collisions.iter().take(5) {
+        println!(
+            "    t = {:.2} s at ({:.2}, {:.2}) with solid #{} ({:?})",
+            c.t, c.x, c.y, c.solid, scene.solids[c.solid].kind
+        );
+    }
+    if let Some(p) = &args.log {
+        println!("  log: {}", p.display());
+    }
 }

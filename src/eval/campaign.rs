@@ -4,8 +4,9 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
-use super::episode::{EpisodeMetrics, EpisodeParams, EpisodeSpec, run_episode, start_poses};
+use super::episode::{EpisodeMetrics, EpisodeParams, EpisodeSpec, run_episode, start_poses_for};
 use crate::blend::{BlendMode, BlendParams};
+use crate::chair::ChairParams;
 use crate::input::UserSpec;
 use crate::learning::gmr::Gmr;
 use crate::scene::Scene;
@@ -25,15 +26,21 @@ pub const STRESS_USERS: [&str; 6] = [
 /// What to run.
 #[derive(Clone)]
 pub struct Campaign {
+    /// The scenes.
     pub scenes: Vec<Arc<Scene>>,
+    /// The blenders of the main matrix.
     pub blends: Vec<BlendMode>,
+    /// The users of the main matrix.
     pub users: Vec<UserSpec>,
+    /// Start poses per scene in the main matrix.
     pub starts: usize,
+    /// The campaign's seed (start poses and episode seeds derive from it).
     pub seed: u64,
     /// The variance blender's model.
     pub model: Arc<Gmr>,
     /// The base assistance configuration (blend mode is set per episode).
     pub assist: AssistConfig,
+    /// Episode limits and metric definitions.
     pub params: EpisodeParams,
     /// Distance-blender gains to sweep under stress.
     pub gain_sweep: Vec<f32>,
@@ -43,10 +50,13 @@ pub struct Campaign {
     pub learning_curve: Vec<(usize, Arc<Gmr>)>,
     /// Starts per configuration in the sweeps and the learning curve.
     pub sweep_starts: usize,
+    /// The chair every episode drives (and its start poses are chosen for).
+    pub chair: ChairParams,
 }
 
 /// Everything a campaign measured.
 pub struct CampaignResult {
+    /// The main matrix's rows.
     pub main: Vec<EpisodeMetrics>,
     /// (gain, row) for the distance blender under stress.
     pub gain_sweep: Vec<(f32, EpisodeMetrics)>,
@@ -58,7 +68,9 @@ pub struct CampaignResult {
     pub unguarded: Vec<EpisodeMetrics>,
     /// Traces for the Fig. 5-style plots: (scene, blend, user, trace) of start 0.
     pub traces: Vec<(String, String, String, super::episode::Trace)>,
+    /// Wall-clock time of the whole campaign, s.
     pub wall_seconds: f64,
+    /// Episodes run.
     pub episodes: usize,
 }
 
@@ -86,8 +98,9 @@ impl Campaign {
             .map(|u| UserSpec::parse(u, Some(Some(0.0)), None, None).expect("known users"))
             .collect();
         for (si, scene) in self.scenes.iter().enumerate() {
-            let starts = start_poses(
+            let starts = start_poses_for(
                 scene,
+                &self.chair,
                 self.starts.max(self.sweep_starts),
                 self.seed.wrapping_add(si as u64),
             );
@@ -106,6 +119,7 @@ impl Campaign {
                         user: user.clone(),
                         seed: seed_of(k, ui),
                         assist,
+                        chair: self.chair,
                     }
                 };
             for &blend in &self.blends {

@@ -5,12 +5,16 @@ use std::sync::Arc;
 
 use serde::Serialize;
 
+use super::summary::{RunSummary, goal_reached};
 use crate::blend::BlendMode;
-use crate::geom::Pose2;
+use crate::chair::ChairParams;
+use crate::geom::{Pose2, sampled_clearance};
 use crate::input::UserSpec;
-use crate::record::RunLog;
 use crate::scene::{Scene, TaskPhase};
 use crate::sim::{AssistConfig, AssistState, Sim, SimConfig};
+
+/// Clearance a start pose keeps from everything, m.
+const START_CLEARANCE: f32 = 0.15;
 
 /// Episode limits and metric definitions.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -34,27 +38,38 @@ impl Default for EpisodeParams {
 /// One row of `metrics.csv`.
 #[derive(Debug, Clone, Serialize)]
 pub struct EpisodeMetrics {
+    /// The scene's name.
     pub scene: String,
+    /// The blender's name.
     pub blend: String,
+    /// The user's name.
     pub user: String,
+    /// The start pose's index.
     pub start: usize,
     /// The start pose (so `run --pose x,y,θ --seed S` reproduces the episode).
     pub start_x: f32,
+    /// The start pose's y, m.
     pub start_y: f32,
+    /// The start pose's heading, degrees.
     pub start_theta_deg: f32,
+    /// The episode's seed.
     pub seed: u64,
     /// Reached the goal without a collision.
     pub success: bool,
+    /// Reached the goal (collisions or not).
     pub reached_goal: bool,
     /// Whether assistance ever had a doorway goal (false: the detector never found the door,
     /// and the user drove alone).
     pub doorway_found: bool,
+    /// Collisions (starts of contact).
     pub collisions: usize,
     /// Collisions that began while assistance was active (blending running).
     pub collisions_assisted: usize,
+    /// The smallest clearance on the way, m.
     pub min_clearance_m: f32,
     /// Time to the goal, or the time the episode ran.
     pub time_s: f32,
+    /// Distance driven, m.
     pub path_length_m: f32,
     /// RMS angular jerk of the executed command, rad/s³ (smoothness).
     pub jerk: f32,
@@ -63,8 +78,11 @@ pub struct EpisodeMetrics {
     /// Mean of |ω_exec − ω_P| / |ω_H − ω_P| over ticks where the user disagrees with the
     /// planner (1 = the user's ω is executed, 0 = the planner's). Empty when never disagreeing.
     pub authority: Option<f32>,
+    /// `authority` during the approach.
     pub authority_approach: Option<f32>,
+    /// `authority` during the entry.
     pub authority_entry: Option<f32>,
+    /// `authority` during the exit.
     pub authority_exit: Option<f32>,
     /// Empty when the episode ran; else why it failed to run.
     pub error: String,
@@ -73,24 +91,39 @@ pub struct EpisodeMetrics {
 /// The per-tick trace of an episode, for plots.
 #[derive(Debug, Clone, Default)]
 pub struct Trace {
+    /// Time of each control tick, s.
     pub t: Vec<f32>,
+    /// The user's ω, rad/s.
     pub user_omega: Vec<f32>,
+    /// The executed ω, rad/s.
     pub exec_omega: Vec<f32>,
+    /// The planner's ω (NaN without a plan), rad/s.
     pub planner_omega: Vec<f32>,
+    /// β while assistance is active (NaN otherwise).
     pub beta: Vec<f32>,
+    /// The traversal phase, where the scene has a doorway.
     pub phase: Vec<Option<TaskPhase>>,
 }
 
 /// What to run.
 #[derive(Debug, Clone)]
 pub struct EpisodeSpec {
+    /// The scene.
     pub scene: Arc<Scene>,
+    /// The start pose's index (for the metrics row).
     pub start_index: usize,
+    /// The start pose.
     pub start: Pose2,
+    /// The blender.
     pub blend: BlendMode,
+    /// The user.
     pub user: UserSpec,
+    /// The episode's seed (noise and the user's randomness).
     pub seed: u64,
+    /// The assistance configuration (its mode is `blend`).
     pub assist: AssistConfig,
+    /// The chair driven.
+    pub chair: ChairParams,
 }
 
 /// Runs one episode; a configuration error becomes a failed row, not a panic.
@@ -130,22 +163,28 @@ pub fn run_episode_observed(
         authority_exit: None,
         error: String::new(),
     };
-    let user = match spec.user.clone().with_seed(spec.seed).build() {
-        Ok(u) => u,
-        Err(e) => {
-            m.error = e.to_string();
-            return (m, Trace::default());
-        }
-    };
     let config = SimConfig {
         seed: spec.seed,
         start: Some(spec.start),
         log: true,
+        chair: spec.chair,
         assist: AssistConfig {
             mode: spec.blend,
             ..spec.assist.clone()
         },
         ..SimConfig::default()
+    };
+    let user = match spec
+        .user
+        .clone()
+        .with_seed(spec.seed)
+        .build_for(&config.chair, config.rates.control_hz)
+    {
+        Ok(u) => u,
+        Err(e) => {
+            m.error = e.to_string();
+            return (m, Trace::default());
+        }
     };
     let mut sim = match Sim::new(spec.scene.clone(), config, user) {
         Ok(s) => s,
@@ -155,20 +194,19 @@ pub fn run_episode_observed(
         }
     };
     // The episode ends the tick the goal is reached (assistance then hands back to the user).
-    while sim.time() < p.timeout && sim.assistance().state != AssistState::Reached {
+    while sim.time() < p.timeout && !goal_reached(&sim) {
         sim.step();
         observe(&sim);
     }
-    let a = sim.assistance();
-    m.reached_goal = a.reached_at.is_some();
-    m.collisions = sim.collisions().len();
+    let summary = RunSummary::from_sim(&sim);
+    m.reached_goal = summary.reached_goal();
+    m.collisions = summary.collisions.len();
     m.success = m.reached_goal && m.collisions == 0;
-    m.time_s = a.reached_at.unwrap_or(sim.time());
-    let odo = sim.odometry();
-    m.min_clearance_m = odo.min_clearance;
-    m.path_length_m = odo.distance;
+    m.time_s = summary.time_s();
+    m.min_clearance_m = summary.min_clearance_m;
+    m.path_length_m = summary.distance_m;
     let truth = spec.scene.truth;
-    let length = SimConfig::default().chair.length;
+    let length = sim.config().chair.length;
     let log = sim.run_log();
     let mut trace = Trace::default();
     let (mut betas, mut auth_all) = (Vec::new(), Vec::new());
@@ -236,14 +274,19 @@ pub fn run_episode_observed(
     (m, trace)
 }
 
-/// `n` start poses 2–4 m before the doorway, laterally within ±0.5 m and turned up to ±30°
-/// off the doorway normal, all clear of the scene; deterministic in `seed`.
+/// [`start_poses_for`] the default chair.
 pub fn start_poses(scene: &Scene, n: usize, seed: u64) -> Vec<Pose2> {
+    start_poses_for(scene, &ChairParams::default(), n, seed)
+}
+
+/// `n` start poses 2–4 m before the doorway, laterally within ±0.5 m and turned up to ±30°
+/// off the doorway normal, all clear of the scene for `chair` (sampled clearance over
+/// 0.15 m); deterministic in `seed`.
+pub fn start_poses_for(scene: &Scene, chair: &ChairParams, n: usize, seed: u64) -> Vec<Pose2> {
     use rand::{Rng, SeedableRng};
     let Some(d) = scene.truth else {
         return vec![scene.start; n];
     };
-    let chair = crate::chair::ChairParams::default();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x0057_A275);
     let mut out = Vec::new();
     let mut tries = 0;
@@ -254,7 +297,10 @@ pub fn start_poses(scene: &Scene, n: usize, seed: u64) -> Vec<Pose2> {
         let turn = rng.random_range(-30f32..30.0).to_radians();
         let p = d.center - d.normal * back + d.normal.perp() * lateral;
         let pose = Pose2::new(p.x, p.y, d.normal.to_angle() + turn);
-        if crate::teach::footprint_clearance(scene, &chair, pose) > 0.15 {
+        let clearance = sampled_clearance(&chair.footprint_corners(), pose, |p| {
+            scene.nearest_solid_distance(p, 0.0, chair.height)
+        });
+        if clearance > START_CLEARANCE {
             out.push(pose);
         }
     }

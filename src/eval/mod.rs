@@ -11,8 +11,11 @@ pub mod campaign;
 pub mod episode;
 pub mod plot;
 pub mod report;
+pub mod summary;
 
 pub use campaign::{Campaign, CampaignResult};
 pub use episode::{
     EpisodeMetrics, EpisodeParams, EpisodeSpec, run_episode, run_episode_observed, start_poses,
+    start_poses_for,
 };
+pub use summary::{RunLabels, RunSummary};

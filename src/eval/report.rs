@@ -66,6 +66,7 @@ pub struct Claims {
     pub c4_variance: Option<(f32, f32, usize)>,
 }
 
+/// The paper's claims measured in a campaign's results.
 pub fn claims(r: &CampaignResult) -> Claims {
     let rows = &r.main;
     let sel = |blend: &str, f: &dyn Fn(&EpisodeMetrics) -> Option<f32>| {

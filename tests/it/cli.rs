@@ -50,6 +50,100 @@ fn run_json_has_the_documented_fields() {
     assert!(v["goal_error_m"].as_f64().unwrap() <= 0.1);
 }
 
+/// The fields `run --json` prints, in the order it prints them (`doorway_reason` only when
+/// assistance has no doorway and says why).
+const RUN_JSON_FIELDS: [&str; 19] = [
+    "scene",
+    "user",
+    "seed",
+    "sim_seconds",
+    "wall_seconds",
+    "real_time_factor",
+    "ticks",
+    "collisions",
+    "collision_events",
+    "min_clearance_m",
+    "distance_m",
+    "final_pose",
+    "blend",
+    "assist_state",
+    "reached_goal",
+    "goal_error_m",
+    "goal_heading_error_deg",
+    "time_to_goal_s",
+    "planner_status",
+];
+
+#[test]
+fn run_json_is_the_library_run_summary_with_exactly_its_fields() {
+    use std::sync::Arc;
+
+    use blendchair::blend::BlendMode;
+    use blendchair::eval::{RunLabels, RunSummary};
+    use blendchair::input::UserSpec;
+    use blendchair::scene::Scene;
+    use blendchair::sim::{AssistConfig, Sim, SimConfig};
+    for (scene, user, blend, mode) in [
+        ("open_doorway", "idle", "planner", BlendMode::Planner),
+        ("closed_door", "idle", "distance", BlendMode::Distance),
+    ] {
+        let path = format!("scenes/{scene}.ron");
+        let args = [
+            "run",
+            "--scene",
+            &path,
+            "--user",
+            user,
+            "--blend",
+            blend,
+            "--seconds",
+            "4",
+            "--seed",
+            "3",
+            "--json",
+        ];
+        let (code, out, err) = blendchair(&args);
+        assert_eq!(code, 0, "{err}");
+        let printed: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+        let obj = printed.as_object().unwrap();
+        let mut expected: Vec<&str> = RUN_JSON_FIELDS.to_vec();
+        if obj.contains_key("doorway_reason") {
+            expected.push("doorway_reason");
+        }
+        let mut keys: Vec<&str> = obj.keys().map(String::as_str).collect();
+        keys.sort_unstable();
+        expected.sort_unstable();
+        assert_eq!(keys, expected, "{out}");
+        // The same run in the library gives the same values (wall time aside).
+        let config = SimConfig {
+            seed: 3,
+            assist: AssistConfig {
+                mode,
+                ..AssistConfig::default()
+            },
+            ..SimConfig::default()
+        };
+        let spec = UserSpec::parse(user, None, None, None).unwrap();
+        let built = spec
+            .build_for(&config.chair, config.rates.control_hz)
+            .unwrap();
+        let scene = Arc::new(Scene::load(&path).unwrap());
+        let mut sim = Sim::new(scene, config, built).unwrap();
+        sim.run_for(4.0);
+        let labels = RunLabels {
+            user,
+            blend,
+            wall_seconds: printed["wall_seconds"].as_f64().unwrap(),
+        };
+        let mut mine = RunSummary::from_sim(&sim).to_json(&labels);
+        mine["real_time_factor"] = printed["real_time_factor"].clone();
+        assert_eq!(mine, printed);
+        if scene == "closed_door" {
+            assert!(obj.contains_key("doorway_reason"), "{out}");
+        }
+    }
+}
+
 #[test]
 fn run_log_is_a_csv_with_features_and_blending_columns() {
     let dir = tempfile::tempdir().unwrap();

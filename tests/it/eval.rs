@@ -4,6 +4,7 @@
 use std::sync::Arc;
 
 use blendchair::blend::BlendMode;
+use blendchair::chair::ChairParams;
 use blendchair::eval::{Campaign, EpisodeParams, EpisodeSpec, report, run_episode, start_poses};
 use blendchair::input::UserSpec;
 use blendchair::learning::gmr::CovarianceMode;
@@ -32,6 +33,7 @@ fn episode(scene: &Arc<Scene>, blend: BlendMode, user: &str) -> blendchair::eval
         user: UserSpec::parse(user, Some(Some(0.0)), None, None).unwrap(),
         seed: 1,
         assist: assist(),
+        chair: ChairParams::default(),
     };
     run_episode(
         &spec,
@@ -101,6 +103,7 @@ fn a_small_campaign_writes_a_report_and_metrics_that_parse() {
         sigma_sweep: vec![3.0],
         learning_curve: Vec::new(),
         sweep_starts: 1,
+        chair: ChairParams::default(),
     };
     // Main matrix 2 × 2; per stress user: unguarded variance + distance, one gain, one σ multiplier.
     assert_eq!(campaign.episode_count(), 2 * 2 + 6 * 4);
@@ -177,6 +180,7 @@ fn c1_holds_on_the_default_campaigns_stress_episodes() {
         sigma_sweep: Vec::new(),
         learning_curve: Vec::new(),
         sweep_starts: 0,
+        chair: ChairParams::default(),
     };
     let result = campaign.run(&|| {});
     let c = report::claims(&result);
