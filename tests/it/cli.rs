@@ -127,8 +127,8 @@ fn run_json_is_the_library_run_summary_with_exactly_its_fields() {
         let built = spec
             .build_for(&config.chair, config.rates.control_hz)
             .unwrap();
-        let scene = Arc::new(Scene::load(&path).unwrap());
-        let mut sim = Sim::new(scene, config, built).unwrap();
+        let loaded = Arc::new(Scene::load(&path).unwrap());
+        let mut sim = Sim::new(loaded, config, built).unwrap();
         sim.run_for(4.0);
         let labels = RunLabels {
             user,
@@ -137,6 +137,9 @@ fn run_json_is_the_library_run_summary_with_exactly_its_fields() {
         };
         let mut mine = RunSummary::from_sim(&sim).to_json(&labels);
         mine["real_time_factor"] = printed["real_time_factor"].clone();
+        // Through the same text and parser as the printed object (serde_json's parser may
+        // round the last digit).
+        let mine: serde_json::Value = serde_json::from_str(&mine.to_string()).unwrap();
         assert_eq!(mine, printed);
         if scene == "closed_door" {
             assert!(obj.contains_key("doorway_reason"), "{out}");
