@@ -94,6 +94,7 @@ fn small_campaign() -> Campaign {
         sigma_sweep: Vec::new(),
         learning_curve: Vec::new(),
         sweep_starts: 0,
+        chair: blendchair::chair::ChairParams::default(),
     }
 }
 
