@@ -12,6 +12,7 @@ pub mod input;
 pub mod learning;
 pub mod perception;
 pub mod planner;
+pub mod pointcloud;
 pub mod record;
 pub mod render;
 pub mod scene;
