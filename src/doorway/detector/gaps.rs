@@ -1,0 +1,468 @@
+//! Step 3, the gaps: every pixel's ray is followed to a wall's face plane and tallied in
+//! bins along the wall (wall, open, blocked); the bins are classified, short unobserved
+//! stretches filled, noisy wall ends trimmed, and the runs of non-wall bins with wall on
+//! both sides become gaps, their jambs' edges placed by the face density or the reveals.
+
+use std::ops::Range;
+
+use super::DetectorParams;
+use super::frame::{Frame, WallView};
+use super::params::{MIN_SCAN_BIN_M, tolerance};
+use super::result::WallLine;
+use crate::pointcloud::{PixelStatus, PointCloud};
+
+/// A ray this nearly parallel to the wall's face (its component along the normal, per
+/// unit optical depth) never reaches it.
+pub(super) const MIN_RAY_NORMAL: f32 = 1e-4;
+
+/// A gap along a wall: its jambs, how much of it was seen through, and its support.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Gap {
+    /// Along-wall positions of the jambs (relative to the wall's foot point n·rho), metres.
+    pub(super) u_left: f32,
+    /// Along-wall position of the right jamb, metres.
+    pub(super) u_right: f32,
+    /// Width between the jambs, metres.
+    pub(super) width: f32,
+    /// Fraction of the gap's bins seen open.
+    pub(super) observed: f32,
+    /// Observed wall beside the left jamb, metres.
+    pub(super) jamb_left_m: f32,
+    /// Observed wall beside the right jamb, metres.
+    pub(super) jamb_right_m: f32,
+    /// Whether both jambs reach door-frame height (or as high as the camera sees).
+    pub(super) jambs_tall: bool,
+    /// Whether the lintel above the gap was seen.
+    pub(super) lintel_seen: bool,
+}
+
+/// What a bin along the wall is.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum BinClass {
+    Unknown,
+    Wall,
+    Open,
+}
+
+/// What the rays of one bin along the wall saw.
+#[derive(Clone, Copy, Debug)]
+struct BinTally {
+    /// Wall points in the height band (on the face or up to `max_wall_depth_m` behind it).
+    wall: u32,
+    /// Of those, points on the face itself (within the range tolerance), for the jambs' edges.
+    face: u32,
+    /// Of those, points behind the face (a jamb's reveal, seen through the gap) ...
+    behind: u32,
+    /// ... and the sum of their along-wall positions, metres.
+    behind_u: f32,
+    /// Rays that passed beyond the face in the band (a point behind it, or no return).
+    open: u32,
+    /// Rays stopped in front of the face in the band.
+    block: u32,
+    /// Highest wall point, metres above the floor.
+    top: f32,
+    /// Wall points just above the door height (a lintel).
+    lintel: u32,
+}
+
+impl BinTally {
+    const EMPTY: BinTally = BinTally {
+        wall: 0,
+        face: 0,
+        behind: 0,
+        behind_u: 0.0,
+        open: 0,
+        block: 0,
+        top: f32::NEG_INFINITY,
+        lintel: 0,
+    };
+
+    /// Rays that reached the bin at all.
+    fn total(&self) -> u32 {
+        self.wall + self.open + self.block
+    }
+}
+
+/// The bins along one wall: their size, count and the along-wall position of bin 0.
+#[derive(Clone, Copy)]
+struct Bins {
+    /// Bin size, metres.
+    size: f32,
+    /// Number of bins.
+    count: usize,
+    /// Along-wall position of the start of bin 0, metres.
+    base: f32,
+}
+
+impl Bins {
+    /// The bin of along-wall position `u`, if inside.
+    fn locate(&self, u: f32) -> Option<usize> {
+        let b = (u - self.base) / self.size;
+        if b >= 0.0 && b < self.count as f32 {
+            Some(b as usize)
+        } else {
+            None
+        }
+    }
+}
+
+/// Follows the pixels' rays to a wall's face and finds the gaps along it.
+pub(super) fn scan_wall(
+    cloud: &PointCloud,
+    depth: &[f32],
+    frame: &Frame,
+    wall: &WallLine,
+    params: &DetectorParams,
+) -> Vec<Gap> {
+    let view = WallView::new(frame, wall);
+    if view.gap0 <= 0.0 {
+        return Vec::new();
+    }
+    let size = params.scan_bin_m.max(MIN_SCAN_BIN_M);
+    let reach = frame.reach();
+    let bins = Bins {
+        size,
+        count: ((2.0 * reach / size).ceil() as usize).max(1),
+        base: view.u_cam - reach,
+    };
+    let tally = tally_rays(cloud, depth, frame, &view, &bins, params);
+    let mut class = classify_bins(&tally, params);
+    fill_unobserved(&mut class, &tally, &bins, params);
+    trim_spills(&mut class, &tally, params);
+    find_gaps(&class, &tally, frame, wall, &view, &bins, params)
+}
+
+/// Tallies what every (strided) pixel's ray saw where it meets the wall's face.
+fn tally_rays(
+    cloud: &PointCloud,
+    depth: &[f32],
+    frame: &Frame,
+    view: &WallView,
+    bins: &Bins,
+    params: &DetectorParams,
+) -> Vec<BinTally> {
+    let (w, h) = (cloud.width as usize, cloud.height as usize);
+    let (n, along, gap0, u_cam) = (view.n, view.along, view.gap0, view.u_cam);
+    let o = frame.origin;
+    let mut tally = vec![BinTally::EMPTY; bins.count];
+    let (band_lo, band_hi) = (params.scan_min_height_m, params.door_height_m);
+    let range_limit = frame.max_range * params.open_range_fraction;
+    // Per-row and per-column parts of the ray along the normal and along the wall.
+    let nrow: Vec<f32> = frame.row.iter().map(|r| n.dot(r.truncate())).collect();
+    let ncol: Vec<f32> = frame.col.iter().map(|r| n.dot(r.truncate())).collect();
+    let arow: Vec<f32> = frame.row.iter().map(|r| along.dot(r.truncate())).collect();
+    let acol: Vec<f32> = frame.col.iter().map(|r| along.dot(r.truncate())).collect();
+    let su = params.scan_stride_u.max(1) as usize;
+    let sv = params.scan_stride_v.max(1) as usize;
+    for v in (0..h).step_by(sv) {
+        let rz = frame.row[v].z; // Column parts have no z.
+        for u in (0..w).step_by(su) {
+            let den = nrow[v] + ncol[u];
+            if den <= MIN_RAY_NORMAL {
+                continue;
+            }
+            let tw = gap0 / den;
+            if tw > frame.max_range {
+                continue;
+            }
+            let ar = arow[v] + acol[u];
+            let hc = o.z + tw * rz;
+            let in_band = hc >= band_lo && hc <= band_hi;
+            let i = v * w + u;
+            let t = depth[i];
+            if t.is_finite() {
+                let delta = (t - tw) * den;
+                if delta < -tolerance(params, t) {
+                    if in_band && let Some(b) = bins.locate(u_cam + tw * ar) {
+                        tally[b].block += 1;
+                    }
+                } else if delta <= params.max_wall_depth_m {
+                    let hp = o.z + t * rz;
+                    if let Some(b) = bins.locate(u_cam + t * ar) {
+                        let bin = &mut tally[b];
+                        if hp >= band_lo && hp <= band_hi {
+                            bin.wall += 1;
+                            let tol = tolerance(params, t);
+                            bin.face += (delta <= tol) as u32;
+                            if delta
+                                > params.reveal_tolerance_fraction
+                                    * tol.min(params.reveal_depth_cap_m)
+                            {
+                                bin.behind += 1;
+                                bin.behind_u += u_cam + t * ar;
+                            }
+                            bin.top = bin.top.max(hp);
+                        } else if hp > band_hi && hp < band_hi + params.lintel_band_m {
+                            bin.lintel += 1;
+                        }
+                    }
+                } else if in_band && let Some(b) = bins.locate(u_cam + tw * ar) {
+                    tally[b].open += 1;
+                }
+            } else {
+                match cloud.status[i] {
+                    PixelStatus::TooFar | PixelStatus::NoReturn if tw < range_limit => {
+                        if in_band && let Some(b) = bins.locate(u_cam + tw * ar) {
+                            tally[b].open += 1;
+                        }
+                    }
+                    PixelStatus::TooNear => {
+                        if in_band && let Some(b) = bins.locate(u_cam + tw * ar) {
+                            tally[b].block += 1;
+                        }
+                    }
+                    _ => {}
+                }
+            }
+        }
+    }
+    tally
+}
+
+/// Classifies every bin from its tally: wall, open, or unknown (too few rays, or mixed).
+fn classify_bins(tally: &[BinTally], params: &DetectorParams) -> Vec<BinClass> {
+    tally
+        .iter()
+        .map(|t| {
+            let total = t.total();
+            if total < params.min_bin_rays {
+                BinClass::Unknown
+            } else if t.wall as f32 >= params.wall_fraction * total as f32 {
+                BinClass::Wall
+            } else if t.open as f32 >= params.open_fraction * total as f32 {
+                BinClass::Open
+            } else {
+                BinClass::Unknown
+            }
+        })
+        .collect()
+}
+
+/// Fills short unobserved stretches (sampling gaps) from their neighbours. Between a wall
+/// and an open bin the stretch is open: it is either a sampling gap (an error of under one
+/// pixel spacing) or the part of the face plane hidden behind a jamb's reveal, whose edge
+/// is the wall's.
+fn fill_unobserved(
+    class: &mut [BinClass],
+    tally: &[BinTally],
+    bins: &Bins,
+    params: &DetectorParams,
+) {
+    let nb = bins.count;
+    let observed: Vec<bool> = tally.iter().map(|t| t.total() > 0).collect();
+    let max_fill = (params.max_fill_m / bins.size).round() as usize;
+    let mut b = 0;
+    while b < nb {
+        if observed[b] {
+            b += 1;
+            continue;
+        }
+        let start = b;
+        while b < nb && !observed[b] {
+            b += 1;
+        }
+        if start == 0 || b >= nb || b - start > max_fill {
+            continue;
+        }
+        let (l, r) = (class[start - 1], class[b]);
+        let fill = match (l, r) {
+            (BinClass::Wall, BinClass::Wall) => BinClass::Wall,
+            (BinClass::Open, BinClass::Open)
+            | (BinClass::Wall, BinClass::Open)
+            | (BinClass::Open, BinClass::Wall) => BinClass::Open,
+            _ => continue,
+        };
+        class[start..b].fill(fill);
+    }
+}
+
+/// Trims the wall bins at every end of a wall that hold only a spill of noisy points (a
+/// small fraction of the wall's typical count nearby).
+fn trim_spills(class: &mut [BinClass], tally: &[BinTally], params: &DetectorParams) {
+    for b in 1..class.len() {
+        if class[b - 1] == BinClass::Wall && class[b] != BinClass::Wall {
+            trim_wall_end(class, tally, b - 1, -1, params);
+        } else if class[b - 1] != BinClass::Wall && class[b] == BinClass::Wall {
+            trim_wall_end(class, tally, b, 1, params);
+        }
+    }
+}
+
+/// Trims one wall end: `edge` is the outermost wall bin, the wall continues in direction
+/// `dir`.
+fn trim_wall_end(
+    class: &mut [BinClass],
+    tally: &[BinTally],
+    edge: usize,
+    dir: isize,
+    params: &DetectorParams,
+) {
+    let nb = class.len();
+    let typical: Vec<u32> = (params.trim_window_near_bins..params.trim_window_far_bins)
+        .filter_map(|k| {
+            let j = edge as isize + dir * k;
+            (j >= 0 && (j as usize) < nb && class[j as usize] == BinClass::Wall)
+                .then(|| tally[j as usize].wall)
+        })
+        .collect();
+    if typical.len() < params.min_trim_window_bins {
+        return;
+    }
+    let mut t = typical.clone();
+    t.sort_unstable();
+    let limit = t[t.len() / 2] as f32 * params.spill_fraction;
+    let mut e = edge as isize;
+    for _ in 0..params.max_trim_bins {
+        if e < 0
+            || e as usize >= nb
+            || class[e as usize] != BinClass::Wall
+            || tally[e as usize].wall as f32 >= limit
+        {
+            break;
+        }
+        class[e as usize] = BinClass::Unknown;
+        e += dir;
+    }
+}
+
+/// The gaps: maximal runs of non-wall bins with enough wall on both sides.
+fn find_gaps(
+    class: &[BinClass],
+    tally: &[BinTally],
+    frame: &Frame,
+    wall: &WallLine,
+    view: &WallView,
+    bins: &Bins,
+    params: &DetectorParams,
+) -> Vec<Gap> {
+    let nb = bins.count;
+    let (bin, base) = (bins.size, bins.base);
+    let min_jamb = ((params.min_jamb_m / bin).round() as usize).max(1);
+    let mut gaps = Vec::new();
+    let mut b = 0;
+    while b < nb {
+        if class[b] != BinClass::Wall {
+            b += 1;
+            continue;
+        }
+        // b is a wall bin; find the next non-wall run.
+        while b < nb && class[b] == BinClass::Wall {
+            b += 1;
+        }
+        let start = b;
+        while b < nb && class[b] != BinClass::Wall {
+            b += 1;
+        }
+        if b >= nb || start == 0 {
+            break;
+        }
+        let end = b; // First wall bin after the run.
+        let run = end - start;
+        if run == 0 {
+            continue;
+        }
+        // Observed wall extent on each side.
+        let left_jamb = (0..start)
+            .rev()
+            .take_while(|&k| class[k] == BinClass::Wall)
+            .count();
+        let right_jamb = (end..nb)
+            .take_while(|&k| class[k] == BinClass::Wall)
+            .count();
+        if left_jamb < min_jamb || right_jamb < min_jamb {
+            continue;
+        }
+        let open = class[start..end]
+            .iter()
+            .filter(|c| **c == BinClass::Open)
+            .count();
+        let (el, er) = place_jamb_edges(class, tally, start..end, params);
+        // Where a jamb's reveal is seen, its points lie exactly at the edge: use their mean.
+        let u_left = locate_reveal(tally, el, params).unwrap_or(base + el as f32 * bin);
+        let u_right = locate_reveal(tally, er, params).unwrap_or(base + er as f32 * bin);
+        // The jambs' tops: as high as the camera sees at their distance, or door-frame height.
+        let k = min_jamb.max(params.jamb_top_bins);
+        let lt = find_highest_point(tally, start.saturating_sub(k)..start);
+        let rt = find_highest_point(tally, end..(end + k).min(nb));
+        let (n, along) = (view.n, view.along);
+        let (o, oh) = (frame.origin, frame.origin.truncate());
+        let seen_top = |u_rel: f32| {
+            let p = n * wall.rho + along * u_rel;
+            o.z + frame.top_slope * (p - oh).length() - params.jamb_top_margin_m
+        };
+        let need_l = params.min_jamb_height_m.min(seen_top(u_left));
+        let need_r = params.min_jamb_height_m.min(seen_top(u_right));
+        let lintel_seen = tally[start..end].iter().map(|t| t.lintel).sum::<u32>()
+            >= params.min_bin_rays * params.lintel_min_rays_factor;
+        gaps.push(Gap {
+            u_left,
+            u_right,
+            width: u_right - u_left,
+            observed: open as f32 / run as f32,
+            jamb_left_m: left_jamb as f32 * bin,
+            jamb_right_m: right_jamb as f32 * bin,
+            jambs_tall: lt >= need_l && rt >= need_r,
+            lintel_seen,
+        });
+    }
+    gaps
+}
+
+/// The jambs' edges (bin indices) of the gap `run` at a fraction of the face's typical
+/// density (unbiased for a bin the face only partly covers; reveal points behind the face
+/// do not move it); the run's own ends where a side has no face density.
+fn place_jamb_edges(
+    class: &[BinClass],
+    tally: &[BinTally],
+    run: Range<usize>,
+    params: &DetectorParams,
+) -> (usize, usize) {
+    let nb = class.len();
+    let (start, end) = (run.start, run.end);
+    let (near, far, search) = (
+        params.edge_window_near_bins,
+        params.edge_window_far_bins,
+        params.edge_search_bins,
+    );
+    let typical = |range: Range<usize>| {
+        let mut c: Vec<u32> = range
+            .filter(|&k| class[k] == BinClass::Wall)
+            .map(|k| tally[k].face)
+            .collect();
+        c.sort_unstable();
+        c.get(c.len() / 2).copied().unwrap_or(0) as f32
+    };
+    let half_l = params.edge_density_fraction
+        * typical(start.saturating_sub(far)..start.saturating_sub(near));
+    let mut el = start.saturating_sub(near);
+    while el < start + search && el < end && tally[el].face as f32 >= half_l {
+        el += 1;
+    }
+    let half_r = params.edge_density_fraction * typical((end + near).min(nb)..(end + far).min(nb));
+    let mut er = (end + near).min(nb);
+    while er > end.saturating_sub(search) && er > el && tally[er - 1].face as f32 >= half_r {
+        er -= 1;
+    }
+    if half_l > 0.0 && half_r > 0.0 && er > el {
+        (el, er)
+    } else {
+        (start, end)
+    }
+}
+
+/// The mean along-wall position of the reveal points near bin `centre`, if there are
+/// enough of them.
+fn locate_reveal(tally: &[BinTally], centre: usize, params: &DetectorParams) -> Option<f32> {
+    let range = centre.saturating_sub(params.reveal_window_bins)
+        ..(centre + params.reveal_window_bins).min(tally.len());
+    let n: u32 = tally[range.clone()].iter().map(|t| t.behind).sum();
+    let sum: f32 = tally[range].iter().map(|t| t.behind_u).sum();
+    (n >= params.reveal_min_rays_factor * params.min_bin_rays).then(|| sum / n as f32)
+}
+
+/// The highest wall point over the bins `range`, metres above the floor.
+fn find_highest_point(tally: &[BinTally], range: Range<usize>) -> f32 {
+    range
+        .map(|k| tally[k].top)
+        .fold(f32::NEG_INFINITY, f32::max)
+}

@@ -1,0 +1,179 @@
+//! The doorway detector of Derry & Argall (ICRA 2013), on the organised depth cloud alone.
+//!
+//! Steps (paper Sec. III-D), each using the structure of the problem instead of generic
+//! RANSAC on the raw cloud:
+//! 1. **Ground.** Gravity and the mount are known, so the floor is searched as the lowest
+//!    dense horizontal band of a strided sample near z = 0 and refined by a least-squares
+//!    plane (which absorbs a few degrees of pitch error). All later work happens in this
+//!    levelled frame.
+//! 2. **Walls.** Walls are vertical planes: the points in the wall height band are
+//!    projected onto the floor into a 2-D grid and the dominant lines are found by a Hough
+//!    transform, each refined by a weighted total-least-squares fit.
+//! 3. **Gaps.** For every wall, the pixels' rays are followed to the wall's face plane:
+//!    a ray returning a point on the plane is *wall*, one passing beyond it (a point behind
+//!    it, or no return within range) is *open*, one stopped in front is *occluded*. A gap is
+//!    a run of non-wall positions bounded by observed wall on both sides, mostly observed
+//!    open (an unobserved or occluded stretch is not a gap), with jambs reaching door
+//!    height, whose width lies in the door range.
+//! 4. **Door volume.** The points of the original, full-resolution cloud inside the box
+//!    bounded by the floor, the door height, the gap's jambs and the wall's two faces are
+//!    counted; the doorway is open if that count is below a small threshold.
+//!
+//! The result is expressed in the chair frame ([`Doorway`]), corrected for the mount pitch
+//! error the ground fit found; [`Doorway::to_world`] moves it to the world frame. A cloud
+//! without a doorway gives a [`NoDoorway`] reason, never a panic or an invented goal.
+//!
+//! One private module per step: `ground` (and the levelled `frame` it defines), `walls`,
+//! `gaps`, `volume`, and `score`, the confidence (its weights are fields of
+//! [`DetectorParams`], in `params`) and the order of the doorways found; `result` holds
+//! what [`detect`] reports.
+
+mod frame;
+mod gaps;
+mod ground;
+mod params;
+mod result;
+mod score;
+mod volume;
+mod walls;
+
+pub use params::DetectorParams;
+pub use result::{DetectionResult, Doorway, GapReport, GroundPlane, NoDoorway, WallLine};
+
+use crate::pointcloud::{PixelStatus, PointCloud};
+use frame::Frame;
+use gaps::Gap;
+use ground::Level;
+
+/// Detects open doorways in an organised cloud (chair frame). See the module docs.
+pub fn detect(cloud: &PointCloud, params: &DetectorParams) -> DetectionResult {
+    let (w, h) = (cloud.width as usize, cloud.height as usize);
+    if w == 0 || h == 0 || cloud.points.len() != w * h || cloud.status.len() != w * h {
+        return DetectionResult::none(NoDoorway::EmptyCloud);
+    }
+    let cam = cloud.camera;
+    if cam.width != cloud.width
+        || cam.height != cloud.height
+        || !cam.origin.is_finite()
+        || !(cam.fx > 0.0 && cam.fy > 0.0)
+    {
+        return DetectionResult::none(NoDoorway::EmptyCloud);
+    }
+    // Optical depth of every valid pixel (NaN elsewhere).
+    let fwd = cam.forward();
+    let depth: Vec<f32> = cloud
+        .points
+        .iter()
+        .zip(&cloud.status)
+        .map(|(p, s)| {
+            if *s == PixelStatus::Valid && p.is_finite() {
+                (*p - cam.origin).dot(fwd)
+            } else {
+                f32::NAN
+            }
+        })
+        .collect();
+    if !depth.iter().any(|d| d.is_finite()) {
+        return DetectionResult::none(NoDoorway::AllInvalid { pixels: w * h });
+    }
+
+    // 1. Ground.
+    let ground = match ground::fit_ground(cloud, params) {
+        Ok(g) => g,
+        Err(e) => return DetectionResult::none(e),
+    };
+    let level = Level::new(&ground, cam.origin);
+    let frame = Frame::new(cloud, &level);
+
+    // 2. Walls.
+    let walls = walls::find_walls(cloud, &depth, &frame, params);
+    if walls.is_empty() {
+        return DetectionResult {
+            ground: Some(ground),
+            ..DetectionResult::none(NoDoorway::NoWall)
+        };
+    }
+
+    // 3 and 4. Gaps and door volumes.
+    let mut gaps = Vec::new();
+    let mut found: Vec<(Doorway, f32)> = Vec::new();
+    for (wi, wall) in walls.iter().enumerate() {
+        for cand in gaps::scan_wall(cloud, &depth, &frame, wall, params) {
+            let (report, doorway) = examine_gap(cloud, &depth, &frame, wi, wall, &cand, params);
+            found.extend(doorway);
+            gaps.push(report);
+        }
+    }
+    if found.is_empty() {
+        let reason = score::summarise(&gaps, walls.len(), params);
+        return DetectionResult {
+            doorways: Vec::new(),
+            reason: Some(reason),
+            ground: Some(ground),
+            walls,
+            gaps,
+        };
+    }
+    // Highest confidence first; near-ties go to the nearest, most frontal doorway.
+    let doorways = score::rank(found, params);
+    DetectionResult {
+        doorways,
+        reason: None,
+        ground: Some(ground),
+        walls,
+        gaps,
+    }
+}
+
+/// Tests one gap of `wall` (index `wi`) against the door width, the observed fraction, the
+/// jambs and the door volume: its report, and the doorway with its tie-break cost if it
+/// passed.
+fn examine_gap(
+    cloud: &PointCloud,
+    depth: &[f32],
+    frame: &Frame,
+    wi: usize,
+    wall: &WallLine,
+    cand: &Gap,
+    params: &DetectorParams,
+) -> (GapReport, Option<(Doorway, f32)>) {
+    let mut report = GapReport {
+        wall: wi,
+        width_m: cand.width,
+        observed: cand.observed,
+        volume_points: 0,
+        rejected: None,
+    };
+    let (lo, hi) = (
+        params.min_door_width_m - params.width_tolerance_m,
+        params.max_door_width_m + params.width_tolerance_m,
+    );
+    if cand.width < lo || cand.width > hi {
+        report.rejected = Some(NoDoorway::NoGapOfDoorWidth {
+            min_m: params.min_door_width_m,
+            max_m: params.max_door_width_m,
+            widths_m: vec![cand.width],
+        });
+        return (report, None);
+    }
+    if cand.observed < params.min_observed_fraction {
+        report.rejected = Some(NoDoorway::GapNotObserved);
+        return (report, None);
+    }
+    if !cand.jambs_tall {
+        report.rejected = Some(NoDoorway::JambsTooLow);
+        return (report, None);
+    }
+    let (points, rays) = volume::door_volume(cloud, depth, frame, wall, cand, params);
+    report.volume_points = points;
+    let limit = volume::compute_volume_limit(params, rays);
+    if points as f32 > limit {
+        report.rejected = Some(NoDoorway::GapOccupied { points });
+        return (report, None);
+    }
+    let confidence = score::score_confidence(cand, points, limit, params);
+    let d = frame.doorway_to_chair(wall, cand, params);
+    let doorway = Doorway { confidence, ..d };
+    let cost = score::measure_tie_cost(&doorway, cloud.camera.origin.truncate());
+    (report, Some((doorway, cost)))
+}
