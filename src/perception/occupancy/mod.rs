@@ -1,0 +1,526 @@
+//! The rolling occupancy grid: a window centred on the chair, fused from the depth
+//! camera's (decimated) point cloud and the IR range sensors, in log-odds.
+//!
+//! Like move_base's local costmap (`rolling_window: true`, 6 m × 6 m at 5 cm) the window's
+//! axes are world-aligned and its origin moves in whole cells ([`OccupancyGrid::recenter`]),
+//! so cells keep their place on the floor while the chair moves under them.
+//!
+//! # Cell states
+//! Every cell is either **unknown** (never observed, or forgotten after a long time
+//! unobserved) or **known** with an occupancy probability in `[0, 1]`. Unknown is a
+//! separate state, not "probability 0.5": the costmap turns it into its no-information
+//! cost (255) and the features ignore it.
+//!
+//! # Update rules
+//! - Depth points with height `z` in the obstacle band `[obstacle_min_z, obstacle_max_z]`
+//!   (0.05 m above the floor up to the chair's height, 1.35 m) *mark* their cell (one hit
+//!   per cell per scan, however many points fall in it: the points of one wall column are
+//!   not independent evidence). Points below the band (floor) and above it (lintels,
+//!   ceilings) never mark.
+//! - Every in-band point, and every floor point when `clear_from_floor_points` is set,
+//!   *clears* the cells on the straight line from the sensor toward it (Amanatides–Woo
+//!   traversal). Rays are traced once per azimuth bin (bins at most one cell wide at the
+//!   4 m range), to the bin's farthest point, which crosses the cells its neighbours
+//!   would; this keeps a decimated Kinect scan well under a millisecond. A cell both hit
+//!   and crossed in the same scan counts as hit (hits win), so a low box seen over by a
+//!   ray to the wall behind it stays marked.
+//! - An IR ray with a range marks its hit cell and clears before it; an out-of-range ray
+//!   (`range: None`) clears up to `ir_clearing_range` (default: its max range), marks
+//!   nothing.
+//! - Non-finite points, origins, directions or ranges are counted and dropped: they never
+//!   reach the grid.
+//! - [`OccupancyGrid::decay`] pulls every known cell's log-odds toward 0 (probability 0.5)
+//!   with half-life `decay_half_life`, and a cell whose evidence falls below
+//!   `forget_log_odds` becomes unknown again. With the defaults (4 s half-life, log-odds
+//!   clamped at +3.5) a saturated wall cell stays occupied for about 10 s after it was last
+//!   seen, which covers a door jamb leaving the camera's 57° view about 1 m before the door
+//!   and the 2–3 s (at 0.3–0.6 m/s) the chair's 1.05 m body needs to pass it; the side IR
+//!   sensors refresh the jambs meanwhile.
+//!
+//! ```
+//! use blendchair::perception::occupancy::{CellState, IrRay, OccupancyGrid, OccupancyParams};
+//! use glam::{Vec2, Vec3};
+//! let mut g = OccupancyGrid::new(OccupancyParams::default(), Vec2::ZERO).unwrap();
+//! // A wall 2 m ahead, seen by a column of depth points.
+//! let pts: Vec<Vec3> = (0..10).map(|i| Vec3::new(2.0, 0.0, 0.1 * i as f32 + 0.1)).collect();
+//! for _ in 0..3 {
+//!     g.integrate_depth(Vec2::ZERO, &pts);
+//! }
+//! assert_eq!(g.state_at(Vec2::new(2.0, 0.0)), Some(CellState::Occupied));
+//! assert_eq!(g.state_at(Vec2::new(1.0, 0.0)), Some(CellState::Free));
+//! assert_eq!(g.state_at(Vec2::new(-1.0, 1.0)), Some(CellState::Unknown));
+//! ```
+//!
+//! The grid update (fusion) is here; the private modules `params` hold its parameters
+//! ([`OccupancyParams`]), `export` the PGM and CSV writers ([`OccupancyGrid::write_pgm`],
+//! [`OccupancyGrid::write_csv`]) and `rasterize` the ground-truth grid of a scene
+//! ([`OccupancyGrid::from_scene`]).
+
+mod export;
+mod params;
+mod rasterize;
+
+pub(crate) use export::pgm_bytes;
+pub use params::OccupancyParams;
+
+use glam::{UVec2, Vec2, Vec3};
+
+use super::grid::{GridGeometry, traverse_segment};
+use crate::error::InputError;
+
+/// One IR range reading as a ray in the world frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IrRay {
+    /// Sensor position on the floor plan (world), metres.
+    pub origin: Vec2,
+    /// Unit direction of the beam (world).
+    pub direction: Vec2,
+    /// Measured range, metres; `None` when nothing is within `max_range`.
+    pub range: Option<f32>,
+    /// The sensor's maximum range, metres (1.5 m for the chair's IR sensors).
+    pub max_range: f32,
+}
+
+/// What is known about a cell.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum CellState {
+    /// Never observed (or forgotten).
+    Unknown,
+    /// Observed, occupancy below the threshold.
+    Free,
+    /// Observed, occupancy at or above the threshold.
+    Occupied,
+}
+
+/// Counts from one integration call.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ScanStats {
+    /// Cells marked (hit) in this scan.
+    pub marked_cells: usize,
+    /// Cells cleared (passed through) in this scan.
+    pub cleared_cells: usize,
+    /// Inputs dropped because they were NaN or infinite (or the origin was).
+    pub rejected: usize,
+    /// Finite inputs outside the band or the range, which only cleared or did nothing.
+    pub ignored: usize,
+}
+
+/// The rolling log-odds occupancy grid. See the module documentation.
+#[derive(Debug, Clone)]
+pub struct OccupancyGrid {
+    params: OccupancyParams,
+    geom: GridGeometry,
+    log_odds: Vec<f32>,
+    known: Vec<bool>,
+    occupied_log_odds: f32,
+    hit_stamp: Vec<u32>,
+    clear_stamp: Vec<u32>,
+    /// Per azimuth bin: (scan stamp, farthest squared distance, its end point).
+    bins: Vec<(u32, f32, Vec2)>,
+    touched: Vec<u32>,
+    scratch_log_odds: Vec<f32>,
+    scratch_known: Vec<bool>,
+    scan: u32,
+    revision: u64,
+}
+
+impl OccupancyGrid {
+    /// An all-unknown grid centred on `center` (world, metres).
+    pub fn new(params: OccupancyParams, center: Vec2) -> Result<Self, InputError> {
+        params.validate()?;
+        let n = params.cells_per_side();
+        let geom = GridGeometry::centered(center, UVec2::splat(n), params.resolution);
+        let len = geom.len();
+        Ok(Self {
+            params,
+            geom,
+            log_odds: vec![0.0; len],
+            known: vec![false; len],
+            occupied_log_odds: logit(params.occupied_threshold),
+            hit_stamp: vec![0; len],
+            clear_stamp: vec![0; len],
+            bins: vec![(0, 0.0, Vec2::ZERO); azimuth_bins(&params)],
+            touched: Vec::new(),
+            scratch_log_odds: vec![0.0; len],
+            scratch_known: vec![false; len],
+            scan: 0,
+            revision: 1,
+        })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &OccupancyParams {
+        &self.params
+    }
+
+    /// The window's geometry.
+    pub fn geometry(&self) -> &GridGeometry {
+        &self.geom
+    }
+
+    /// A number that changes whenever the grid's contents or placement change.
+    pub fn revision(&self) -> u64 {
+        self.revision
+    }
+
+    /// Moves the window so that it is centred on `center` (snapped to whole cells). Cells
+    /// still inside keep their contents; cells that leave are dropped and the cells that
+    /// enter are unknown. A non-finite centre is ignored.
+    pub fn recenter(&mut self, center: Vec2) {
+        if !center.is_finite() {
+            return;
+        }
+        let new_origin = self.geom.origin_for_center(center);
+        let shift = new_origin - self.geom.origin_cell;
+        if shift == glam::IVec2::ZERO {
+            return;
+        }
+        let (w, h) = (self.geom.size.x as i32, self.geom.size.y as i32);
+        let (lo, kn) = (&mut self.scratch_log_odds, &mut self.scratch_known);
+        lo.fill(0.0);
+        kn.fill(false);
+        if shift.x.abs() < w && shift.y.abs() < h {
+            // New cell (x, y) is old cell (x + shift.x, y + shift.y).
+            let x0 = 0.max(-shift.x);
+            let x1 = w.min(w - shift.x);
+            for y in 0.max(-shift.y)..h.min(h - shift.y) {
+                let dst = (y * w + x0) as usize;
+                let src = ((y + shift.y) * w + x0 + shift.x) as usize;
+                let n = (x1 - x0) as usize;
+                lo[dst..dst + n].copy_from_slice(&self.log_odds[src..src + n]);
+                kn[dst..dst + n].copy_from_slice(&self.known[src..src + n]);
+            }
+        }
+        std::mem::swap(&mut self.log_odds, &mut self.scratch_log_odds);
+        std::mem::swap(&mut self.known, &mut self.scratch_known);
+        // Stamps now refer to other cells, but they only ever match the current scan's
+        // number, and the next scan gets a new one.
+        self.geom.origin_cell = new_origin;
+        self.revision += 1;
+    }
+
+    fn next_scan(&mut self) -> u32 {
+        if self.scan == u32::MAX {
+            self.hit_stamp.fill(0);
+            self.clear_stamp.fill(0);
+            self.bins.iter_mut().for_each(|b| b.0 = 0);
+            self.scan = 0;
+        }
+        self.scan += 1;
+        self.scan
+    }
+
+    fn mark(&mut self, i: usize, scan: u32, stats: &mut ScanStats) {
+        if self.hit_stamp[i] != scan {
+            self.hit_stamp[i] = scan;
+            let l = if self.known[i] { self.log_odds[i] } else { 0.0 };
+            self.log_odds[i] = (l + self.params.hit_log_odds).min(self.params.max_log_odds);
+            self.known[i] = true;
+            stats.marked_cells += 1;
+        }
+    }
+
+    fn clear_along(
+        &mut self,
+        a: Vec2,
+        b: Vec2,
+        include_last: bool,
+        scan: u32,
+        stats: &mut ScanStats,
+    ) {
+        let miss = self.params.miss_log_odds;
+        let lo = self.params.min_log_odds;
+        let geom = self.geom;
+        let (log_odds, known, hit_stamp, clear_stamp) = (
+            &mut self.log_odds,
+            &mut self.known,
+            &self.hit_stamp,
+            &mut self.clear_stamp,
+        );
+        traverse_segment(&geom, a, b, include_last, |i| {
+            if hit_stamp[i] != scan && clear_stamp[i] != scan {
+                clear_stamp[i] = scan;
+                let l = if known[i] { log_odds[i] } else { 0.0 };
+                log_odds[i] = (l + miss).max(lo);
+                known[i] = true;
+                stats.cleared_cells += 1;
+            }
+        });
+    }
+
+    /// Fuses one depth scan: world-frame points (z = height above the floor, already
+    /// voxel-decimated) seen from the sensor at `origin` (world floor-plan position).
+    pub fn integrate_depth(&mut self, origin: Vec2, points: &[Vec3]) -> ScanStats {
+        let mut stats = ScanStats::default();
+        if !origin.is_finite() {
+            stats.rejected = points.len();
+            return stats;
+        }
+        let scan = self.next_scan();
+        let p = self.params;
+        let range2 = p.depth_max_range * p.depth_max_range;
+        // Marking first, so that clearing in the same scan never erases a hit.
+        for q in points {
+            if !q.is_finite() {
+                stats.rejected += 1;
+                continue;
+            }
+            let xy = q.truncate();
+            if q.z < p.obstacle_min_z
+                || q.z > p.obstacle_max_z
+                || xy.distance_squared(origin) > range2
+            {
+                stats.ignored += 1;
+                continue;
+            }
+            if let Some(c) = self.geom.cell_of(xy) {
+                let i = self.geom.index(c);
+                self.mark(i, scan, &mut stats);
+            }
+        }
+        // Clearing: one ray per azimuth bin, to the bin's farthest point. Bins are narrow
+        // enough (`resolution / depth_max_range` radians at most) that neighbouring rays
+        // in a bin would cross the same cells, and the hits of this scan are protected,
+        // so this clears what tracing every point would, at a fraction of the cost.
+        let bins = self.bins.len();
+        for q in points {
+            if !q.is_finite() || q.z > p.obstacle_max_z {
+                continue;
+            }
+            if q.z < p.obstacle_min_z && !p.clear_from_floor_points {
+                continue;
+            }
+            let d = q.truncate() - origin;
+            let len2 = d.length_squared();
+            if len2 < 1e-12 {
+                continue;
+            }
+            let (end, len2) = if len2 > range2 {
+                (origin + d * (p.depth_max_range / len2.sqrt()), range2)
+            } else {
+                (q.truncate(), len2)
+            };
+            let b = ((pseudo_angle(d) * 0.25 * bins as f32) as usize).min(bins - 1);
+            let slot = &mut self.bins[b];
+            if slot.0 != scan {
+                *slot = (scan, len2, end);
+                self.touched.push(b as u32);
+            } else if len2 > slot.1 {
+                slot.1 = len2;
+                slot.2 = end;
+            }
+        }
+        let touched = std::mem::take(&mut self.touched);
+        for &b in &touched {
+            let end = self.bins[b as usize].2;
+            self.clear_along(origin, end, true, scan, &mut stats);
+        }
+        self.touched = touched;
+        self.touched.clear();
+        self.revision += 1;
+        stats
+    }
+
+    /// Fuses one set of IR readings.
+    pub fn integrate_ir(&mut self, rays: &[IrRay]) -> ScanStats {
+        let mut stats = ScanStats::default();
+        let scan = self.next_scan();
+        let valid = |r: &IrRay| -> Option<(Vec2, Vec2)> {
+            let ok = r.origin.is_finite()
+                && r.direction.is_finite()
+                && r.max_range.is_finite()
+                && r.max_range > 0.0
+                && r.range.is_none_or(|x| x.is_finite() && x >= 0.0);
+            let dir = r.direction.try_normalize()?;
+            ok.then_some((r.origin, dir))
+        };
+        for r in rays {
+            let Some((o, dir)) = valid(r) else {
+                stats.rejected += 1;
+                continue;
+            };
+            match r.range {
+                Some(range) if range <= r.max_range => {
+                    if let Some(c) = self.geom.cell_of(o + dir * range) {
+                        let i = self.geom.index(c);
+                        self.mark(i, scan, &mut stats);
+                    }
+                }
+                _ => stats.ignored += 1,
+            }
+        }
+        for r in rays {
+            let Some((o, dir)) = valid(r) else { continue };
+            match r.range {
+                Some(range) if range <= r.max_range => {
+                    self.clear_along(o, o + dir * range, false, scan, &mut stats)
+                }
+                _ => {
+                    let reach = self
+                        .params
+                        .ir_clearing_range
+                        .unwrap_or(r.max_range)
+                        .min(r.max_range);
+                    self.clear_along(o, o + dir * reach, true, scan, &mut stats);
+                }
+            }
+        }
+        self.revision += 1;
+        stats
+    }
+
+    /// Lets `dt` seconds of time pull unobserved evidence toward unknown (see the module
+    /// documentation). Non-positive or non-finite `dt` does nothing.
+    pub fn decay(&mut self, dt: f32) {
+        if !(dt.is_finite() && dt > 0.0) {
+            return;
+        }
+        let factor = 0.5f32.powf(dt / self.params.decay_half_life);
+        let forget = self.params.forget_log_odds;
+        for (l, k) in self.log_odds.iter_mut().zip(self.known.iter_mut()) {
+            if *k {
+                *l *= factor;
+                if l.abs() < forget {
+                    *l = 0.0;
+                    *k = false;
+                }
+            }
+        }
+        self.revision += 1;
+    }
+
+    /// Marks every cell unknown.
+    pub fn clear(&mut self) {
+        self.log_odds.fill(0.0);
+        self.known.fill(false);
+        self.revision += 1;
+    }
+
+    /// The state of a cell.
+    pub fn state(&self, c: UVec2) -> CellState {
+        let i = self.geom.index(c);
+        self.state_index(i)
+    }
+
+    fn state_index(&self, i: usize) -> CellState {
+        if !self.known[i] {
+            CellState::Unknown
+        } else if self.log_odds[i] >= self.occupied_log_odds {
+            CellState::Occupied
+        } else {
+            CellState::Free
+        }
+    }
+
+    /// The state of the cell under a world point, or `None` off the window.
+    pub fn state_at(&self, p: Vec2) -> Option<CellState> {
+        self.geom.cell_of(p).map(|c| self.state(c))
+    }
+
+    /// Whether a cell is known and occupied.
+    pub fn occupied(&self, c: UVec2) -> bool {
+        self.state(c) == CellState::Occupied
+    }
+
+    /// Whether the cell at a storage index is known and occupied.
+    pub fn occupied_index(&self, i: usize) -> bool {
+        self.known[i] && self.log_odds[i] >= self.occupied_log_odds
+    }
+
+    /// Occupancy probability of a known cell in `[0, 1]`; `None` for an unknown cell.
+    pub fn occupancy(&self, c: UVec2) -> Option<f32> {
+        let i = self.geom.index(c);
+        self.known[i].then(|| sigmoid(self.log_odds[i]))
+    }
+
+    /// Occupancy probability under a world point; `None` off the window or unknown.
+    pub fn occupancy_at(&self, p: Vec2) -> Option<f32> {
+        self.geom.cell_of(p).and_then(|c| self.occupancy(c))
+    }
+
+    /// The raw storage, row-major from the southern row: (log-odds, known flags). A cell's
+    /// log-odds is meaningful only where its known flag is set.
+    pub fn raw(&self) -> (&[f32], &[bool]) {
+        (&self.log_odds, &self.known)
+    }
+
+    /// The log-odds of a cell (0 for unknown cells).
+    pub fn log_odds(&self, c: UVec2) -> f32 {
+        self.log_odds[self.geom.index(c)]
+    }
+
+    /// Every cell with its state and occupancy (`None` when unknown), row by row from the
+    /// southern row.
+    pub fn cells(&self) -> impl Iterator<Item = (UVec2, CellState, Option<f32>)> + '_ {
+        (0..self.geom.len()).map(|i| {
+            let c = self.geom.cell(i);
+            (
+                c,
+                self.state_index(i),
+                self.known[i].then(|| sigmoid(self.log_odds[i])),
+            )
+        })
+    }
+
+    /// The occupied cells.
+    pub fn occupied_cells(&self) -> impl Iterator<Item = UVec2> + '_ {
+        (0..self.geom.len())
+            .filter(|&i| self.occupied_index(i))
+            .map(|i| self.geom.cell(i))
+    }
+
+    /// World centres of the occupied cells.
+    pub fn occupied_points(&self) -> impl Iterator<Item = Vec2> + '_ {
+        self.occupied_cells().map(|c| self.geom.cell_center(c))
+    }
+
+    /// Counts of (unknown, free, occupied) cells.
+    pub fn counts(&self) -> (usize, usize, usize) {
+        let mut n = (0, 0, 0);
+        for i in 0..self.geom.len() {
+            match self.state_index(i) {
+                CellState::Unknown => n.0 += 1,
+                CellState::Free => n.1 += 1,
+                CellState::Occupied => n.2 += 1,
+            }
+        }
+        n
+    }
+}
+
+/// Number of azimuth bins for depth clearing: the widest bin spans at most one cell at
+/// the depth range (see [`pseudo_angle`] for the factor 2).
+fn azimuth_bins(p: &OccupancyParams) -> usize {
+    let width = (p.resolution / p.depth_max_range).min(0.05);
+    ((8.0 / width).ceil() as usize).clamp(64, 1 << 16)
+}
+
+/// A cheap monotonic stand-in for the angle of `d`, in `[0, 4)` ("diamond angle"): one
+/// unit per quadrant; a step of Δ in it spans between Δ and 2Δ radians.
+fn pseudo_angle(d: Vec2) -> f32 {
+    let t = d.y / (d.x.abs() + d.y.abs());
+    let a = if d.x >= 0.0 { t } else { 2.0 - t };
+    (if a < 0.0 { a + 4.0 } else { a }).clamp(0.0, 3.999_999)
+}
+
+/// Logistic function: log-odds to probability.
+pub fn sigmoid(l: f32) -> f32 {
+    1.0 / (1.0 + (-l).exp())
+}
+
+/// Probability to log-odds.
+pub fn logit(p: f32) -> f32 {
+    (p / (1.0 - p)).ln()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn log_odds_helpers_invert() {
+        for p in [0.1f32, 0.5, 0.65, 0.97] {
+            assert!((sigmoid(logit(p)) - p).abs() < 1e-5);
+        }
+    }
+}

@@ -1,0 +1,198 @@
+//! The occupancy grid's parameters ([`OccupancyParams`], move_base and OctoMap defaults)
+//! and their validation.
+
+use serde::{Deserialize, Serialize};
+
+use super::logit;
+use crate::error::InputError;
+
+/// Parameters of the rolling occupancy grid.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct OccupancyParams {
+    /// Side of the square window, metres (move_base local costmap: 6 m).
+    pub size: f32,
+    /// Side of a cell, metres (move_base local costmap: 0.05 m).
+    pub resolution: f32,
+    /// Lowest point height that marks an obstacle, metres above the floor; below is floor.
+    pub obstacle_min_z: f32,
+    /// Highest point height that marks an obstacle, metres: the chair's height with its
+    /// user (1.35 m, [`crate::chair::ChairParams::height`]); above it (door lintels at
+    /// 2.03 m) nothing can be hit.
+    pub obstacle_max_z: f32,
+    /// Log-odds added to a cell hit in a scan (0.85 ≈ P(occupied | hit) = 0.7, OctoMap's
+    /// default).
+    pub hit_log_odds: f32,
+    /// Log-odds added to a cell a ray passes through (−0.4 ≈ P(occupied | miss) = 0.4,
+    /// OctoMap's default).
+    pub miss_log_odds: f32,
+    /// Lower clamp on a cell's log-odds (−2.0 ≈ p = 0.12), so free space can turn occupied
+    /// within a few scans when something moves into it.
+    pub min_log_odds: f32,
+    /// Upper clamp (3.5 ≈ p = 0.97, OctoMap's default), which also bounds how long decay
+    /// keeps an unobserved obstacle.
+    pub max_log_odds: f32,
+    /// Probability at or above which a known cell is occupied.
+    pub occupied_threshold: f32,
+    /// Half-life of the pull of unobserved evidence toward unknown, seconds (see the module
+    /// documentation for why 4 s).
+    pub decay_half_life: f32,
+    /// A decaying cell whose |log-odds| falls below this becomes unknown again.
+    pub forget_log_odds: f32,
+    /// Depth points farther than this (horizontally) from the sensor neither mark nor clear
+    /// beyond it, metres (the Kinect's 4 m maximum range).
+    pub depth_max_range: f32,
+    /// Whether floor points (below the band) clear the cells up to and including theirs:
+    /// the floor seen through a doorway is the best evidence that the opening is free.
+    pub clear_from_floor_points: bool,
+    /// How far an out-of-range IR ray clears, metres; `None` clears to the ray's own max
+    /// range (1.5 m for the chair's IR sensors).
+    pub ir_clearing_range: Option<f32>,
+}
+
+impl Default for OccupancyParams {
+    fn default() -> Self {
+        Self {
+            size: 6.0,
+            resolution: 0.05,
+            obstacle_min_z: 0.05,
+            obstacle_max_z: 1.35,
+            hit_log_odds: 0.85,
+            miss_log_odds: -0.4,
+            min_log_odds: -2.0,
+            max_log_odds: 3.5,
+            occupied_threshold: 0.65,
+            decay_half_life: 4.0,
+            forget_log_odds: 0.1,
+            depth_max_range: 4.0,
+            clear_from_floor_points: true,
+            ir_clearing_range: None,
+        }
+    }
+}
+
+impl OccupancyParams {
+    /// Checks the parameters; the error names the field (`occupancy.<field>`).
+    pub fn validate(&self) -> Result<(), InputError> {
+        let bad =
+            |field: &str, msg: String| Err(InputError::value(format!("occupancy.{field}"), msg));
+        if !(self.resolution.is_finite() && self.resolution > 0.0) {
+            return bad(
+                "resolution",
+                format!(
+                    "must be a positive number of metres, got {}",
+                    self.resolution
+                ),
+            );
+        }
+        if !(self.size.is_finite() && self.size >= 2.0 * self.resolution) {
+            return bad(
+                "size",
+                format!(
+                    "must be at least two cells ({} m), got {}",
+                    2.0 * self.resolution,
+                    self.size
+                ),
+            );
+        }
+        if (self.size / self.resolution).round() > 4096.0 {
+            return bad(
+                "size",
+                format!(
+                    "{} m at {} m gives more than 4096 cells a side",
+                    self.size, self.resolution
+                ),
+            );
+        }
+        if !(self.obstacle_min_z.is_finite()
+            && self.obstacle_max_z.is_finite()
+            && self.obstacle_min_z < self.obstacle_max_z)
+        {
+            return bad(
+                "obstacle_min_z",
+                format!(
+                    "the obstacle band [{}, {}] must be finite with min < max",
+                    self.obstacle_min_z, self.obstacle_max_z
+                ),
+            );
+        }
+        if !(self.hit_log_odds.is_finite() && self.hit_log_odds > 0.0) {
+            return bad(
+                "hit_log_odds",
+                format!("must be positive, got {}", self.hit_log_odds),
+            );
+        }
+        if !(self.miss_log_odds.is_finite() && self.miss_log_odds < 0.0) {
+            return bad(
+                "miss_log_odds",
+                format!("must be negative, got {}", self.miss_log_odds),
+            );
+        }
+        if !(self.min_log_odds.is_finite()
+            && self.max_log_odds.is_finite()
+            && self.min_log_odds < 0.0
+            && self.max_log_odds > 0.0)
+        {
+            return bad(
+                "min_log_odds",
+                format!(
+                    "clamps must satisfy min < 0 < max, got [{}, {}]",
+                    self.min_log_odds, self.max_log_odds
+                ),
+            );
+        }
+        if !(self.occupied_threshold > 0.5 && self.occupied_threshold < 1.0) {
+            return bad(
+                "occupied_threshold",
+                format!(
+                    "must be a probability in (0.5, 1), got {}",
+                    self.occupied_threshold
+                ),
+            );
+        }
+        if logit(self.occupied_threshold) > self.max_log_odds {
+            return bad(
+                "occupied_threshold",
+                format!(
+                    "{} can never be reached with max_log_odds {}",
+                    self.occupied_threshold, self.max_log_odds
+                ),
+            );
+        }
+        if self.decay_half_life.is_nan() || self.decay_half_life <= 0.0 {
+            return bad(
+                "decay_half_life",
+                format!(
+                    "must be positive seconds (use a huge value for no decay), got {}",
+                    self.decay_half_life
+                ),
+            );
+        }
+        if !(self.forget_log_odds.is_finite() && self.forget_log_odds >= 0.0) {
+            return bad(
+                "forget_log_odds",
+                format!("must be zero or positive, got {}", self.forget_log_odds),
+            );
+        }
+        if !(self.depth_max_range.is_finite() && self.depth_max_range > 0.0) {
+            return bad(
+                "depth_max_range",
+                format!("must be positive metres, got {}", self.depth_max_range),
+            );
+        }
+        if let Some(r) = self.ir_clearing_range
+            && !(r.is_finite() && r >= 0.0)
+        {
+            return bad(
+                "ir_clearing_range",
+                format!("must be zero or positive metres, got {r}"),
+            );
+        }
+        Ok(())
+    }
+
+    /// Cells along each side of the window.
+    pub fn cells_per_side(&self) -> u32 {
+        ((self.size / self.resolution).round() as u32).max(2)
+    }
+}
