@@ -16,7 +16,9 @@
 // Indexed loops over the lanes are the point of this module: they are what vectorises.
 #![allow(clippy::needless_range_loop)]
 
-use super::{Acc, DIM, Prepared, Sample, TRI};
+use super::em::Acc;
+use super::mixture::Prepared;
+use super::{DIM, Sample, TRI};
 
 /// Samples per block.
 pub(super) const LANES: usize = 8;
