@@ -526,3 +526,51 @@ fn ply_holds_the_valid_points() {
     let p = cloud.valid_points().next().unwrap();
     assert!((first[0] - p.x).abs() < 1e-3 && (first[2] - p.z).abs() < 1e-3);
 }
+
+#[test]
+fn voxel_filter_floors_negative_coordinates_into_their_own_voxels() {
+    // The hand-rolled floor (no libm call) must put −0.01 and 0.01 in different voxels, and
+    // order the output by voxel key (negative coordinates first).
+    let mut cloud = blendchair::pointcloud::PointCloud::invalid(4, 1);
+    cloud.points.copy_from_slice(&[
+        Vec3::new(0.01, -0.25, 0.5),
+        Vec3::new(-0.01, -0.25, 0.5),
+        Vec3::new(0.02, -0.25, 0.5),
+        Vec3::new(-0.1, -0.25, 0.5),
+    ]);
+    cloud.status.fill(blendchair::pointcloud::PixelStatus::Valid);
+    let v = blendchair::pointcloud::voxel_downsample(&cloud, 0.1);
+    assert_eq!(v.len(), 2, "{v:?}");
+    assert!((v[0] - Vec3::new(-0.055, -0.25, 0.5)).length() < 1e-6, "{v:?}");
+    assert!((v[1] - Vec3::new(0.015, -0.25, 0.5)).length() < 1e-6, "{v:?}");
+    // A voxel size that is not a positive number keeps every valid point.
+    assert_eq!(
+        blendchair::pointcloud::voxel_downsample(&cloud, f32::NAN).len(),
+        4
+    );
+    assert_eq!(blendchair::pointcloud::voxel_downsample(&cloud, 0.0).len(), 4);
+}
+
+#[test]
+fn the_depth_paths_are_the_point_cloud_module_s_items() {
+    // `sensors::depth` re-exports the cloud, its camera model, the voxel filter and PLY
+    // export from `pointcloud`: the same types, so a capture feeds either path.
+    let scene = Scene::load("scenes/open_doorway.ron").unwrap();
+    let params = DepthCameraParams {
+        width: 64,
+        height: 48,
+        ..Default::default()
+    };
+    let cloud: blendchair::pointcloud::PointCloud =
+        capture(&scene, scene.start, &params, &mut rng(5));
+    let camera: blendchair::pointcloud::CameraModel = params.camera_model();
+    assert_eq!(cloud.camera, camera);
+    assert_eq!(
+        blendchair::pointcloud::voxel_downsample(&cloud, 0.05),
+        voxel_downsample(&cloud, 0.05)
+    );
+    let dropout = blendchair::pointcloud::PointCloud::dropout(&camera);
+    assert_eq!(dropout, PointCloud::invalid(64, 48));
+    assert_eq!(dropout.status_at(64, 0), PixelStatus::Dropout);
+    assert_eq!(cloud.get(0, 48), None);
+}

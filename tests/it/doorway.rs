@@ -508,3 +508,69 @@ fn looking_around_the_paper_rooms_finds_only_real_doorways() {
     eprintln!("looking around: {found} doorways reported in {frames} frames, all real");
     assert!(frames > 300 && found >= 10, "{found} in {frames}");
 }
+
+#[test]
+fn detector_files_without_the_score_fields_still_load_with_the_paper_weights() {
+    // The confidence weights and the steps' other constants are fields with
+    // `#[serde(default)]` semantics: a file written before they existed still loads.
+    let p: DetectorParams = ron::from_str("(min_door_width_m: 0.85, confidence_tie: 0.1)").unwrap();
+    assert_eq!(p.min_door_width_m, 0.85);
+    assert_eq!(p.confidence_tie, 0.1);
+    let d = DetectorParams::default();
+    assert_eq!(
+        (
+            p.confidence_base,
+            p.confidence_observed_weight,
+            p.confidence_jamb_weight,
+            p.confidence_volume_weight,
+            p.confidence_lintel_bonus,
+            p.confidence_jamb_m,
+        ),
+        (0.2, 0.3, 0.25, 0.25, 0.1, 0.2)
+    );
+    assert_eq!(
+        DetectorParams {
+            min_door_width_m: d.min_door_width_m,
+            confidence_tie: d.confidence_tie,
+            ..p
+        },
+        d
+    );
+    d.validate().unwrap();
+    // Unknown fields are still refused.
+    assert!(ron::from_str::<DetectorParams>("(confidence_weight: 0.3)").is_err());
+    let bad = DetectorParams {
+        open_fraction: 1.5,
+        ..DetectorParams::default()
+    };
+    assert!(bad.validate().unwrap_err().to_string().contains("open_fraction"));
+}
+
+#[test]
+fn the_confidence_is_the_weighted_sum_of_the_parameters() {
+    let scene = Scene::load("scenes/open_doorway.ron").unwrap();
+    let cloud = capture(
+        &scene,
+        scene.start,
+        &DepthCameraParams::default(),
+        &mut ChaCha8Rng::seed_from_u64(1),
+    );
+    let default = detect(&cloud, &DetectorParams::default());
+    let d = default.best().expect("the open doorway is ahead");
+    assert!(d.confidence > 0.2 && d.confidence <= 1.0, "{}", d.confidence);
+    // With every term weighted zero the confidence is the base alone.
+    let flat = DetectorParams {
+        confidence_base: 0.5,
+        confidence_observed_weight: 0.0,
+        confidence_jamb_weight: 0.0,
+        confidence_volume_weight: 0.0,
+        confidence_lintel_bonus: 0.0,
+        ..DetectorParams::default()
+    };
+    let res = detect(&cloud, &flat);
+    assert!(!res.doorways.is_empty());
+    assert!(res.doorways.iter().all(|d| d.confidence == 0.5));
+    // The weights change only the score, not where the doorway is.
+    assert_eq!(res.best().unwrap().center, d.center);
+    assert_eq!(res.gaps, default.gaps);
+}

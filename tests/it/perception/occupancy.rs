@@ -1,0 +1,244 @@
+//! The occupancy grid fed by ground-truth depth points and IR rays: marking, clearing,
+//! rejected readings, decay and recentring.
+
+use super::*;
+
+#[test]
+fn occupancy_marks_walls_clears_free_space_and_keeps_unknown_apart() {
+    let scene = load("open_doorway");
+    let pose = scene.start;
+    let grid = sensed_grid(&scene, pose, 4);
+    let p = *grid.params();
+    let half_diag = p.resolution * std::f32::consts::FRAC_1_SQRT_2;
+    // Every occupied cell lies on a solid in the obstacle band (no phantom obstacles).
+    let mut occupied = 0;
+    for c in grid.occupied_cells() {
+        let q = grid.geometry().cell_center(c);
+        let d = scene.nearest_solid_distance(q, p.obstacle_min_z, p.obstacle_max_z);
+        assert!(
+            d <= half_diag + 1e-4,
+            "occupied cell at {q} is {d} m from any solid"
+        );
+        occupied += 1;
+    }
+    assert!(occupied >= 30, "only {occupied} occupied cells");
+    // The door wall's face beside the opening, in the camera's view, is marked.
+    for x in [-0.9f32, -0.7, 0.7, 0.9] {
+        assert_eq!(
+            grid.state_at(Vec2::new(x, 2.93)),
+            Some(CellState::Occupied),
+            "door wall at x = {x}"
+        );
+    }
+    // The approach and the opening are free.
+    for y in [1.2f32, 1.8, 2.4, 2.8, 3.0] {
+        assert_eq!(
+            grid.state_at(Vec2::new(0.0, y)),
+            Some(CellState::Free),
+            "centre line at y = {y}"
+        );
+    }
+    // Behind the chair nothing was ever observed: unknown, not free.
+    for q in [Vec2::new(0.0, -0.7), Vec2::new(-1.5, -0.5)] {
+        assert_eq!(grid.state_at(q), Some(CellState::Unknown), "{q}");
+        assert_eq!(grid.occupancy_at(q), None);
+    }
+    // Occupancy stays a probability.
+    for (_, _, occ) in grid.cells() {
+        if let Some(o) = occ {
+            assert!((0.0..=1.0).contains(&o));
+        }
+    }
+    let (unknown, free, occ) = grid.counts();
+    assert_eq!(unknown + free + occ, 120 * 120);
+    assert!(
+        unknown > 10000 && free > 1000,
+        "unknown {unknown}, free {free}"
+    );
+}
+
+#[test]
+fn ir_rays_mark_their_hit_and_out_of_range_rays_only_clear() {
+    let mut grid = OccupancyGrid::new(OccupancyParams::default(), Vec2::ZERO).unwrap();
+    let hit = IrRay {
+        origin: Vec2::ZERO,
+        direction: Vec2::Y,
+        range: Some(1.0),
+        max_range: 1.5,
+    };
+    let miss = IrRay {
+        origin: Vec2::ZERO,
+        direction: -Vec2::Y,
+        range: None,
+        max_range: 1.5,
+    };
+    for _ in 0..2 {
+        grid.integrate_ir(&[hit, miss]);
+    }
+    assert_eq!(
+        grid.state_at(Vec2::new(0.01, 1.01)),
+        Some(CellState::Occupied)
+    );
+    assert_eq!(grid.state_at(Vec2::new(0.01, 0.5)), Some(CellState::Free));
+    assert_eq!(grid.state_at(Vec2::new(0.01, -1.4)), Some(CellState::Free));
+    // Beyond the clearing range nothing is known, and no out-of-range ray marks.
+    assert_eq!(
+        grid.state_at(Vec2::new(0.01, -1.6)),
+        Some(CellState::Unknown)
+    );
+    assert_eq!(grid.counts().2, 1);
+}
+
+#[test]
+fn nan_and_infinite_readings_never_reach_the_grid() {
+    let mut grid = OccupancyGrid::new(OccupancyParams::default(), Vec2::ZERO).unwrap();
+    let bad = [
+        Vec3::new(f32::NAN, 1.0, 0.5),
+        Vec3::new(1.0, f32::INFINITY, 0.5),
+        Vec3::new(1.0, 1.0, f32::NAN),
+        Vec3::new(f32::NEG_INFINITY, 0.0, 0.5),
+    ];
+    let stats = grid.integrate_depth(Vec2::ZERO, &bad);
+    assert_eq!(stats.rejected, bad.len());
+    assert_eq!((stats.marked_cells, stats.cleared_cells), (0, 0));
+    let stats = grid.integrate_depth(Vec2::new(f32::NAN, 0.0), &[Vec3::new(1.0, 0.0, 0.5)]);
+    assert_eq!(stats.rejected, 1);
+    let rays = [
+        IrRay {
+            origin: Vec2::ZERO,
+            direction: Vec2::X,
+            range: Some(f32::NAN),
+            max_range: 1.5,
+        },
+        IrRay {
+            origin: Vec2::new(f32::INFINITY, 0.0),
+            direction: Vec2::X,
+            range: Some(1.0),
+            max_range: 1.5,
+        },
+        IrRay {
+            origin: Vec2::ZERO,
+            direction: Vec2::new(f32::NAN, 0.0),
+            range: None,
+            max_range: 1.5,
+        },
+        IrRay {
+            origin: Vec2::ZERO,
+            direction: Vec2::ZERO,
+            range: Some(1.0),
+            max_range: 1.5,
+        },
+    ];
+    assert_eq!(grid.integrate_ir(&rays).rejected, rays.len());
+    grid.decay(f32::NAN);
+    grid.recenter(Vec2::new(f32::NAN, 1.0));
+    assert_eq!(
+        grid.counts(),
+        (120 * 120, 0, 0),
+        "the grid stays all unknown"
+    );
+    // Mixed with good points, only the good ones count.
+    let stats = grid.integrate_depth(
+        Vec2::ZERO,
+        &[Vec3::new(1.0, 0.0, 0.5), Vec3::new(f32::NAN, 0.0, 0.5)],
+    );
+    assert_eq!((stats.rejected, stats.marked_cells), (1, 1));
+}
+
+#[test]
+fn floor_and_points_above_the_chair_never_mark() {
+    let mut grid = OccupancyGrid::new(OccupancyParams::default(), Vec2::ZERO).unwrap();
+    let floor = Vec3::new(1.0, 0.0, 0.01);
+    let lintel = Vec3::new(2.0, 0.0, 2.05);
+    let in_band = Vec3::new(0.0, 1.5, 1.0);
+    for _ in 0..3 {
+        grid.integrate_depth(Vec2::ZERO, &[floor, lintel, in_band]);
+    }
+    assert_eq!(grid.state_at(floor.truncate()), Some(CellState::Free));
+    assert_eq!(grid.state_at(lintel.truncate()), Some(CellState::Unknown));
+    assert_eq!(grid.state_at(in_band.truncate()), Some(CellState::Occupied));
+    assert_eq!(grid.counts().2, 1);
+}
+
+#[test]
+fn decay_halves_the_evidence_per_half_life_and_remembers_a_jamb_for_seconds() {
+    let p = OccupancyParams::default();
+    let mut grid = OccupancyGrid::new(p, Vec2::ZERO).unwrap();
+    let jamb = Vec3::new(1.0, 0.5, 0.8);
+    for _ in 0..10 {
+        grid.integrate_depth(Vec2::ZERO, &[jamb]);
+    }
+    let cell = grid.geometry().cell_of(jamb.truncate()).unwrap();
+    assert_eq!(grid.log_odds(cell), p.max_log_odds);
+    grid.decay(p.decay_half_life);
+    assert!((grid.log_odds(cell) - 0.5 * p.max_log_odds).abs() < 1e-4);
+    // A depth dropout: 1 s of 20 Hz ticks with no readings at all.
+    let mut grid = OccupancyGrid::new(p, Vec2::ZERO).unwrap();
+    for _ in 0..10 {
+        grid.integrate_depth(Vec2::ZERO, &[jamb]);
+    }
+    for _ in 0..20 {
+        grid.decay(0.05);
+        grid.integrate_depth(Vec2::ZERO, &[]);
+        grid.integrate_ir(&[]);
+    }
+    assert!(grid.occupied(cell), "a 1 s dropout forgets nothing");
+    // A saturated cell stays occupied until its log-odds decays to the threshold.
+    let t_occupied = p.decay_half_life * (p.max_log_odds / logit(p.occupied_threshold)).log2();
+    assert!(
+        t_occupied > 5.0,
+        "jambs are remembered for {t_occupied} s, not several seconds"
+    );
+    let mut t = 1.0;
+    while t + 0.05 < t_occupied - 0.1 {
+        grid.decay(0.05);
+        t += 0.05;
+    }
+    assert!(grid.occupied(cell), "still occupied at {t:.2} s");
+    for _ in 0..6 {
+        grid.decay(0.05);
+    }
+    assert!(
+        !grid.occupied(cell),
+        "forgotten after {:.2} s (expected {t_occupied:.2} s)",
+        t + 0.3
+    );
+    assert_eq!(grid.state(cell), CellState::Free);
+    // And much later it is unknown again, like every other cell.
+    grid.decay(60.0);
+    assert_eq!(grid.state(cell), CellState::Unknown);
+    assert_eq!(grid.counts().0, 120 * 120);
+}
+
+#[test]
+fn recentering_keeps_cells_on_the_floor_and_brings_in_unknown_cells() {
+    let mut grid = OccupancyGrid::new(OccupancyParams::default(), Vec2::ZERO).unwrap();
+    let obstacle = Vec3::new(1.0, 1.0, 0.5);
+    grid.integrate_depth(Vec2::new(0.2, 0.2), &[obstacle]);
+    grid.integrate_depth(Vec2::new(0.2, 0.2), &[obstacle]);
+    assert_eq!(
+        grid.state_at(obstacle.truncate()),
+        Some(CellState::Occupied)
+    );
+    let origin = grid.geometry().origin();
+    grid.recenter(Vec2::new(1.03, -0.51));
+    // The origin moved by whole cells, the obstacle stayed where it was.
+    let moved = grid.geometry().origin() - origin;
+    let cells = moved / 0.05;
+    assert!((cells - cells.round()).abs().max_element() < 1e-3);
+    assert!((moved - Vec2::new(1.0, -0.55)).length() < 1e-4, "{moved}");
+    assert_eq!(
+        grid.state_at(obstacle.truncate()),
+        Some(CellState::Occupied)
+    );
+    assert_eq!(
+        grid.state_at(Vec2::new(0.6, 0.6)),
+        Some(CellState::Free),
+        "the cleared ray stays"
+    );
+    // The strip that entered on the east side is unknown.
+    assert_eq!(grid.state_at(Vec2::new(3.9, 0.0)), Some(CellState::Unknown));
+    // A jump farther than the window drops everything.
+    grid.recenter(Vec2::new(20.0, 0.0));
+    assert_eq!(grid.counts().0, 120 * 120);
+}
