@@ -538,17 +538,28 @@ fn voxel_filter_floors_negative_coordinates_into_their_own_voxels() {
         Vec3::new(0.02, -0.25, 0.5),
         Vec3::new(-0.1, -0.25, 0.5),
     ]);
-    cloud.status.fill(blendchair::pointcloud::PixelStatus::Valid);
+    cloud
+        .status
+        .fill(blendchair::pointcloud::PixelStatus::Valid);
     let v = blendchair::pointcloud::voxel_downsample(&cloud, 0.1);
     assert_eq!(v.len(), 2, "{v:?}");
-    assert!((v[0] - Vec3::new(-0.055, -0.25, 0.5)).length() < 1e-6, "{v:?}");
-    assert!((v[1] - Vec3::new(0.015, -0.25, 0.5)).length() < 1e-6, "{v:?}");
+    assert!(
+        (v[0] - Vec3::new(-0.055, -0.25, 0.5)).length() < 1e-6,
+        "{v:?}"
+    );
+    assert!(
+        (v[1] - Vec3::new(0.015, -0.25, 0.5)).length() < 1e-6,
+        "{v:?}"
+    );
     // A voxel size that is not a positive number keeps every valid point.
     assert_eq!(
         blendchair::pointcloud::voxel_downsample(&cloud, f32::NAN).len(),
         4
     );
-    assert_eq!(blendchair::pointcloud::voxel_downsample(&cloud, 0.0).len(), 4);
+    assert_eq!(
+        blendchair::pointcloud::voxel_downsample(&cloud, 0.0).len(),
+        4
+    );
 }
 
 #[test]

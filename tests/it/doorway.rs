@@ -543,7 +543,12 @@ fn detector_files_without_the_score_fields_still_load_with_the_paper_weights() {
         open_fraction: 1.5,
         ..DetectorParams::default()
     };
-    assert!(bad.validate().unwrap_err().to_string().contains("open_fraction"));
+    assert!(
+        bad.validate()
+            .unwrap_err()
+            .to_string()
+            .contains("open_fraction")
+    );
 }
 
 #[test]
@@ -557,7 +562,11 @@ fn the_confidence_is_the_weighted_sum_of_the_parameters() {
     );
     let default = detect(&cloud, &DetectorParams::default());
     let d = default.best().expect("the open doorway is ahead");
-    assert!(d.confidence > 0.2 && d.confidence <= 1.0, "{}", d.confidence);
+    assert!(
+        d.confidence > 0.2 && d.confidence <= 1.0,
+        "{}",
+        d.confidence
+    );
     // With every term weighted zero the confidence is the base alone.
     let flat = DetectorParams {
         confidence_base: 0.5,
