@@ -3,10 +3,10 @@
 //! d_l, d_f, d_r against distances computed from the scene's solids.
 //!
 //! One module per concern: `occupancy` (the grid), `costmap` (inflation and export) and
-//! `features` (d_l, d_f, d_r); the shared scene helpers and the parameter checks are here.
+//! `distances` (the features d_l, d_f, d_r); the shared scene helpers and the parameter checks are here.
 
 mod costmap;
-mod features;
+mod distances;
 mod occupancy;
 
 use blendchair::chair::ChairParams;
