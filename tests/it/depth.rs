@@ -581,7 +581,13 @@ fn the_depth_paths_are_the_point_cloud_module_s_items() {
         voxel_downsample(&cloud, 0.05)
     );
     let dropout = blendchair::pointcloud::PointCloud::dropout(&camera);
-    assert_eq!(dropout, PointCloud::invalid(64, 48));
+    // (NaN points never compare equal: compare what is not NaN.)
+    let invalid = PointCloud::invalid(64, 48);
+    assert_eq!(
+        (dropout.camera, &dropout.status),
+        (invalid.camera, &invalid.status)
+    );
+    assert!(dropout.points.iter().all(|p| p.is_nan()) && dropout.is_all_invalid());
     assert_eq!(dropout.status_at(64, 0), PixelStatus::Dropout);
     assert_eq!(cloud.get(0, 48), None);
 }

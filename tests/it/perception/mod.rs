@@ -3,7 +3,8 @@
 //! d_l, d_f, d_r against distances computed from the scene's solids.
 //!
 //! One module per concern: `occupancy` (the grid), `costmap` (inflation and export) and
-//! `distances` (the features d_l, d_f, d_r); the shared scene helpers and the parameter checks are here.
+//! `distances` (the features d_l, d_f, d_r); the shared scene helpers and the parameter
+//! checks are here.
 
 mod costmap;
 mod distances;
