@@ -50,206 +50,23 @@
 //! assert_eq!(g.state_at(Vec2::new(1.0, 0.0)), Some(CellState::Free));
 //! assert_eq!(g.state_at(Vec2::new(-1.0, 1.0)), Some(CellState::Unknown));
 //! ```
+//!
+//! The grid update (fusion) is here; the private modules `params` hold its parameters
+//! ([`OccupancyParams`]), `export` the PGM and CSV writers ([`OccupancyGrid::write_pgm`],
+//! [`OccupancyGrid::write_csv`]) and `rasterize` the ground-truth grid of a scene
+//! ([`OccupancyGrid::from_scene`]).
 
-use std::path::Path;
+mod export;
+mod params;
+mod rasterize;
+
+pub(crate) use export::pgm_bytes;
+pub use params::OccupancyParams;
 
 use glam::{UVec2, Vec2, Vec3};
-use serde::{Deserialize, Serialize};
 
 use super::grid::{GridGeometry, traverse_segment};
-use crate::error::{InputError, write_atomically};
-use crate::scene::{Footprint, Scene, Solid};
-
-/// Parameters of the rolling occupancy grid.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct OccupancyParams {
-    /// Side of the square window, metres (move_base local costmap: 6 m).
-    pub size: f32,
-    /// Side of a cell, metres (move_base local costmap: 0.05 m).
-    pub resolution: f32,
-    /// Lowest point height that marks an obstacle, metres above the floor; below is floor.
-    pub obstacle_min_z: f32,
-    /// Highest point height that marks an obstacle, metres: the chair's height with its
-    /// user (1.35 m, [`crate::chair::ChairParams::height`]); above it (door lintels at
-    /// 2.03 m) nothing can be hit.
-    pub obstacle_max_z: f32,
-    /// Log-odds added to a cell hit in a scan (0.85 ≈ P(occupied | hit) = 0.7, OctoMap's
-    /// default).
-    pub hit_log_odds: f32,
-    /// Log-odds added to a cell a ray passes through (−0.4 ≈ P(occupied | miss) = 0.4,
-    /// OctoMap's default).
-    pub miss_log_odds: f32,
-    /// Lower clamp on a cell's log-odds (−2.0 ≈ p = 0.12), so free space can turn occupied
-    /// within a few scans when something moves into it.
-    pub min_log_odds: f32,
-    /// Upper clamp (3.5 ≈ p = 0.97, OctoMap's default), which also bounds how long decay
-    /// keeps an unobserved obstacle.
-    pub max_log_odds: f32,
-    /// Probability at or above which a known cell is occupied.
-    pub occupied_threshold: f32,
-    /// Half-life of the pull of unobserved evidence toward unknown, seconds (see the module
-    /// documentation for why 4 s).
-    pub decay_half_life: f32,
-    /// A decaying cell whose |log-odds| falls below this becomes unknown again.
-    pub forget_log_odds: f32,
-    /// Depth points farther than this (horizontally) from the sensor neither mark nor clear
-    /// beyond it, metres (the Kinect's 4 m maximum range).
-    pub depth_max_range: f32,
-    /// Whether floor points (below the band) clear the cells up to and including theirs:
-    /// the floor seen through a doorway is the best evidence that the opening is free.
-    pub clear_from_floor_points: bool,
-    /// How far an out-of-range IR ray clears, metres; `None` clears to the ray's own max
-    /// range (1.5 m for the chair's IR sensors).
-    pub ir_clearing_range: Option<f32>,
-}
-
-impl Default for OccupancyParams {
-    fn default() -> Self {
-        Self {
-            size: 6.0,
-            resolution: 0.05,
-            obstacle_min_z: 0.05,
-            obstacle_max_z: 1.35,
-            hit_log_odds: 0.85,
-            miss_log_odds: -0.4,
-            min_log_odds: -2.0,
-            max_log_odds: 3.5,
-            occupied_threshold: 0.65,
-            decay_half_life: 4.0,
-            forget_log_odds: 0.1,
-            depth_max_range: 4.0,
-            clear_from_floor_points: true,
-            ir_clearing_range: None,
-        }
-    }
-}
-
-impl OccupancyParams {
-    /// Checks the parameters; the error names the field (`occupancy.<field>`).
-    pub fn validate(&self) -> Result<(), InputError> {
-        let bad =
-            |field: &str, msg: String| Err(InputError::value(format!("occupancy.{field}"), msg));
-        if !(self.resolution.is_finite() && self.resolution > 0.0) {
-            return bad(
-                "resolution",
-                format!(
-                    "must be a positive number of metres, got {}",
-                    self.resolution
-                ),
-            );
-        }
-        if !(self.size.is_finite() && self.size >= 2.0 * self.resolution) {
-            return bad(
-                "size",
-                format!(
-                    "must be at least two cells ({} m), got {}",
-                    2.0 * self.resolution,
-                    self.size
-                ),
-            );
-        }
-        if (self.size / self.resolution).round() > 4096.0 {
-            return bad(
-                "size",
-                format!(
-                    "{} m at {} m gives more than 4096 cells a side",
-                    self.size, self.resolution
-                ),
-            );
-        }
-        if !(self.obstacle_min_z.is_finite()
-            && self.obstacle_max_z.is_finite()
-            && self.obstacle_min_z < self.obstacle_max_z)
-        {
-            return bad(
-                "obstacle_min_z",
-                format!(
-                    "the obstacle band [{}, {}] must be finite with min < max",
-                    self.obstacle_min_z, self.obstacle_max_z
-                ),
-            );
-        }
-        if !(self.hit_log_odds.is_finite() && self.hit_log_odds > 0.0) {
-            return bad(
-                "hit_log_odds",
-                format!("must be positive, got {}", self.hit_log_odds),
-            );
-        }
-        if !(self.miss_log_odds.is_finite() && self.miss_log_odds < 0.0) {
-            return bad(
-                "miss_log_odds",
-                format!("must be negative, got {}", self.miss_log_odds),
-            );
-        }
-        if !(self.min_log_odds.is_finite()
-            && self.max_log_odds.is_finite()
-            && self.min_log_odds < 0.0
-            && self.max_log_odds > 0.0)
-        {
-            return bad(
-                "min_log_odds",
-                format!(
-                    "clamps must satisfy min < 0 < max, got [{}, {}]",
-                    self.min_log_odds, self.max_log_odds
-                ),
-            );
-        }
-        if !(self.occupied_threshold > 0.5 && self.occupied_threshold < 1.0) {
-            return bad(
-                "occupied_threshold",
-                format!(
-                    "must be a probability in (0.5, 1), got {}",
-                    self.occupied_threshold
-                ),
-            );
-        }
-        if logit(self.occupied_threshold) > self.max_log_odds {
-            return bad(
-                "occupied_threshold",
-                format!(
-                    "{} can never be reached with max_log_odds {}",
-                    self.occupied_threshold, self.max_log_odds
-                ),
-            );
-        }
-        if self.decay_half_life.is_nan() || self.decay_half_life <= 0.0 {
-            return bad(
-                "decay_half_life",
-                format!(
-                    "must be positive seconds (use a huge value for no decay), got {}",
-                    self.decay_half_life
-                ),
-            );
-        }
-        if !(self.forget_log_odds.is_finite() && self.forget_log_odds >= 0.0) {
-            return bad(
-                "forget_log_odds",
-                format!("must be zero or positive, got {}", self.forget_log_odds),
-            );
-        }
-        if !(self.depth_max_range.is_finite() && self.depth_max_range > 0.0) {
-            return bad(
-                "depth_max_range",
-                format!("must be positive metres, got {}", self.depth_max_range),
-            );
-        }
-        if let Some(r) = self.ir_clearing_range
-            && !(r.is_finite() && r >= 0.0)
-        {
-            return bad(
-                "ir_clearing_range",
-                format!("must be zero or positive metres, got {r}"),
-            );
-        }
-        Ok(())
-    }
-
-    /// Cells along each side of the window.
-    pub fn cells_per_side(&self) -> u32 {
-        ((self.size / self.resolution).round() as u32).max(2)
-    }
-}
+use crate::error::InputError;
 
 /// One IR range reading as a ray in the world frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -329,51 +146,6 @@ impl OccupancyGrid {
             scan: 0,
             revision: 1,
         })
-    }
-
-    /// Test and benchmark helper: a fully known grid centred on `center` with the scene's
-    /// solids that reach into the obstacle band rasterized as occupied (every cell whose
-    /// square overlaps a solid's footprint, the cells a perfect sensor would mark) and
-    /// everything else free.
-    pub fn from_scene(
-        scene: &Scene,
-        center: Vec2,
-        params: OccupancyParams,
-    ) -> Result<Self, InputError> {
-        let mut g = Self::new(params, center)?;
-        g.fill_from_scene(scene);
-        Ok(g)
-    }
-
-    /// Overwrites the whole window with the scene's ground truth (see [`Self::from_scene`]).
-    pub fn fill_from_scene(&mut self, scene: &Scene) {
-        let (lo_l, hi_l) = (self.params.min_log_odds, self.params.max_log_odds);
-        self.log_odds.fill(lo_l);
-        self.known.fill(true);
-        let (band_lo, band_hi) = (self.params.obstacle_min_z, self.params.obstacle_max_z);
-        for solid in scene
-            .solids
-            .iter()
-            .filter(|s| s.overlaps_band(band_lo, band_hi))
-        {
-            let (lo, hi) = solid.aabb();
-            let (Some(a), Some(b)) = (self.geom.global_cell(lo), self.geom.global_cell(hi)) else {
-                continue;
-            };
-            let a = (a - self.geom.origin_cell).max(glam::IVec2::ZERO);
-            let b = (b - self.geom.origin_cell).min(self.geom.size.as_ivec2() - 1);
-            for iy in a.y..=b.y {
-                for ix in a.x..=b.x {
-                    let c = UVec2::new(ix as u32, iy as u32);
-                    let center = self.geom.cell_center(c);
-                    if square_overlaps_solid(center, self.geom.resolution * 0.5, solid) {
-                        let i = self.geom.index(c);
-                        self.log_odds[i] = hi_l;
-                    }
-                }
-            }
-        }
-        self.revision += 1;
     }
 
     /// The parameters.
@@ -714,55 +486,6 @@ impl OccupancyGrid {
         }
         n
     }
-
-    /// The grid as an 8-bit binary PGM image for people (north up): known cells are
-    /// `254 − round(254·p)` (white free, black occupied), unknown cells 205 (map_server's
-    /// grey). Written atomically.
-    pub fn write_pgm(&self, path: &Path) -> std::io::Result<()> {
-        let pixels: Vec<u8> = (0..self.geom.len())
-            .map(|i| {
-                if self.known[i] {
-                    254 - (sigmoid(self.log_odds[i]) * 254.0).round() as u8
-                } else {
-                    205
-                }
-            })
-            .collect();
-        write_atomically(path, &pgm_bytes(self.geom.size, &pixels))
-    }
-
-    /// The grid as CSV, one row per cell: `ix,iy,x,y,state,occupancy` (cell indices,
-    /// cell-centre world coordinates in metres, `unknown|free|occupied`, probability or
-    /// empty when unknown). Written atomically.
-    pub fn write_csv(&self, path: &Path) -> std::io::Result<()> {
-        use std::fmt::Write;
-        let mut s = String::from("ix,iy,x,y,state,occupancy\n");
-        for (c, state, p) in self.cells() {
-            let w = self.geom.cell_center(c);
-            let st = match state {
-                CellState::Unknown => "unknown",
-                CellState::Free => "free",
-                CellState::Occupied => "occupied",
-            };
-            let _ = write!(s, "{},{},{:.3},{:.3},{st},", c.x, c.y, w.x, w.y);
-            if let Some(p) = p {
-                let _ = write!(s, "{p:.4}");
-            }
-            s.push('\n');
-        }
-        write_atomically(path, s.as_bytes())
-    }
-}
-
-/// A binary PGM (P5) image from row-major cells with row 0 the southern row: the image is
-/// written north-up.
-pub(crate) fn pgm_bytes(size: UVec2, pixels: &[u8]) -> Vec<u8> {
-    let mut out = format!("P5\n{} {}\n255\n", size.x, size.y).into_bytes();
-    let w = size.x as usize;
-    for row in (0..size.y as usize).rev() {
-        out.extend_from_slice(&pixels[row * w..(row + 1) * w]);
-    }
-    out
 }
 
 /// Number of azimuth bins for depth clearing: the widest bin spans at most one cell at
@@ -790,79 +513,9 @@ pub fn logit(p: f32) -> f32 {
     (p / (1.0 - p)).ln()
 }
 
-/// Whether the axis-aligned square with centre `c` and half side `h` overlaps the solid's
-/// footprint with positive area (touching along an edge does not count).
-fn square_overlaps_solid(c: Vec2, h: f32, solid: &Solid) -> bool {
-    const EPS: f32 = 1e-5;
-    match &solid.footprint {
-        Footprint::Circle { center, radius } => {
-            let q = center.clamp(c - Vec2::splat(h), c + Vec2::splat(h));
-            q.distance(*center) < radius - EPS
-        }
-        Footprint::Polygon(pts) => {
-            // Separating axes: the square's two axes, then each polygon edge normal.
-            let (lo, hi) = solid.aabb();
-            if lo.x >= c.x + h - EPS
-                || hi.x <= c.x - h + EPS
-                || lo.y >= c.y + h - EPS
-                || hi.y <= c.y - h + EPS
-            {
-                return false;
-            }
-            let n = pts.len();
-            for i in 0..n {
-                let a = pts[i];
-                let e = pts[(i + 1) % n] - a;
-                let len = e.length();
-                if len < 1e-9 {
-                    continue;
-                }
-                let outward = Vec2::new(e.y, -e.x) / len;
-                // The square's lowest projection on the outward normal, against the edge's.
-                let sq_min = outward.dot(c) - h * (outward.x.abs() + outward.y.abs());
-                if sq_min >= outward.dot(a) - EPS {
-                    return false;
-                }
-            }
-            true
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn square_overlap_is_exact_at_edges() {
-        let s = Solid {
-            footprint: Footprint::Polygon(crate::scene::oriented_rectangle(
-                Vec2::ZERO,
-                Vec2::new(1.0, 1.0),
-                0.0,
-            )),
-            z_min: 0.0,
-            z_max: 1.0,
-            kind: crate::scene::SolidKind::Obstacle,
-        };
-        // A square that only touches the edge x = 0.5 does not overlap.
-        assert!(!square_overlaps_solid(Vec2::new(0.55, 0.0), 0.05, &s));
-        assert!(square_overlaps_solid(Vec2::new(0.54, 0.0), 0.05, &s));
-        // A rotated square (diamond) near a corner.
-        let d = Solid {
-            footprint: Footprint::Polygon(crate::scene::oriented_rectangle(
-                Vec2::ZERO,
-                Vec2::new(1.0, 1.0),
-                std::f32::consts::FRAC_PI_4,
-            )),
-            ..s.clone()
-        };
-        // The diamond's right vertex is at x = 0.707; a square at x = 0.78 ± 0.05 misses it.
-        assert!(!square_overlaps_solid(Vec2::new(0.78, 0.0), 0.05, &d));
-        assert!(square_overlaps_solid(Vec2::new(0.74, 0.0), 0.05, &d));
-        // Off-diagonal near the diamond's edge: separated by the edge normal only.
-        assert!(!square_overlaps_solid(Vec2::new(0.45, 0.45), 0.05, &d));
-    }
 
     #[test]
     fn log_odds_helpers_invert() {
