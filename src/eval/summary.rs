@@ -31,10 +31,7 @@ pub fn read_assistance(sim: &Sim) -> AssistSummary {
         goal: a.goal,
         reached_at: a.reached_at,
         planner_status: a.plan.map(|p| p.status),
-        doorway_reason: a
-            .reason
-            .filter(|_| a.goal.is_none())
-            .map(|r| r.to_string()),
+        doorway_reason: a.reason.filter(|_| a.goal.is_none()).map(|r| r.to_string()),
     }
 }
 
