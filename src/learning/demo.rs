@@ -218,8 +218,8 @@ impl DemoRow {
             d_f: features[1],
             d_r: features[2],
             v_x: v,
-            omega_l: omega.max(0.0),
-            omega_r: (-omega).max(0.0),
+            omega_l: positive_part(omega),
+            omega_r: positive_part(-omega),
         }
     }
 
@@ -516,5 +516,26 @@ mod tests {
             "{json}"
         );
         assert_eq!(serde_json::from_str::<DemoMeta>(&json).unwrap(), meta);
+    }
+}
+
+/// max(x, 0) with a definite +0.0 for x = ±0 (`f32::max` may return either zero, and which
+/// one it returns changed with the compiler's inlining, so demonstration files differed
+/// in `-0` between builds).
+fn positive_part(x: f32) -> f32 {
+    if x > 0.0 { x } else { 0.0 }
+}
+
+#[cfg(test)]
+mod sign_tests {
+    use super::positive_part;
+
+    #[test]
+    fn the_positive_part_of_either_zero_is_plus_zero() {
+        for x in [0.0f32, -0.0] {
+            assert!(positive_part(x).is_sign_positive());
+            assert!(positive_part(-x).is_sign_positive());
+        }
+        assert_eq!((positive_part(0.3), positive_part(-0.3)), (0.3, 0.0));
     }
 }

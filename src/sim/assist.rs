@@ -100,9 +100,7 @@ impl AssistConfig {
     /// Checks what assistance needs before a run starts.
     pub fn validate(&self) -> Result<(), SimError> {
         if self.mode == BlendMode::Variance && self.model.is_none() {
-            return Err(SimError::Config(
-                "the variance blender needs a learned model (--model FILE.json)".into(),
-            ));
+            return Err(SimError::NeedsModel);
         }
         self.planner
             .validate()

@@ -178,16 +178,40 @@ impl Default for SimConfig {
     }
 }
 
-/// A configuration that cannot run.
+/// A configuration that cannot run. [`SimError::is_input`] tells a user's mistake (a start
+/// pose in a wall, the variance blender without `--model`: exit 2 at the command line) from
+/// a parameter set wrong in code (a bug: exit 1).
 #[derive(Debug, Error)]
 pub enum SimError {
+    /// A parameter set wrong in code (rates, chair, sensors, planner, perception).
     #[error("invalid configuration: {0}")]
     Config(String),
+    /// The start pose (from the scene or `--pose`) is not finite or touches a solid.
     #[error("the start pose overlaps the scene: {0}")]
     Start(String),
+    /// The variance blender was chosen without a learned model.
+    #[error("the variance blender needs a learned model (--model FILE.json)")]
+    NeedsModel,
     /// A bug: two systems of one phase touch the same data in no stated order.
     #[error("the schedule is ambiguous: {0}")]
     Schedule(String),
+}
+
+impl SimError {
+    /// Whether the user's input (scene, pose, arguments) is at fault, not the code.
+    pub fn is_input(&self) -> bool {
+        matches!(self, SimError::Start(_) | SimError::NeedsModel)
+    }
+
+    /// The error as the library's error kinds: an [`crate::InputError`] at `place` (e.g.
+    /// `--pose`) when the user's input is at fault, a [`crate::error::ConfigError`] otherwise.
+    pub fn classify(self, place: &str) -> Result<crate::InputError, crate::error::ConfigError> {
+        if self.is_input() {
+            Ok(crate::InputError::value(place, self.to_string()))
+        } else {
+            Err(crate::error::ConfigError::new("SimConfig", self.to_string()))
+        }
+    }
 }
 
 /// One simulation run: the ECS world and its schedule.
