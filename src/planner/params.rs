@@ -1,0 +1,211 @@
+//! The local planner's parameters ([`PlannerParams`]) and their validation.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::InputError;
+
+/// Parameters of the local planner, with defaults for an indoor power wheelchair.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PlannerParams {
+    /// How often the planner runs, Hz (move_base's `controller_frequency`: 20 Hz).
+    pub control_rate: f32,
+    /// Top speed the planner commands in open space, m/s (below the chair's 1.0 m/s: a
+    /// passenger is on board, and indoor chairs are driven at walking pace).
+    pub max_speed: f32,
+    /// Top speed where the inflated cost reaches 252 (touching the inscribed radius),
+    /// m/s; the allowed speed falls linearly with the highest cost along a rollout from
+    /// `max_speed` at cost 0. Through a 0.86 m doorway (cost ≈ 200 on its centre line) this
+    /// allows about 0.35–0.45 m/s (issue: ≤ ~0.6 m/s in doorways).
+    pub slow_speed: f32,
+    /// Lowest speed the planner commands, m/s: 0 means it never reverses (turning in
+    /// place stays allowed).
+    pub min_speed: f32,
+    /// Top angular speed the planner commands, rad/s (≤ the chair's limit).
+    pub max_angular_speed: f32,
+    /// Rollout horizon, seconds (DWB's `sim_time`, 1.7 s).
+    pub sim_time: f32,
+    /// Besides the plain arc (the turn held for the whole horizon), each turning target is
+    /// also rolled out turning for only this long and then driving straight, seconds:
+    /// constant arcs cannot express "correct the heading by a few degrees, then go", which
+    /// is what lining up with a doorway takes.
+    pub turn_time: f32,
+    /// Longest step between checked poses of a rollout, seconds.
+    pub sim_step: f32,
+    /// Linear speed targets sampled across `[min_speed, max_speed]` (plus the current
+    /// speed).
+    pub v_samples: u32,
+    /// Angular speed targets sampled across `[−max_angular_speed, max_angular_speed]`
+    /// (plus the current turn rate).
+    pub w_samples: u32,
+    /// Margin added around the footprint rectangle for the collision check, metres
+    /// (costmap_2d's `footprint_padding`, 0.01 m; a little more here for a passenger).
+    pub footprint_padding: f32,
+    /// Goal position tolerance, metres (issue: 10 cm).
+    pub xy_goal_tolerance: f32,
+    /// Goal heading tolerance, radians (issue: 10°).
+    pub yaw_goal_tolerance: f32,
+    /// Once the position tolerance was met, it stays met (latched, as move_base's
+    /// `latch_xy_goal_tolerance`) while within this multiple of it, so turning in place
+    /// to the goal heading is not undone by centimetres of drift.
+    pub latch_slack: f32,
+    /// Distance ahead of the chair's centre of the point that should also lie on the
+    /// path, metres (DWB's `forward_point_distance`, 0.325 m): it aligns the chair with
+    /// the path, and at the goal with the goal heading.
+    pub forward_point_distance: f32,
+    /// Weight of the cost-to-go at a rollout's end (per cost-weighted metre).
+    pub progress_weight: f32,
+    /// Weight of the end's distance from the path (per metre).
+    pub path_weight: f32,
+    /// Weight of the forward point's distance from the path (per metre).
+    pub align_weight: f32,
+    /// Weight of the highest inflated cost along a rollout (per 252).
+    pub obstacle_weight: f32,
+    /// Weight of the fraction of a rollout spent on unknown cells.
+    pub unknown_weight: f32,
+    /// Weight of the end's heading error to the goal heading (per radian), applied when
+    /// the end is within `final_approach_distance` of the goal.
+    pub heading_weight: f32,
+    /// Distance from the goal within which the goal heading is scored, metres.
+    pub final_approach_distance: f32,
+    /// Speed limit near the goal: at most this gain times the distance to the goal, 1/s.
+    pub arrival_gain: f32,
+    /// The arrival limit never goes below this, m/s.
+    pub arrival_min_speed: f32,
+    /// Weight of the inflated cost in the grid path's step cost: a step costs its length
+    /// times `1 + cost_weight · cost / 252`.
+    pub cost_weight: f32,
+    /// Extra step cost of unknown cells (and of the space beyond the window), per metre.
+    pub unknown_penalty: f32,
+    /// Length of the final approach line back from the goal against its heading, metres
+    /// ([`path::FieldParams::approach_length`]): 2 m puts its start 1 m in front of a
+    /// doorway whose goal is 1 m past it.
+    pub approach_length: f32,
+    /// Cost-to-go per metre along the approach line ([`path::FieldParams::approach_rate`]).
+    pub approach_rate: f32,
+    /// Goals farther than this from the chair are "off the costmap", metres: the local
+    /// planner works within its window and a short horizon beyond (a doorway seen at the
+    /// Kinect's 4 m range plus the 1 m to the goal, with margin).
+    pub max_goal_distance: f32,
+}
+
+impl Default for PlannerParams {
+    fn default() -> Self {
+        Self {
+            control_rate: 20.0,
+            max_speed: 0.8,
+            slow_speed: 0.25,
+            min_speed: 0.0,
+            max_angular_speed: 1.0,
+            sim_time: 1.5,
+            turn_time: 0.5,
+            sim_step: 0.1,
+            v_samples: 6,
+            w_samples: 11,
+            footprint_padding: 0.02,
+            xy_goal_tolerance: 0.10,
+            yaw_goal_tolerance: 10f32.to_radians(),
+            latch_slack: 1.5,
+            forward_point_distance: 0.4,
+            progress_weight: 1.0,
+            path_weight: 1.0,
+            align_weight: 1.0,
+            obstacle_weight: 0.05,
+            unknown_weight: 0.3,
+            heading_weight: 0.3,
+            final_approach_distance: 0.6,
+            arrival_gain: 0.6,
+            arrival_min_speed: 0.05,
+            cost_weight: 3.0,
+            unknown_penalty: 0.5,
+            approach_length: 2.0,
+            approach_rate: 1.0,
+            max_goal_distance: 6.0,
+        }
+    }
+}
+
+impl PlannerParams {
+    /// Checks the parameters; the error names the field (`planner.<field>`).
+    pub fn validate(&self) -> Result<(), InputError> {
+        let positive = [
+            ("control_rate", self.control_rate),
+            ("max_speed", self.max_speed),
+            ("max_angular_speed", self.max_angular_speed),
+            ("sim_time", self.sim_time),
+            ("sim_step", self.sim_step),
+            ("turn_time", self.turn_time),
+            ("xy_goal_tolerance", self.xy_goal_tolerance),
+            ("yaw_goal_tolerance", self.yaw_goal_tolerance),
+            ("max_goal_distance", self.max_goal_distance),
+        ];
+        for (name, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(InputError::value(
+                    format!("planner.{name}"),
+                    format!("must be a positive number, got {v}"),
+                ));
+            }
+        }
+        let non_negative = [
+            ("slow_speed", self.slow_speed),
+            ("footprint_padding", self.footprint_padding),
+            ("forward_point_distance", self.forward_point_distance),
+            ("progress_weight", self.progress_weight),
+            ("path_weight", self.path_weight),
+            ("align_weight", self.align_weight),
+            ("obstacle_weight", self.obstacle_weight),
+            ("unknown_weight", self.unknown_weight),
+            ("heading_weight", self.heading_weight),
+            ("final_approach_distance", self.final_approach_distance),
+            ("arrival_gain", self.arrival_gain),
+            ("arrival_min_speed", self.arrival_min_speed),
+            ("cost_weight", self.cost_weight),
+            ("unknown_penalty", self.unknown_penalty),
+            ("approach_length", self.approach_length),
+            ("approach_rate", self.approach_rate),
+        ];
+        for (name, v) in non_negative {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(InputError::value(
+                    format!("planner.{name}"),
+                    format!("must be zero or a positive number, got {v}"),
+                ));
+            }
+        }
+        if !(self.min_speed.is_finite() && self.min_speed <= 0.0) {
+            return Err(InputError::value(
+                "planner.min_speed",
+                format!("must be zero or negative (reverse), got {}", self.min_speed),
+            ));
+        }
+        if self.slow_speed > self.max_speed {
+            return Err(InputError::value(
+                "planner.slow_speed",
+                format!("{} is above max_speed {}", self.slow_speed, self.max_speed),
+            ));
+        }
+        if !(self.latch_slack.is_finite() && self.latch_slack >= 1.0) {
+            return Err(InputError::value(
+                "planner.latch_slack",
+                format!("must be at least 1, got {}", self.latch_slack),
+            ));
+        }
+        if self.v_samples < 2 || self.w_samples < 3 {
+            return Err(InputError::value(
+                "planner.v_samples",
+                format!(
+                    "need at least 2 speed and 3 turn-rate samples, got {} and {}",
+                    self.v_samples, self.w_samples
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The control period, seconds.
+    pub fn control_period(&self) -> f32 {
+        1.0 / self.control_rate
+    }
+}
+
