@@ -14,9 +14,11 @@ use crate::perception::occupancy::CellState;
 use crate::scene::{Footprint, SolidKind};
 use crate::sensors::ir::IrReading;
 
-/// One vertex: a clip-space position and a colour.
+/// One vertex: a clip-space position and a colour (plain old data for the GPU's vertex
+/// buffer with the `render` feature).
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "render", derive(bytemuck::Pod, bytemuck::Zeroable))]
 pub struct Vertex {
     pub position: [f32; 2],
     pub color: [f32; 4],

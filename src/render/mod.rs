@@ -32,27 +32,39 @@
 //! of its [`FrameInput`], its [`Camera`] and its [`Style`].
 //!
 //! No adapter → [`RenderError::NoAdapter`], whose message says what to install.
+//!
+//! Cargo feature `render` (on by default): the GPU parts ([`gpu`]: [`Gpu`], [`SceneRenderer`];
+//! [`offscreen`]) need wgpu and are compiled only with it. What needs no GPU is always
+//! compiled: the frame snapshot ([`frame`]), the palette, style and camera (here), the CPU
+//! triangle builder ([`draw`]), the PNG image ([`image`]) and the bitmap [`font`] that the
+//! evaluation's plots use too. Without the feature, [`OffscreenRenderer`] keeps its API but
+//! its constructor fails with [`RenderError::NotBuilt`], so callers compile either way.
 
 pub mod draw;
 pub mod font;
+pub mod frame;
+#[cfg(feature = "render")]
+pub mod gpu;
+pub mod image;
+#[cfg(feature = "render")]
 pub mod offscreen;
-
-use std::sync::Arc;
+#[cfg(not(feature = "render"))]
+mod unavailable;
 
 use glam::{UVec2, Vec2};
 use thiserror::Error;
 
-use crate::chair::{ChairParams, Twist};
-use crate::geom::Pose2;
-use crate::input::UserCommand;
-use crate::perception::grid::GridGeometry;
-use crate::perception::occupancy::CellState;
 use crate::scene::Scene;
-use crate::sensors::ir::IrReading;
-use crate::sim::{AssistState, Sim};
 
 pub use draw::Vertex;
-pub use offscreen::{OffscreenRenderer, RgbaImage};
+pub use frame::{CostLayer, FrameInput, GridLayer, Hud, IrRaySample, assist_name};
+#[cfg(feature = "render")]
+pub use gpu::{Gpu, SHADER, SceneRenderer};
+pub use image::RgbaImage;
+#[cfg(feature = "render")]
+pub use offscreen::OffscreenRenderer;
+#[cfg(not(feature = "render"))]
+pub use unavailable::OffscreenRenderer;
 
 /// What an install needs to give wgpu a software adapter.
 pub const INSTALL_HINT: &str = "install a GPU driver or Mesa's software drivers: `apt-get install mesa-vulkan-drivers` (Vulkan, lavapipe) or `apt-get install libegl1 libgl1-mesa-dri` (GL, llvmpipe); WGPU_BACKEND=vulkan|gl picks a backend";
@@ -79,59 +91,11 @@ pub enum RenderError {
     /// Writing the image failed.
     #[error("writing {path}: {message}")]
     Write { path: String, message: String },
-}
-
-/// A GPU context: instance, adapter, device and queue.
-pub struct Gpu {
-    pub instance: wgpu::Instance,
-    pub adapter: wgpu::Adapter,
-    pub device: wgpu::Device,
-    pub queue: wgpu::Queue,
-}
-
-impl Gpu {
-    /// A headless context (no window). The backend follows `WGPU_BACKEND` when set.
-    pub fn headless() -> Result<Self, RenderError> {
-        let instance =
-            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
-        Self::with_instance(instance, None)
-    }
-
-    /// A context from an instance, compatible with `surface` when one is given.
-    pub fn with_instance(
-        instance: wgpu::Instance,
-        surface: Option<&wgpu::Surface<'_>>,
-    ) -> Result<Self, RenderError> {
-        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
-            compatible_surface: surface,
-            ..Default::default()
-        }))
-        .map_err(|e| RenderError::NoAdapter(e.to_string()))?;
-        let limits = wgpu::Limits::downlevel_webgl2_defaults().using_resolution(adapter.limits());
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("blendchair"),
-            required_limits: limits,
-            ..Default::default()
-        }))
-        .map_err(|e| RenderError::Device(e.to_string()))?;
-        Ok(Self {
-            instance,
-            adapter,
-            device,
-            queue,
-        })
-    }
-
-    /// The adapter's name and backend, for logs and the benchmark report.
-    pub fn describe(&self) -> String {
-        let info = self.adapter.get_info();
-        format!("{} ({:?})", info.name, info.backend)
-    }
-
-    /// The largest square texture side the device allows.
-    pub fn max_texture_side(&self) -> u32 {
-        self.device.limits().max_texture_dimension_2d
-    }
+    /// This build has no GPU rendering (built without the `render` cargo feature).
+    #[error(
+        "built without the `render` feature: rebuild with `cargo build --release --features render` (on by default) to render frames"
+    )]
+    NotBuilt,
 }
 
 /// An RGBA colour, components in [0, 1], written unchanged into a `*Unorm` target.
@@ -218,6 +182,7 @@ impl Default for Palette {
 /// Sizes and switches of a frame. Each is a named, documented parameter.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Style {
+    /// The colours.
     pub palette: Palette,
     /// Draw the occupancy grid and costmap.
     pub perception: bool,
@@ -315,306 +280,5 @@ impl Camera {
     pub fn pixel_to_world(&self, px: Vec2, size: UVec2) -> Vec2 {
         let d = Vec2::new(px.x - size.x as f32 * 0.5, size.y as f32 * 0.5 - px.y);
         self.center + d * self.meters_per_pixel
-    }
-}
-
-/// One IR ray as drawn.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct IrRaySample {
-    pub origin: Vec2,
-    pub direction: Vec2,
-    pub reading: IrReading,
-    pub max_range: f32,
-}
-
-/// The occupancy grid's cells as drawn.
-#[derive(Debug, Clone)]
-pub struct GridLayer {
-    pub geometry: GridGeometry,
-    /// Row by row from the southern row (the grid's index order).
-    pub cells: Vec<CellState>,
-}
-
-/// The costmap's cells as drawn.
-#[derive(Debug, Clone)]
-pub struct CostLayer {
-    pub geometry: GridGeometry,
-    pub costs: Vec<u8>,
-}
-
-/// The HUD's values.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Hud {
-    /// The blender (`variance`, `distance`, `user`, `planner`).
-    pub mode: String,
-    /// What assistance is doing.
-    pub assist: String,
-    /// The user's share of control, β ∈ [0, 1].
-    pub beta: f32,
-    /// The selected σ_t (∞ when the user drives alone).
-    pub sigma_t: f32,
-    /// The executed speeds.
-    pub velocity: Twist,
-    /// Simulation time, s.
-    pub time: f32,
-    /// A demonstration is being recorded.
-    pub recording: bool,
-    /// Rows recorded so far.
-    pub recorded_rows: usize,
-    /// Extra status lines (input device, prompts), shown under the values.
-    pub lines: Vec<String>,
-}
-
-/// Everything one frame shows, copied out of the world.
-#[derive(Debug, Clone)]
-pub struct FrameInput {
-    pub scene: Arc<Scene>,
-    pub chair: ChairParams,
-    pub pose: Pose2,
-    pub ir: Vec<IrRaySample>,
-    /// Depth points projected to the floor, world frame.
-    pub cloud: Vec<Vec2>,
-    pub grid: Option<GridLayer>,
-    pub costmap: Option<CostLayer>,
-    pub goal: Option<Pose2>,
-    /// The user's command, when there is an input source to show.
-    pub user: Option<UserCommand>,
-    /// The blended drive command.
-    pub drive: Option<Twist>,
-    /// (σ_l, σ_r) while the variance blender runs; `None` hides the wedge.
-    pub sigma: Option<(f32, f32)>,
-    pub hud: Hud,
-}
-
-impl FrameInput {
-    /// A frame of a scene with the chair at `pose` and nothing sensed.
-    pub fn from_scene(scene: Arc<Scene>, chair: ChairParams, pose: Pose2) -> Self {
-        Self {
-            scene,
-            chair,
-            pose,
-            ir: Vec::new(),
-            cloud: Vec::new(),
-            grid: None,
-            costmap: None,
-            goal: None,
-            user: None,
-            drive: None,
-            sigma: None,
-            hud: Hud {
-                mode: "none".into(),
-                assist: "off".into(),
-                beta: 1.0,
-                sigma_t: f32::INFINITY,
-                ..Hud::default()
-            },
-        }
-    }
-
-    /// A frame of a running simulation (reads only).
-    pub fn from_sim(sim: &Sim) -> Self {
-        let config = sim.config();
-        let pose = sim.pose();
-        let mut f = Self::from_scene(sim.scene(), config.chair, pose);
-        f.ir = sim
-            .ir_readings()
-            .into_iter()
-            .enumerate()
-            .filter(|(i, _)| *i < config.ir.mounts.len())
-            .map(|(i, reading)| {
-                let (origin, direction) = config.ir.ray(i, pose);
-                IrRaySample {
-                    origin,
-                    direction,
-                    reading,
-                    max_range: config.ir.max_range,
-                }
-            })
-            .collect();
-        let p = sim.perception();
-        f.cloud = p.cloud.iter().map(|q| Vec2::new(q.x, q.y)).collect();
-        f.grid = Some(GridLayer {
-            geometry: *p.grid.geometry(),
-            cells: p.grid.cells().map(|(_, s, _)| s).collect(),
-        });
-        f.costmap = Some(CostLayer {
-            geometry: *p.costmap.geometry(),
-            costs: p.costmap.costs().to_vec(),
-        });
-        let a = sim.assistance();
-        f.goal = a.goal;
-        f.user = Some(sim.user_command());
-        f.drive = Some(sim.drive_command());
-        let variance = a.config.mode == crate::blend::BlendMode::Variance;
-        f.sigma = (variance && a.state == AssistState::Active).then_some(a.sigma);
-        let rec = sim.recording();
-        f.hud = Hud {
-            mode: a.config.mode.name().into(),
-            assist: assist_name(a.state).into(),
-            beta: a.blend.beta,
-            sigma_t: a.blend.sigma_t,
-            velocity: sim.velocity(),
-            time: sim.time(),
-            recording: rec.is_some(),
-            recorded_rows: rec.unwrap_or(0),
-            lines: Vec::new(),
-        };
-        f
-    }
-}
-
-/// The HUD's word for an assistance state.
-pub fn assist_name(s: AssistState) -> &'static str {
-    match s {
-        AssistState::Off => "off",
-        AssistState::NoDoorway => "no doorway",
-        AssistState::Active => "active",
-        AssistState::Reached => "reached",
-    }
-}
-
-/// The WGSL of the scene pipeline: positions arrive in clip space, colours pass through.
-pub const SHADER: &str = r#"
-struct VsOut {
-    @builtin(position) position: vec4<f32>,
-    @location(0) color: vec4<f32>,
-};
-
-@vertex
-fn vs_main(@location(0) position: vec2<f32>, @location(1) color: vec4<f32>) -> VsOut {
-    var out: VsOut;
-    out.position = vec4<f32>(position, 0.0, 1.0);
-    out.color = color;
-    return out;
-}
-
-@fragment
-fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
-    return in.color;
-}
-"#;
-
-/// The shared scene drawing: one pipeline (alpha-blended triangles) for one target format.
-pub struct SceneRenderer {
-    pipeline: wgpu::RenderPipeline,
-    /// A reusable vertex buffer, grown when a frame needs more.
-    vertices: Option<(wgpu::Buffer, u64)>,
-    pub style: Style,
-}
-
-impl SceneRenderer {
-    /// A renderer for targets of `format`.
-    pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat, style: Style) -> Self {
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("blendchair scene"),
-            source: wgpu::ShaderSource::Wgsl(SHADER.into()),
-        });
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("blendchair scene"),
-            bind_group_layouts: &[],
-            immediate_size: 0,
-        });
-        let attributes = wgpu::vertex_attr_array![0 => Float32x2, 1 => Float32x4];
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("blendchair scene"),
-            layout: Some(&layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<Vertex>() as u64,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &attributes,
-                })],
-            },
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: None,
-            multisample: wgpu::MultisampleState::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format,
-                    blend: Some(wgpu::BlendState::ALPHA_BLENDING),
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
-        Self {
-            pipeline,
-            vertices: None,
-            style,
-        }
-    }
-
-    /// Draws `frame` seen by `camera` into `target` (of size `size`), clearing it first.
-    pub fn draw(
-        &mut self,
-        gpu: &Gpu,
-        target: &wgpu::TextureView,
-        size: UVec2,
-        camera: &Camera,
-        frame: &FrameInput,
-    ) -> wgpu::CommandBuffer {
-        let verts = draw::build_vertices(frame, camera, size, &self.style);
-        let bytes: &[u8] = bytemuck::cast_slice(&verts);
-        let needed = (bytes.len() as u64).max(4);
-        let fits = self
-            .vertices
-            .as_ref()
-            .is_some_and(|(_, cap)| *cap >= needed);
-        if !fits {
-            let cap = needed.next_power_of_two();
-            let buffer = gpu.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("blendchair vertices"),
-                size: cap,
-                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
-            self.vertices = Some((buffer, cap));
-        }
-        let (buffer, _) = self.vertices.as_ref().expect("allocated above");
-        if !bytes.is_empty() {
-            gpu.queue.write_buffer(buffer, 0, bytes);
-        }
-        let bg = self.style.palette.background;
-        let mut encoder = gpu
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("blendchair frame"),
-            });
-        {
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("blendchair frame"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: target,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color {
-                            r: bg[0] as f64,
-                            g: bg[1] as f64,
-                            b: bg[2] as f64,
-                            a: bg[3] as f64,
-                        }),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: None,
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            if !verts.is_empty() {
-                pass.set_pipeline(&self.pipeline);
-                pass.set_vertex_buffer(0, buffer.slice(..bytes.len() as u64));
-                pass.draw(0..verts.len() as u32, 0..1);
-            }
-        }
-        encoder.finish()
     }
 }
