@@ -84,12 +84,19 @@ pub fn stick_to_command(x: f32, y: f32, p: &StickParams) -> (f32, f32) {
 /// The pad's buttons the mapping knows (gilrs names).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum PadButton {
+    /// Cross / A.
     South,
+    /// Circle / B.
     East,
+    /// Triangle / Y.
     North,
+    /// Square / X.
     West,
+    /// Start.
     Start,
+    /// Select / Back.
     Select,
+    /// Any other button (no action).
     Other,
 }
 
@@ -115,15 +122,20 @@ pub enum PadEvent {
     StickY(f32),
     /// A button went down.
     Pressed(PadButton),
+    /// The pad connected.
     Connected,
+    /// The pad disconnected.
     Disconnected,
 }
 
 /// The pad's state: stick position and connection.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PadState {
+    /// The left stick's x, right positive, in [−1, 1].
     pub x: f32,
+    /// The left stick's y, up positive, in [−1, 1].
     pub y: f32,
+    /// A pad is connected.
     pub connected: bool,
 }
 
@@ -185,7 +197,9 @@ pub mod pad {
     /// The first gamepad, read through gilrs. Logs and carries on without one.
     pub struct Gamepad {
         gilrs: Gilrs,
+        /// The pad's stick and connection.
         pub state: PadState,
+        /// The connected pad's name, if one is connected.
         pub name: Option<String>,
     }
 

@@ -10,10 +10,52 @@
 //! | Delete / X | discard it |
 //! | Backspace | reset the scene (the pad's Start) |
 //! | Esc | quit |
-
-use winit::keyboard::KeyCode;
+//!
+//! The mapping is over the crate's own [`Key`], so the simulation's input path knows nothing
+//! of windows; the window toolkit's key codes are converted to it with the window code
+//! (`blendchair::live::window`, feature `live`).
 
 use super::live::Action;
+
+/// The physical keys the mapping knows (US layout positions), independent of any window
+/// toolkit. Keys the mapping ignores have no `Key`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Key {
+    /// ↑
+    ArrowUp,
+    /// ↓
+    ArrowDown,
+    /// ←
+    ArrowLeft,
+    /// →
+    ArrowRight,
+    /// W
+    W,
+    /// A
+    A,
+    /// S
+    S,
+    /// D
+    D,
+    /// Space bar
+    Space,
+    /// R
+    R,
+    /// Enter (main block)
+    Enter,
+    /// Enter (numeric keypad)
+    NumpadEnter,
+    /// K
+    K,
+    /// Delete
+    Delete,
+    /// X
+    X,
+    /// Backspace
+    Backspace,
+    /// Esc
+    Escape,
+}
 
 /// Keyboard driving speeds. Each is a named parameter.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -39,32 +81,36 @@ impl Default for KeyboardParams {
 /// A key that drives.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum DriveKey {
+    /// ↑ / W: forward.
     Forward,
+    /// ↓ / S: reverse.
     Back,
+    /// ← / A: turn left.
     Left,
+    /// → / D: turn right.
     Right,
 }
 
 /// The drive key of a physical key, if it is one.
-pub fn drive_key(code: KeyCode) -> Option<DriveKey> {
-    match code {
-        KeyCode::ArrowUp | KeyCode::KeyW => Some(DriveKey::Forward),
-        KeyCode::ArrowDown | KeyCode::KeyS => Some(DriveKey::Back),
-        KeyCode::ArrowLeft | KeyCode::KeyA => Some(DriveKey::Left),
-        KeyCode::ArrowRight | KeyCode::KeyD => Some(DriveKey::Right),
+pub fn drive_key(key: Key) -> Option<DriveKey> {
+    match key {
+        Key::ArrowUp | Key::W => Some(DriveKey::Forward),
+        Key::ArrowDown | Key::S => Some(DriveKey::Back),
+        Key::ArrowLeft | Key::A => Some(DriveKey::Left),
+        Key::ArrowRight | Key::D => Some(DriveKey::Right),
         _ => None,
     }
 }
 
 /// The action of a physical key pressed (not repeated), if it has one.
-pub fn action_key(code: KeyCode) -> Option<Action> {
-    match code {
-        KeyCode::Space => Some(Action::ToggleAssist),
-        KeyCode::KeyR => Some(Action::ToggleRecord),
-        KeyCode::Enter | KeyCode::NumpadEnter | KeyCode::KeyK => Some(Action::Keep),
-        KeyCode::Delete | KeyCode::KeyX => Some(Action::Discard),
-        KeyCode::Backspace => Some(Action::Reset),
-        KeyCode::Escape => Some(Action::Quit),
+pub fn action_key(key: Key) -> Option<Action> {
+    match key {
+        Key::Space => Some(Action::ToggleAssist),
+        Key::R => Some(Action::ToggleRecord),
+        Key::Enter | Key::NumpadEnter | Key::K => Some(Action::Keep),
+        Key::Delete | Key::X => Some(Action::Discard),
+        Key::Backspace => Some(Action::Reset),
+        Key::Escape => Some(Action::Quit),
         _ => None,
     }
 }
@@ -72,9 +118,13 @@ pub fn action_key(code: KeyCode) -> Option<Action> {
 /// Which drive keys are held.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct HeldKeys {
+    /// Forward is held.
     pub forward: bool,
+    /// Back is held.
     pub back: bool,
+    /// Left is held.
     pub left: bool,
+    /// Right is held.
     pub right: bool,
 }
 
@@ -119,33 +169,36 @@ mod tests {
         let p = KeyboardParams::default();
         let mut k = HeldKeys::default();
         assert_eq!(keyboard_command(&k, &p), (0.0, 0.0));
-        k.set(drive_key(KeyCode::ArrowUp).unwrap(), true);
+        k.set(drive_key(Key::ArrowUp).unwrap(), true);
         assert_eq!(keyboard_command(&k, &p), (0.6, 0.0));
-        k.set(drive_key(KeyCode::KeyA).unwrap(), true);
+        k.set(drive_key(Key::A).unwrap(), true);
         assert_eq!(keyboard_command(&k, &p), (0.6, 0.8));
-        k.set(drive_key(KeyCode::KeyD).unwrap(), true);
+        k.set(drive_key(Key::D).unwrap(), true);
         assert_eq!(
             keyboard_command(&k, &p),
             (0.6, 0.0),
             "left and right cancel"
         );
         k.set(DriveKey::Forward, false);
-        k.set(drive_key(KeyCode::KeyS).unwrap(), true);
+        k.set(drive_key(Key::S).unwrap(), true);
         k.set(DriveKey::Left, false);
         assert_eq!(keyboard_command(&k, &p), (-0.3, -0.8));
         k.clear();
         assert_eq!(keyboard_command(&k, &p), (0.0, 0.0));
-        assert_eq!(drive_key(KeyCode::KeyQ), None);
+        assert_eq!(drive_key(Key::Space), None);
     }
 
     #[test]
     fn action_keys() {
-        assert_eq!(action_key(KeyCode::Space), Some(Action::ToggleAssist));
-        assert_eq!(action_key(KeyCode::KeyR), Some(Action::ToggleRecord));
-        assert_eq!(action_key(KeyCode::Enter), Some(Action::Keep));
-        assert_eq!(action_key(KeyCode::Delete), Some(Action::Discard));
-        assert_eq!(action_key(KeyCode::Backspace), Some(Action::Reset));
-        assert_eq!(action_key(KeyCode::Escape), Some(Action::Quit));
-        assert_eq!(action_key(KeyCode::ArrowUp), None);
+        assert_eq!(action_key(Key::Space), Some(Action::ToggleAssist));
+        assert_eq!(action_key(Key::R), Some(Action::ToggleRecord));
+        assert_eq!(action_key(Key::Enter), Some(Action::Keep));
+        assert_eq!(action_key(Key::NumpadEnter), Some(Action::Keep));
+        assert_eq!(action_key(Key::K), Some(Action::Keep));
+        assert_eq!(action_key(Key::Delete), Some(Action::Discard));
+        assert_eq!(action_key(Key::X), Some(Action::Discard));
+        assert_eq!(action_key(Key::Backspace), Some(Action::Reset));
+        assert_eq!(action_key(Key::Escape), Some(Action::Quit));
+        assert_eq!(action_key(Key::ArrowUp), None);
     }
 }

@@ -57,6 +57,7 @@ impl Default for LiveParams {
 /// The latest input, as the window loop read it.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct LiveSample {
+    /// The command the device gave.
     pub command: UserCommand,
     /// Simulation time the sample was read at, s.
     pub stamp: f32,
@@ -67,6 +68,7 @@ pub struct LiveSample {
 pub struct LiveCell(Arc<Mutex<LiveSample>>);
 
 impl LiveCell {
+    /// An empty cell (a default, disconnected sample).
     pub fn new() -> Self {
         Self::default()
     }
@@ -102,11 +104,14 @@ pub fn checked_command(sample: LiveSample, t: f32, p: &LiveParams) -> UserComman
 
 /// The [`UserModel`] of a person at a live device.
 pub struct LiveInput {
+    /// Where the window loop writes the latest sample.
     pub cell: LiveCell,
+    /// Staleness and motion thresholds.
     pub params: LiveParams,
 }
 
 impl LiveInput {
+    /// A live input reading `cell`.
     pub fn new(cell: LiveCell, params: LiveParams) -> Self {
         Self { cell, params }
     }
@@ -125,7 +130,9 @@ impl UserModel for LiveInput {
 /// Which device drives.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Source {
+    /// The keyboard drives.
     Keyboard,
+    /// A connected gamepad drives.
     Gamepad,
     /// The pad that was driving is gone, and the keyboard has not taken over.
     Lost,
@@ -157,6 +164,7 @@ impl InputMux {
         self.pad_lost = false;
     }
 
+    /// Which device drives now.
     pub fn source(&self) -> Source {
         match (self.pad_connected, self.pad_lost) {
             (true, _) => Source::Gamepad,
