@@ -1,0 +1,22 @@
+//! Live driving as a library type: a person drives the simulated chair in real time.
+//!
+//! [`LiveSession`] owns the behaviour — the simulation, the live input (keyboard and pad
+//! through the [`InputMux`](crate::input::live::InputMux) into the
+//! [`LiveCell`](crate::input::live::LiveCell)), the demonstration [`Recorder`] (idle →
+//! recording → awaiting keep/discard → idle) and reset — and advances the simulation in real
+//! time with a [`FixedStep`] accumulator. It needs no window or GPU, so it is tested
+//! headless. A front end (the `drive` command) only opens the window, turns its events into
+//! the session's keys and actions, and draws.
+//!
+//! The window toolkit's side lives in `window` (cargo feature `live`, winit): the conversion
+//! of winit's key codes to the crate's [`Key`](crate::input::keyboard::Key).
+
+pub mod fixed_step;
+pub mod recorder;
+pub mod session;
+#[cfg(feature = "live")]
+pub mod window;
+
+pub use fixed_step::FixedStep;
+pub use recorder::{Recorder, RecorderState};
+pub use session::{Flow, LiveError, LiveSession, SessionOptions};

@@ -1,0 +1,301 @@
+//! A live driving session: the simulation, the person's input, the demonstration recorder
+//! and reset, advanced in real time. Headless: a front end feeds it keys, pad state, actions
+//! and wall time, and draws [`LiveSession::sim`] with [`LiveSession::hud_lines`].
+//!
+//! Each frame the front end reports input ([`LiveSession::key`], [`LiveSession::set_pad`],
+//! [`LiveSession::handle`]) and then calls [`LiveSession::advance`] with the wall time since
+//! the last frame: the session writes the latest input sample, stamped with the simulation
+//! time, into the [`LiveCell`] that the simulation's [`LiveInput`] reads at its 20 Hz control
+//! rate, and runs as many fixed physics steps as the [`FixedStep`] accumulator yields.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Duration;
+
+use thiserror::Error;
+
+use super::fixed_step::{DEFAULT_MAX_DELTA, FixedStep};
+use super::recorder::{Recorder, RecorderState};
+use crate::InputError;
+use crate::input::keyboard::{self, HeldKeys, Key, KeyboardParams};
+use crate::input::live::{Action, InputMux, LiveCell, LiveInput, LiveParams, Source};
+use crate::input::{UserModel, UserSpec};
+use crate::scene::Scene;
+use crate::sim::{Sim, SimConfig, SimError};
+
+/// The status line a keyboard-only session starts with.
+pub const KEYBOARD_HELP: &str =
+    "keyboard: arrows/WASD drive, space assist, R record, backspace reset, esc quit";
+
+/// A session that cannot (re)start its simulation.
+#[derive(Debug, Error)]
+pub enum LiveError {
+    /// The replayed log is unusable.
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// The scene, start or configuration cannot run.
+    #[error(transparent)]
+    Sim(#[from] SimError),
+}
+
+/// What the front end does after an input.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Flow {
+    /// Carry on.
+    Continue,
+    /// The person asked to leave: close the window (then call [`LiveSession::finish`]).
+    Quit,
+}
+
+/// How a session is set up besides its scene and simulation configuration.
+#[derive(Debug, Clone)]
+pub struct SessionOptions {
+    /// Replay these user commands (a `run --log` CSV) instead of live input.
+    pub replay: Option<UserSpec>,
+    /// Where recorded demonstrations go (`None`: recording is off).
+    pub record_dir: Option<PathBuf>,
+    /// Live input's staleness and motion thresholds.
+    pub live: LiveParams,
+    /// Keyboard driving speeds.
+    pub keyboard: KeyboardParams,
+    /// The most wall time one frame may catch up (a stalled window never fast-forwards).
+    pub max_catch_up: Duration,
+}
+
+impl Default for SessionOptions {
+    /// Live input, no recording, default speeds and thresholds, 0.25 s catch-up.
+    fn default() -> Self {
+        Self {
+            replay: None,
+            record_dir: None,
+            live: LiveParams::default(),
+            keyboard: KeyboardParams::default(),
+            max_catch_up: DEFAULT_MAX_DELTA,
+        }
+    }
+}
+
+/// A person driving the simulated chair in real time.
+pub struct LiveSession {
+    scene: Arc<Scene>,
+    config: SimConfig,
+    replay: Option<UserSpec>,
+    live: LiveParams,
+    sim: Sim,
+    cell: LiveCell,
+    mux: InputMux,
+    keys: HeldKeys,
+    keyboard: KeyboardParams,
+    /// The pad's latest (v, ω).
+    pad: (f32, f32),
+    /// The assistance request (toggled by Space / Cross).
+    assist: bool,
+    recorder: Recorder,
+    clock: FixedStep,
+    message: String,
+}
+
+impl LiveSession {
+    /// A session on `scene` from its start, stepping at `config.rates.physics_hz`.
+    pub fn new(
+        scene: Arc<Scene>,
+        config: SimConfig,
+        options: SessionOptions,
+    ) -> Result<Self, LiveError> {
+        let cell = LiveCell::new();
+        let sim = build_sim(&scene, &config, options.replay.as_ref(), &cell, options.live)?;
+        let hz = config.rates.physics_hz;
+        let timestep = Duration::try_from_secs_f64(1.0 / hz as f64)
+            .ok()
+            .filter(|d| !d.is_zero())
+            .ok_or_else(|| SimError::Config(format!("physics rate {hz} Hz: expected > 0")))?;
+        Ok(Self {
+            clock: FixedStep::new(timestep, options.max_catch_up),
+            scene,
+            config,
+            replay: options.replay,
+            live: options.live,
+            sim,
+            cell,
+            mux: InputMux::default(),
+            keys: HeldKeys::default(),
+            keyboard: options.keyboard,
+            pad: (0.0, 0.0),
+            assist: false,
+            recorder: Recorder::new(options.record_dir),
+            message: KEYBOARD_HELP.to_string(),
+        })
+    }
+
+    /// The running simulation (read it to draw).
+    pub fn sim(&self) -> &Sim {
+        &self.sim
+    }
+
+    /// The scene being driven.
+    pub fn scene(&self) -> &Arc<Scene> {
+        &self.scene
+    }
+
+    /// The status line (the last thing the session has to say).
+    pub fn message(&self) -> &str {
+        &self.message
+    }
+
+    /// Replaces the status line (the front end's news, e.g. which gamepad it found).
+    pub fn set_message(&mut self, message: impl Into<String>) {
+        self.message = message.into();
+    }
+
+    /// Whether the person is asking for assistance.
+    pub fn assist_requested(&self) -> bool {
+        self.assist
+    }
+
+    /// Which device drives.
+    pub fn source(&self) -> Source {
+        self.mux.source()
+    }
+
+    /// Where the demonstration recorder stands.
+    pub fn recorder_state(&self) -> RecorderState {
+        self.recorder.state()
+    }
+
+    /// The fixed-step accumulator (its overstep, for interpolating a drawing).
+    pub fn clock(&self) -> &FixedStep {
+        &self.clock
+    }
+
+    /// A physical key went down (`down`) or up; `repeat` marks the keyboard's auto-repeat.
+    /// Drive keys are held; any other mapped key acts once when first pressed.
+    pub fn key(&mut self, key: Key, down: bool, repeat: bool) -> Result<Flow, LiveError> {
+        if let Some(k) = keyboard::drive_key(key) {
+            self.keys.set(k, down);
+            if down {
+                self.mux.keyboard_used();
+            }
+        } else if down
+            && !repeat
+            && let Some(a) = keyboard::action_key(key)
+        {
+            return self.handle(a);
+        }
+        Ok(Flow::Continue)
+    }
+
+    /// Releases every key (the window lost focus: releases elsewhere never arrive).
+    pub fn release_keys(&mut self) {
+        self.keys.clear();
+    }
+
+    /// The pad's state this frame: whether one is connected, and its stick's (v, ω).
+    pub fn set_pad(&mut self, connected: bool, command: (f32, f32)) {
+        self.mux.set_pad_connected(connected);
+        self.pad = command;
+    }
+
+    /// Does what the person asked for.
+    pub fn handle(&mut self, action: Action) -> Result<Flow, LiveError> {
+        match action {
+            Action::Quit => return Ok(Flow::Quit),
+            Action::ToggleAssist => self.assist = !self.assist,
+            Action::ToggleRecord => {
+                if let Some(m) = self.recorder.toggle(&mut self.sim) {
+                    self.message = m;
+                }
+            }
+            Action::Keep => self.decide(true),
+            Action::Discard => self.decide(false),
+            Action::Reset => self.reset()?,
+        }
+        Ok(Flow::Continue)
+    }
+
+    /// Keeps or discards the demonstration awaiting a decision.
+    fn decide(&mut self, keep: bool) {
+        if let Some(m) = self.recorder.decide(keep) {
+            self.message = m;
+        }
+    }
+
+    /// Puts the chair back at the scene's start in a fresh simulation; a recording in
+    /// progress ends and awaits keep/discard.
+    pub fn reset(&mut self) -> Result<(), LiveError> {
+        if self.recorder.state() == RecorderState::Recording
+            && let Some(m) = self.recorder.toggle(&mut self.sim)
+        {
+            self.message = m;
+        }
+        self.sim = build_sim(
+            &self.scene,
+            &self.config,
+            self.replay.as_ref(),
+            &self.cell,
+            self.live,
+        )?;
+        self.assist = false;
+        self.clock.reset();
+        self.keys.clear();
+        if self.recorder.state() == RecorderState::Idle {
+            self.message = "reset to the start".into();
+        }
+        Ok(())
+    }
+
+    /// Writes this frame's input sample and runs the fixed steps that `wall` (the wall time
+    /// since the last frame) completes. Returns how many ran.
+    pub fn advance(&mut self, wall: Duration) -> u32 {
+        self.clock.accumulate(wall);
+        let kb = keyboard::keyboard_command(&self.keys, &self.keyboard);
+        let sample = self.mux.sample(kb, self.pad, self.assist, self.sim.time());
+        self.cell.set(sample);
+        let mut steps = 0;
+        while self.clock.expend() {
+            self.sim.step();
+            steps += 1;
+        }
+        steps
+    }
+
+    /// The HUD's status lines: the driving device and assistance request, then the status.
+    pub fn hud_lines(&self) -> Vec<String> {
+        let source = match self.mux.source() {
+            Source::Keyboard if self.replay.is_some() => "replay",
+            Source::Keyboard => "keyboard",
+            Source::Gamepad => "gamepad",
+            Source::Lost => "gamepad lost: stopped",
+        };
+        let mut lines = vec![format!(
+            "INPUT {source}  ASSIST REQUEST {}",
+            if self.assist { "on" } else { "off" }
+        )];
+        if !self.message.is_empty() {
+            lines.push(self.message.clone());
+        }
+        lines
+    }
+
+    /// Ends the session: a recording still open or undecided is kept. Returns what happened
+    /// to it, if there was one.
+    pub fn finish(&mut self) -> Option<String> {
+        self.recorder.finish_on_exit(&mut self.sim)
+    }
+}
+
+/// A simulation with live input (or the replay), from the scene's start; the cell starts
+/// empty.
+fn build_sim(
+    scene: &Arc<Scene>,
+    config: &SimConfig,
+    replay: Option<&UserSpec>,
+    cell: &LiveCell,
+    live: LiveParams,
+) -> Result<Sim, LiveError> {
+    let user: Box<dyn UserModel> = match replay {
+        Some(spec) => spec.build()?,
+        None => Box::new(LiveInput::new(cell.clone(), live)),
+    };
+    cell.set(Default::default());
+    Ok(Sim::new(scene.clone(), config.clone(), user)?)
+}
