@@ -1,4 +1,7 @@
 //! The `blendchair` command: a thin front end over the library.
+//!
+//! Every subcommand is listed whatever the build; one whose cargo feature is missing
+//! (`render`, `evaluate --frames`: `render`; `drive`: `live`) exits with code 2 and says so.
 
 mod cli;
 
@@ -18,9 +21,9 @@ struct Cli {
 enum Command {
     /// Run one headless episode and print a summary.
     Run(cli::run::RunArgs),
-    /// Render a top-down frame of a scene (offscreen, wgpu) to a PNG.
+    /// Render a top-down frame of a scene (offscreen, wgpu) to a PNG (feature `render`).
     Render(cli::render::RenderArgs),
-    /// Drive the chair live in a window (keyboard; gamepad with `--features gamepad`).
+    /// Drive the chair live in a window (feature `live`; keyboard; gamepad with `--features gamepad`).
     Drive(cli::drive::DriveArgs),
     /// Run the evaluation campaign and write metrics.csv and report.md.
     Evaluate(cli::evaluate::EvaluateArgs),
@@ -39,6 +42,14 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
+        // Refused before the campaign runs, not after.
+        Command::Evaluate(a) if a.frames && !cfg!(feature = "render") => {
+            Err(cli::MissingFeature {
+                what: "evaluate --frames",
+                feature: "render",
+            }
+            .into())
+        }
         Command::Run(a) => cli::run::run(a),
         Command::Teach(a) => cli::teach::run(a),
         Command::Evaluate(a) => cli::evaluate::run(a),
@@ -53,10 +64,12 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            // Bad input (a file or value the user gave) is exit code 2, like clap's usage errors.
-            if e.chain()
-                .any(|c| c.downcast_ref::<blendchair::InputError>().is_some())
-            {
+            // Bad input (a file or value the user gave) is exit code 2, like clap's usage errors;
+            // so is a command this build lacks.
+            if e.chain().any(|c| {
+                c.downcast_ref::<blendchair::InputError>().is_some()
+                    || c.downcast_ref::<cli::MissingFeature>().is_some()
+            }) {
                 ExitCode::from(2)
             } else {
                 ExitCode::FAILURE

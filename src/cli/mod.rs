@@ -1,4 +1,8 @@
 //! Command-line front end: one module per subcommand. Only this binary uses `anyhow`.
+//!
+//! Every subcommand is always listed; in a build without the `render` feature, `render` and
+//! `evaluate --frames` exit with code 2 and a [`MissingFeature`] message, and so does `drive`
+//! without `live`.
 
 pub mod detect;
 pub mod drive;
@@ -14,6 +18,18 @@ use std::path::PathBuf;
 
 use blendchair::InputError;
 use blendchair::geom::Pose2;
+
+/// A command (or option) this binary was built without: exit code 2, like bad input.
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "built without the `{feature}` feature: `{what}` needs it; rebuild with `cargo build --release --features {feature}` (on by default)"
+)]
+pub struct MissingFeature {
+    /// The command or option that needs the feature.
+    pub what: &'static str,
+    /// The cargo feature.
+    pub feature: &'static str,
+}
 
 /// The assistance options shared by `run`, `render` and `drive`.
 #[derive(clap::Args, Debug, Clone)]

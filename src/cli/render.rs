@@ -2,7 +2,8 @@
 //!
 //! The chair stands at `--pose` (or the scene's start) and, with `--user U --at T`, the
 //! simulation first runs T seconds with that input source, so the frame shows what the
-//! chair sensed and how assistance blended by then.
+//! chair sensed and how assistance blended by then. Needs the `render` cargo feature (on by
+//! default); without it the command exits with code 2.
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -15,6 +16,7 @@ use blendchair::scene::Scene;
 use blendchair::sim::{Sim, SimConfig};
 use glam::UVec2;
 
+/// `render`'s options.
 #[derive(clap::Args, Debug)]
 pub struct RenderArgs {
     /// Scene file (RON), e.g. scenes/open_doorway.ron.
@@ -49,7 +51,16 @@ pub struct RenderArgs {
     pub height: u32,
 }
 
+/// Renders the frame; without the `render` feature, a [`super::MissingFeature`] error
+/// (exit code 2) before any work.
 pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
+    if !cfg!(feature = "render") {
+        return Err(super::MissingFeature {
+            what: "render",
+            feature: "render",
+        }
+        .into());
+    }
     let scene = Arc::new(Scene::load(&args.scene)?);
     if !(args.at.is_finite() && args.at >= 0.0) {
         return Err(
