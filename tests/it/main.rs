@@ -2,6 +2,7 @@
 
 mod assist;
 mod blend;
+mod boundaries;
 mod cli;
 mod depth;
 mod doorway;

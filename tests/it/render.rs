@@ -1,22 +1,31 @@
 //! Issue 8: offscreen rendering with structural pixel checks on the software adapter, live
 //! input's safety stop in a running simulation, and a live-recorded demonstration through
-//! `train`.
+//! `train`. Issue 11: the headless [`LiveSession`] (record → keep/discard, reset, a lost pad
+//! stops the chair, the catch-up clamp).
 //!
-//! The GPU tests need an adapter (CI installs Mesa's software drivers). Without one they
-//! fail with a message saying what to install, unless `BLENDCHAIR_SKIP_GPU=1` is set.
+//! The GPU tests (feature `render`) need an adapter (CI installs Mesa's software drivers).
+//! Without one they fail with a message saying what to install, unless
+//! `BLENDCHAIR_SKIP_GPU=1` is set. The window test needs the `live` feature and a display.
 
+use std::path::Path;
 use std::sync::Arc;
+use std::time::Duration;
 
 use blendchair::geom::Pose2;
 use blendchair::input::UserCommand;
-use blendchair::input::live::{LiveCell, LiveInput, LiveParams, LiveSample};
+use blendchair::input::keyboard::Key;
+use blendchair::input::live::{Action, LiveCell, LiveInput, LiveParams, LiveSample, Source};
 use blendchair::learning::demo::{DemoMeta, DemoSource, DemoWriter, SpeedClass};
-use blendchair::render::{Camera, FrameInput, OffscreenRenderer, RenderError, RgbaImage, Style};
+use blendchair::live::{Flow, LiveSession, RecorderState, SessionOptions};
+use blendchair::render::{Camera, FrameInput, RgbaImage, Style};
+#[cfg(feature = "render")]
+use blendchair::render::{OffscreenRenderer, RenderError};
 use blendchair::scene::{Footprint, Scene, SolidKind};
 use blendchair::sim::{Sim, SimConfig};
 use glam::{UVec2, Vec2};
 
 /// An offscreen renderer, or `None` when there is no adapter and the skip is asked for.
+#[cfg(feature = "render")]
 fn renderer(w: u32, h: u32, style: Style) -> Option<OffscreenRenderer> {
     let gpu = match blendchair::render::Gpu::headless() {
         Ok(g) => g,
@@ -64,6 +73,7 @@ fn at(img: &RgbaImage, cam: &Camera, p: Vec2) -> [u8; 4] {
     img.pixel(px.x.floor() as u32, px.y.floor() as u32)
 }
 
+#[cfg(feature = "render")]
 #[test]
 fn render_walls_chair_and_background() {
     let style = Style {
@@ -142,6 +152,7 @@ fn render_walls_chair_and_background() {
     assert!(count(pal.background) > img.pixels.len() / 8);
 }
 
+#[cfg(feature = "render")]
 #[test]
 fn render_a_running_sim_shows_what_was_sensed() {
     let Some(mut r) = renderer(320, 240, Style::default()) else {
@@ -280,6 +291,7 @@ fn a_live_recorded_demonstration_trains() {
 }
 
 /// The live window under a display (CI: `xvfb-run -a cargo test --test it render::window -- --ignored`).
+#[cfg(feature = "live")]
 #[test]
 #[ignore = "needs a display: run under xvfb-run"]
 fn window_opens_for_a_few_frames() {
@@ -306,4 +318,168 @@ fn window_opens_for_a_few_frames() {
     );
     assert!(out.status.success(), "{text}");
     assert!(text.contains("20 frames"), "{text}");
+}
+
+/// A live session on the open doorway, recording into `record` when given.
+fn session(record: Option<&Path>) -> LiveSession {
+    LiveSession::new(
+        scene("open_doorway"),
+        SimConfig::default(),
+        SessionOptions {
+            record_dir: record.map(Path::to_path_buf),
+            ..SessionOptions::default()
+        },
+    )
+    .unwrap()
+}
+
+/// Feeds `seconds` of wall time to the session in 60 Hz frames.
+fn frames_for(s: &mut LiveSession, seconds: f64) {
+    let frame = Duration::from_nanos(16_666_667);
+    for _ in 0..(seconds * 60.0).round() as usize {
+        s.advance(frame);
+    }
+}
+
+/// Presses (and releases) a key that acts.
+fn press(s: &mut LiveSession, key: Key) -> Flow {
+    let flow = s.key(key, true, false).unwrap();
+    s.key(key, false, false).unwrap();
+    flow
+}
+
+#[test]
+fn live_session_records_and_keeps_a_demonstration_that_trains() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut s = session(Some(dir.path()));
+    assert_eq!(s.recorder_state(), RecorderState::Idle);
+    s.key(Key::ArrowUp, true, false).unwrap();
+    assert_eq!(press(&mut s, Key::R), Flow::Continue);
+    assert_eq!(s.recorder_state(), RecorderState::Recording);
+    assert_eq!(s.message(), "recording human_open_doorway_001.csv");
+    // Forward, then a gentle left and right weave, as a person would drive.
+    frames_for(&mut s, 0.6);
+    s.key(Key::A, true, false).unwrap();
+    frames_for(&mut s, 0.6);
+    s.key(Key::A, false, false).unwrap();
+    s.key(Key::D, true, false).unwrap();
+    frames_for(&mut s, 0.6);
+    s.key(Key::D, false, false).unwrap();
+    frames_for(&mut s, 0.6);
+    assert!(s.sim().recording().is_some());
+    press(&mut s, Key::R);
+    assert_eq!(s.recorder_state(), RecorderState::AwaitingDecision);
+    assert!(s.message().contains("rows: enter/K/square keeps"), "{}", s.message());
+    // A new recording waits for the decision.
+    s.handle(Action::ToggleRecord).unwrap();
+    assert_eq!(s.recorder_state(), RecorderState::AwaitingDecision);
+    press(&mut s, Key::Enter);
+    assert_eq!(s.recorder_state(), RecorderState::Idle);
+    assert!(s.message().starts_with("kept human_open_doorway_001.csv"), "{}", s.message());
+    assert_eq!(s.finish(), None, "nothing left open");
+    let demos = blendchair::learning::demo::load_demo_dir(dir.path()).unwrap();
+    assert_eq!(demos.len(), 1);
+    assert_eq!(demos[0].meta.source, DemoSource::Human);
+    // 2.4 s at the 20 Hz control rate.
+    let rows = demos[0].rows.len();
+    assert!((46..=50).contains(&rows), "{rows} rows");
+    let trained = blendchair::learning::train_model(
+        dir.path(),
+        blendchair::learning::Components::Fixed(1),
+        0,
+    )
+    .unwrap();
+    assert_eq!(trained.n_demos, 1);
+    assert_eq!(trained.n_samples, rows);
+}
+
+#[test]
+fn live_session_discard_leaves_no_file_and_exit_keeps_an_open_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut s = session(Some(dir.path()));
+    s.key(Key::W, true, false).unwrap();
+    s.handle(Action::ToggleRecord).unwrap();
+    frames_for(&mut s, 0.5);
+    s.handle(Action::ToggleRecord).unwrap();
+    let files = || std::fs::read_dir(dir.path()).unwrap().count();
+    assert_eq!(files(), 2, "the CSV and its sidecar, awaiting the decision");
+    press(&mut s, Key::Delete);
+    assert_eq!(s.recorder_state(), RecorderState::Idle);
+    assert_eq!(s.message(), "discarded human_open_doorway_001.csv");
+    assert_eq!(files(), 0);
+    // Keep or discard with nothing pending changes nothing.
+    s.handle(Action::Keep).unwrap();
+    assert_eq!(s.message(), "discarded human_open_doorway_001.csv");
+    // A recording still open at the end is kept.
+    s.handle(Action::ToggleRecord).unwrap();
+    frames_for(&mut s, 0.5);
+    let m = s.finish().unwrap();
+    assert!(m.starts_with("kept the open demonstration"), "{m}");
+    assert_eq!(blendchair::learning::demo::load_demo_dir(dir.path()).unwrap().len(), 1);
+    // Without a directory, recording is refused.
+    let mut s = session(None);
+    s.handle(Action::ToggleRecord).unwrap();
+    assert_eq!(s.message(), "recording needs --record DIR");
+    assert_eq!(s.recorder_state(), RecorderState::Idle);
+}
+
+#[test]
+fn live_session_reset_returns_to_the_start() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut s = session(Some(dir.path()));
+    let start = s.scene().start;
+    s.key(Key::ArrowUp, true, false).unwrap();
+    press(&mut s, Key::Space);
+    assert!(s.assist_requested());
+    s.handle(Action::ToggleRecord).unwrap();
+    frames_for(&mut s, 1.0);
+    assert!(s.sim().time() > 0.9);
+    assert!((s.sim().pose().position() - start.position()).length() > 0.1);
+    // Backspace resets: a fresh simulation, keys released, assistance request off; the
+    // recording in progress ends and awaits keep/discard.
+    assert_eq!(press(&mut s, Key::Backspace), Flow::Continue);
+    assert_eq!(s.sim().time(), 0.0);
+    assert_eq!(s.sim().pose(), start);
+    assert!(!s.assist_requested());
+    assert_eq!(s.recorder_state(), RecorderState::AwaitingDecision);
+    frames_for(&mut s, 0.5);
+    assert!((s.sim().pose().position() - start.position()).length() < 1e-4);
+    s.handle(Action::Discard).unwrap();
+    s.handle(Action::Reset).unwrap();
+    assert_eq!(s.message(), "reset to the start");
+}
+
+#[test]
+fn live_session_lost_pad_stops_the_chair() {
+    let mut s = session(None);
+    s.set_pad(true, (0.8, 0.0));
+    frames_for(&mut s, 1.0);
+    assert_eq!(s.source(), Source::Gamepad);
+    assert!(s.sim().velocity().v > 0.5, "{:?}", s.sim().velocity());
+    s.set_pad(false, (0.0, 0.0));
+    assert_eq!(s.source(), Source::Lost);
+    assert_eq!(s.hud_lines()[0], "INPUT gamepad lost: stopped  ASSIST REQUEST off");
+    frames_for(&mut s, 1.0);
+    assert!(!s.sim().user_command().connected);
+    assert!(s.sim().velocity().v.abs() < 1e-3, "{:?}", s.sim().velocity());
+    // A drive key hands over to the keyboard.
+    s.key(Key::ArrowUp, true, false).unwrap();
+    assert_eq!(s.source(), Source::Keyboard);
+    frames_for(&mut s, 1.0);
+    assert!(s.sim().user_command().connected);
+    assert!(s.sim().velocity().v > 0.3, "{:?}", s.sim().velocity());
+}
+
+#[test]
+fn live_session_catch_up_is_clamped_and_quit_asked() {
+    let mut s = session(None);
+    assert_eq!(s.advance(Duration::ZERO), 0);
+    assert_eq!(s.advance(Duration::from_secs(5)), 25, "at most 0.25 s of 10 ms steps");
+    assert!((s.sim().time() - 0.25).abs() < 1e-4, "{}", s.sim().time());
+    assert_eq!(s.sim().ticks(), 25);
+    // Auto-repeat does not toggle; Esc asks to quit.
+    s.key(Key::Space, true, false).unwrap();
+    s.key(Key::Space, true, true).unwrap();
+    assert!(s.assist_requested());
+    assert_eq!(s.key(Key::Escape, true, false).unwrap(), Flow::Quit);
 }
