@@ -393,8 +393,8 @@ fn module_graph() -> Edges {
     edges
 }
 
-/// The cycles of the graph (one per strongly connected component with more than one
-/// module), each as the modules in order, back to the first.
+/// The cycles of the graph: for each module on one, the shortest cycle through it (each
+/// cycle once), as the modules in order, back to the first.
 fn cycles(edges: &Edges) -> Vec<Vec<String>> {
     let mut next: BTreeMap<&str, Vec<&str>> = BTreeMap::new();
     for (a, b) in edges.keys() {
@@ -424,15 +424,17 @@ fn cycles(edges: &Edges) -> Vec<Vec<String>> {
         }
         None
     };
-    let mut seen: BTreeSet<String> = BTreeSet::new();
-    let mut out = Vec::new();
+    let mut out: Vec<Vec<String>> = Vec::new();
     for &n in next.keys() {
-        if seen.contains(n) {
-            continue;
-        }
         if let Some(cycle) = reaches(n, n) {
-            seen.extend(cycle.iter().cloned());
-            out.push(cycle);
+            // The same cycle found from another of its modules is not repeated.
+            let mut ring = cycle[1..].to_vec();
+            let start = (0..ring.len()).min_by_key(|&k| &ring[k]).unwrap_or(0);
+            ring.rotate_left(start);
+            ring.push(ring[0].clone());
+            if !out.contains(&ring) {
+                out.push(ring);
+            }
         }
     }
     out
@@ -447,7 +449,7 @@ fn the_cycle_finder_finds_cycles() {
     assert_eq!(cycles(&e), [["a", "b", "c", "a"]]);
     e.remove(&("c".into(), "a".into()));
     assert!(cycles(&e).is_empty());
-    let known: BTreeSet<String> = ["sim", "input", "scene"].map(String::from).into();
+    let known: BTreeSet<String> = ["sim", "input", "scene", "blend"].map(String::from).into();
     let src = "use crate::{input::X, scene};\nuse super::super::sim::Y;\nmod tests { use super::super::scene::Z; use crate::input; }";
     let refs = module_references("blend/a/b.rs", src, &known);
     assert_eq!(
