@@ -43,13 +43,11 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         // Refused before the campaign runs, not after.
-        Command::Evaluate(a) if a.frames && !cfg!(feature = "render") => {
-            Err(cli::MissingFeature {
-                what: "evaluate --frames",
-                feature: "render",
-            }
-            .into())
+        Command::Evaluate(a) if a.frames && !cfg!(feature = "render") => Err(cli::MissingFeature {
+            what: "evaluate --frames",
+            feature: "render",
         }
+        .into()),
         Command::Run(a) => cli::run::run(a),
         Command::Teach(a) => cli::teach::run(a),
         Command::Evaluate(a) => cli::evaluate::run(a),

@@ -117,8 +117,7 @@ mod window {
             )
             .into());
         }
-        if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none()
-        {
+        if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() {
             return Err(anyhow!(
                 "`drive` needs a display, and neither DISPLAY nor WAYLAND_DISPLAY is set; run it on a desktop, or headless under `xvfb-run -a blendchair drive …` (apt-get install xvfb); `blendchair render` draws frames without one"
             ));

@@ -139,7 +139,11 @@ mod tests {
     fn exact_step_counts_for_given_deltas() {
         let mut t = FixedStep::default();
         assert_eq!(t.timestep(), MS(10));
-        assert_eq!(t.steps(Duration::ZERO), 0, "the first frame has no elapsed time");
+        assert_eq!(
+            t.steps(Duration::ZERO),
+            0,
+            "the first frame has no elapsed time"
+        );
         assert_eq!(t.steps(MS(9)), 0);
         assert_eq!(t.steps(MS(1)), 1, "9 + 1 ms is one whole step");
         assert_eq!(t.steps(MS(25)), 2);
@@ -161,7 +165,11 @@ mod tests {
         let mut t = FixedStep::new(MS(10), MS(100));
         assert_eq!(t.max_delta(), MS(100));
         assert_eq!(t.steps(MS(107)), 10);
-        assert_eq!(t.overstep(), Duration::ZERO, "the excess is dropped, not kept");
+        assert_eq!(
+            t.overstep(),
+            Duration::ZERO,
+            "the excess is dropped, not kept"
+        );
     }
 
     #[test]

@@ -103,7 +103,13 @@ impl LiveSession {
         options: SessionOptions,
     ) -> Result<Self, LiveError> {
         let cell = LiveCell::new();
-        let sim = build_sim(&scene, &config, options.replay.as_ref(), &cell, options.live)?;
+        let sim = build_sim(
+            &scene,
+            &config,
+            options.replay.as_ref(),
+            &cell,
+            options.live,
+        )?;
         let hz = config.rates.physics_hz;
         let timestep = Duration::try_from_secs_f64(1.0 / hz as f64)
             .ok()

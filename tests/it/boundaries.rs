@@ -232,7 +232,10 @@ fn algorithms_name_no_ecs_gpu_window_or_gamepad() {
             found.extend(mentions(&f, &crates));
         }
     }
-    assert!(seen > 20, "the algorithm folders were not found ({seen} files)");
+    assert!(
+        seen > 20,
+        "the algorithm folders were not found ({seen} files)"
+    );
     assert_no_mentions(
         found,
         "the algorithm folders must not depend on bevy_ecs, wgpu, winit or gilrs",
@@ -297,7 +300,11 @@ fn top_level_modules() -> BTreeSet<String> {
 
 /// The module path of a file: `src/a/b.rs` → [a, b]; `src/a/mod.rs` → [a].
 fn file_module_path(rel: &str) -> Vec<String> {
-    let mut parts: Vec<String> = rel.trim_end_matches(".rs").split('/').map(String::from).collect();
+    let mut parts: Vec<String> = rel
+        .trim_end_matches(".rs")
+        .split('/')
+        .map(String::from)
+        .collect();
     if parts.last().is_some_and(|p| p == "mod") {
         parts.pop();
     }
@@ -328,7 +335,10 @@ fn module_references(rel: &str, src: &str, known: &BTreeSet<String>) -> Vec<(Str
             _ => {}
         }
         let previous_is_path = i > 0 && t[i - 1].text == "::";
-        if (text == "crate" || text == "super") && !previous_is_path && t.get(i + 1).is_some_and(|x| x.text == "::") {
+        if (text == "crate" || text == "super")
+            && !previous_is_path
+            && t.get(i + 1).is_some_and(|x| x.text == "::")
+        {
             // Climb: the module the path starts from, as a path from the crate root.
             let mut here: Vec<String> = base.clone();
             here.extend((0..inline.len()).map(|k| format!("<inline {k}>")));
@@ -337,7 +347,9 @@ fn module_references(rel: &str, src: &str, known: &BTreeSet<String>) -> Vec<(Str
                 here.clear();
                 j += 2;
             } else {
-                while t.get(j).is_some_and(|x| x.text == "super") && t.get(j + 1).is_some_and(|x| x.text == "::") {
+                while t.get(j).is_some_and(|x| x.text == "super")
+                    && t.get(j + 1).is_some_and(|x| x.text == "::")
+                {
                     here.pop();
                     j += 2;
                 }
@@ -386,7 +398,10 @@ fn module_graph() -> Edges {
         let src = std::fs::read_to_string(&f).unwrap();
         for (to, line) in module_references(&rel, &src, &known) {
             if to != from {
-                edges.entry((from.clone(), to)).or_default().push(format!("src/{rel}:{line}"));
+                edges
+                    .entry((from.clone(), to))
+                    .or_default()
+                    .push(format!("src/{rel}:{line}"));
             }
         }
     }
@@ -454,7 +469,13 @@ fn the_cycle_finder_finds_cycles() {
     let refs = module_references("blend/a/b.rs", src, &known);
     assert_eq!(
         refs,
-        [("input".into(), 1), ("scene".into(), 1), ("blend".into(), 2), ("blend".into(), 3), ("input".into(), 3)]
+        [
+            ("input".into(), 1),
+            ("scene".into(), 1),
+            ("blend".into(), 2),
+            ("blend".into(), 3),
+            ("input".into(), 3)
+        ]
     );
     let refs = module_references("blend/mod.rs", "use super::sim::Y;", &known);
     assert_eq!(refs, [("sim".into(), 1)]);

@@ -369,13 +369,21 @@ fn live_session_records_and_keeps_a_demonstration_that_trains() {
     assert!(s.sim().recording().is_some());
     press(&mut s, Key::R);
     assert_eq!(s.recorder_state(), RecorderState::AwaitingDecision);
-    assert!(s.message().contains("rows: enter/K/square keeps"), "{}", s.message());
+    assert!(
+        s.message().contains("rows: enter/K/square keeps"),
+        "{}",
+        s.message()
+    );
     // A new recording waits for the decision.
     s.handle(Action::ToggleRecord).unwrap();
     assert_eq!(s.recorder_state(), RecorderState::AwaitingDecision);
     press(&mut s, Key::Enter);
     assert_eq!(s.recorder_state(), RecorderState::Idle);
-    assert!(s.message().starts_with("kept human_open_doorway_001.csv"), "{}", s.message());
+    assert!(
+        s.message().starts_with("kept human_open_doorway_001.csv"),
+        "{}",
+        s.message()
+    );
     assert_eq!(s.finish(), None, "nothing left open");
     let demos = blendchair::learning::demo::load_demo_dir(dir.path()).unwrap();
     assert_eq!(demos.len(), 1);
@@ -415,7 +423,12 @@ fn live_session_discard_leaves_no_file_and_exit_keeps_an_open_one() {
     frames_for(&mut s, 0.5);
     let m = s.finish().unwrap();
     assert!(m.starts_with("kept the open demonstration"), "{m}");
-    assert_eq!(blendchair::learning::demo::load_demo_dir(dir.path()).unwrap().len(), 1);
+    assert_eq!(
+        blendchair::learning::demo::load_demo_dir(dir.path())
+            .unwrap()
+            .len(),
+        1
+    );
     // Without a directory, recording is refused.
     let mut s = session(None);
     s.handle(Action::ToggleRecord).unwrap();
@@ -458,10 +471,17 @@ fn live_session_lost_pad_stops_the_chair() {
     assert!(s.sim().velocity().v > 0.5, "{:?}", s.sim().velocity());
     s.set_pad(false, (0.0, 0.0));
     assert_eq!(s.source(), Source::Lost);
-    assert_eq!(s.hud_lines()[0], "INPUT gamepad lost: stopped  ASSIST REQUEST off");
+    assert_eq!(
+        s.hud_lines()[0],
+        "INPUT gamepad lost: stopped  ASSIST REQUEST off"
+    );
     frames_for(&mut s, 1.0);
     assert!(!s.sim().user_command().connected);
-    assert!(s.sim().velocity().v.abs() < 1e-3, "{:?}", s.sim().velocity());
+    assert!(
+        s.sim().velocity().v.abs() < 1e-3,
+        "{:?}",
+        s.sim().velocity()
+    );
     // A drive key hands over to the keyboard.
     s.key(Key::ArrowUp, true, false).unwrap();
     assert_eq!(s.source(), Source::Keyboard);
@@ -474,7 +494,11 @@ fn live_session_lost_pad_stops_the_chair() {
 fn live_session_catch_up_is_clamped_and_quit_asked() {
     let mut s = session(None);
     assert_eq!(s.advance(Duration::ZERO), 0);
-    assert_eq!(s.advance(Duration::from_secs(5)), 25, "at most 0.25 s of 10 ms steps");
+    assert_eq!(
+        s.advance(Duration::from_secs(5)),
+        25,
+        "at most 0.25 s of 10 ms steps"
+    );
     assert!((s.sim().time() - 0.25).abs() < 1e-4, "{}", s.sim().time());
     assert_eq!(s.sim().ticks(), 25);
     // Auto-repeat does not toggle; Esc asks to quit.
