@@ -20,9 +20,6 @@
 
 use std::path::PathBuf;
 
-/// The frame-rate cap of the live loop, Hz.
-pub const FRAME_RATE_CAP_HZ: f64 = 60.0;
-
 /// `drive`'s options.
 #[derive(clap::Args, Debug)]
 pub struct DriveArgs {
@@ -90,7 +87,10 @@ mod window {
     use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
     use winit::window::{Window, WindowId};
 
-    use super::{DriveArgs, FRAME_RATE_CAP_HZ};
+    use super::DriveArgs;
+
+    /// The frame-rate cap of the live loop, Hz.
+    pub const FRAME_RATE_CAP_HZ: f64 = 60.0;
 
     /// Opens the window and drives until it closes, then prints timing.
     pub fn run(args: &DriveArgs) -> anyhow::Result<()> {

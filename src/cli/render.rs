@@ -103,7 +103,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         pose.x,
         pose.y,
         pose.theta.to_degrees(),
-        renderer.gpu.describe(),
+        renderer.describe(),
         args.out.display()
     );
     Ok(())

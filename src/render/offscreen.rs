@@ -89,6 +89,11 @@ impl OffscreenRenderer {
         self.size
     }
 
+    /// The adapter's name and backend (as [`Gpu::describe`]).
+    pub fn describe(&self) -> String {
+        self.gpu.describe()
+    }
+
     /// Renders one frame and reads it back.
     pub fn render(
         &mut self,

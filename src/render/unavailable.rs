@@ -24,6 +24,11 @@ impl OffscreenRenderer {
         self.size
     }
 
+    /// The adapter's name (never reached: no renderer can be built).
+    pub fn describe(&self) -> String {
+        "no renderer (built without the `render` feature)".into()
+    }
+
     /// Always [`RenderError::NotBuilt`] (never reached: no renderer can be built).
     pub fn render(
         &mut self,
