@@ -11,18 +11,21 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::Duration;
 
+#[cfg(feature = "render")]
 use blendchair::geom::Pose2;
 use blendchair::input::UserCommand;
 use blendchair::input::keyboard::Key;
 use blendchair::input::live::{Action, LiveCell, LiveInput, LiveParams, LiveSample, Source};
 use blendchair::learning::demo::{DemoMeta, DemoSource, DemoWriter, SpeedClass};
 use blendchair::live::{Flow, LiveSession, RecorderState, SessionOptions};
-use blendchair::render::{Camera, FrameInput, RgbaImage, Style};
-#[cfg(feature = "render")]
-use blendchair::render::{OffscreenRenderer, RenderError};
-use blendchair::scene::{Footprint, Scene, SolidKind};
+use blendchair::scene::Scene;
 use blendchair::sim::{Sim, SimConfig};
-use glam::{UVec2, Vec2};
+#[cfg(feature = "render")]
+use {
+    blendchair::render::{Camera, FrameInput, OffscreenRenderer, RenderError, RgbaImage, Style},
+    blendchair::scene::{Footprint, SolidKind},
+    glam::{UVec2, Vec2},
+};
 
 /// An offscreen renderer, or `None` when there is no adapter and the skip is asked for.
 #[cfg(feature = "render")]
@@ -43,16 +46,19 @@ fn renderer(w: u32, h: u32, style: Style) -> Option<OffscreenRenderer> {
     Some(OffscreenRenderer::with_gpu(gpu, w, h, style).expect("an offscreen target"))
 }
 
+#[cfg(feature = "render")]
 fn rgba8(c: [f32; 4]) -> [u8; 4] {
     c.map(|x| (x * 255.0).round() as u8)
 }
 
+#[cfg(feature = "render")]
 /// Whether a pixel has a palette colour (within one step per channel: the GPU's float →
 /// 8-bit conversion may round x.5 either way).
 fn same(p: &[u8], c: [f32; 4]) -> bool {
     p.iter().zip(rgba8(c)).all(|(a, b)| a.abs_diff(b) <= 1)
 }
 
+#[cfg(feature = "render")]
 macro_rules! assert_colour {
     ($pixel:expr, $colour:expr) => {
         assert_colour!($pixel, $colour, "")
@@ -67,6 +73,7 @@ fn scene(name: &str) -> Arc<Scene> {
     Arc::new(Scene::load(format!("scenes/{name}.ron")).unwrap())
 }
 
+#[cfg(feature = "render")]
 fn at(img: &RgbaImage, cam: &Camera, p: Vec2) -> [u8; 4] {
     let size = UVec2::new(img.width, img.height);
     let px = cam.world_to_pixel(p, size);
