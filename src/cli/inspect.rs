@@ -5,7 +5,6 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use anyhow::Context;
-use blendchair::InputError;
 use blendchair::input::UserSpec;
 use blendchair::scene::Scene;
 use blendchair::sensors::depth;
@@ -40,7 +39,7 @@ pub fn run(args: &InspectArgs) -> anyhow::Result<()> {
         ..SimConfig::default()
     };
     let mut sim = Sim::new(scene.clone(), config.clone(), user)
-        .map_err(|e| InputError::value("--pose", e.to_string()))?;
+        .map_err(|e| super::sim_error(e, "--pose"))?;
     sim.run_for(args.settle.max(0.0));
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;

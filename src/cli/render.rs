@@ -2,7 +2,8 @@
 //!
 //! The chair stands at `--pose` (or the scene's start) and, with `--user U --at T`, the
 //! simulation first runs T seconds with that input source, so the frame shows what the
-//! chair sensed and how assistance blended by then.
+//! chair sensed and how assistance blended by then. Needs the `render` cargo feature (on by
+//! default); without it the command exits with code 2.
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -15,6 +16,7 @@ use blendchair::scene::Scene;
 use blendchair::sim::{Sim, SimConfig};
 use glam::UVec2;
 
+/// `render`'s options.
 #[derive(clap::Args, Debug)]
 pub struct RenderArgs {
     /// Scene file (RON), e.g. scenes/open_doorway.ron.
@@ -49,7 +51,16 @@ pub struct RenderArgs {
     pub height: u32,
 }
 
+/// Renders the frame; without the `render` feature, a [`super::MissingFeature`] error
+/// (exit code 2) before any work.
 pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
+    if !cfg!(feature = "render") {
+        return Err(super::MissingFeature {
+            what: "render",
+            feature: "render",
+        }
+        .into());
+    }
     let scene = Arc::new(Scene::load(&args.scene)?);
     if !(args.at.is_finite() && args.at >= 0.0) {
         return Err(
@@ -62,7 +73,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         );
     }
     let start = super::pose_arg(args.pose.as_deref())?;
-    let assist_at = crate::cli::run::parse_assist_at(Some(&args.assist_at))?;
+    let assist_at = blendchair::input::AssistAt::parse(Some(&args.assist_at))?.as_override();
     let user = UserSpec::parse(&args.user, assist_at, None, None)?;
     let assist = args.assist.config()?;
     let config = SimConfig {
@@ -71,8 +82,9 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         assist,
         ..SimConfig::default()
     };
-    let mut sim = Sim::new(scene.clone(), config, user.build()?)
-        .map_err(|e| InputError::value("--scene/--pose", e.to_string()))?;
+    let user = user.build_for(&config.chair, config.rates.control_hz)?;
+    let mut sim = Sim::new(scene.clone(), config, user)
+        .map_err(|e| super::sim_error(e, "--scene/--pose"))?;
     sim.step();
     sim.run_for(args.at);
     let frame = FrameInput::from_sim(&sim);
@@ -92,7 +104,7 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         pose.x,
         pose.y,
         pose.theta.to_degrees(),
-        renderer.gpu.describe(),
+        renderer.describe(),
         args.out.display()
     );
     Ok(())

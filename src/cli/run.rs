@@ -84,12 +84,6 @@ pub fn assist_config(
     })
 }
 
-/// Parses `--assist-at`: a time in seconds or `never`. Kept for one release so other front
-/// ends compile; use [`AssistAt::parse`].
-pub fn parse_assist_at(s: Option<&str>) -> Result<Option<Option<f32>>, InputError> {
-    AssistAt::parse(s).map(AssistAt::as_override)
-}
-
 pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     let scene = Arc::new(Scene::load(&args.scene)?);
     let spec = UserSpec::parse(
@@ -116,7 +110,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     };
     let user = spec.build_for(&config.chair, config.rates.control_hz)?;
     let mut sim = Sim::new(scene.clone(), config, user)
-        .map_err(|e| InputError::value("--scene/--pose", e.to_string()))?;
+        .map_err(|e| super::sim_error(e, "--scene/--pose"))?;
     let t0 = Instant::now();
     sim.run_for(args.seconds);
     let wall = t0.elapsed().as_secs_f64();
