@@ -38,8 +38,8 @@ pub fn run(args: &InspectArgs) -> anyhow::Result<()> {
         start,
         ..SimConfig::default()
     };
-    let mut sim = Sim::new(scene.clone(), config.clone(), user)
-        .map_err(|e| super::sim_error(e, "--pose"))?;
+    let mut sim =
+        Sim::new(scene.clone(), config.clone(), user).map_err(|e| super::sim_error(e, "--pose"))?;
     sim.run_for(args.settle.max(0.0));
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;

@@ -83,8 +83,8 @@ pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
         ..SimConfig::default()
     };
     let user = user.build_for(&config.chair, config.rates.control_hz)?;
-    let mut sim = Sim::new(scene.clone(), config, user)
-        .map_err(|e| super::sim_error(e, "--scene/--pose"))?;
+    let mut sim =
+        Sim::new(scene.clone(), config, user).map_err(|e| super::sim_error(e, "--scene/--pose"))?;
     sim.step();
     sim.run_for(args.at);
     let frame = FrameInput::from_sim(&sim);

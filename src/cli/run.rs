@@ -109,8 +109,8 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         ..SimConfig::default()
     };
     let user = spec.build_for(&config.chair, config.rates.control_hz)?;
-    let mut sim = Sim::new(scene.clone(), config, user)
-        .map_err(|e| super::sim_error(e, "--scene/--pose"))?;
+    let mut sim =
+        Sim::new(scene.clone(), config, user).map_err(|e| super::sim_error(e, "--scene/--pose"))?;
     let t0 = Instant::now();
     sim.run_for(args.seconds);
     let wall = t0.elapsed().as_secs_f64();

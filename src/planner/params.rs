@@ -208,4 +208,3 @@ impl PlannerParams {
         1.0 / self.control_rate
     }
 }
-

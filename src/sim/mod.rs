@@ -209,7 +209,10 @@ impl SimError {
         if self.is_input() {
             Ok(crate::InputError::value(place, self.to_string()))
         } else {
-            Err(crate::error::ConfigError::new("SimConfig", self.to_string()))
+            Err(crate::error::ConfigError::new(
+                "SimConfig",
+                self.to_string(),
+            ))
         }
     }
 }
