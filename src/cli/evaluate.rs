@@ -52,7 +52,23 @@ pub struct EvaluateArgs {
     pub frames: bool,
 }
 
+/// Without the `render` feature there is no offscreen renderer (`main` refuses
+/// `--frames` before the campaign runs; this is the same refusal for any other caller).
+#[cfg(not(feature = "render"))]
+fn write_frames(
+    _campaign: &Campaign,
+    _params: &EpisodeParams,
+    _dir: &std::path::Path,
+) -> anyhow::Result<usize> {
+    Err(super::MissingFeature {
+        what: "evaluate --frames",
+        feature: "render",
+    }
+    .into())
+}
+
 /// Re-runs the variance blender's first episodes, rendering frames offscreen.
+#[cfg(feature = "render")]
 fn write_frames(
     campaign: &Campaign,
     params: &EpisodeParams,

@@ -6,15 +6,6 @@
 //! default); without it the command exits with code 2.
 
 use std::path::PathBuf;
-use std::sync::Arc;
-
-use anyhow::Context;
-use blendchair::InputError;
-use blendchair::input::UserSpec;
-use blendchair::render::{Camera, FrameInput, OffscreenRenderer};
-use blendchair::scene::Scene;
-use blendchair::sim::{Sim, SimConfig};
-use glam::UVec2;
 
 /// `render`'s options.
 #[derive(clap::Args, Debug)]
@@ -54,13 +45,32 @@ pub struct RenderArgs {
 /// Renders the frame; without the `render` feature, a [`super::MissingFeature`] error
 /// (exit code 2) before any work.
 pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
-    if !cfg!(feature = "render") {
-        return Err(super::MissingFeature {
+    #[cfg(feature = "render")]
+    return render_frame(args);
+    #[cfg(not(feature = "render"))]
+    {
+        let _ = args;
+        Err(super::MissingFeature {
             what: "render",
             feature: "render",
         }
-        .into());
+        .into())
     }
+}
+
+/// The frame, rendered on the offscreen GPU renderer.
+#[cfg(feature = "render")]
+fn render_frame(args: &RenderArgs) -> anyhow::Result<()> {
+    use std::sync::Arc;
+
+    use anyhow::Context;
+    use blendchair::InputError;
+    use blendchair::input::UserSpec;
+    use blendchair::render::{Camera, FrameInput, OffscreenRenderer};
+    use blendchair::scene::Scene;
+    use blendchair::sim::{Sim, SimConfig};
+    use glam::UVec2;
+
     let scene = Arc::new(Scene::load(&args.scene)?);
     if !(args.at.is_finite() && args.at >= 0.0) {
         return Err(

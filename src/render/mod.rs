@@ -37,8 +37,8 @@
 //! [`offscreen`]) need wgpu and are compiled only with it. What needs no GPU is always
 //! compiled: the frame snapshot ([`frame`]), the palette, style and camera (here), the CPU
 //! triangle builder ([`draw`]), the PNG image ([`image`]) and the bitmap [`font`] that the
-//! evaluation's plots use too. Without the feature, [`OffscreenRenderer`] keeps its API but
-//! its constructor fails with [`RenderError::NotBuilt`], so callers compile either way.
+//! evaluation's plots use too. Without the feature there is no `OffscreenRenderer`; the
+//! commands that need one exit with code 2 and say which feature to build.
 
 pub mod draw;
 pub mod font;
@@ -48,8 +48,6 @@ pub mod gpu;
 pub mod image;
 #[cfg(feature = "render")]
 pub mod offscreen;
-#[cfg(not(feature = "render"))]
-mod unavailable;
 
 use glam::{UVec2, Vec2};
 use thiserror::Error;
@@ -63,8 +61,6 @@ pub use gpu::{Gpu, SHADER, SceneRenderer};
 pub use image::RgbaImage;
 #[cfg(feature = "render")]
 pub use offscreen::OffscreenRenderer;
-#[cfg(not(feature = "render"))]
-pub use unavailable::OffscreenRenderer;
 
 /// What an install needs to give wgpu a software adapter.
 pub const INSTALL_HINT: &str = "install a GPU driver or Mesa's software drivers: `apt-get install mesa-vulkan-drivers` (Vulkan, lavapipe) or `apt-get install libegl1 libgl1-mesa-dri` (GL, llvmpipe); WGPU_BACKEND=vulkan|gl picks a backend";
@@ -91,11 +87,6 @@ pub enum RenderError {
     /// Writing the image failed.
     #[error("writing {path}: {message}")]
     Write { path: String, message: String },
-    /// This build has no GPU rendering (built without the `render` cargo feature).
-    #[error(
-        "built without the `render` feature: rebuild with `cargo build --release --features render` (on by default) to render frames"
-    )]
-    NotBuilt,
 }
 
 /// An RGBA colour, components in [0, 1], written unchanged into a `*Unorm` target.
