@@ -27,6 +27,38 @@ pub use solids::*;
 /// Thickness of a closed door leaf, metres.
 pub const DOOR_LEAF_THICKNESS: f32 = 0.045;
 
+/// The smallest size a scene may give anything that becomes a footprint, metres: a wall's
+/// or box's thickness, a cylinder's radius, a doorway's width and lintel, a wall's length.
+///
+/// Scenes are validated in f64 but built in f32; within [`MAX_EXTENT_M`] f32 numbers are
+/// spaced at most 61 µm apart (2⁻¹⁴ m below 1024 m), so a feature of 1 mm spans at least 16
+/// of those steps and its footprint cannot collapse into a line or a point.
+pub const MIN_FEATURE_M: f64 = 0.001;
+
+/// The largest |x| or |y| of any point of a scene (wall ends and faces, obstacle corners and
+/// rims, the start position), and the largest height, metres.
+///
+/// 1 km is far more than any indoor scene needs and keeps f32's spacing (at most 61 µm,
+/// see [`MIN_FEATURE_M`]) far below the smallest feature. Scenes in georeferenced
+/// coordinates (UTM eastings of 500 000 m, where f32 steps are 3 cm to 0.5 m) are refused
+/// and must be re-centred near the origin.
+pub const MAX_EXTENT_M: f64 = 1_000.0;
+
+/// The most walls a scene may have. Every solid becomes a rapier collider and is tested by
+/// every depth ray; 100 000 walls took a minute and 23 GB in rapier's broad phase.
+pub const MAX_WALLS: usize = 10_000;
+
+/// The most free-standing obstacles a scene may have (for the same reason as [`MAX_WALLS`]).
+pub const MAX_OBSTACLES: usize = 10_000;
+
+/// The most doorways a scene may have in all its walls together; each adds up to three
+/// solids (the wall piece after it, a lintel and a door leaf).
+pub const MAX_DOORWAYS: usize = 1_000;
+
+/// The most solids (wall pieces, lintels, door leaves and obstacles) a scene may build:
+/// the budget physics, the sensors and rendering are sized for.
+pub const MAX_SOLIDS: usize = 10_000;
+
 /// The ground-truth doorway of a scene, derived from its geometry.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DoorwayTruth {
@@ -84,6 +116,11 @@ impl Scene {
     }
 
     /// Validates a parsed scene file against a chair; errors are (place, message).
+    ///
+    /// Besides what a person can get wrong (sizes, overlaps, ids), this checks in f64 what
+    /// will be built in f32: every point within [`MAX_EXTENT_M`], every size at least
+    /// [`MIN_FEATURE_M`], at most [`MAX_WALLS`], [`MAX_OBSTACLES`], [`MAX_DOORWAYS`] and
+    /// [`MAX_SOLIDS`], and every built footprint a non-degenerate convex polygon.
     pub fn from_file(file: SceneFile, chair: &ChairParams) -> Result<Self, (String, String)> {
         if file.version != SCENE_FORMAT_VERSION {
             return Err((
@@ -94,13 +131,18 @@ impl Scene {
                 ),
             ));
         }
+        check_counts(&file)?;
         let mut solids = Vec::new();
+        // Where each solid comes from, for error messages.
+        let mut origins: Vec<String> = Vec::new();
         let mut doorways = Vec::new();
         let mut ids: Vec<(&str, DoorwayTruth)> = Vec::new();
+        let mut seen_ids: std::collections::HashSet<&str> = std::collections::HashSet::new();
         let start = file.start.pose();
         if !start.is_finite() {
             return Err(("start".into(), "start pose must be finite numbers".into()));
         }
+        within_extent("start", "(x, y)", &[file.start.x, file.start.y], 0.0)?;
         for (wi, w) in file.walls.iter().enumerate() {
             let place = format!("walls[{wi}]");
             let a = v2(w.from);
@@ -109,15 +151,26 @@ impl Scene {
                 &place,
                 &[w.from.0, w.from.1, w.to.0, w.to.1, w.thickness, w.height],
             )?;
+            within_extent(&place, "from", &[w.from.0, w.from.1], 0.0)?;
+            within_extent(&place, "to", &[w.to.0, w.to.1], 0.0)?;
+            let len64 = (f64::from(w.to.0) - f64::from(w.from.0))
+                .hypot(f64::from(w.to.1) - f64::from(w.from.1));
             let len = a.distance(b);
-            if len < 1e-3 {
+            if len < 1e-3 || len64 < MIN_FEATURE_M {
                 return Err((
                     place,
-                    "wall `from` and `to` must be different points".into(),
+                    format!(
+                        "wall `from` and `to` must be different points (at least MIN_FEATURE_M = {MIN_FEATURE_M} m apart)"
+                    ),
                 ));
             }
             positive(&place, "thickness", w.thickness)?;
             positive(&place, "height", w.height)?;
+            at_least_feature(&place, "thickness", w.thickness)?;
+            at_most_extent(&place, "height", w.height)?;
+            let half_t = f64::from(w.thickness) * 0.5;
+            within_extent(&place, "from ± thickness", &[w.from.0, w.from.1], half_t)?;
+            within_extent(&place, "to ± thickness", &[w.to.0, w.to.1], half_t)?;
             let u = (b - a) / len;
             let mut openings: Vec<(f32, f32)> = Vec::new();
             for (di, d) in w.doorways.iter().enumerate() {
@@ -125,6 +178,8 @@ impl Scene {
                 finite(&dp, &[d.offset, d.width, d.lintel])?;
                 positive(&dp, "width", d.width)?;
                 positive(&dp, "lintel", d.lintel)?;
+                at_least_feature(&dp, "width", d.width)?;
+                at_least_feature(&dp, "lintel", d.lintel)?;
                 let (lo, hi) = (d.offset - d.width * 0.5, d.offset + d.width * 0.5);
                 if lo < 0.0 || hi > len {
                     return Err((
@@ -143,10 +198,25 @@ impl Scene {
                         ),
                     ));
                 }
-                if openings.iter().any(|&(l, h)| lo < h && hi > l) {
-                    return Err((dp, "overlaps another doorway in the same wall".into()));
-                }
                 openings.push((lo, hi));
+            }
+            // Overlapping openings, sorted by their start: if any two overlap, two
+            // neighbours in this order do (O(n log n) rather than all pairs).
+            let mut order: Vec<usize> = (0..openings.len()).collect();
+            order.sort_by(|&x, &y| openings[x].0.total_cmp(&openings[y].0));
+            for pair in order.windows(2) {
+                let (first, second) = (pair[0].min(pair[1]), pair[0].max(pair[1]));
+                let ((l, h), (lo, hi)) = (openings[first], openings[second]);
+                if lo < h && hi > l {
+                    return Err((
+                        format!("{place}.doorways[{second}] `{}`", w.doorways[second].id),
+                        format!("overlaps another doorway in the same wall (doorways[{first}])"),
+                    ));
+                }
+            }
+            for (di, d) in w.doorways.iter().enumerate() {
+                let dp = format!("{place}.doorways[{di}] `{}`", d.id);
+                let (lo, hi) = openings[di];
                 let center = a + u * d.offset;
                 let mut normal = u.perp();
                 if normal.dot(start.position() - center) > 0.0 {
@@ -160,7 +230,7 @@ impl Scene {
                     wall_thickness: w.thickness,
                     closed: d.closed,
                 };
-                if ids.iter().any(|(id, _)| *id == d.id) {
+                if !seen_ids.insert(&d.id) {
                     return Err((dp, format!("doorway id `{}` is used twice", d.id)));
                 }
                 ids.push((&d.id, truth));
@@ -176,6 +246,7 @@ impl Scene {
                         z_max: w.height,
                         kind: SolidKind::Lintel,
                     });
+                    origins.push(format!("{dp} (its lintel)"));
                 }
                 if d.closed {
                     solids.push(Solid {
@@ -188,6 +259,7 @@ impl Scene {
                         z_max: d.lintel,
                         kind: SolidKind::DoorLeaf,
                     });
+                    origins.push(format!("{dp} (its door leaf)"));
                 }
             }
             openings.sort_by(|x, y| x.0.total_cmp(&y.0));
@@ -204,6 +276,7 @@ impl Scene {
                         z_max: w.height,
                         kind: SolidKind::Wall,
                     });
+                    origins.push(place.clone());
                 }
                 s = hi;
             }
@@ -224,6 +297,16 @@ impl Scene {
                     positive(&place, "size.0", size.0)?;
                     positive(&place, "size.1", size.1)?;
                     positive(&place, "height", height)?;
+                    at_least_feature(&place, "size.0", size.0)?;
+                    at_least_feature(&place, "size.1", size.1)?;
+                    at_most_extent(&place, "height", height)?;
+                    let half_diagonal = (f64::from(size.0) * 0.5).hypot(f64::from(size.1) * 0.5);
+                    within_extent(
+                        &place,
+                        "center ± size",
+                        &[center.0, center.1],
+                        half_diagonal,
+                    )?;
                     solids.push(Solid {
                         footprint: Footprint::Polygon(oriented_rectangle(
                             v2(center),
@@ -234,6 +317,7 @@ impl Scene {
                         z_max: height,
                         kind: SolidKind::Obstacle,
                     });
+                    origins.push(place);
                 }
                 Obstacle::Cylinder {
                     center,
@@ -243,6 +327,14 @@ impl Scene {
                     finite(&place, &[center.0, center.1, radius, height])?;
                     positive(&place, "radius", radius)?;
                     positive(&place, "height", height)?;
+                    at_least_feature(&place, "radius", radius)?;
+                    at_most_extent(&place, "height", height)?;
+                    within_extent(
+                        &place,
+                        "center ± radius",
+                        &[center.0, center.1],
+                        f64::from(radius),
+                    )?;
                     solids.push(Solid {
                         footprint: Footprint::Circle {
                             center: v2(center),
@@ -252,14 +344,34 @@ impl Scene {
                         z_max: height,
                         kind: SolidKind::Obstacle,
                     });
+                    origins.push(place);
                 }
+            }
+        }
+        if solids.len() > MAX_SOLIDS {
+            return Err((
+                "walls, obstacles".into(),
+                format!(
+                    "the scene builds {} solids (wall pieces, lintels, door leaves, obstacles); at most MAX_SOLIDS = {MAX_SOLIDS} are allowed",
+                    solids.len()
+                ),
+            ));
+        }
+        // What was built in f32 must still be a proper convex footprint.
+        for (s, origin) in solids.iter().zip(&origins) {
+            if let Err(why) = s.check_footprint() {
+                return Err((origin.clone(), why));
             }
         }
         // The chair must start clear of everything it could hit.
         let chair_shape = rapier2d::parry::shape::Cuboid::new(chair.half_extents());
         let chair_pose = rapier2d::math::Pose::new(start.position(), start.theta);
-        for s in solids.iter().filter(|s| s.overlaps_band(0.0, chair.height)) {
-            let (shape, c) = s.shape();
+        for (s, origin) in solids
+            .iter()
+            .zip(&origins)
+            .filter(|(s, _)| s.overlaps_band(0.0, chair.height))
+        {
+            let (shape, c) = s.shape().map_err(|why| (origin.clone(), why))?;
             let d = rapier2d::parry::query::distance(
                 &chair_pose,
                 &chair_shape,
@@ -325,6 +437,79 @@ impl Scene {
             .filter(|s| s.overlaps_band(lo, hi))
             .map(|s| s.distance_to_point(p))
             .fold(f32::INFINITY, f32::min)
+    }
+}
+
+fn check_counts(file: &SceneFile) -> Result<(), (String, String)> {
+    let too_many = |what: &str, n: usize, max: usize, name: &str| {
+        (
+            what.to_string(),
+            format!("the scene has {n} {what}; at most {name} = {max} are allowed"),
+        )
+    };
+    if file.walls.len() > MAX_WALLS {
+        return Err(too_many("walls", file.walls.len(), MAX_WALLS, "MAX_WALLS"));
+    }
+    if file.obstacles.len() > MAX_OBSTACLES {
+        return Err(too_many(
+            "obstacles",
+            file.obstacles.len(),
+            MAX_OBSTACLES,
+            "MAX_OBSTACLES",
+        ));
+    }
+    let doorways: usize = file.walls.iter().map(|w| w.doorways.len()).sum();
+    if doorways > MAX_DOORWAYS {
+        return Err(too_many("doorways", doorways, MAX_DOORWAYS, "MAX_DOORWAYS"));
+    }
+    Ok(())
+}
+
+/// Every coordinate in `vals`, widened by `margin` (in f64), within ±[`MAX_EXTENT_M`].
+fn within_extent(
+    place: &str,
+    what: &str,
+    vals: &[f32],
+    margin: f64,
+) -> Result<(), (String, String)> {
+    match vals
+        .iter()
+        .map(|&v| f64::from(v).abs() + margin)
+        .find(|r| r.is_nan() || *r > MAX_EXTENT_M)
+    {
+        None => Ok(()),
+        Some(r) => Err((
+            place.to_string(),
+            format!(
+                "`{what}` reaches {r:e} m from the origin, beyond the scene extent ±MAX_EXTENT_M = ±{MAX_EXTENT_M} m (f32 cannot hold the geometry there; move the scene near the origin)"
+            ),
+        )),
+    }
+}
+
+/// A size at least [`MIN_FEATURE_M`] (checked in f64).
+fn at_least_feature(place: &str, what: &str, v: f32) -> Result<(), (String, String)> {
+    if f64::from(v) >= MIN_FEATURE_M {
+        Ok(())
+    } else {
+        Err((
+            place.to_string(),
+            format!(
+                "`{what}` is {v:e} m, below the smallest feature MIN_FEATURE_M = {MIN_FEATURE_M} m (it would collapse in f32)"
+            ),
+        ))
+    }
+}
+
+/// A height at most [`MAX_EXTENT_M`].
+fn at_most_extent(place: &str, what: &str, v: f32) -> Result<(), (String, String)> {
+    if f64::from(v) <= MAX_EXTENT_M {
+        Ok(())
+    } else {
+        Err((
+            place.to_string(),
+            format!("`{what}` is {v:e} m, above MAX_EXTENT_M = {MAX_EXTENT_M} m"),
+        ))
     }
 }
 

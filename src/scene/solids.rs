@@ -65,19 +65,70 @@ impl Solid {
         }
     }
 
-    /// The footprint as a parry shape positioned at the world origin (vertices in world
-    /// coordinates), for physics and distance queries.
-    pub fn shape(&self) -> (SharedShape, Vec2) {
+    /// The footprint as a parry shape and the world position of its local origin (the
+    /// polygon's vertex mean, or the circle's centre), for physics and distance queries.
+    ///
+    /// A validated scene's solids always have one ([`crate::scene::Scene::from_file`]
+    /// builds each); a footprint that is degenerate in f32 (fewer than three distinct,
+    /// non-collinear vertices) is an error, never a panic.
+    pub fn shape(&self) -> Result<(SharedShape, Vec2), String> {
         match &self.footprint {
             Footprint::Polygon(pts) => {
+                if pts.is_empty() {
+                    return Err("the footprint polygon has no vertices".into());
+                }
                 let c = pts.iter().copied().sum::<Vec2>() / pts.len() as f32;
                 let local: Vec<Vec2> = pts.iter().map(|p| *p - c).collect();
-                let shape = SharedShape::convex_polyline(local)
-                    .expect("validated scene polygons are convex and non-degenerate");
-                (shape, c)
+                let shape = SharedShape::convex_polyline(local).ok_or_else(|| {
+                    format!(
+                        "the footprint {pts:?} collapses in f32 (not a convex polygon with area)"
+                    )
+                })?;
+                Ok((shape, c))
             }
-            Footprint::Circle { center, radius } => (SharedShape::ball(*radius), *center),
+            Footprint::Circle { center, radius } => {
+                if radius.is_finite() && *radius > 0.0 && center.is_finite() {
+                    Ok((SharedShape::ball(*radius), *center))
+                } else {
+                    Err(format!(
+                        "the circle at {center} with radius {radius} is not a proper circle"
+                    ))
+                }
+            }
         }
+    }
+
+    /// Checks, in f64, the footprint as it was built in f32: finite, every polygon edge at
+    /// least half of [`crate::scene::MIN_FEATURE_M`] long, every corner turning
+    /// counter-clockwise (strictly convex), and that parry can build its shape.
+    pub fn check_footprint(&self) -> Result<(), String> {
+        if let Footprint::Polygon(pts) = &self.footprint {
+            let n = pts.len();
+            if n < 3 || pts.iter().any(|p| !p.is_finite()) {
+                return Err(format!("the footprint {pts:?} is not a finite polygon"));
+            }
+            let p64 = |i: usize| {
+                let p = pts[i % n];
+                (f64::from(p.x), f64::from(p.y))
+            };
+            let min_edge = crate::scene::MIN_FEATURE_M * 0.5;
+            for i in 0..n {
+                let (a, b, c) = (p64(i), p64(i + 1), p64(i + 2));
+                let (e, f) = ((b.0 - a.0, b.1 - a.1), (c.0 - b.0, c.1 - b.1));
+                let len = e.0.hypot(e.1);
+                if len.is_nan() || len < min_edge {
+                    return Err(format!(
+                        "the footprint {pts:?} has an edge of {len:e} m in f32, shorter than MIN_FEATURE_M / 2 = {min_edge} m (it collapses in f32)"
+                    ));
+                }
+                if (e.0 * f.1 - e.1 * f.0).partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+                    return Err(format!(
+                        "the footprint {pts:?} is not strictly convex counter-clockwise in f32 (it collapses in f32)"
+                    ));
+                }
+            }
+        }
+        self.shape().map(|_| ())
     }
 
     /// The interval `(t_in, t_out)` along the 2-D ray `origin + t·dir` (dir unit length,

@@ -189,6 +189,9 @@ pub enum SimError {
     /// The start pose (from the scene or `--pose`) is not finite or touches a solid.
     #[error("the start pose overlaps the scene: {0}")]
     Start(String),
+    /// The scene holds a solid physics cannot build (a scene that bypassed validation).
+    #[error("the scene cannot be built: {0}")]
+    Scene(String),
     /// The variance blender was chosen without a learned model.
     #[error("the variance blender needs a learned model (--model FILE.json)")]
     NeedsModel,
@@ -200,7 +203,10 @@ pub enum SimError {
 impl SimError {
     /// Whether the user's input (scene, pose, arguments) is at fault, not the code.
     pub fn is_input(&self) -> bool {
-        matches!(self, SimError::Start(_) | SimError::NeedsModel)
+        matches!(
+            self,
+            SimError::Start(_) | SimError::Scene(_) | SimError::NeedsModel
+        )
     }
 
     /// The error as the library's error kinds: an [`crate::InputError`] at `place` (e.g.

@@ -24,7 +24,7 @@ impl SimPlugin for PhysicsPlugin {
         let (config_chair, horizon) = (sim.config().chair, sim.config().clearance_horizon);
         let scene = sim.world_mut().resource::<SceneRes>().0.clone();
         let dt = sim.world_mut().resource::<SimClock>().dt;
-        let physics = Physics::new(&scene, &config_chair, self.start, dt);
+        let physics = Physics::new(&scene, &config_chair, self.start, dt)?;
         let c0 = physics.clearance(self.start, horizon);
         if c0 <= 0.0 {
             return Err(SimError::Start(format!(

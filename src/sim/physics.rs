@@ -9,6 +9,7 @@ use rapier2d::prelude::*;
 use crate::chair::ChairParams;
 use crate::geom::Pose2;
 use crate::scene::{Scene, Solid};
+use crate::sim::SimError;
 
 /// A scene solid as physics sees it.
 pub struct PhysicsSolid {
@@ -32,8 +33,15 @@ pub struct Physics {
 }
 
 impl Physics {
-    /// Builds the physics world for a scene with the chair at `start`.
-    pub fn new(scene: &Scene, chair: &ChairParams, start: Pose2, dt: f32) -> Self {
+    /// Builds the physics world for a scene with the chair at `start`; a solid whose
+    /// footprint parry cannot build (never one of a validated scene) is a
+    /// [`SimError::Scene`].
+    pub fn new(
+        scene: &Scene,
+        chair: &ChairParams,
+        start: Pose2,
+        dt: f32,
+    ) -> Result<Self, SimError> {
         let mut world = PhysicsWorld::new();
         world.gravity = Vec2::ZERO;
         world.integration_parameters.dt = dt;
@@ -44,7 +52,9 @@ impl Physics {
             .enumerate()
             .filter(|(_, s)| s.overlaps_band(0.0, chair.height))
         {
-            let (shape, center) = s.shape();
+            let (shape, center) = s
+                .shape()
+                .map_err(|why| SimError::Scene(format!("solid {i} ({:?}): {why}", s.kind)))?;
             let collider = ColliderBuilder::new(shape.clone())
                 .translation(center)
                 .user_data(i as u128)
@@ -74,13 +84,13 @@ impl Physics {
         let (chair_body, chair_collider) = world.insert(body, collider);
         // Build the broad phase now, so that ray casts on the first tick already see the scene.
         world.detect_collisions(&(), &());
-        Self {
+        Ok(Self {
             world,
             chair_body,
             chair_collider,
             chair_shape,
             solids,
-        }
+        })
     }
 
     /// The chair body's pose.

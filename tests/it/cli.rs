@@ -316,3 +316,37 @@ fn evaluate_writes_metrics_report_plots_and_frames() {
         assert!(n >= 10, "{n} frames");
     }
 }
+
+#[test]
+fn a_scene_that_collapses_in_f32_exits_with_code_2_not_a_panic() {
+    // Issue 17: these panicked (exit 101) in the solids' construction.
+    let dir = tempfile::tempdir().unwrap();
+    let cases = [
+        (
+            "thin.ron",
+            "(from: (-2.0, 3.0), to: (2.0, 3.0), thickness: 1e-8)",
+            "MIN_FEATURE_M",
+        ),
+        (
+            "utm.ron",
+            "(from: (500000.0, 4649776.0), to: (500005.0, 4649776.0))",
+            "MAX_EXTENT_M",
+        ),
+    ];
+    for (name, wall, bound) in cases {
+        let bad = dir.path().join(name);
+        std::fs::write(
+            &bad,
+            format!("(version: 1, name: \"x\", walls: [{wall}], start: (x: 0.0, y: 0.0, theta_deg: 90.0))"),
+        )
+        .unwrap();
+        let (code, _, err) =
+            blendchair(&["run", "--scene", bad.to_str().unwrap(), "--user", "idle"]);
+        assert_eq!(code, 2, "{name}: {err}");
+        assert!(
+            err.contains(name) && err.contains("walls[0]") && err.contains(bound),
+            "{err}"
+        );
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}

@@ -12,6 +12,7 @@ mod learning;
 mod perception;
 mod planner;
 mod render;
+mod scene_limits;
 mod scenes;
 mod shipped;
 mod teach;

@@ -53,7 +53,7 @@ impl Clearance {
             .solids
             .iter()
             .filter(|s| s.overlaps_band(0.0, chair.height))
-            .map(|s| s.shape())
+            .map(|s| s.shape().expect("a validated scene's solids have shapes"))
             .collect();
         Self {
             shapes,
