@@ -263,6 +263,13 @@ impl Sim {
         if !start.is_finite() {
             return Err(SimError::Start("the start pose is not finite".into()));
         }
+        let extent = crate::scene::MAX_EXTENT_M;
+        if (start.x as f64).abs() > extent || (start.y as f64).abs() > extent {
+            return Err(SimError::Start(format!(
+                "the start ({}, {}) lies outside ±{extent} m, the largest scene extent",
+                start.x, start.y
+            )));
+        }
         let seed = config.seed;
         let feature_cap = config.perception.features.max_distance;
         let ir_count = config.ir.mounts.len();

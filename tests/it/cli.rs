@@ -350,3 +350,57 @@ fn a_scene_that_collapses_in_f32_exits_with_code_2_not_a_panic() {
         assert!(!err.contains("panicked"), "{err}");
     }
 }
+
+/// A start pose given on the command line is held to the scene extent (exit 2); a variance
+/// blender without a model is classified as the user's mistake, a bad rate as a bug.
+#[test]
+fn a_far_away_pose_exits_with_code_2_and_sim_errors_are_classified() {
+    let (code, _, err) = blendchair(&[
+        "run",
+        "--scene",
+        "scenes/open_doorway.ron",
+        "--user",
+        "idle",
+        "--pose",
+        "1e30,1e30,0",
+        "--seconds",
+        "1",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--scene/--pose") && err.contains("outside"),
+        "{err}"
+    );
+
+    use blendchair::sim::{AssistConfig, Rates, Sim, SimConfig, SimError};
+    let scene =
+        std::sync::Arc::new(blendchair::scene::Scene::load("scenes/open_doorway.ron").unwrap());
+    let user = || {
+        blendchair::input::UserSpec::parse("idle", None, None, None)
+            .unwrap()
+            .build()
+            .unwrap()
+    };
+    let no_model = SimConfig {
+        assist: AssistConfig {
+            mode: blendchair::blend::BlendMode::Variance,
+            model: None,
+            ..AssistConfig::default()
+        },
+        ..SimConfig::default()
+    };
+    let e = Sim::new(scene.clone(), no_model, user()).err().unwrap();
+    assert!(matches!(e, SimError::NeedsModel) && e.is_input(), "{e}");
+    assert!(e.classify("--model").is_ok());
+    let bad_rates = SimConfig {
+        rates: Rates {
+            physics_hz: 10.0,
+            control_hz: 20.0,
+        },
+        ..SimConfig::default()
+    };
+    let e = Sim::new(scene, bad_rates, user()).err().unwrap();
+    assert!(!e.is_input(), "{e}");
+    let bug = e.classify("--scene").unwrap_err();
+    assert!(bug.to_string().contains("a bug"), "{bug}");
+}
