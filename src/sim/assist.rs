@@ -245,6 +245,9 @@ pub fn detect_doorway(
             track.taken_at = Some(t);
             let event = match scene.0.truth.filter(|d| !d.closed) {
                 Some(d) => {
+                    // Not `goal_pose_at`: the truth normal is already unit length, and this
+                    // form (no renormalisation, `to_angle`) is the one the evaluation's
+                    // results were produced with, bit for bit.
                     let g = d.center + d.normal * config.goal_distance();
                     AssistEvent::GoalFound(Pose2::new(g.x, g.y, d.normal.to_angle()))
                 }

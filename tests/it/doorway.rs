@@ -469,14 +469,7 @@ fn looking_around_the_paper_rooms_finds_only_real_doorways() {
         ..DepthCameraParams::default()
     };
     let (mut frames, mut found) = (0, 0);
-    for name in [
-        "open_doorway",
-        "wall_left",
-        "wall_right",
-        "hallway",
-        "closed_door",
-        "narrow_gap",
-    ] {
+    for name in crate::SHIPPED_SCENES {
         let scene = Scene::load(format!("scenes/{name}.ron")).unwrap();
         let real: Vec<&DoorwayTruth> = scene
             .doorways

@@ -17,3 +17,13 @@ mod scenes;
 mod shipped;
 mod teach;
 mod world;
+
+/// Every scene shipped in `scenes/`: the paper's four doorways and the two non-doorways.
+pub const SHIPPED_SCENES: [&str; 6] = [
+    "open_doorway",
+    "wall_left",
+    "wall_right",
+    "hallway",
+    "closed_door",
+    "narrow_gap",
+];

@@ -287,14 +287,7 @@ fn a_live_recorded_demonstration_trains() {
     let demos = blendchair::learning::demo::load_demo_dir(dir.path()).unwrap();
     assert_eq!(demos.len(), 1);
     assert_eq!(demos[0].meta.source, DemoSource::Human);
-    let trained = blendchair::learning::train_model(
-        dir.path(),
-        blendchair::learning::Components::Fixed(1),
-        0,
-    )
-    .unwrap();
-    assert_eq!(trained.n_demos, 1);
-    assert_eq!(trained.n_samples, rows);
+    assert_trains_from_one_demo(dir.path(), rows);
 }
 
 /// The live window under a display (CI: `xvfb-run -a cargo test --test it render::window -- --ignored`).
@@ -398,14 +391,7 @@ fn live_session_records_and_keeps_a_demonstration_that_trains() {
     // 2.4 s at the 20 Hz control rate.
     let rows = demos[0].rows.len();
     assert!((46..=50).contains(&rows), "{rows} rows");
-    let trained = blendchair::learning::train_model(
-        dir.path(),
-        blendchair::learning::Components::Fixed(1),
-        0,
-    )
-    .unwrap();
-    assert_eq!(trained.n_demos, 1);
-    assert_eq!(trained.n_samples, rows);
+    assert_trains_from_one_demo(dir.path(), rows);
 }
 
 #[test]
@@ -513,4 +499,13 @@ fn live_session_catch_up_is_clamped_and_quit_asked() {
     s.key(Key::Space, true, true).unwrap();
     assert!(s.assist_requested());
     assert_eq!(s.key(Key::Escape, true, false).unwrap(), Flow::Quit);
+}
+
+/// `train` accepts a directory holding one recorded demonstration of `rows` samples.
+fn assert_trains_from_one_demo(dir: &std::path::Path, rows: usize) {
+    let trained =
+        blendchair::learning::train_model(dir, blendchair::learning::Components::Fixed(1), 0)
+            .unwrap();
+    assert_eq!(trained.n_demos, 1);
+    assert_eq!(trained.n_samples, rows);
 }

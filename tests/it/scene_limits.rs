@@ -235,14 +235,7 @@ fn doorways_up_to_the_cap_load_fast_and_overlaps_are_still_found() {
 
 #[test]
 fn shipped_scenes_load_within_the_limits() {
-    for name in [
-        "open_doorway",
-        "wall_left",
-        "wall_right",
-        "hallway",
-        "closed_door",
-        "narrow_gap",
-    ] {
+    for name in crate::SHIPPED_SCENES {
         let s = Scene::load(format!("scenes/{name}.ron")).unwrap();
         for solid in &s.solids {
             solid.check_footprint().unwrap();
