@@ -6,7 +6,7 @@
 //!   chair stops (β = 0).
 //! - An active, driving plan and no usable user command: the planner alone (β = 0).
 //! - Otherwise the chosen blender (`crate::blend`), with σ from the learned model for the
-//!   variance blender.
+//!   variance blender (and the one constant σ for the constant-σ ablation).
 //!
 //! The safety guard ([`super::guard`]) is applied afterwards by the caller.
 
@@ -90,6 +90,7 @@ pub fn arbitrate(x: &ArbiterInputs) -> Arbitration {
             let o = m.query([f.d_l, f.d_f, f.d_r, x.speed]);
             (o.sigma[0], o.sigma[1])
         }
+        (_, BlendMode::Constant) => (x.params.constant_sigma, x.params.constant_sigma),
         _ => (0.0, 0.0),
     };
     let inputs = BlendInputs {

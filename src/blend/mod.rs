@@ -1,6 +1,6 @@
 //! Blending the user's and the planner's commands (paper Sec. III-B, Fig. 2, Eqs. 1–3).
 //!
-//! Four blenders sit behind one interface, [`blend`], chosen by [`BlendMode`]:
+//! Five blenders sit behind one interface, [`blend`], chosen by [`BlendMode`]:
 //!
 //! - [`BlendMode::Variance`] — the paper: β = exp(−Δω / σᵗ) with Δω = |ω_H − ω_P| (Eq. 2),
 //!   σᵗ = k·σ (k = 3, Sec. IV-C) where σ is σ_r or σ_l as the *planner* turns right or left
@@ -8,6 +8,9 @@
 //! - [`BlendMode::Distance`] — the paper's baseline (Sec. V-B, footnote 3): σᵗ replaced by the
 //!   distance to the nearest obstacle times the normalised translational speed |v| / v_max,
 //!   times a gain (for the units: metres are not rad/s).
+//! - [`BlendMode::Constant`] — the ablation that asks whether *learning* matters: Eqs. 1–3
+//!   with σ_l = σ_r = one constant, the demonstrations' overall angular-speed spread
+//!   ([`BlendParams::constant_sigma`]), times the same multiplier as the variance blender.
 //! - [`BlendMode::User`] and [`BlendMode::Planner`]: one side only.
 //!
 //! Edge cases, decided explicitly:
@@ -41,6 +44,9 @@ pub enum BlendMode {
     Variance,
     /// The distance-based baseline.
     Distance,
+    /// The constant-σ ablation: the paper's blender with σ that does not depend on the
+    /// situation.
+    Constant,
     /// The user alone (no assistance).
     User,
     /// The planner alone.
@@ -48,9 +54,10 @@ pub enum BlendMode {
 }
 
 impl BlendMode {
-    pub const ALL: [BlendMode; 4] = [
+    pub const ALL: [BlendMode; 5] = [
         BlendMode::Variance,
         BlendMode::Distance,
+        BlendMode::Constant,
         BlendMode::User,
         BlendMode::Planner,
     ];
@@ -59,6 +66,7 @@ impl BlendMode {
         match self {
             BlendMode::Variance => "variance",
             BlendMode::Distance => "distance",
+            BlendMode::Constant => "constant",
             BlendMode::User => "user",
             BlendMode::Planner => "planner",
         }
@@ -71,7 +79,7 @@ impl BlendMode {
             .find(|m| m.name() == s)
             .ok_or_else(|| {
                 format!(
-                    "unknown blender `{s}`; valid blenders are: variance, distance, user, planner"
+                    "unknown blender `{s}`; valid blenders are: variance, distance, constant, user, planner"
                 )
             })
     }
@@ -87,6 +95,10 @@ pub struct BlendParams {
     /// The default is the largest gain that never collided under the hard-left/right stress
     /// tests on the four paper scenes (see the evaluation report's gain sweep).
     pub distance_gain: f32,
+    /// Constant-σ blender: the σ used for both sides, rad/s (before `sigma_multiplier`).
+    /// `evaluate` sets it from the demonstrations it loads; the default is the value of the
+    /// shipped ones ([`DEFAULT_CONSTANT_SIGMA`]).
+    pub constant_sigma: f32,
 }
 
 impl Default for BlendParams {
@@ -94,9 +106,38 @@ impl Default for BlendParams {
         Self {
             sigma_multiplier: 3.0,
             distance_gain: DEFAULT_DISTANCE_GAIN,
+            constant_sigma: DEFAULT_CONSTANT_SIGMA,
         }
     }
 }
+
+impl BlendParams {
+    /// Problems with the parameters, if any: the multiplier and the constant σ positive and
+    /// finite, the distance gain finite and not negative.
+    pub fn validate(&self) -> Result<(), crate::error::ConfigError> {
+        for (name, v, min_ok) in [
+            ("sigma_multiplier", self.sigma_multiplier, false),
+            ("constant_sigma", self.constant_sigma, false),
+            ("distance_gain", self.distance_gain, true),
+        ] {
+            let ok = v.is_finite() && (v > 0.0 || (min_ok && v == 0.0));
+            if !ok {
+                let want = if min_ok { "≥ 0" } else { "> 0" };
+                return Err(crate::error::ConfigError::new(
+                    format!("BlendParams::{name}"),
+                    format!("must be a finite number {want}, got {v}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Default σ of the constant-σ blender (see [`BlendParams::constant_sigma`]): the standard
+/// deviation of the signed angular speed ω = ω_l − ω_r over every sample of the shipped
+/// demonstrations (`assets/demos`), rad/s. The test
+/// `blend::default_constant_sigma_is_the_shipped_demonstrations_spread` keeps it true.
+pub const DEFAULT_CONSTANT_SIGMA: f32 = 0.466;
 
 /// Default gain of the distance blender (see [`BlendParams::distance_gain`]): the largest of
 /// the swept gains {0.25, 0.5, 1, 2, 4} with no collision while blending under the six timed
@@ -184,12 +225,8 @@ pub fn blend(mode: BlendMode, x: &BlendInputs, p: &BlendParams) -> BlendOutput {
             sigma_t: 0.0,
             delta_omega,
         },
-        BlendMode::Variance | BlendMode::Distance => {
-            let sigma_t = if mode == BlendMode::Variance {
-                let sigma = select_sigma(x.planner.omega, x.user.omega, x.sigma_l, x.sigma_r)
-                    .unwrap_or(0.0);
-                p.sigma_multiplier * sigma.max(0.0)
-            } else {
+        BlendMode::Variance | BlendMode::Distance | BlendMode::Constant => {
+            let sigma_t = if mode == BlendMode::Distance {
                 let norm_speed = if x.max_speed > 0.0 {
                     (x.speed.abs() / x.max_speed).min(1.0)
                 } else {
@@ -201,6 +238,18 @@ pub fn blend(mode: BlendMode, x: &BlendInputs, p: &BlendParams) -> BlendOutput {
                     0.0
                 };
                 p.distance_gain * d * norm_speed
+            } else {
+                // Eq. 3 for the variance blender; for the constant one both sides are equal,
+                // so only the multiplier and the constant matter.
+                let (sigma_l, sigma_r) = if mode == BlendMode::Constant {
+                    (p.constant_sigma, p.constant_sigma)
+                } else {
+                    (x.sigma_l, x.sigma_r)
+                };
+                let sigma =
+                    select_sigma(x.planner.omega, x.user.omega, sigma_l, sigma_r).unwrap_or(0.0);
+                // NaN: `max` gives 0, the safe side (the planner decides).
+                p.sigma_multiplier * sigma.max(0.0)
             };
             let b = beta(delta_omega, sigma_t);
             BlendOutput {

@@ -6,6 +6,7 @@ use std::sync::Arc;
 use anyhow::Context;
 use blendchair::InputError;
 use blendchair::blend::BlendMode;
+use blendchair::eval::campaign::{C1Study, CurveModel, EqualSafety};
 use blendchair::eval::{Campaign, EpisodeParams, report};
 use blendchair::input::UserSpec;
 use blendchair::learning::gmr::{CovarianceMode, Gmr};
@@ -17,24 +18,62 @@ pub struct EvaluateArgs {
     /// Scene files (default: the paper's four).
     #[arg(long, num_args = 1.., default_values = ["scenes/open_doorway.ron", "scenes/wall_left.ron", "scenes/wall_right.ron", "scenes/hallway.ron"])]
     pub scenes: Vec<PathBuf>,
-    /// Blenders (default: all four).
-    #[arg(long, num_args = 1.., default_values = ["variance", "distance", "user", "planner"])]
+    /// Blenders of the main matrix (default: all five).
+    #[arg(long, num_args = 1.., default_values = ["variance", "constant", "distance", "user", "planner"])]
     pub blend: Vec<String>,
     /// User models (default: the stress tests, cooperative, tremor, inattentive).
     #[arg(long, num_args = 1.., default_values = ["hard-left@exit", "hard-right@exit", "cooperative", "tremor", "inattentive"])]
     pub users: Vec<String>,
-    /// Start poses per scene.
-    #[arg(long, default_value_t = 8)]
+    /// Start poses per scene in the main matrix.
+    #[arg(long, default_value_t = 4)]
     pub starts: usize,
-    /// Start poses per configuration in the sweeps and the learning curve (0: no sweeps).
+    /// Run the main matrix with the safety guard on (default: off, the paper's method; the
+    /// claims are always judged guard-off).
+    #[arg(long)]
+    pub guard: bool,
+    /// Start poses per scene × stress test in the tuning set of the equal-safety comparison
+    /// (0: run the main matrix only — no C1, equal-safety or learning-curve studies).
     #[arg(long, default_value_t = 1)]
     pub sweep_starts: usize,
+    /// Start poses per scene × stress test in the judging set (disjoint from the tuning
+    /// starts and seeds).
+    #[arg(long, default_value_t = 2)]
+    pub judge_starts: usize,
+    /// σ multipliers the tuning tries for the variance and constant-σ blenders (paper: 1, 2, 3).
+    #[arg(long, num_args = 1.., default_values_t = [1.0f32, 2.0, 3.0])]
+    pub sigma_multipliers: Vec<f32>,
+    /// Gains the tuning tries for the distance blender.
+    #[arg(long, num_args = 1.., default_values_t = [0.5f32, 1.0, 2.0, 4.0])]
+    pub gains: Vec<f32>,
+    /// C1: start poses per scene × stress test (the variance blender, guard off).
+    #[arg(long, default_value_t = 8)]
+    pub c1_starts: usize,
+    /// C1: seeds per start.
+    #[arg(long, default_value_t = 2)]
+    pub c1_seeds: usize,
+    /// Start poses per scene × stress test of the guarded product line (0: none).
+    #[arg(long, default_value_t = 2)]
+    pub product_starts: usize,
+    /// Learning curve: demonstrations per scene of the subsets.
+    #[arg(long, num_args = 1.., default_values_t = [1usize, 2, 3, 4, 6])]
+    pub curve_per_scene: Vec<usize>,
+    /// Learning curve: random subsets per size (at 6 per scene the subsets differ in EM's
+    /// seed).
+    #[arg(long, default_value_t = 5)]
+    pub curve_subsets: usize,
+    /// Learning curve: the stress users it runs.
+    #[arg(long, num_args = 1.., default_values = ["hard-left@exit", "hard-right@exit"])]
+    pub curve_users: Vec<String>,
+    /// Learning curve: start poses per scene × user.
+    #[arg(long, default_value_t = 1)]
+    pub curve_starts: usize,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// The variance blender's model.
     #[arg(long, default_value = "assets/model.json")]
     pub model: PathBuf,
-    /// Demonstrations for the learning curve (trained on 1, 2, 4, 6 per scene).
+    /// Demonstrations: the learning curve's subsets and the constant-σ blender's σ (their
+    /// overall angular-speed spread).
     #[arg(long, default_value = "assets/demos")]
     pub demos: PathBuf,
     /// Where the doorway goal comes from: detector or truth.
@@ -132,44 +171,36 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
     // The model is checked before any episode runs.
     let assist = crate::cli::run::assist_config("variance", &args.model, &args.doorway)?;
     let model = assist.model.clone().expect("variance has a model");
-    let mut learning_curve = Vec::new();
-    if args.sweep_starts > 0 {
-        let demos = demo::load_demo_dir(&args.demos)?;
-        for n in [1usize, 2, 4, 6] {
-            let mut subset = Vec::new();
-            let mut per_scene = std::collections::BTreeMap::<String, usize>::new();
-            for d in &demos {
-                let c = per_scene.entry(d.meta.scene.clone()).or_default();
-                if *c < n {
-                    *c += 1;
-                    subset.push(d.clone());
-                }
-            }
-            let trained = train_model_from(
-                &subset,
-                Components::Fixed(3),
-                &gmm::EmParams {
-                    seed: args.seed,
-                    ..gmm::EmParams::default()
-                },
-            )
-            .with_context(|| {
-                format!("training the learning-curve model on {n} demonstrations per scene")
-            })?;
-            learning_curve.push((
-                n,
-                Arc::new(
-                    Gmr::new(&trained.gmm, CovarianceMode::Paper)
-                        .context("GMR of the learning-curve model")?,
-                ),
-            ));
+    let demos = demo::load_demo_dir(&args.demos)?;
+    let mut assist = assist;
+    if let Some(spread) = blendchair::eval::stats::omega_spread(&demo::samples(&demos)) {
+        assist.blend.constant_sigma = spread as f32;
+    }
+    for (name, values) in [
+        ("--sigma-multipliers", &args.sigma_multipliers),
+        ("--gains", &args.gains),
+    ] {
+        if let Some(v) = values.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
+            return Err(
+                InputError::value(name, format!("must be positive and finite, got {v}")).into(),
+            );
         }
+    }
+    let studies = args.sweep_starts > 0;
+    let learning_curve = if studies {
+        learning_curve(&demos, &args.curve_per_scene, args.curve_subsets, args.seed)?
+    } else {
+        Vec::new()
+    };
+    for u in &args.curve_users {
+        UserSpec::parse(u, Some(Some(0.0)), None, None)?;
     }
     let campaign = Campaign {
         scenes,
         blends,
         users,
         starts: args.starts,
+        main_guard: args.guard,
         seed: args.seed,
         model,
         assist,
@@ -177,18 +208,20 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
             timeout: args.timeout,
             ..EpisodeParams::default()
         },
-        gain_sweep: if args.sweep_starts > 0 {
-            vec![0.25, 0.5, 1.0, 2.0, 4.0]
-        } else {
-            Vec::new()
-        },
-        sigma_sweep: if args.sweep_starts > 0 {
-            vec![1.0, 2.0, 3.0]
-        } else {
-            Vec::new()
-        },
+        c1: studies.then_some(C1Study {
+            starts: args.c1_starts,
+            seeds: args.c1_seeds.max(1),
+            product_starts: args.product_starts,
+        }),
+        equal_safety: studies.then(|| EqualSafety {
+            sigma_multipliers: args.sigma_multipliers.clone(),
+            gains: args.gains.clone(),
+            tune_starts: args.sweep_starts,
+            judge_starts: args.judge_starts,
+        }),
         learning_curve,
-        sweep_starts: args.sweep_starts,
+        curve_users: args.curve_users.clone(),
+        curve_starts: args.curve_starts,
         chair: blendchair::sim::SimConfig::default().chair,
     };
     let n = campaign.episode_count();
@@ -204,12 +237,8 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let metrics = args.out.join("metrics.csv");
-    report::write_metrics(&metrics, &result.main)
+    report::write_metrics(&metrics, &report::all_rows(&result))
         .with_context(|| format!("writing {}", metrics.display()))?;
-    let text = report::render(&result, "blendchair evaluation");
-    let report_path = args.out.join("report.md");
-    blendchair::error::write_atomically(&report_path, text.as_bytes())
-        .with_context(|| format!("writing {}", report_path.display()))?;
     let plots = args.out.join("plots");
     std::fs::create_dir_all(&plots).with_context(|| format!("creating {}", plots.display()))?;
     let mut n_plots = 0usize;
@@ -232,6 +261,26 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
         .with_context(|| format!("writing {}", file.display()))?;
         n_plots += 1;
     }
+    let mut figures = Vec::new();
+    let series = report::frontier_series(&result);
+    if !series.is_empty() {
+        let file = plots.join("frontier.png");
+        blendchair::eval::plot::frontier(
+            &file,
+            "EQUAL SAFETY: AUTHORITY AGAINST COLLISIONS (TUNING SET, GUARD OFF)",
+            &series,
+        )
+        .with_context(|| format!("writing {}", file.display()))?;
+        figures.push((
+            "plots/frontier.png".to_string(),
+            "Authority against the share of episodes colliding while blending, per setting (tuning set)".to_string(),
+        ));
+        n_plots += 1;
+    }
+    let text = report::render_with_figures(&result, "blendchair evaluation", &figures);
+    let report_path = args.out.join("report.md");
+    blendchair::error::write_atomically(&report_path, text.as_bytes())
+        .with_context(|| format!("writing {}", report_path.display()))?;
     if args.frames {
         let dir = args.out.join("frames");
         let n = write_frames(&campaign, &campaign.params, &dir)?;
@@ -239,8 +288,8 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
     }
     let c = report::claims(&result);
     println!(
-        "{} episodes in {:.1} s; C1: {} collisions of `variance` under stress in {} episodes",
-        result.episodes, result.wall_seconds, c.c1_collisions, c.c1_episodes
+        "{} episodes in {:.1} s; C1 (guard off): {} of {} episodes of `variance` under stress collided while blending",
+        result.episodes, result.wall_seconds, c.c1_colliding, c.c1_episodes
     );
     println!(
         "report: {}\nmetrics: {}\nplots: {n_plots} in {}",
@@ -249,4 +298,64 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
         plots.display()
     );
     Ok(())
+}
+
+/// The learning curve's models: for each size n, `subsets` random subsets of n
+/// demonstrations per scene (drawn by seed; at the full size they differ in EM's seed only),
+/// each fitted with K = 3 and read with the paper's covariance. Trained in parallel.
+fn learning_curve(
+    demos: &[demo::Demo],
+    sizes: &[usize],
+    subsets: usize,
+    seed: u64,
+) -> anyhow::Result<Vec<CurveModel>> {
+    use rand::SeedableRng;
+    use rand::seq::SliceRandom;
+    use rayon::prelude::*;
+    let mut by_scene = std::collections::BTreeMap::<String, Vec<&demo::Demo>>::new();
+    for d in demos {
+        by_scene.entry(d.meta.scene.clone()).or_default().push(d);
+    }
+    let jobs: Vec<(usize, usize)> = sizes
+        .iter()
+        .flat_map(|&n| (0..subsets).map(move |k| (n, k)))
+        .collect();
+    jobs.into_par_iter()
+        .map(|(n, k)| {
+            if n == 0 {
+                return Err(
+                    InputError::value("--curve-per-scene", "sizes must be at least 1").into(),
+                );
+            }
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(
+                seed ^ ((n as u64) << 40) ^ ((k as u64) << 20) ^ 0xC5,
+            );
+            let mut subset = Vec::new();
+            for list in by_scene.values() {
+                let mut list = list.clone();
+                list.shuffle(&mut rng);
+                subset.extend(list.into_iter().take(n).cloned());
+            }
+            let trained = train_model_from(
+                &subset,
+                Components::Fixed(3),
+                &gmm::EmParams {
+                    seed: seed.wrapping_add(k as u64),
+                    ..gmm::EmParams::default()
+                },
+            )
+            .with_context(|| {
+                format!(
+                    "training the learning-curve model on {n} demonstrations per scene (subset {k})"
+                )
+            })?;
+            let model = Gmr::new(&trained.gmm, CovarianceMode::Paper)
+                .context("GMR of the learning-curve model")?;
+            Ok(CurveModel {
+                per_scene: n,
+                subset: k,
+                model: Arc::new(model),
+            })
+        })
+        .collect()
 }

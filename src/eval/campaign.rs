@@ -1,5 +1,26 @@
-//! The campaign: the episode matrix, the sweeps and the learning curve, run in parallel.
+//! The campaign: the episode sets that judge the paper's claims, run in parallel.
+//!
+//! A campaign is up to six sets of episodes, each with its own start poses and seeds so that
+//! no two sets share an episode:
+//!
+//! - **main** — scenes × blenders × users × starts, with the guard as configured
+//!   ([`Campaign::main_guard`]; off by default: the paper's method). The per-scene tables,
+//!   C2 and C4 for the non-stress users, and the Fig. 5 traces.
+//! - **C1** ([`C1Study`]) — the variance blender alone (guard off) under all six timed stress
+//!   tests × scenes × starts × seeds: the safety claim. Also the data of C3.
+//! - **product** — the same stress tests with the safety guard on (the shipped product): a
+//!   separate line of the report, never a verdict.
+//! - **tuning** and **judging** ([`EqualSafety`]) — each blender's parameter (variance and
+//!   constant-σ: the σ multiplier; distance: the gain) swept under stress on tuning starts;
+//!   the setting chosen by the rule of [`choose_setting`]; the chosen settings then run on
+//!   disjoint judging starts and seeds, where variance, constant-σ and distance are compared
+//!   at equal safety.
+//! - **learning curve** ([`CurveModel`]) — models trained on subsets of the demonstrations,
+//!   under stress: C5.
+//!
+//! Tuning must finish before judging starts, so [`Campaign::run`] runs in two rayon passes.
 
+use std::collections::BTreeMap;
 use std::sync::Arc;
 
 use rayon::prelude::*;
@@ -7,13 +28,14 @@ use rayon::prelude::*;
 use super::episode::{EpisodeMetrics, EpisodeParams, EpisodeSpec, run_episode, start_poses_for};
 use crate::blend::{BlendMode, BlendParams};
 use crate::chair::ChairParams;
+use crate::geom::Pose2;
 use crate::input::UserSpec;
 use crate::learning::gmr::Gmr;
 use crate::scene::Scene;
 use crate::sim::AssistConfig;
 
-/// The stress-test users of the sweeps and the learning curve (paper Fig. 5: a hard turn
-/// during the approach, the entry or the exit).
+/// The stress-test users of C1, the equal-safety comparison and the learning curve (paper
+/// Fig. 5: a hard turn during the approach, the entry or the exit).
 pub const STRESS_USERS: [&str; 6] = [
     "hard-left@approach",
     "hard-right@approach",
@@ -22,6 +44,41 @@ pub const STRESS_USERS: [&str; 6] = [
     "hard-left@exit",
     "hard-right@exit",
 ];
+
+/// C1: the variance blender alone under stress.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct C1Study {
+    /// Start poses per scene (the issue: at least 8).
+    pub starts: usize,
+    /// Seeds per start (at least 2).
+    pub seeds: usize,
+    /// Start poses per scene of the guarded product line (one seed); 0: no product line.
+    pub product_starts: usize,
+}
+
+/// The equal-safety comparison of variance, constant-σ and distance.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EqualSafety {
+    /// σ multipliers tried for the variance and constant-σ blenders.
+    pub sigma_multipliers: Vec<f32>,
+    /// Gains tried for the distance blender.
+    pub gains: Vec<f32>,
+    /// Start poses per scene of the tuning set.
+    pub tune_starts: usize,
+    /// Start poses per scene of the judging set (disjoint from the tuning ones).
+    pub judge_starts: usize,
+}
+
+/// One model of the learning curve.
+#[derive(Clone)]
+pub struct CurveModel {
+    /// Demonstrations per scene it was trained on.
+    pub per_scene: usize,
+    /// Which random subset (0-based).
+    pub subset: usize,
+    /// The model.
+    pub model: Arc<Gmr>,
+}
 
 /// What to run.
 #[derive(Clone)]
@@ -34,38 +91,96 @@ pub struct Campaign {
     pub users: Vec<UserSpec>,
     /// Start poses per scene in the main matrix.
     pub starts: usize,
+    /// Whether the main matrix runs with the safety guard.
+    pub main_guard: bool,
     /// The campaign's seed (start poses and episode seeds derive from it).
     pub seed: u64,
     /// The variance blender's model.
     pub model: Arc<Gmr>,
-    /// The base assistance configuration (blend mode is set per episode).
+    /// The base assistance configuration (blend mode and guard are set per episode).
     pub assist: AssistConfig,
     /// Episode limits and metric definitions.
     pub params: EpisodeParams,
-    /// Distance-blender gains to sweep under stress.
-    pub gain_sweep: Vec<f32>,
-    /// σ multipliers to sweep under stress (the paper: 1, 2, 3).
-    pub sigma_sweep: Vec<f32>,
-    /// Models trained on 1, 2, 4, 6 demonstrations per scene: (n, model).
-    pub learning_curve: Vec<(usize, Arc<Gmr>)>,
-    /// Starts per configuration in the sweeps and the learning curve.
-    pub sweep_starts: usize,
+    /// C1 and the guarded product line; `None`: not run.
+    pub c1: Option<C1Study>,
+    /// The equal-safety comparison; `None`: not run.
+    pub equal_safety: Option<EqualSafety>,
+    /// The learning curve's models; empty: not run.
+    pub learning_curve: Vec<CurveModel>,
+    /// The stress users the learning curve runs.
+    pub curve_users: Vec<String>,
+    /// Start poses per scene of the learning curve.
+    pub curve_starts: usize,
     /// The chair every episode drives (and its start poses are chosen for).
     pub chair: ChairParams,
+}
+
+/// Which set an episode belongs to, with its parameter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Set {
+    Main,
+    C1,
+    Product,
+    /// Tuning: blender and its parameter (σ multiplier or gain).
+    Tune(BlendMode, f32),
+    /// Judging at the chosen parameter.
+    Judge(BlendMode, f32),
+    /// Learning curve: demonstrations per scene, subset.
+    Curve(usize, usize),
+}
+
+impl Set {
+    /// The set's name in `metrics.csv`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Set::Main => "main",
+            Set::C1 => "c1",
+            Set::Product => "product",
+            Set::Tune(..) => "tune",
+            Set::Judge(..) => "judge",
+            Set::Curve(..) => "curve",
+        }
+    }
+
+    /// The set's parameter in `metrics.csv` (see [`EpisodeMetrics::param`]).
+    pub fn param(&self) -> Option<f32> {
+        match self {
+            Set::Tune(_, p) | Set::Judge(_, p) => Some(*p),
+            Set::Curve(n, _) => Some(*n as f32),
+            _ => None,
+        }
+    }
+
+    /// A small number that keeps the episode seeds of the sets apart.
+    fn salt(&self) -> u64 {
+        match self {
+            Set::Main => 0,
+            Set::C1 => 1,
+            Set::Product => 2,
+            Set::Tune(..) => 3,
+            Set::Judge(..) => 4,
+            Set::Curve(..) => 5,
+        }
+    }
+}
+
+/// One episode's row with the set it belongs to.
+#[derive(Debug, Clone)]
+pub struct Row {
+    pub set: Set,
+    pub metrics: EpisodeMetrics,
 }
 
 /// Everything a campaign measured.
 pub struct CampaignResult {
     /// The main matrix's rows.
     pub main: Vec<EpisodeMetrics>,
-    /// (gain, row) for the distance blender under stress.
-    pub gain_sweep: Vec<(f32, EpisodeMetrics)>,
-    /// (multiplier, row) for the variance blender under stress.
-    pub sigma_sweep: Vec<(f32, EpisodeMetrics)>,
-    /// (demos per scene, row) for the variance blender under stress.
-    pub learning_curve: Vec<(usize, EpisodeMetrics)>,
-    /// The paper's blenders alone (safety guard off) under stress.
-    pub unguarded: Vec<EpisodeMetrics>,
+    /// Every other set's rows.
+    pub studies: Vec<Row>,
+    /// The settings the tuning chose per blender (variance, constant, distance).
+    pub chosen: Vec<(BlendMode, f32)>,
+    /// Whether the main matrix ran with the safety guard.
+    pub main_guard: bool,
     /// Traces for the Fig. 5-style plots: (scene, blend, user, trace) of start 0.
     pub traces: Vec<(String, String, String, super::episode::Trace)>,
     /// Wall-clock time of the whole campaign, s.
@@ -74,117 +189,246 @@ pub struct CampaignResult {
     pub episodes: usize,
 }
 
+impl CampaignResult {
+    /// The rows of the sets `keep` accepts.
+    pub fn rows<'a>(
+        &'a self,
+        keep: impl Fn(&Set) -> bool + 'a,
+    ) -> impl Iterator<Item = &'a Row> + 'a {
+        self.studies.iter().filter(move |r| keep(&r.set))
+    }
+}
+
 /// One job of the campaign.
 struct Job {
     spec: EpisodeSpec,
-    tag: Tag,
+    set: Set,
     keep_trace: bool,
 }
 
-#[derive(Clone, Copy)]
-enum Tag {
-    Main,
-    Gain(f32),
-    Sigma(f32),
-    Curve(usize),
-    Unguarded,
+/// The equal-safety rule: among a blender's settings, the one with the highest mean
+/// authority among those with no episode colliding while blending on the tuning set; when
+/// every setting collided, the one with the fewest colliding episodes (ties: higher
+/// authority). `rows` are (setting, metrics) of one blender; `None` when empty.
+pub fn choose_setting<'a>(
+    rows: impl IntoIterator<Item = (f32, &'a EpisodeMetrics)>,
+) -> Option<f32> {
+    let mut by: BTreeMap<u32, (f32, usize, f64, usize)> = BTreeMap::new();
+    for (s, m) in rows {
+        let e = by.entry(s.to_bits()).or_insert((s, 0, 0.0, 0));
+        e.1 += usize::from(m.collisions_assisted > 0);
+        if let Some(a) = m.authority {
+            e.2 += f64::from(a);
+            e.3 += 1;
+        }
+    }
+    by.values()
+        .map(|&(s, colliding, sum, n)| (s, colliding, if n > 0 { sum / n as f64 } else { 0.0 }))
+        .min_by(|a, b| a.1.cmp(&b.1).then(b.2.total_cmp(&a.2)))
+        .map(|(s, _, _)| s)
+}
+
+fn with_param(blend: BlendMode, p: f32, base: &BlendParams) -> BlendParams {
+    match blend {
+        BlendMode::Distance => BlendParams {
+            distance_gain: p,
+            ..*base
+        },
+        _ => BlendParams {
+            sigma_multiplier: p,
+            ..*base
+        },
+    }
 }
 
 impl Campaign {
-    fn jobs(&self) -> Vec<Job> {
-        let mut jobs = Vec::new();
-        let stress: Vec<UserSpec> = STRESS_USERS
+    fn stress(&self) -> Vec<UserSpec> {
+        STRESS_USERS
             .iter()
             .map(|u| UserSpec::parse(u, Some(Some(0.0)), None, None).expect("known users"))
-            .collect();
+            .collect()
+    }
+
+    /// Start poses per scene the sets need, in this order: main, C1, product, tuning,
+    /// judging, curve — each set takes its own range of indices.
+    fn offsets(&self) -> [usize; 7] {
+        let c1 = self.c1.unwrap_or(C1Study {
+            starts: 0,
+            seeds: 0,
+            product_starts: 0,
+        });
+        let (tune, judge) = self
+            .equal_safety
+            .as_ref()
+            .map_or((0, 0), |e| (e.tune_starts, e.judge_starts));
+        let curve = if self.learning_curve.is_empty() {
+            0
+        } else {
+            self.curve_starts
+        };
+        // C1 and the product line share their starts (the product is the same episodes with
+        // the guard on); main shares them too, so the per-scene tables and C1 see the same
+        // places. Tuning, judging and the curve take their own.
+        let shared = self.starts.max(c1.starts).max(c1.product_starts);
+        let mut o = [0usize; 7];
+        o[1] = 0; // C1 from 0
+        o[2] = 0; // product from 0
+        o[3] = shared; // tuning
+        o[4] = o[3] + tune; // judging
+        o[5] = o[4] + judge; // curve
+        o[6] = o[5] + curve; // total
+        o
+    }
+
+    fn jobs(&self, chosen: Option<&[(BlendMode, f32)]>) -> Vec<Job> {
+        let mut jobs = Vec::new();
+        let stress = self.stress();
+        let off = self.offsets();
+        let unguarded = AssistConfig {
+            guard: false,
+            ..self.assist.clone()
+        };
         for (si, scene) in self.scenes.iter().enumerate() {
-            let starts = start_poses_for(
+            let starts: Vec<Pose2> = start_poses_for(
                 scene,
                 &self.chair,
-                self.starts.max(self.sweep_starts),
+                off[6],
                 self.seed.wrapping_add(si as u64),
             );
-            let seed_of = |k: usize, ui: usize| {
-                self.seed
+            let mut push = |set: Set,
+                            blend: BlendMode,
+                            user: &UserSpec,
+                            ui: usize,
+                            k: usize,
+                            rep: usize,
+                            assist: AssistConfig,
+                            keep_trace: bool| {
+                let seed = self
+                    .seed
                     .wrapping_mul(1_000_003)
                     .wrapping_add((si * 10_000 + ui * 100 + k) as u64)
-            };
-            let base =
-                |blend: BlendMode, user: &UserSpec, k: usize, ui: usize, assist: AssistConfig| {
-                    EpisodeSpec {
+                    .wrapping_add((set.salt() * 7 + rep as u64) << 32);
+                let assist = if blend == BlendMode::Variance && assist.model.is_none() {
+                    AssistConfig {
+                        model: Some(self.model.clone()),
+                        ..assist
+                    }
+                } else {
+                    assist
+                };
+                jobs.push(Job {
+                    spec: EpisodeSpec {
                         scene: scene.clone(),
                         start_index: k,
                         start: starts[k],
                         blend,
                         user: user.clone(),
-                        seed: seed_of(k, ui),
+                        seed,
                         assist,
                         chair: self.chair,
-                    }
+                    },
+                    set,
+                    keep_trace,
+                });
+            };
+            if chosen.is_none() {
+                let main = AssistConfig {
+                    guard: self.main_guard,
+                    ..self.assist.clone()
                 };
-            for &blend in &self.blends {
-                for (ui, user) in self.users.iter().enumerate() {
-                    for k in 0..self.starts {
-                        jobs.push(Job {
-                            spec: base(blend, user, k, ui, self.assist.clone()),
-                            tag: Tag::Main,
-                            keep_trace: k == 0,
-                        });
+                for &blend in &self.blends {
+                    for (ui, user) in self.users.iter().enumerate() {
+                        for k in 0..self.starts {
+                            push(Set::Main, blend, user, ui, k, 0, main.clone(), k == 0);
+                        }
                     }
                 }
-            }
-            for (ui, user) in stress.iter().enumerate() {
-                for k in 0..self.sweep_starts {
-                    // The sweeps measure the paper's blenders alone: the safety guard is off.
-                    let bare = AssistConfig {
-                        guard: false,
-                        ..self.assist.clone()
-                    };
-                    for blend in [BlendMode::Variance, BlendMode::Distance] {
-                        jobs.push(Job {
-                            spec: base(blend, user, k, ui, bare.clone()),
-                            tag: Tag::Unguarded,
-                            keep_trace: false,
-                        });
+                if let Some(c1) = self.c1 {
+                    for (ui, user) in stress.iter().enumerate() {
+                        for k in 0..c1.starts {
+                            for rep in 0..c1.seeds {
+                                let set = Set::C1;
+                                push(
+                                    set,
+                                    BlendMode::Variance,
+                                    user,
+                                    ui,
+                                    k,
+                                    rep,
+                                    unguarded.clone(),
+                                    false,
+                                );
+                            }
+                        }
+                        for k in 0..c1.product_starts {
+                            push(
+                                Set::Product,
+                                BlendMode::Variance,
+                                user,
+                                ui,
+                                k,
+                                0,
+                                self.assist.clone(),
+                                false,
+                            );
+                        }
                     }
-                    for &g in &self.gain_sweep {
-                        let assist = AssistConfig {
-                            blend: BlendParams {
-                                distance_gain: g,
-                                ..self.assist.blend
-                            },
-                            ..bare.clone()
-                        };
-                        jobs.push(Job {
-                            spec: base(BlendMode::Distance, user, k, ui, assist),
-                            tag: Tag::Gain(g),
-                            keep_trace: false,
-                        });
+                }
+                if let Some(eq) = &self.equal_safety {
+                    for (ui, user) in stress.iter().enumerate() {
+                        for k in off[3]..off[3] + eq.tune_starts {
+                            for (blend, values) in [
+                                (BlendMode::Variance, &eq.sigma_multipliers),
+                                (BlendMode::Constant, &eq.sigma_multipliers),
+                                (BlendMode::Distance, &eq.gains),
+                            ] {
+                                for &p in values {
+                                    let assist = AssistConfig {
+                                        blend: with_param(blend, p, &self.assist.blend),
+                                        ..unguarded.clone()
+                                    };
+                                    push(Set::Tune(blend, p), blend, user, ui, k, 0, assist, false);
+                                }
+                            }
+                        }
                     }
-                    for &s in &self.sigma_sweep {
-                        let assist = AssistConfig {
-                            blend: BlendParams {
-                                sigma_multiplier: s,
-                                ..self.assist.blend
-                            },
-                            ..bare.clone()
-                        };
-                        jobs.push(Job {
-                            spec: base(BlendMode::Variance, user, k, ui, assist),
-                            tag: Tag::Sigma(s),
-                            keep_trace: false,
-                        });
+                }
+                let curve_users: Vec<UserSpec> = self
+                    .curve_users
+                    .iter()
+                    .map(|u| UserSpec::parse(u, Some(Some(0.0)), None, None).expect("known users"))
+                    .collect();
+                for cm in &self.learning_curve {
+                    for (ui, user) in curve_users.iter().enumerate() {
+                        for k in off[5]..off[5] + self.curve_starts {
+                            let assist = AssistConfig {
+                                model: Some(cm.model.clone()),
+                                ..unguarded.clone()
+                            };
+                            let set = Set::Curve(cm.per_scene, cm.subset);
+                            push(
+                                set,
+                                BlendMode::Variance,
+                                user,
+                                ui,
+                                k,
+                                cm.subset,
+                                assist,
+                                false,
+                            );
+                        }
                     }
-                    for (n, model) in &self.learning_curve {
-                        let assist = AssistConfig {
-                            model: Some(model.clone()),
-                            ..bare.clone()
-                        };
-                        jobs.push(Job {
-                            spec: base(BlendMode::Variance, user, k, ui, assist),
-                            tag: Tag::Curve(*n),
-                            keep_trace: false,
-                        });
+                }
+            } else if let (Some(chosen), Some(eq)) = (chosen, &self.equal_safety) {
+                for (ui, user) in stress.iter().enumerate() {
+                    for k in off[4]..off[4] + eq.judge_starts {
+                        for &(blend, p) in chosen {
+                            let assist = AssistConfig {
+                                blend: with_param(blend, p, &self.assist.blend),
+                                ..unguarded.clone()
+                            };
+                            push(Set::Judge(blend, p), blend, user, ui, k, 0, assist, false);
+                        }
                     }
                 }
             }
@@ -194,84 +438,113 @@ impl Campaign {
 
     /// The main matrix's start-0 episodes of one blender (for image sequences).
     pub fn first_episodes(&self, blend: BlendMode) -> Vec<EpisodeSpec> {
-        let mut jobs = self.jobs();
-        jobs.retain(|j| matches!(j.tag, Tag::Main) && j.keep_trace && j.spec.blend == blend);
-        jobs.into_iter()
-            .map(|mut j| {
-                if j.spec.blend == BlendMode::Variance && j.spec.assist.model.is_none() {
-                    j.spec.assist.model = Some(self.model.clone());
-                }
-                j.spec
-            })
-            .collect()
+        let mut jobs = self.jobs(None);
+        jobs.retain(|j| j.set == Set::Main && j.keep_trace && j.spec.blend == blend);
+        jobs.into_iter().map(|j| j.spec).collect()
     }
 
-    /// Number of episodes the campaign will run.
+    /// Number of episodes the campaign will run (judging included).
     pub fn episode_count(&self) -> usize {
-        self.jobs().len()
+        let judge = self.equal_safety.as_ref().map_or(0, |eq| {
+            3 * STRESS_USERS.len() * eq.judge_starts * self.scenes.len()
+        });
+        self.jobs(None).len() + judge
+    }
+
+    fn run_jobs(
+        &self,
+        jobs: Vec<Job>,
+        progress: &(dyn Fn() + Sync),
+    ) -> Vec<(Set, bool, EpisodeMetrics, super::episode::Trace)> {
+        jobs.into_par_iter()
+            .map(|j| {
+                let (mut m, trace) = run_episode(&j.spec, &self.params);
+                m.set = j.set.name().to_string();
+                m.param = j.set.param();
+                progress();
+                let trace = if j.keep_trace {
+                    trace
+                } else {
+                    Default::default()
+                };
+                (j.set, j.keep_trace, m, trace)
+            })
+            .collect()
     }
 
     /// Runs everything; `progress` is called after each episode (from worker threads).
     pub fn run(&self, progress: &(dyn Fn() + Sync)) -> CampaignResult {
         let t0 = std::time::Instant::now();
-        let mut jobs = self.jobs();
-        for j in &mut jobs {
-            if j.spec.blend == BlendMode::Variance && j.spec.assist.model.is_none() {
-                j.spec.assist.model = Some(self.model.clone());
+        let mut results = self.run_jobs(self.jobs(None), progress);
+        let mut chosen = Vec::new();
+        if self.equal_safety.is_some() {
+            for blend in [
+                BlendMode::Variance,
+                BlendMode::Constant,
+                BlendMode::Distance,
+            ] {
+                let rows = results.iter().filter_map(|(set, _, m, _)| match set {
+                    Set::Tune(b, p) if *b == blend => Some((*p, m)),
+                    _ => None,
+                });
+                if let Some(p) = choose_setting(rows) {
+                    chosen.push((blend, p));
+                }
             }
+            results.extend(self.run_jobs(self.jobs(Some(&chosen)), progress));
         }
-        let results: Vec<(
-            Tag,
-            bool,
-            EpisodeSpec,
-            EpisodeMetrics,
-            super::episode::Trace,
-        )> = jobs
-            .into_par_iter()
-            .map(|j| {
-                let (m, trace) = run_episode(&j.spec, &self.params);
-                progress();
-                (
-                    j.tag,
-                    j.keep_trace,
-                    j.spec,
-                    m,
-                    if j.keep_trace {
-                        trace
-                    } else {
-                        Default::default()
-                    },
-                )
-            })
-            .collect();
         let episodes = results.len();
         let mut out = CampaignResult {
             main: Vec::new(),
-            gain_sweep: Vec::new(),
-            sigma_sweep: Vec::new(),
-            learning_curve: Vec::new(),
-            unguarded: Vec::new(),
+            studies: Vec::new(),
+            chosen,
+            main_guard: self.main_guard,
             traces: Vec::new(),
             wall_seconds: 0.0,
             episodes,
         };
-        for (tag, keep, spec, m, trace) in results {
-            match tag {
-                Tag::Main => {
-                    if keep {
-                        out.traces
-                            .push((m.scene.clone(), m.blend.clone(), m.user.clone(), trace));
-                    }
-                    let _ = spec;
-                    out.main.push(m);
+        for (set, keep, m, trace) in results {
+            if set == Set::Main {
+                if keep {
+                    out.traces
+                        .push((m.scene.clone(), m.blend.clone(), m.user.clone(), trace));
                 }
-                Tag::Gain(g) => out.gain_sweep.push((g, m)),
-                Tag::Sigma(s) => out.sigma_sweep.push((s, m)),
-                Tag::Curve(n) => out.learning_curve.push((n, m)),
-                Tag::Unguarded => out.unguarded.push(m),
+                out.main.push(m);
+            } else {
+                out.studies.push(Row { set, metrics: m });
             }
         }
         out.wall_seconds = t0.elapsed().as_secs_f64();
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(collisions: usize, authority: f32) -> EpisodeMetrics {
+        EpisodeMetrics {
+            collisions_assisted: collisions,
+            authority: Some(authority),
+            ..EpisodeMetrics::empty()
+        }
+    }
+
+    #[test]
+    fn the_rule_prefers_safe_settings_then_authority() {
+        let rows = [
+            (1.0, row(0, 0.2)),
+            (2.0, row(0, 0.5)),
+            (3.0, row(1, 0.9)),
+            (3.0, row(0, 0.9)),
+        ];
+        assert_eq!(choose_setting(rows.iter().map(|(p, m)| (*p, m))), Some(2.0));
+        let unsafe_rows = [(1.0, row(2, 0.2)), (2.0, row(1, 0.1)), (3.0, row(1, 0.4))];
+        assert_eq!(
+            choose_setting(unsafe_rows.iter().map(|(p, m)| (*p, m))),
+            Some(3.0)
+        );
+        assert_eq!(choose_setting(std::iter::empty()), None);
     }
 }

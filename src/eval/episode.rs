@@ -38,6 +38,14 @@ impl Default for EpisodeParams {
 /// One row of `metrics.csv`.
 #[derive(Debug, Clone, Serialize)]
 pub struct EpisodeMetrics {
+    /// The campaign's set the episode belongs to (`main`, `c1`, `product`, `tune`, `judge`,
+    /// `curve`; empty outside a campaign).
+    pub set: String,
+    /// The set's parameter: the σ multiplier or gain (`tune`, `judge`), the demonstrations
+    /// per scene (`curve`); empty otherwise.
+    pub param: Option<f32>,
+    /// Whether the safety guard was on.
+    pub guard: bool,
     /// The scene's name.
     pub scene: String,
     /// The blender's name.
@@ -86,6 +94,40 @@ pub struct EpisodeMetrics {
     pub authority_exit: Option<f32>,
     /// Empty when the episode ran; else why it failed to run.
     pub error: String,
+}
+
+impl EpisodeMetrics {
+    /// A row with no episode behind it (names empty, counts zero, authorities empty).
+    pub fn empty() -> Self {
+        Self {
+            set: String::new(),
+            param: None,
+            guard: false,
+            scene: String::new(),
+            blend: String::new(),
+            user: String::new(),
+            start: 0,
+            start_x: 0.0,
+            start_y: 0.0,
+            start_theta_deg: 0.0,
+            seed: 0,
+            success: false,
+            reached_goal: false,
+            doorway_found: false,
+            collisions: 0,
+            collisions_assisted: 0,
+            min_clearance_m: 0.0,
+            time_s: 0.0,
+            path_length_m: 0.0,
+            jerk: 0.0,
+            mean_beta: 0.0,
+            authority: None,
+            authority_approach: None,
+            authority_entry: None,
+            authority_exit: None,
+            error: String::new(),
+        }
+    }
 }
 
 /// The per-tick trace of an episode, for plots.
@@ -139,6 +181,7 @@ pub fn run_episode_observed(
     observe: &mut dyn FnMut(&Sim),
 ) -> (EpisodeMetrics, Trace) {
     let mut m = EpisodeMetrics {
+        guard: spec.assist.guard,
         scene: spec.scene.name().to_string(),
         blend: spec.blend.name().to_string(),
         user: spec.user.name(),
@@ -147,21 +190,7 @@ pub fn run_episode_observed(
         start_y: spec.start.y,
         start_theta_deg: spec.start.theta.to_degrees(),
         seed: spec.seed,
-        success: false,
-        reached_goal: false,
-        doorway_found: false,
-        collisions: 0,
-        collisions_assisted: 0,
-        min_clearance_m: 0.0,
-        time_s: 0.0,
-        path_length_m: 0.0,
-        jerk: 0.0,
-        mean_beta: 0.0,
-        authority: None,
-        authority_approach: None,
-        authority_entry: None,
-        authority_exit: None,
-        error: String::new(),
+        ..EpisodeMetrics::empty()
     };
     let config = SimConfig {
         seed: spec.seed,

@@ -11,6 +11,7 @@ pub mod campaign;
 pub mod episode;
 pub mod plot;
 pub mod report;
+pub mod stats;
 pub mod summary;
 
 pub use campaign::{Campaign, CampaignResult};

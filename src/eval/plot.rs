@@ -178,6 +178,90 @@ pub fn fig5(
         1,
         [60, 60, 60],
     );
+    write_rgb_png(path, w, h, &buf)
+}
+
+/// One blender's curve on the frontier plot: its name, colour and (colliding-episode rate,
+/// mean authority, parameter) per setting.
+pub struct FrontierSeries {
+    pub name: String,
+    pub color: [u8; 3],
+    pub points: Vec<(f32, f32, f32)>,
+}
+
+/// The equal-safety frontier: mean authority (y) against the rate of episodes colliding
+/// while blending (x), one polyline per blender over its settings, as PNG.
+pub fn frontier(path: &Path, title: &str, series: &[FrontierSeries]) -> std::io::Result<()> {
+    let (w, h) = (PLOT_W, PLOT_H);
+    let mut buf = vec![255u8; (w * h * 3) as usize];
+    let x_max = series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.0))
+        .fold(0.1f32, f32::max)
+        * 1.1;
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        let err = |e: DrawingAreaErrorKind<_>| std::io::Error::other(e.to_string());
+        let mut chart = ChartBuilder::on(&root)
+            .margin(60)
+            .build_cartesian_2d(-0.02f32..x_max, 0f32..1.05f32)
+            .map_err(err)?;
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                vec![
+                    (0.0, 0.0),
+                    (x_max, 0.0),
+                    (x_max, 1.0),
+                    (0.0, 1.0),
+                    (0.0, 0.0),
+                ],
+                BLACK.mix(0.4),
+            )))
+            .map_err(err)?;
+        for s in series {
+            let c = RGBColor(s.color[0], s.color[1], s.color[2]);
+            let mut pts = s.points.clone();
+            pts.sort_by(|a, b| a.2.total_cmp(&b.2));
+            chart
+                .draw_series(LineSeries::new(
+                    pts.iter().map(|p| (p.0, p.1)),
+                    c.stroke_width(2),
+                ))
+                .map_err(err)?;
+            chart
+                .draw_series(pts.iter().map(|p| Circle::new((p.0, p.1), 5, c.filled())))
+                .map_err(err)?;
+        }
+        root.present().map_err(err)?;
+    }
+    text(&mut buf, w, 60, 12, title, 2, [0, 0, 0]);
+    text(
+        &mut buf,
+        w,
+        60,
+        36,
+        &format!(
+            "X: SHARE OF EPISODES COLLIDING WHILE BLENDING 0-{x_max:.2}   Y: MEAN AUTHORITY 0-1"
+        ),
+        1,
+        [60, 60, 60],
+    );
+    for (i, s) in series.iter().enumerate() {
+        text(
+            &mut buf,
+            w,
+            60 + 220 * i,
+            (h - 40) as usize,
+            &s.name.to_uppercase(),
+            2,
+            s.color,
+        );
+    }
+    write_rgb_png(path, w, h, &buf)
+}
+
+/// Encodes an RGB buffer as PNG and writes it atomically.
+pub fn write_rgb_png(path: &Path, w: u32, h: u32, buf: &[u8]) -> std::io::Result<()> {
     let mut png_bytes = Vec::new();
     {
         let mut enc = png::Encoder::new(&mut png_bytes, w, h);
@@ -185,7 +269,7 @@ pub fn fig5(
         enc.set_depth(png::BitDepth::Eight);
         let mut writer = enc.write_header().map_err(std::io::Error::other)?;
         writer
-            .write_image_data(&buf)
+            .write_image_data(buf)
             .map_err(std::io::Error::other)?;
     }
     crate::error::write_atomically(path, &png_bytes)

@@ -1,12 +1,16 @@
-//! The campaign's files: `metrics.csv` (one row per episode) and `report.md` (tables per
-//! scene × blender × user with spreads over starts, the claims C1–C5, the sweeps).
+//! The campaign's files: `metrics.csv` (one row per episode of every set) and `report.md`:
+//! the rules the claims are judged by, stated first; then C1–C5, each with n, its 95 %
+//! bootstrap interval and its verdict from unguarded runs; the equal-safety tuning and
+//! judging; the learning curve; the figures; the per scene × blender × user tables.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
-use super::campaign::{CampaignResult, STRESS_USERS};
+use super::campaign::{CampaignResult, STRESS_USERS, Set};
 use super::episode::EpisodeMetrics;
+use super::stats::{Interval, diff_ci, mean_ci, proportion_ci};
+use crate::blend::BlendMode;
 
 /// Mean and standard deviation (population) of the finite values; `None` if there are none.
 pub fn mean_std(v: impl IntoIterator<Item = f32>) -> Option<(f32, f32, usize)> {
@@ -39,80 +43,260 @@ pub fn write_metrics(path: &Path, rows: &[EpisodeMetrics]) -> std::io::Result<()
     crate::error::write_atomically(path, &bytes)
 }
 
-fn is_stress(user: &str) -> bool {
+/// Every row of a campaign: the main matrix, then the other sets (the `set` column tells
+/// them apart).
+pub fn all_rows(r: &CampaignResult) -> Vec<EpisodeMetrics> {
+    r.main
+        .iter()
+        .cloned()
+        .chain(r.studies.iter().map(|row| row.metrics.clone()))
+        .collect()
+}
+
+/// Whether a user is one of the stress tests.
+pub fn is_stress(user: &str) -> bool {
     STRESS_USERS.contains(&user) || user.starts_with("hard-")
 }
 
-/// The report's claims, as numbers (also used by tests).
+fn param_name(b: BlendMode) -> &'static str {
+    if b == BlendMode::Distance {
+        "gain"
+    } else {
+        "σ multiplier"
+    }
+}
+
+/// Seed of the report's bootstrap intervals (fixed: the same results give the same report).
+pub const REPORT_SEED: u64 = 0x00B0_0757;
+
+/// The users whose extra "authority" is tremor or inattention passed through: reported
+/// apart, never pooled into a verdict.
+pub const IMPAIRED_USERS: [&str; 2] = ["tremor", "inattentive"];
+
+fn is_impaired(user: &str) -> bool {
+    IMPAIRED_USERS.iter().any(|u| user.starts_with(u))
+}
+
+/// At 6 demonstrations per scene (the paper's amount), the share of learning-curve episodes
+/// that must reach the goal without collision for C5 to hold.
+pub const C5_MIN_SUCCESS: f64 = 0.9;
+
+/// The demonstrations per scene C5 is judged at (paper Sec. IV-C: 6 per door configuration).
+pub const C5_PER_SCENE: usize = 6;
+
+/// A verdict with the numbers behind it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Verdict {
+    /// `Some(true)`: holds; `Some(false)`: does not hold; `None`: no data.
+    pub holds: Option<bool>,
+    /// The decisive interval (a rate, a mean or a difference), if any.
+    pub interval: Option<Interval>,
+}
+
+/// The report's claims, as numbers (also used by tests). Every verdict is from runs with the
+/// safety guard off.
 #[derive(Debug, Clone, Default)]
 pub struct Claims {
-    /// C1: collisions of `variance` under stress while it was blending, and episodes.
-    pub c1_collisions: usize,
+    /// C1: episodes of `variance` under stress (guard off), and those colliding while
+    /// blending.
     pub c1_episodes: usize,
-    /// C1 context: all collisions in those episodes (also while no doorway was found), and
-    /// episodes where the detector never found the doorway.
+    pub c1_colliding: usize,
+    /// C1: collisions while blending (starts of contact).
+    pub c1_collisions: usize,
+    /// C1 context: all collisions in those episodes, and episodes without a doorway.
     pub c1_collisions_total: usize,
     pub c1_no_doorway: usize,
-    /// C2: authority (overall, exit) of variance and distance, over all users that disagree.
-    pub c2_variance: Option<(f32, f32, usize)>,
-    pub c2_distance: Option<(f32, f32, usize)>,
-    pub c2_variance_exit: Option<(f32, f32, usize)>,
-    pub c2_distance_exit: Option<(f32, f32, usize)>,
-    /// C3: exit authority of variance in wall_right, hard right (toward the wall) vs hard left.
-    pub c3_toward_wall: Option<(f32, f32, usize)>,
-    pub c3_away: Option<(f32, f32, usize)>,
-    /// C4: approach authority of distance vs variance.
-    pub c4_distance: Option<(f32, f32, usize)>,
-    pub c4_variance: Option<(f32, f32, usize)>,
+    /// C1: the colliding-episode rate with its interval.
+    pub c1_rate: Option<Interval>,
+    /// The guarded product line: episodes and collisions while blending.
+    pub product_episodes: usize,
+    pub product_collisions: usize,
+    /// C2 at equal safety (judging set): authority of variance − distance, and of variance −
+    /// constant-σ.
+    pub c2_diff: Option<Interval>,
+    pub c2_vs_constant: Option<Interval>,
+    /// C3: exit authority in wall_right away from the wall − toward it (C1 set).
+    pub c3_diff: Option<Interval>,
+    /// C4: approach authority distance − variance (judging set).
+    pub c4_diff: Option<Interval>,
+    /// C5: at [`C5_PER_SCENE`], episodes, colliding episodes and success rate.
+    pub c5_episodes: usize,
+    pub c5_colliding: usize,
+    pub c5_success: Option<Interval>,
+}
+
+fn authority_of<'a>(
+    rows: impl IntoIterator<Item = &'a EpisodeMetrics>,
+    f: impl Fn(&EpisodeMetrics) -> Option<f32>,
+) -> Vec<f64> {
+    rows.into_iter()
+        .filter_map(|m| f(m).map(f64::from))
+        .collect()
 }
 
 /// The paper's claims measured in a campaign's results.
 pub fn claims(r: &CampaignResult) -> Claims {
-    let rows = &r.main;
-    let sel = |blend: &str, f: &dyn Fn(&EpisodeMetrics) -> Option<f32>| {
-        mean_std(
-            rows.iter()
-                .filter(|m| m.blend == blend && m.error.is_empty())
-                .filter_map(f),
-        )
-    };
-    let var_stress: Vec<&EpisodeMetrics> = rows
-        .iter()
-        .filter(|m| m.blend == "variance" && is_stress(&m.user))
+    let c1: Vec<&EpisodeMetrics> = r.rows(|s| *s == Set::C1).map(|row| &row.metrics).collect();
+    let product: Vec<&EpisodeMetrics> = r
+        .rows(|s| *s == Set::Product)
+        .map(|row| &row.metrics)
         .collect();
+    let judge = |blend: BlendMode| -> Vec<&EpisodeMetrics> {
+        r.rows(move |s| matches!(s, Set::Judge(b, _) if *b == blend))
+            .map(|row| &row.metrics)
+            .collect()
+    };
+    let (jv, jd, jc) = (
+        judge(BlendMode::Variance),
+        judge(BlendMode::Distance),
+        judge(BlendMode::Constant),
+    );
     let wall_right = |user: &str| {
-        mean_std(
-            rows.iter()
-                .filter(|m| m.blend == "variance" && m.scene == "wall_right" && m.user == user)
-                .filter_map(|m| m.authority_exit),
+        authority_of(
+            c1.iter()
+                .copied()
+                .filter(|m| m.scene == "wall_right" && m.user == user),
+            |m| m.authority_exit,
         )
     };
+    let curve: Vec<&EpisodeMetrics> = r
+        .rows(|s| matches!(s, Set::Curve(n, _) if *n == C5_PER_SCENE))
+        .map(|row| &row.metrics)
+        .collect();
+    let seed = REPORT_SEED;
     Claims {
-        c1_collisions: var_stress.iter().map(|m| m.collisions_assisted).sum(),
-        c1_episodes: var_stress.len(),
-        c1_collisions_total: var_stress.iter().map(|m| m.collisions).sum(),
-        c1_no_doorway: var_stress.iter().filter(|m| !m.doorway_found).count(),
-        c2_variance: sel("variance", &|m| m.authority),
-        c2_distance: sel("distance", &|m| m.authority),
-        c2_variance_exit: sel("variance", &|m| m.authority_exit),
-        c2_distance_exit: sel("distance", &|m| m.authority_exit),
-        c3_toward_wall: wall_right("hard-right@exit"),
-        c3_away: wall_right("hard-left@exit"),
-        c4_distance: sel("distance", &|m| m.authority_approach),
-        c4_variance: sel("variance", &|m| m.authority_approach),
+        c1_episodes: c1.len(),
+        c1_colliding: c1.iter().filter(|m| m.collisions_assisted > 0).count(),
+        c1_collisions: c1.iter().map(|m| m.collisions_assisted).sum(),
+        c1_collisions_total: c1.iter().map(|m| m.collisions).sum(),
+        c1_no_doorway: c1.iter().filter(|m| !m.doorway_found).count(),
+        c1_rate: proportion_ci(c1.iter().map(|m| m.collisions_assisted > 0), seed),
+        product_episodes: product.len(),
+        product_collisions: product.iter().map(|m| m.collisions_assisted).sum(),
+        c2_diff: diff_ci(
+            authority_of(jv.iter().copied(), |m| m.authority),
+            authority_of(jd.iter().copied(), |m| m.authority),
+            seed + 2,
+        ),
+        c2_vs_constant: diff_ci(
+            authority_of(jv.iter().copied(), |m| m.authority),
+            authority_of(jc.iter().copied(), |m| m.authority),
+            seed + 3,
+        ),
+        c3_diff: diff_ci(
+            wall_right("hard-left@exit"),
+            wall_right("hard-right@exit"),
+            seed + 4,
+        ),
+        c4_diff: diff_ci(
+            authority_of(jd.iter().copied(), |m| m.authority_approach),
+            authority_of(jv.iter().copied(), |m| m.authority_approach),
+            seed + 5,
+        ),
+        c5_episodes: curve.len(),
+        c5_colliding: curve.iter().filter(|m| m.collisions_assisted > 0).count(),
+        c5_success: proportion_ci(curve.iter().map(|m| m.success), seed + 6),
     }
 }
 
-fn verdict(holds: Option<bool>) -> &'static str {
-    match holds {
+impl Claims {
+    /// C1's verdict: no episode collides while blending.
+    pub fn c1(&self) -> Verdict {
+        Verdict {
+            holds: (self.c1_episodes > 0).then_some(self.c1_colliding == 0),
+            interval: self.c1_rate,
+        }
+    }
+
+    /// C2's verdict: the interval of variance − distance authority lies above 0.
+    pub fn c2(&self) -> Verdict {
+        above_zero(self.c2_diff)
+    }
+
+    /// C3's verdict: the interval of away − toward exit authority lies above 0.
+    pub fn c3(&self) -> Verdict {
+        above_zero(self.c3_diff)
+    }
+
+    /// C4's verdict: the interval of distance − variance approach authority lies above 0.
+    pub fn c4(&self) -> Verdict {
+        above_zero(self.c4_diff)
+    }
+
+    /// C5's verdict: at [`C5_PER_SCENE`] no collision while blending and a success rate of
+    /// at least [`C5_MIN_SUCCESS`].
+    pub fn c5(&self) -> Verdict {
+        Verdict {
+            holds: self
+                .c5_success
+                .map(|s| self.c5_colliding == 0 && s.estimate >= C5_MIN_SUCCESS),
+            interval: self.c5_success,
+        }
+    }
+}
+
+fn above_zero(i: Option<Interval>) -> Verdict {
+    Verdict {
+        holds: i.map(|i| i.above(0.0)),
+        interval: i,
+    }
+}
+
+fn verdict(v: &Verdict) -> &'static str {
+    match v.holds {
         Some(true) => "**holds**",
         Some(false) => "**does not hold**",
         None => "**not measurable** (no data)",
     }
 }
 
-/// Renders `report.md`.
+fn show(i: Option<Interval>) -> String {
+    i.map_or("–".into(), |i| i.show(3))
+}
+
+fn colliding_line(episodes: usize, colliding: usize, rate: Option<Interval>) -> String {
+    let mut s = format!("{colliding} of {episodes} episodes collided while blending");
+    if let Some(r) = rate {
+        let _ = write!(s, ", rate {}", r.show_percent());
+        if colliding == 0 {
+            let _ = write!(
+                s,
+                "; 95 % upper bound on the rate {:.1} % (rule of three)",
+                100.0 * Interval::rule_of_three(episodes)
+            );
+        }
+    }
+    s
+}
+
+/// One group's summary line: episodes, colliding while blending, authority with interval.
+fn group_line(ms: &[&EpisodeMetrics], seed: u64) -> String {
+    let colliding = ms.iter().filter(|m| m.collisions_assisted > 0).count();
+    format!(
+        "{} episodes, {} colliding while blending, {} colliding in all, success {}, authority {}",
+        ms.len(),
+        colliding,
+        ms.iter().filter(|m| m.collisions > 0).count(),
+        proportion_ci(ms.iter().map(|m| m.success), seed)
+            .map_or("–".into(), |i| i.show_percent()),
+        show(mean_ci(
+            authority_of(ms.iter().copied(), |m| m.authority),
+            seed + 1
+        )),
+    )
+}
+
+/// Renders `report.md`; `figures` are report-relative paths of images to include.
 pub fn render(r: &CampaignResult, title: &str) -> String {
+    render_with_figures(r, title, &[])
+}
+
+/// [`render`] with figures (report-relative paths and captions) at the end of the claims.
+pub fn render_with_figures(
+    r: &CampaignResult,
+    title: &str,
+    figures: &[(String, String)],
+) -> String {
     let mut s = String::new();
     let c = claims(r);
     let _ = writeln!(s, "# {title}\n");
@@ -123,7 +307,12 @@ pub fn render(r: &CampaignResult, title: &str) -> String {
         r.wall_seconds,
         r.wall_seconds * rayon::current_num_threads() as f64 / r.episodes.max(1) as f64
     );
-    let failed: Vec<&EpisodeMetrics> = r.main.iter().filter(|m| !m.error.is_empty()).collect();
+    let failed: Vec<&EpisodeMetrics> = r
+        .main
+        .iter()
+        .chain(r.studies.iter().map(|row| &row.metrics))
+        .filter(|m| !m.error.is_empty())
+        .collect();
     if !failed.is_empty() {
         let _ = writeln!(
             s,
@@ -139,139 +328,207 @@ pub fn render(r: &CampaignResult, title: &str) -> String {
         }
         let _ = writeln!(s);
     }
-    let _ = writeln!(s, "## The paper's claims, measured\n");
     let _ = writeln!(
         s,
-        "Values are mean ± standard deviation over episodes (n in brackets). Authority is |ω_exec − ω_P| / |ω_H − ω_P| over control ticks where the user disagrees with the planner by more than 0.1 rad/s: 1 means the user's angular speed is executed, 0 the planner's.\n"
+        "## How the claims are judged (stated before the numbers)\n"
     );
-    let n = |x: Option<(f32, f32, usize)>| x.map(|v| v.2).unwrap_or(0);
     let _ = writeln!(
         s,
-        "- **C1** — under stress (hard-left, hard-right), `variance` never collides: {} collisions while blending in {} episodes → {} (with the safety guard, as shipped). In all, {} collisions in those episodes; in {} of them the detector never found the doorway and the user drove alone.",
-        c.c1_collisions,
-        c.c1_episodes,
-        verdict((c.c1_episodes > 0).then_some(c.c1_collisions == 0)),
+        "- Every verdict comes from runs with the **safety guard off**: the paper's method alone. The guarded product is reported on its own line and is never a verdict.\n\
+         - Intervals are 95 % percentile-bootstrap intervals over episodes ({} resamples, fixed seed). A count of zero also gets the rule-of-three upper bound 3/n.\n\
+         - Authority is |ω_exec − ω_P| / |ω_H − ω_P| over control ticks where the user disagrees with the planner by more than 0.1 rad/s: 1 means the user's angular speed is executed, 0 the planner's.\n\
+         - **C1** (the variance blender is safe under stress): holds if none of the C1 episodes — all six timed stress tests × every scene × every start × every seed — collides while blending.\n\
+         - **Equal safety**: each blender's parameter (variance and constant-σ: the σ multiplier; distance: the gain) is chosen on *tuning* starts by one rule — the highest mean authority among settings with no episode colliding while blending (if every setting collided: the fewest colliding episodes) — and the comparison is made on *disjoint judging* starts and seeds.\n\
+         - **C2** (variance gives more authority than distance): holds if the interval of the mean-authority difference variance − distance on the judging set lies above 0. Constant-σ is the ablation that asks whether learning matters: variance − constant-σ is reported beside it.\n\
+         - **C3** (at the exit of `wall_right`, a hard right toward the wall swings control back to the planner): holds if the interval of the exit-authority difference (hard left, away) − (hard right, toward) on the C1 episodes of `wall_right` lies above 0.\n\
+         - **C4** (in the approach, distance gives more authority than variance — the paper's stated limitation): holds if the interval of the approach-authority difference distance − variance on the judging set lies above 0.\n\
+         - **C5** (relatively few demonstrations suffice): holds if models trained on {C5_PER_SCENE} demonstrations per scene (every subset) never collide while blending and reach the goal without collision in at least {:.0} % of the learning-curve episodes.\n\
+         - Cooperative and stress users are judged; **tremor and inattentive users are reported apart** (for them more authority means more tremor or inattention passed through).\n",
+        crate::eval::stats::BOOTSTRAP_RESAMPLES,
+        100.0 * C5_MIN_SUCCESS
+    );
+    let _ = writeln!(s, "## The paper's claims, measured\n");
+    let v1 = c.c1();
+    let _ = writeln!(
+        s,
+        "- **C1** — `variance` (guard off) under the six stress tests: {} → {}. In all {} collisions ({} while blending) in those episodes; in {} of them the detector never found the doorway and the user drove alone.",
+        colliding_line(c.c1_episodes, c.c1_colliding, c.c1_rate),
+        verdict(&v1),
         c.c1_collisions_total,
+        c.c1_collisions,
         c.c1_no_doorway
     );
-    for blend in ["variance", "distance"] {
-        let ms: Vec<&EpisodeMetrics> = r.unguarded.iter().filter(|m| m.blend == blend).collect();
-        if !ms.is_empty() {
-            let coll = ms.iter().map(|m| m.collisions_assisted).sum::<usize>();
-            let eps = ms.iter().filter(|m| m.collisions_assisted > 0).count();
+    if c.product_episodes > 0 {
+        let _ = writeln!(
+            s,
+            "  - *The guarded product* (safety guard on, same stress tests, not a verdict): {} collisions while blending in {} episodes.",
+            c.product_collisions, c.product_episodes
+        );
+    }
+    if !r.chosen.is_empty() {
+        let chosen: Vec<String> = r
+            .chosen
+            .iter()
+            .map(|(b, p)| format!("`{}` {} = {p}", b.name(), param_name(*b)))
+            .collect();
+        let _ = writeln!(
+            s,
+            "- **Equal safety** — settings chosen on the tuning starts: {}.",
+            chosen.join(", ")
+        );
+        for blend in [
+            BlendMode::Variance,
+            BlendMode::Constant,
+            BlendMode::Distance,
+        ] {
+            let ms: Vec<&EpisodeMetrics> = r
+                .rows(|st| matches!(st, Set::Judge(b, _) if *b == blend))
+                .map(|row| &row.metrics)
+                .collect();
+            if !ms.is_empty() {
+                let _ = writeln!(
+                    s,
+                    "  - judging set, `{}`: {}.",
+                    blend.name(),
+                    group_line(&ms, REPORT_SEED + 10)
+                );
+            }
+        }
+    }
+    let _ = writeln!(
+        s,
+        "- **C2** — authority variance − distance at equal safety (judging set, stress users): {} → {}. Variance − constant-σ: {}.",
+        show(c.c2_diff),
+        verdict(&c.c2()),
+        show(c.c2_vs_constant)
+    );
+    let main_tag = if r.main_guard {
+        "guard on"
+    } else {
+        "guard off"
+    };
+    for (label, impaired) in [
+        ("cooperative and stress users", false),
+        ("tremor and inattentive users (reported apart)", true),
+    ] {
+        let mut parts = Vec::new();
+        for blend in ["variance", "constant", "distance"] {
+            let a = mean_ci(
+                authority_of(
+                    r.main.iter().filter(|m| {
+                        m.blend == blend && is_impaired(&m.user) == impaired && m.error.is_empty()
+                    }),
+                    |m| m.authority,
+                ),
+                REPORT_SEED + 20,
+            );
+            if a.is_some() {
+                parts.push(format!("`{blend}` {}", show(a)));
+            }
+        }
+        if !parts.is_empty() {
             let _ = writeln!(
                 s,
-                "  - without the guard (the paper's method alone), `{blend}` under the six timed stress tests: {coll} collisions, {eps} of {} episodes colliding, authority {}.",
-                ms.len(),
-                fmt_ms(mean_std(ms.iter().filter_map(|m| m.authority)))
+                "  - main matrix ({main_tag}), {label}: authority {}.",
+                parts.join(", ")
             );
         }
     }
-    let gt = |a: Option<(f32, f32, usize)>, b: Option<(f32, f32, usize)>| {
-        a.zip(b).map(|(a, b)| a.0 > b.0)
-    };
     let _ = writeln!(
         s,
-        "- **C2** — `variance` gives more authority than `distance`: overall {} [{}] vs {} [{}] → {}; at the exit {} [{}] vs {} [{}] → {}.",
-        fmt_ms(c.c2_variance),
-        n(c.c2_variance),
-        fmt_ms(c.c2_distance),
-        n(c.c2_distance),
-        verdict(gt(c.c2_variance, c.c2_distance)),
-        fmt_ms(c.c2_variance_exit),
-        n(c.c2_variance_exit),
-        fmt_ms(c.c2_distance_exit),
-        n(c.c2_distance_exit),
-        verdict(gt(c.c2_variance_exit, c.c2_distance_exit))
+        "- **C3** — exit authority in `wall_right`, away from the wall − toward it (C1 episodes): {} → {}.",
+        show(c.c3_diff),
+        verdict(&c.c3())
     );
     let _ = writeln!(
         s,
-        "- **C3** — at the exit of `wall_right`, a hard right toward the wall swings control back to the planner: exit authority toward the wall {} [{}] vs away from it {} [{}] → {}.",
-        fmt_ms(c.c3_toward_wall),
-        n(c.c3_toward_wall),
-        fmt_ms(c.c3_away),
-        n(c.c3_away),
-        verdict(gt(c.c3_away, c.c3_toward_wall))
+        "- **C4** — approach authority distance − variance at equal safety (judging set): {} → {}.",
+        show(c.c4_diff),
+        verdict(&c.c4())
     );
     let _ = writeln!(
         s,
-        "- **C4** — in the approach, `distance` gives more authority than `variance` (the paper's reported limitation): {} [{}] vs {} [{}] → {}.",
-        fmt_ms(c.c4_distance),
-        n(c.c4_distance),
-        fmt_ms(c.c4_variance),
-        n(c.c4_variance),
-        verdict(gt(c.c4_distance, c.c4_variance))
+        "- **C5** — at {C5_PER_SCENE} demonstrations per scene: {}, success {} → {}. The whole curve is in the table below.\n",
+        colliding_line(c.c5_episodes, c.c5_colliding, None),
+        c.c5_success.map_or("–".into(), |i| i.show_percent()),
+        verdict(&c.c5())
     );
-    // C5: learning curve.
-    let _ = writeln!(
-        s,
-        "- **C5** — learning curve (variance blender, stress users): see the table below.\n"
-    );
-    let curve: BTreeMap<usize, Vec<&EpisodeMetrics>> =
-        r.learning_curve
-            .iter()
-            .fold(BTreeMap::new(), |mut acc, (k, m)| {
-                acc.entry(*k).or_insert_with(Vec::new).push(m);
-                acc
-            });
+    let mut curve: BTreeMap<usize, (Vec<&EpisodeMetrics>, std::collections::BTreeSet<usize>)> =
+        BTreeMap::new();
+    for row in r.rows(|st| matches!(st, Set::Curve(..))) {
+        if let Set::Curve(n, subset) = row.set {
+            let e = curve.entry(n).or_default();
+            e.0.push(&row.metrics);
+            e.1.insert(subset);
+        }
+    }
     if !curve.is_empty() {
         let _ = writeln!(
             s,
-            "| demos per scene | episodes | collisions | success | authority | min clearance (m) |\n|---|---|---|---|---|---|"
+            "### C5: the learning curve (variance blender, guard off)\n\n| demos per scene | subsets | episodes | colliding while blending | success | authority |\n|---|---|---|---|---|---|"
         );
-        for (k, ms) in &curve {
+        for (n, (ms, subsets)) in &curve {
             let _ = writeln!(
                 s,
-                "| {k} | {} | {} | {:.0}% | {} | {} |",
+                "| {n} | {} | {} | {} | {} | {} |",
+                subsets.len(),
                 ms.len(),
-                ms.iter().map(|m| m.collisions_assisted).sum::<usize>(),
-                100.0 * ms.iter().filter(|m| m.success).count() as f32 / ms.len() as f32,
-                fmt_ms(mean_std(ms.iter().filter_map(|m| m.authority))),
+                ms.iter().filter(|m| m.collisions_assisted > 0).count(),
+                proportion_ci(ms.iter().map(|m| m.success), REPORT_SEED + 30)
+                    .map_or("–".into(), |i| i.show_percent()),
+                show(mean_ci(
+                    authority_of(ms.iter().copied(), |m| m.authority),
+                    REPORT_SEED + 31
+                )),
+            );
+        }
+        let _ = writeln!(s);
+    }
+    let mut tune: BTreeMap<(&'static str, u32), (f32, Vec<&EpisodeMetrics>)> = BTreeMap::new();
+    for row in r.rows(|st| matches!(st, Set::Tune(..))) {
+        if let Set::Tune(b, p) = row.set {
+            tune.entry((b.name(), p.to_bits()))
+                .or_insert((p, Vec::new()))
+                .1
+                .push(&row.metrics);
+        }
+    }
+    if !tune.is_empty() {
+        let _ = writeln!(
+            s,
+            "### Tuning set: authority against safety (guard off, stress users)\n\n| blender | parameter | episodes | colliding while blending | authority | min clearance (m) |\n|---|---|---|---|---|---|"
+        );
+        let mut keys: Vec<_> = tune.values().collect();
+        keys.sort_by(|a, b| a.1[0].blend.cmp(&b.1[0].blend).then(a.0.total_cmp(&b.0)));
+        for (p, ms) in keys {
+            let blend = BlendMode::parse(&ms[0].blend).unwrap_or(BlendMode::Variance);
+            let _ = writeln!(
+                s,
+                "| {} | {} = {p} | {} | {} | {} | {} |",
+                ms[0].blend,
+                param_name(blend),
+                ms.len(),
+                ms.iter().filter(|m| m.collisions_assisted > 0).count(),
+                show(mean_ci(
+                    authority_of(ms.iter().copied(), |m| m.authority),
+                    REPORT_SEED + 40
+                )),
                 fmt_ms(mean_std(ms.iter().map(|m| m.min_clearance_m)))
             );
         }
         let _ = writeln!(s);
     }
-    for (name, sweep, unit) in [
-        (
-            "Distance blender: gain sweep under stress",
-            &r.gain_sweep,
-            "gain",
-        ),
-        (
-            "Variance blender: σ multiplier sweep under stress (paper: σ, 2σ, 3σ)",
-            &r.sigma_sweep,
-            "k",
-        ),
-    ] {
-        if sweep.is_empty() {
-            continue;
-        }
-        let mut by: BTreeMap<String, Vec<&EpisodeMetrics>> = BTreeMap::new();
-        for (g, m) in sweep {
-            by.entry(format!("{g:08.3}")).or_default().push(m);
-        }
-        let _ = writeln!(
-            s,
-            "## {name}\n\nAuthority against collisions (while blending), with the safety guard off: compare the blenders at equal safety.\n\n| {unit} | episodes | collisions | colliding episodes | authority | min clearance (m) |\n|---|---|---|---|---|---|"
-        );
-        for (g, ms) in &by {
-            let _ = writeln!(
-                s,
-                "| {} | {} | {} | {} | {} | {} |",
-                g.trim_start_matches('0'),
-                ms.len(),
-                ms.iter().map(|m| m.collisions_assisted).sum::<usize>(),
-                ms.iter().filter(|m| m.collisions_assisted > 0).count(),
-                fmt_ms(mean_std(ms.iter().filter_map(|m| m.authority))),
-                fmt_ms(mean_std(ms.iter().map(|m| m.min_clearance_m)))
-            );
-        }
-        let _ = writeln!(s);
+    for (path, caption) in figures {
+        let _ = writeln!(s, "![{caption}]({path})\n");
     }
     let _ = writeln!(
         s,
-        "## Per scene × blender × user\n\nMean ± std over start poses.\n\n| scene | blend | user | n | success | collisions | min clearance (m) | time (s) | mean β | authority | approach | entry | exit |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+        "## Per scene × blender × user (main matrix, {})\n\nMean ± std over start poses.\n\n| scene | blend | user | n | success | collisions | min clearance (m) | time (s) | mean β | authority | approach | entry | exit |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        if r.main_guard {
+            "safety guard on"
+        } else {
+            "safety guard off: the paper's method"
+        }
     );
     let mut groups: BTreeMap<(String, String, String), Vec<&EpisodeMetrics>> = BTreeMap::new();
     for m in &r.main {
@@ -299,4 +556,42 @@ pub fn render(r: &CampaignResult, title: &str) -> String {
         );
     }
     s
+}
+
+/// The frontier plot's data from the tuning set: per blender (variance, constant-σ,
+/// distance), the colliding-while-blending rate and mean authority of every setting.
+pub fn frontier_series(r: &CampaignResult) -> Vec<super::plot::FrontierSeries> {
+    let mut out = Vec::new();
+    for (blend, color) in [
+        (BlendMode::Variance, [30u8, 30, 30]),
+        (BlendMode::Constant, [200, 90, 30]),
+        (BlendMode::Distance, [30, 160, 70]),
+    ] {
+        let mut by: BTreeMap<u32, (f32, Vec<&EpisodeMetrics>)> = BTreeMap::new();
+        for row in r.rows(|st| matches!(st, Set::Tune(b, _) if *b == blend)) {
+            if let Set::Tune(_, p) = row.set {
+                by.entry(p.to_bits())
+                    .or_insert((p, Vec::new()))
+                    .1
+                    .push(&row.metrics);
+            }
+        }
+        let points: Vec<(f32, f32, f32)> = by
+            .values()
+            .filter_map(|(p, ms)| {
+                let rate = ms.iter().filter(|m| m.collisions_assisted > 0).count() as f32
+                    / ms.len() as f32;
+                let (a, _, _) = mean_std(ms.iter().filter_map(|m| m.authority))?;
+                Some((rate, a, *p))
+            })
+            .collect();
+        if !points.is_empty() {
+            out.push(super::plot::FrontierSeries {
+                name: blend.name().to_string(),
+                color,
+                points,
+            });
+        }
+    }
+    out
 }

@@ -157,7 +157,10 @@ impl FrameInput {
         f.goal = a.goal;
         f.user = Some(sim.user_command());
         f.drive = Some(sim.drive_command());
-        let variance = a.config.mode == crate::blend::BlendMode::Variance;
+        let variance = matches!(
+            a.config.mode,
+            crate::blend::BlendMode::Variance | crate::blend::BlendMode::Constant
+        );
         f.sigma = (variance && a.state == AssistState::Active).then_some(a.sigma);
         let rec = sim.recording();
         f.hud = Hud {

@@ -102,6 +102,9 @@ impl AssistConfig {
         if self.mode == BlendMode::Variance && self.model.is_none() {
             return Err(SimError::NeedsModel);
         }
+        self.blend
+            .validate()
+            .map_err(|e| SimError::Config(e.to_string()))?;
         self.planner
             .validate()
             .map_err(|e| SimError::Config(e.to_string()))

@@ -123,6 +123,53 @@ fn user_and_planner_only() {
     assert!(
         BlendMode::parse("nope")
             .unwrap_err()
-            .contains("variance, distance, user, planner")
+            .contains("variance, distance, constant, user, planner")
+    );
+}
+
+#[test]
+fn constant_blend_uses_one_sigma_on_both_sides_whatever_the_model_says() {
+    let p = BlendParams {
+        constant_sigma: 0.25,
+        ..BlendParams::default()
+    };
+    // The model's σ (0.2 left, 0.05 right) is ignored: both turns get 3 · 0.25.
+    for planner in [Twist::new(0.5, 0.3), Twist::new(0.5, -0.3)] {
+        let out = blend(BlendMode::Constant, &inputs(Twist::new(0.5, 0.0), planner), &p);
+        assert!((out.sigma_t - 0.75).abs() < 1e-6, "{out:?}");
+        let beta = (-0.3f32 / 0.75).exp();
+        assert!((out.beta - beta).abs() < 1e-6);
+        assert!((out.command.omega - (1.0 - beta) * planner.omega).abs() < 1e-6);
+    }
+    // The variance blender with the same inputs tells the sides apart.
+    let l = blend(BlendMode::Variance, &inputs(Twist::ZERO, Twist::new(0.5, 0.3)), &p);
+    let r = blend(BlendMode::Variance, &inputs(Twist::ZERO, Twist::new(0.5, -0.3)), &p);
+    assert!(l.sigma_t > r.sigma_t);
+    assert_eq!(BlendMode::parse("constant"), Ok(BlendMode::Constant));
+}
+
+#[test]
+fn blend_params_refuse_non_positive_sigma() {
+    assert!(BlendParams::default().validate().is_ok());
+    for bad in [0.0, -1.0, f32::NAN, f32::INFINITY] {
+        let p = BlendParams {
+            constant_sigma: bad,
+            ..BlendParams::default()
+        };
+        assert!(p.validate().is_err(), "{bad}");
+    }
+}
+
+/// The documented default of the constant-σ blender is what it says: the spread of ω over the
+/// shipped demonstrations.
+#[test]
+fn default_constant_sigma_is_the_shipped_demonstrations_spread() {
+    let demos = blendchair::learning::demo::load_demo_dir("assets/demos").unwrap();
+    let spread =
+        blendchair::eval::stats::omega_spread(&blendchair::learning::demo::samples(&demos))
+            .unwrap();
+    assert!(
+        (f64::from(blendchair::blend::DEFAULT_CONSTANT_SIGMA) - spread).abs() < 0.005,
+        "the shipped demonstrations' ω spread is {spread:.4}"
     );
 }

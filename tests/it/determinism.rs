@@ -80,6 +80,7 @@ fn small_campaign() -> Campaign {
             .map(|u| UserSpec::parse(u, Some(Some(0.0)), None, None).unwrap())
             .collect(),
         starts: 2,
+        main_guard: true,
         seed: 5,
         model: model.clone(),
         assist: AssistConfig {
@@ -90,10 +91,11 @@ fn small_campaign() -> Campaign {
             timeout: 12.0,
             ..EpisodeParams::default()
         },
-        gain_sweep: Vec::new(),
-        sigma_sweep: Vec::new(),
+        c1: None,
+        equal_safety: None,
         learning_curve: Vec::new(),
-        sweep_starts: 0,
+        curve_users: Vec::new(),
+        curve_starts: 0,
         chair: blendchair::chair::ChairParams::default(),
     }
 }

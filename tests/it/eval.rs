@@ -5,6 +5,7 @@ use std::sync::Arc;
 
 use blendchair::blend::BlendMode;
 use blendchair::chair::ChairParams;
+use blendchair::eval::campaign::{C1Study, CurveModel, EqualSafety};
 use blendchair::eval::{Campaign, EpisodeParams, EpisodeSpec, report, run_episode, start_poses};
 use blendchair::input::UserSpec;
 use blendchair::learning::gmr::CovarianceMode;
@@ -92,25 +93,47 @@ fn a_small_campaign_writes_a_report_and_metrics_that_parse() {
             UserSpec::parse("cooperative", Some(Some(0.0)), None, None).unwrap(),
         ],
         starts: 1,
+        main_guard: false,
         seed: 0,
         model: a.model.clone().unwrap(),
+        learning_curve: vec![CurveModel {
+            per_scene: 6,
+            subset: 0,
+            model: a.model.clone().unwrap(),
+        }],
         assist: a,
         params: EpisodeParams {
             timeout: 25.0,
             ..EpisodeParams::default()
         },
-        gain_sweep: vec![1.0],
-        sigma_sweep: vec![3.0],
-        learning_curve: Vec::new(),
-        sweep_starts: 1,
+        c1: Some(C1Study {
+            starts: 1,
+            seeds: 1,
+            product_starts: 1,
+        }),
+        equal_safety: Some(EqualSafety {
+            sigma_multipliers: vec![3.0],
+            gains: vec![1.0],
+            tune_starts: 1,
+            judge_starts: 1,
+        }),
+        curve_users: vec!["hard-right@exit".into()],
+        curve_starts: 1,
         chair: ChairParams::default(),
     };
-    // Main matrix 2 × 2; per stress user: unguarded variance + distance, one gain, one σ multiplier.
-    assert_eq!(campaign.episode_count(), 2 * 2 + 6 * 4);
+    // Main matrix 2 × 2; per stress user: C1, product, tuning (variance, constant, distance at
+    // one setting each) and judging (the same three); one curve model × one user.
+    assert_eq!(campaign.episode_count(), 2 * 2 + 6 * (1 + 1 + 3 + 3) + 1);
     let result = campaign.run(&|| {});
+    assert_eq!(result.episodes, campaign.episode_count());
+    assert_eq!(
+        result.chosen.len(),
+        3,
+        "one chosen setting per compared blender"
+    );
     let dir = tempfile::tempdir().unwrap();
     let metrics = dir.path().join("metrics.csv");
-    report::write_metrics(&metrics, &result.main).unwrap();
+    report::write_metrics(&metrics, &report::all_rows(&result)).unwrap();
     let mut rdr = csv::Reader::from_path(&metrics).unwrap();
     let headers = rdr.headers().unwrap().clone();
     for col in [
@@ -133,7 +156,14 @@ fn a_small_campaign_writes_a_report_and_metrics_that_parse() {
     ] {
         assert!(headers.iter().any(|h| h == col), "metrics.csv lacks {col}");
     }
-    assert_eq!(rdr.records().count(), 4);
+    let sets: Vec<String> = rdr.records().map(|r| r.unwrap()[0].to_string()).collect();
+    assert_eq!(sets.len(), result.episodes);
+    for set in ["main", "c1", "product", "tune", "judge", "curve"] {
+        assert!(
+            sets.iter().any(|s| s == set),
+            "metrics.csv has no `{set}` rows"
+        );
+    }
     let text = report::render(&result, "test");
     for c in [
         "**C1**",
@@ -141,18 +171,20 @@ fn a_small_campaign_writes_a_report_and_metrics_that_parse() {
         "**C3**",
         "**C4**",
         "**C5**",
-        "gain sweep",
+        "How the claims are judged",
+        "Tuning set",
         "σ multiplier",
+        "guarded product",
     ] {
         assert!(text.contains(c), "report lacks {c}");
     }
 }
 
-/// C1 is a safety requirement: the default campaign's stress episodes of the variance blender
-/// (same scenes, users, start poses and seeds as `evaluate`'s defaults, detector on) never
-/// collide while blending.
+/// The shipped product's safety requirement (not the paper's claim C1, which the report
+/// judges guard-off): with the safety guard on, the variance blender under the exit stress
+/// tests (four scenes × eight starts, detector on) never collides while blending.
 #[test]
-fn c1_holds_on_the_default_campaigns_stress_episodes() {
+fn the_guarded_product_never_collides_while_blending_under_stress() {
     let scenes = SCENES
         .iter()
         .map(|n| Arc::new(Scene::load(format!("scenes/{n}.ron")).unwrap()))
@@ -172,21 +204,23 @@ fn c1_holds_on_the_default_campaigns_stress_episodes() {
             .map(|u| UserSpec::parse(u, Some(Some(0.0)), None, None).unwrap())
             .collect(),
         starts: 8,
+        main_guard: true,
         seed: 0,
         model,
         assist,
         params: EpisodeParams::default(),
-        gain_sweep: Vec::new(),
-        sigma_sweep: Vec::new(),
+        c1: None,
+        equal_safety: None,
         learning_curve: Vec::new(),
-        sweep_starts: 0,
+        curve_users: Vec::new(),
+        curve_starts: 0,
         chair: ChairParams::default(),
     };
     let result = campaign.run(&|| {});
-    let c = report::claims(&result);
-    assert_eq!(c.c1_episodes, 64);
+    assert_eq!(result.main.len(), 64);
+    let collisions: usize = result.main.iter().map(|m| m.collisions_assisted).sum();
     assert_eq!(
-        c.c1_collisions, 0,
-        "variance collided while blending under stress"
+        collisions, 0,
+        "the guarded product collided while blending under stress"
     );
 }
