@@ -98,28 +98,110 @@ impl ConfigError {
     }
 }
 
+/// Prefix of the temporary files [`write_atomically`] leaves beside a target while it writes
+/// (`.NAME.blendchair-XXXXXX.tmp`); a leftover from a killed process is removed the next time
+/// the same target is written.
+pub const TEMP_PREFIX: &str = ".blendchair-";
+
+/// Where an output may go: a path that does not exist yet, a regular file, or a symlink to
+/// either (which is written *through*: the link stays, its target is replaced atomically).
+/// Anything else — a directory, a device such as `/dev/full` or `/dev/null`, a FIFO, a
+/// socket — is refused with an [`InputError`] (exit code 2), so an output never replaces a
+/// device node with a regular file. Returns the path to replace (the symlink's target).
+pub fn output_target(path: &Path) -> Result<PathBuf, InputError> {
+    let mut target = path.to_path_buf();
+    // Follow a chain of symlinks (bounded, like the kernel's own limit of 40).
+    for _ in 0..40 {
+        match std::fs::symlink_metadata(&target) {
+            Err(_) => return Ok(target),
+            Ok(m) if m.file_type().is_symlink() => {
+                let link = std::fs::read_link(&target).map_err(|e| {
+                    InputError::new(path, format!("cannot read the symbolic link: {e}"))
+                })?;
+                target = match target.parent() {
+                    Some(dir) if link.is_relative() => dir.join(link),
+                    _ => link,
+                };
+            }
+            Ok(m) if m.is_file() => return Ok(target),
+            Ok(m) => {
+                let kind = if m.is_dir() {
+                    "a directory"
+                } else {
+                    "not a regular file (a device, FIFO or socket)"
+                };
+                return Err(InputError::new(
+                    path,
+                    format!("cannot write an output here: the path is {kind}; give a file path"),
+                ));
+            }
+        }
+    }
+    Err(InputError::new(path, "too many levels of symbolic links"))
+}
+
 /// Writes `bytes` to `path` atomically: a temporary file beside it, then a rename, so an
-/// existing file is never left half-written or lost when something fails midway.
+/// existing file is never left half-written or lost when something fails midway. The
+/// temporary file is removed on every error path (`tempfile` deletes it on drop), and a
+/// leftover of a killed earlier write to the same target is removed first. `path` must pass
+/// [`output_target`]; a refusal is an `io::Error` of kind `InvalidInput` wrapping the
+/// [`InputError`] (see [`input_error_in`]).
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     use std::io::Write;
-    let dir = path
+    let target = output_target(path)
+        .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidInput, e))?;
+    let dir = target
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir)?;
-    let name = path
+    let name = target
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
+    let prefix = format!(".{name}{TEMP_PREFIX}");
+    remove_leftovers(dir, &prefix);
+    // `tempfile` gives a unique name and removes the file if anything below fails.
+    let mut tmp = tempfile::Builder::new()
+        .prefix(&prefix)
+        .suffix(".tmp")
+        .tempfile_in(dir)?;
+    tmp.write_all(bytes)?;
+    tmp.as_file().sync_all()?;
+    tmp.persist(&target).map_err(|e| e.error)?;
+    Ok(())
+}
+
+/// Removes `DIR/PREFIX*.tmp` files older than a minute: what a killed write left behind (a
+/// younger one may be another process's write in progress).
+fn remove_leftovers(dir: &Path, prefix: &str) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let name = name.to_string_lossy();
+        if !(name.starts_with(prefix) && name.ends_with(".tmp")) {
+            continue;
+        }
+        let old = e
+            .metadata()
+            .and_then(|m| m.modified())
+            .ok()
+            .and_then(|t| t.elapsed().ok())
+            .is_some_and(|age| age > std::time::Duration::from_secs(60));
+        if old {
+            let _ = std::fs::remove_file(e.path());
+        }
     }
-    result
+}
+
+/// The [`InputError`] inside an error (directly, or wrapped in an `io::Error` as
+/// [`write_atomically`] wraps its refusals), if any.
+pub fn input_error_in<'a>(e: &'a (dyn std::error::Error + 'static)) -> Option<&'a InputError> {
+    e.downcast_ref::<InputError>().or_else(|| {
+        e.downcast_ref::<std::io::Error>()
+            .and_then(|io| io.get_ref())
+            .and_then(|inner| inner.downcast_ref::<InputError>())
+    })
 }

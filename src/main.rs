@@ -65,7 +65,7 @@ fn main() -> ExitCode {
             // Bad input (a file or value the user gave) is exit code 2, like clap's usage errors;
             // so is a command this build lacks.
             if e.chain().any(|c| {
-                c.downcast_ref::<blendchair::InputError>().is_some()
+                blendchair::error::input_error_in(c).is_some()
                     || c.downcast_ref::<cli::MissingFeature>().is_some()
             }) {
                 ExitCode::from(blendchair::InputError::EXIT_CODE)

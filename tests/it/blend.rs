@@ -135,15 +135,27 @@ fn constant_blend_uses_one_sigma_on_both_sides_whatever_the_model_says() {
     };
     // The model's σ (0.2 left, 0.05 right) is ignored: both turns get 3 · 0.25.
     for planner in [Twist::new(0.5, 0.3), Twist::new(0.5, -0.3)] {
-        let out = blend(BlendMode::Constant, &inputs(Twist::new(0.5, 0.0), planner), &p);
+        let out = blend(
+            BlendMode::Constant,
+            &inputs(Twist::new(0.5, 0.0), planner),
+            &p,
+        );
         assert!((out.sigma_t - 0.75).abs() < 1e-6, "{out:?}");
         let beta = (-0.3f32 / 0.75).exp();
         assert!((out.beta - beta).abs() < 1e-6);
         assert!((out.command.omega - (1.0 - beta) * planner.omega).abs() < 1e-6);
     }
     // The variance blender with the same inputs tells the sides apart.
-    let l = blend(BlendMode::Variance, &inputs(Twist::ZERO, Twist::new(0.5, 0.3)), &p);
-    let r = blend(BlendMode::Variance, &inputs(Twist::ZERO, Twist::new(0.5, -0.3)), &p);
+    let l = blend(
+        BlendMode::Variance,
+        &inputs(Twist::ZERO, Twist::new(0.5, 0.3)),
+        &p,
+    );
+    let r = blend(
+        BlendMode::Variance,
+        &inputs(Twist::ZERO, Twist::new(0.5, -0.3)),
+        &p,
+    );
     assert!(l.sigma_t > r.sigma_t);
     assert_eq!(BlendMode::parse("constant"), Ok(BlendMode::Constant));
 }

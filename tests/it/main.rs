@@ -9,6 +9,7 @@ mod determinism;
 mod doorway;
 mod eval;
 mod learning;
+mod outputs;
 mod perception;
 mod planner;
 mod render;
