@@ -37,6 +37,8 @@ enum Command {
     Train(cli::train::TrainArgs),
     /// Query a model's GMR: σ_l, σ_r for rows of d_l, d_f, d_r, v_x.
     Gmr(cli::gmr::GmrArgs),
+    /// Draw Fig. 4: σ_l/σ_r wedges along a path through the doorway and σ maps over (d_l, d_r).
+    Fig4(cli::fig4::Fig4Args),
 }
 
 fn main() -> ExitCode {
@@ -57,6 +59,7 @@ fn main() -> ExitCode {
         Command::Drive(a) => cli::drive::run(a),
         Command::Train(a) => cli::train::run(a),
         Command::Gmr(a) => cli::gmr::run(a),
+        Command::Fig4(a) => cli::fig4::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -7,6 +7,7 @@
 pub mod detect;
 pub mod drive;
 pub mod evaluate;
+pub mod fig4;
 pub mod gmr;
 pub mod inspect;
 pub mod render;

@@ -9,6 +9,7 @@
 
 pub mod campaign;
 pub mod episode;
+pub mod fig4;
 pub mod plot;
 pub mod report;
 pub mod summary;
