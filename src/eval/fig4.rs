@@ -472,7 +472,8 @@ pub struct TopDownView {
 }
 
 impl TopDownView {
-    /// The view of the path's surroundings: its bounding box grown by [`VIEW_MARGIN_M`],
+    /// The view of the path's surroundings: the bounding box of the path, the goal and the
+    /// doorway's centre grown by [`VIEW_MARGIN_M`],
     /// within the scene's bounds, scaled so its longer side is [`MAP_LONG_SIDE_PX`].
     pub fn fit(scene: &Scene, trace: &PathTrace) -> Self {
         let (slo, shi) = scene.bounds();
@@ -482,9 +483,14 @@ impl TopDownView {
             lo = lo.min(s.pose.position());
             hi = hi.max(s.pose.position());
         }
-        if let Some(g) = trace.goal {
-            lo = lo.min(g.position());
-            hi = hi.max(g.position());
+        for p in trace
+            .goal
+            .map(|g| g.position())
+            .into_iter()
+            .chain(scene.truth.map(|d| d.center))
+        {
+            lo = lo.min(p);
+            hi = hi.max(p);
         }
         if !(lo.is_finite() && hi.is_finite()) {
             lo = scene.start.position();
