@@ -277,6 +277,40 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
         ));
         n_plots += 1;
     }
+    // Fig. 4 for every scene with a doorway: what the variance blender's model allows where.
+    for scene in &campaign.scenes {
+        if scene.truth.is_none() {
+            continue;
+        }
+        let dir = args.out.join("fig4").join(scene.name());
+        let sigma = |x: [f32; 4]| campaign.model.query(x).sigma;
+        let config = blendchair::eval::fig4::Fig4Config {
+            sigma_multiplier: campaign.assist.blend.sigma_multiplier,
+            seed: args.seed,
+            label: args
+                .model
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default(),
+            ..Default::default()
+        };
+        let out = blendchair::eval::fig4::write_fig4(&sigma, scene, &config, &dir)
+            .with_context(|| format!("drawing Fig. 4 for {}", scene.name()))?;
+        for f in &out.files {
+            let rel = f.strip_prefix(&args.out).unwrap_or(f);
+            figures.push((
+                rel.display().to_string(),
+                format!(
+                    "Fig. 4, {}: {}",
+                    scene.name(),
+                    f.file_stem()
+                        .map(|n| n.to_string_lossy().into_owned())
+                        .unwrap_or_default()
+                ),
+            ));
+            n_plots += 1;
+        }
+    }
     let text = report::render_with_figures(&result, "blendchair evaluation", &figures);
     let report_path = args.out.join("report.md");
     blendchair::error::write_atomically(&report_path, text.as_bytes())
