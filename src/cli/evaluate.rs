@@ -7,7 +7,7 @@ use anyhow::Context;
 use blendchair::InputError;
 use blendchair::blend::BlendMode;
 use blendchair::eval::campaign::{C1Study, CurveModel, EqualSafety};
-use blendchair::eval::{Campaign, EpisodeParams, report};
+use blendchair::eval::{Campaign, EpisodeParams, manifest, report};
 use blendchair::input::UserSpec;
 use blendchair::learning::gmr::{CovarianceMode, Gmr};
 use blendchair::learning::{Components, demo, gmm, train_model_from};
@@ -165,6 +165,7 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
         .iter()
         .map(|u| UserSpec::parse(u, Some(Some(0.0)), None, None))
         .collect::<Result<Vec<_>, _>>()?;
+    blendchair::sim::check_sim_seconds("--timeout", args.timeout)?;
     if args.starts == 0 {
         return Err(InputError::value("--starts", "must be at least 1").into());
     }
@@ -232,13 +233,24 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
         )
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    let result = campaign.run(&|| bar.inc(1));
-    bar.finish_and_clear();
+    // The folder is checked and marked unfinished before the first episode: from here until
+    // the manifest is written last, a reader sees no finished run in it.
+    if args.out.exists() && !args.out.is_dir() {
+        return Err(
+            InputError::new(&args.out, "the output must be a folder (or not exist yet)").into(),
+        );
+    }
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
+    manifest::mark_incomplete(&args.out)
+        .with_context(|| format!("removing the old manifest in {}", args.out.display()))?;
+    let result = campaign.run(&|| bar.inc(1));
+    bar.finish_and_clear();
+    let mut written = Vec::new();
     let metrics = args.out.join("metrics.csv");
     report::write_metrics(&metrics, &report::all_rows(&result))
         .with_context(|| format!("writing {}", metrics.display()))?;
+    written.push(metrics.clone());
     let plots = args.out.join("plots");
     std::fs::create_dir_all(&plots).with_context(|| format!("creating {}", plots.display()))?;
     let mut n_plots = 0usize;
@@ -259,6 +271,7 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
             distance,
         )
         .with_context(|| format!("writing {}", file.display()))?;
+        written.push(file);
         n_plots += 1;
     }
     let mut figures = Vec::new();
@@ -271,6 +284,7 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
             &series,
         )
         .with_context(|| format!("writing {}", file.display()))?;
+        written.push(file);
         figures.push((
             "plots/frontier.png".to_string(),
             "Authority against the share of episodes colliding while blending, per setting (tuning set)".to_string(),
@@ -308,6 +322,7 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
                         .unwrap_or_default()
                 ),
             ));
+            written.push(f.clone());
             n_plots += 1;
         }
     }
@@ -315,11 +330,28 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
     let report_path = args.out.join("report.md");
     blendchair::error::write_atomically(&report_path, text.as_bytes())
         .with_context(|| format!("writing {}", report_path.display()))?;
+    written.push(report_path.clone());
     if args.frames {
         let dir = args.out.join("frames");
         let n = write_frames(&campaign, &campaign.params, &dir)?;
+        for seq in std::fs::read_dir(&dir)?.flatten() {
+            if seq.path().is_dir() {
+                for f in std::fs::read_dir(seq.path())?.flatten() {
+                    written.push(f.path());
+                }
+            }
+        }
         println!("frames: {n} in {}", dir.display());
     }
+    written.sort();
+    manifest::write(
+        &args.out,
+        std::env::args().collect(),
+        result.episodes,
+        result.wall_seconds,
+        &written,
+    )
+    .with_context(|| format!("writing the manifest in {}", args.out.display()))?;
     let c = report::claims(&result);
     println!(
         "{} episodes in {:.1} s; C1 (guard off): {} of {} episodes of `variance` under stress collided while blending",

@@ -92,13 +92,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         args.replay.as_deref(),
         args.waypoints.as_deref(),
     )?;
-    if !(args.seconds.is_finite() && args.seconds > 0.0) {
-        return Err(InputError::value(
-            "--seconds",
-            format!("expected a positive number, got {}", args.seconds),
-        )
-        .into());
-    }
+    blendchair::sim::check_sim_seconds("--seconds", args.seconds)?;
     let start = super::pose_arg(args.pose.as_deref())?;
     let assist = args.assist.config()?;
     let config = SimConfig {

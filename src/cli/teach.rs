@@ -25,6 +25,7 @@ pub struct TeachArgs {
 }
 
 pub fn run(args: &TeachArgs) -> anyhow::Result<()> {
+    blendchair::sim::check_sim_seconds("--max-seconds", args.max_seconds)?;
     let campaign = TeachCampaign {
         per_scene: args.per_scene,
         seed: args.seed,

@@ -10,6 +10,7 @@
 pub mod campaign;
 pub mod episode;
 pub mod fig4;
+pub mod manifest;
 pub mod plot;
 pub mod report;
 pub mod stats;

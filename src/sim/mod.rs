@@ -65,6 +65,26 @@ pub use plugin::{SimBuilder, SimPlugin};
 pub use recording::{DemoRecorder, RecordingPlugin};
 pub use sensing::SensingPlugin;
 
+/// The longest simulated time a user may ask one run, episode or demonstration to last, s:
+/// an hour of driving, 180,000 ticks at the default rates — far beyond any doorway task, and
+/// bounded so that a typo such as `--seconds 1e12` is refused rather than run for ever.
+pub const MAX_SIM_SECONDS: f32 = 3600.0;
+
+/// Checks a simulated duration a user gave (`option` names it in the error, e.g.
+/// `--seconds`): a finite number in (0, [`MAX_SIM_SECONDS`]].
+pub fn check_sim_seconds(option: &str, seconds: f32) -> Result<f32, crate::error::InputError> {
+    if seconds.is_finite() && seconds > 0.0 && seconds <= MAX_SIM_SECONDS {
+        Ok(seconds)
+    } else {
+        Err(crate::error::InputError::value(
+            option,
+            format!(
+                "expected simulated seconds in (0, {MAX_SIM_SECONDS}] (sim::MAX_SIM_SECONDS), got {seconds}"
+            ),
+        ))
+    }
+}
+
 /// The phases of one tick, chained in this order.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum SimSystems {

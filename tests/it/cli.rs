@@ -310,6 +310,24 @@ fn evaluate_writes_metrics_report_plots_and_frames() {
     );
     let png = std::fs::read(dir.path().join("plots/wall_right_cooperative.png")).unwrap();
     assert!(png.starts_with(b"\x89PNG"));
+    // Fig. 4 is drawn for the scene and linked from the report.
+    assert!(dir.path().join("fig4/wall_right/fig4_wedges.png").is_file());
+    assert!(
+        report.contains("fig4/wall_right/fig4_sigma_maps.png"),
+        "{report}"
+    );
+    // The manifest, written last, lists what the run wrote.
+    let m = blendchair::eval::manifest::read(dir.path()).expect("a finished run has a manifest");
+    for f in [
+        "metrics.csv",
+        "report.md",
+        "plots/wall_right_cooperative.png",
+    ] {
+        assert!(
+            m.files.iter().any(|e| e.path == std::path::Path::new(f)),
+            "the manifest lacks {f}: {m:?}"
+        );
+    }
     if frames {
         let seq = dir.path().join("frames/wall_right_cooperative");
         let n = std::fs::read_dir(&seq).unwrap().count();
@@ -403,4 +421,65 @@ fn a_far_away_pose_exits_with_code_2_and_sim_errors_are_classified() {
     assert!(!e.is_input(), "{e}");
     let bug = e.classify("--scene").unwrap_err();
     assert!(bug.to_string().contains("a bug"), "{bug}");
+}
+
+/// Issue 17: a killed `evaluate` leaves no manifest, so its half-written folder is never
+/// mistaken for a finished run (the old run's manifest is removed before the first episode).
+#[test]
+fn a_killed_evaluate_leaves_its_folder_marked_unfinished() {
+    let dir = tempfile::tempdir().unwrap();
+    let manifest = dir.path().join(blendchair::eval::manifest::MANIFEST_FILE);
+    std::fs::write(&manifest, "{}").unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_blendchair"))
+        .args(["evaluate", "--scenes", "scenes/hallway.ron", "--out"])
+        .arg(dir.path())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    while manifest.exists() && t0.elapsed() < std::time::Duration::from_secs(60) {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(
+        !manifest.exists(),
+        "the old manifest must go before the campaign runs"
+    );
+    assert!(blendchair::eval::manifest::read(dir.path()).is_none());
+}
+
+#[test]
+fn simulated_durations_are_bounded() {
+    for (args, option) in [
+        (
+            vec!["run", "--scene", "scenes/hallway.ron", "--seconds", "1e12"],
+            "--seconds",
+        ),
+        (
+            vec!["run", "--scene", "scenes/hallway.ron", "--seconds", "nan"],
+            "--seconds",
+        ),
+        (
+            vec!["evaluate", "--timeout", "0", "--out", "/nonexistent/x"],
+            "--timeout",
+        ),
+        (
+            vec![
+                "teach",
+                "--scenes",
+                "scenes/hallway.ron",
+                "--max-seconds",
+                "nan",
+                "--out",
+                "/nonexistent/x",
+            ],
+            "--max-seconds",
+        ),
+    ] {
+        let (code, _, err) = blendchair(&args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(option) && err.contains("3600"), "{err}");
+    }
 }
