@@ -205,3 +205,21 @@ pub fn input_error_in<'a>(e: &'a (dyn std::error::Error + 'static)) -> Option<&'
             .and_then(|inner| inner.downcast_ref::<InputError>())
     })
 }
+
+/// Reads a text file a user gave (`what` names its kind in messages, e.g. "scene"). Invalid
+/// UTF-8 is reported with its byte offset, line and column, not just "not UTF-8".
+pub fn read_text(path: &Path, what: &str) -> Result<String, InputError> {
+    let bytes = std::fs::read(path)
+        .map_err(|e| InputError::new(path, format!("cannot read {what} file: {e}")))?;
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let before = &e.as_bytes()[..at];
+        let line = 1 + before.iter().filter(|&&b| b == b'\n').count();
+        let col = 1 + at - before.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+        InputError::at(
+            path,
+            format!("byte {at} (line {line}, column {col})"),
+            format!("the {what} file is not valid UTF-8 text"),
+        )
+    })
+}

@@ -94,8 +94,7 @@ impl Scene {
     /// Reads, parses and validates a scene file.
     pub fn load(path: impl AsRef<Path>) -> Result<Self, InputError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| InputError::new(path, format!("cannot read scene file: {e}")))?;
+        let text = crate::error::read_text(path, "scene")?;
         Self::parse(&text, path)
     }
 
