@@ -37,6 +37,8 @@ enum Command {
     Train(cli::train::TrainArgs),
     /// Query a model's GMR: σ_l, σ_r for rows of d_l, d_f, d_r, v_x.
     Gmr(cli::gmr::GmrArgs),
+    /// Generated scenes: `scenes generate` writes a deterministic set and its index.csv.
+    Scenes(cli::scenes::ScenesArgs),
 }
 
 fn main() -> ExitCode {
@@ -57,6 +59,7 @@ fn main() -> ExitCode {
         Command::Drive(a) => cli::drive::run(a),
         Command::Train(a) => cli::train::run(a),
         Command::Gmr(a) => cli::gmr::run(a),
+        Command::Scenes(a) => cli::scenes::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

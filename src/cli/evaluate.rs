@@ -14,7 +14,7 @@ use blendchair::scene::Scene;
 
 #[derive(clap::Args, Debug)]
 pub struct EvaluateArgs {
-    /// Scene files (default: the paper's four).
+    /// Scene files, or directories of them (every `*.ron` inside, sorted; default: the paper's four).
     #[arg(long, num_args = 1.., default_values = ["scenes/open_doorway.ron", "scenes/wall_left.ron", "scenes/wall_right.ron", "scenes/hallway.ron"])]
     pub scenes: Vec<PathBuf>,
     /// Blenders (default: all four).
@@ -111,8 +111,7 @@ fn write_frames(
 }
 
 pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
-    let scenes = args
-        .scenes
+    let scenes = blendchair::scene::expand_paths(&args.scenes)?
         .iter()
         .map(|p| Scene::load(p).map(Arc::new))
         .collect::<Result<Vec<_>, _>>()?;

@@ -11,6 +11,7 @@ pub mod gmr;
 pub mod inspect;
 pub mod render;
 pub mod run;
+pub mod scenes;
 pub mod teach;
 pub mod train;
 

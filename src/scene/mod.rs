@@ -12,6 +12,7 @@
 //! ```
 
 pub mod format;
+pub mod generate;
 pub mod solids;
 
 use std::path::{Path, PathBuf};
@@ -438,6 +439,40 @@ impl Scene {
             .map(|s| s.distance_to_point(p))
             .fold(f32::INFINITY, f32::min)
     }
+}
+
+/// Expands scene arguments: a directory becomes every `*.ron` file directly in it, sorted
+/// by name; a file (or anything else, which [`Scene::load`] then reports) stays as given.
+/// Arguments keep their order. A directory that cannot be read or holds no `*.ron` file is
+/// an [`InputError`].
+pub fn expand_paths(paths: &[PathBuf]) -> Result<Vec<PathBuf>, InputError> {
+    let mut out = Vec::new();
+    for p in paths {
+        if !p.is_dir() {
+            out.push(p.clone());
+            continue;
+        }
+        let entries = std::fs::read_dir(p)
+            .map_err(|e| InputError::new(p, format!("cannot read the scene directory: {e}")))?;
+        let mut found = Vec::new();
+        for entry in entries {
+            let entry = entry
+                .map_err(|e| InputError::new(p, format!("cannot read the scene directory: {e}")))?;
+            let path = entry.path();
+            if path.is_file() && path.extension().is_some_and(|x| x == "ron") {
+                found.push(path);
+            }
+        }
+        if found.is_empty() {
+            return Err(InputError::new(
+                p,
+                "the directory holds no scene files (*.ron)",
+            ));
+        }
+        found.sort();
+        out.extend(found);
+    }
+    Ok(out)
 }
 
 fn check_counts(file: &SceneFile) -> Result<(), (String, String)> {

@@ -8,6 +8,7 @@ mod depth;
 mod determinism;
 mod doorway;
 mod eval;
+mod generate;
 mod learning;
 mod perception;
 mod planner;
