@@ -419,3 +419,46 @@ fn the_command_writes_n_scenes_and_an_index_and_refuses_bad_arguments() {
     assert_eq!(code, 2, "{stderr}");
     assert!(stderr.contains("no scene files"), "{stderr}");
 }
+
+/// Draws reach both ends of their ranges (no check quietly rejects one end).
+#[test]
+fn draws_cover_their_ranges() {
+    let spread = |family: Family, range: (f32, f32), get: &dyn Fn(&SceneInfo) -> f32| {
+        let v: Vec<f32> = (0..40)
+            .map(|i| get(&generate(family, 8, i).unwrap().info))
+            .collect();
+        let (lo, hi) = v
+            .iter()
+            .fold((f32::MAX, f32::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+        let end = (range.1 - range.0) * 0.2;
+        assert!(
+            lo < range.0 + end && hi > range.1 - end,
+            "{family}: drawn {lo}–{hi} of {range:?}"
+        );
+    };
+    let passage = |i: &SceneInfo| i.passage_width_m.unwrap();
+    spread(Family::Corridor, CORRIDOR_WIDTH_M, &passage);
+    spread(Family::Hallway, HALLWAY_WIDTH_M, &passage);
+    for f in [
+        Family::Room,
+        Family::Corridor,
+        Family::Hallway,
+        Family::Clutter,
+    ] {
+        spread(f, DOOR_WIDTH_M, &|i| i.door_width_m.unwrap());
+        spread(f, WALL_THICKNESS_M, &|i| i.wall_thickness_m);
+    }
+    spread(Family::NarrowGap, NARROW_GAP_M, &|i| {
+        i.door_width_m.unwrap()
+    });
+    spread(Family::Room, START_DEPTH_M, &|i| i.start_depth_m);
+    spread(Family::Room, (-START_YAW_DEG, START_YAW_DEG), &|i| {
+        i.start_yaw_deg
+    });
+    spread(Family::Room, (-START_LATERAL_M, START_LATERAL_M), &|i| {
+        i.start_lateral_m
+    });
+    spread(Family::Corridor, CORRIDOR_START_M, &|i| {
+        i.start_lateral_m.abs()
+    });
+}

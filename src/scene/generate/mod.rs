@@ -33,7 +33,6 @@ mod layout;
 
 use std::fmt;
 
-use glam::Vec2;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -329,10 +328,35 @@ pub fn start_clearance(scene: &Scene, chair: &ChairParams) -> f32 {
     pose_clearance(scene, chair, scene.start)
 }
 
+/// The chair's clearance at `pose`: the smaller of the sampled boundary clearance (what the
+/// evaluation's start poses and the teacher use) and the exact footprint-to-solid distance
+/// (parry, as the scene's own start check), so a solid wholly inside the footprint counts.
 fn pose_clearance(scene: &Scene, chair: &ChairParams, pose: Pose2) -> f32 {
-    sampled_clearance(&chair.footprint_corners(), pose, |p| {
+    let sampled = sampled_clearance(&chair.footprint_corners(), pose, |p| {
         scene.nearest_solid_distance(p, 0.0, chair.height)
-    })
+    });
+    sampled.min(exact_clearance(scene, chair, pose))
+}
+
+/// Exact distance from the chair's footprint at `pose` to the nearest solid in its height
+/// band (0 when they overlap), m.
+fn exact_clearance(scene: &Scene, chair: &ChairParams, pose: Pose2) -> f32 {
+    use rapier2d::parry::{query, shape::Cuboid};
+    let footprint = Cuboid::new(chair.half_extents());
+    let at = rapier2d::math::Pose::new(pose.position(), pose.theta);
+    scene
+        .solids
+        .iter()
+        .filter(|s| s.overlaps_band(0.0, chair.height))
+        .filter_map(|s| {
+            let (shape, c) = s.shape().ok()?;
+            let there = rapier2d::math::Pose::from_translation(c);
+            query::distance(&at, &footprint, &there, shape.as_ref())
+                .ok()
+                .map(|d| d.distance)
+        })
+        .fold(f32::INFINITY, f32::min)
+        .max(0.0)
 }
 
 /// The smallest clearance of a chair-sized probe driven straight through `door`: heading
@@ -347,28 +371,9 @@ pub fn doorway_probe_clearance(scene: &Scene, door: &DoorwayTruth, chair: &Chair
         .map(|k| {
             let s = -reach + 2.0 * reach * (k as f32 / steps as f32);
             let p = door.center + door.normal * s;
-            let pose = Pose2::new(p.x, p.y, heading);
-            // A small solid wholly inside the footprint is invisible to boundary samples;
-            // the centre line's samples catch it.
-            let spine = nearest_on_spine(scene, chair, pose);
-            pose_clearance(scene, chair, pose).min(spine)
+            pose_clearance(scene, chair, Pose2::new(p.x, p.y, heading))
         })
         .fold(f32::INFINITY, f32::min)
-}
-
-/// Distance from the footprint's long centre line to the nearest solid, minus the
-/// footprint's half width (so an obstacle between the chair's sides counts as a hit).
-fn nearest_on_spine(scene: &Scene, chair: &ChairParams, pose: Pose2) -> f32 {
-    let h = chair.half_extents();
-    let n = ((2.0 * h.x) / PROBE_STEP_M).ceil() as usize;
-    (0..=n)
-        .map(|k| {
-            let x = -h.x + 2.0 * h.x * (k as f32 / n as f32);
-            let p = pose.transform_point(Vec2::new(x, 0.0));
-            scene.nearest_solid_distance(p, 0.0, chair.height) - h.y
-        })
-        .fold(f32::INFINITY, f32::min)
-        .max(0.0)
 }
 
 /// The checks every generated scene passes (module docs); errors say which failed.
