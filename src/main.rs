@@ -39,6 +39,8 @@ enum Command {
     Gmr(cli::gmr::GmrArgs),
     /// Draw Fig. 4: σ_l/σ_r wedges along a path through the doorway and σ maps over (d_l, d_r).
     Fig4(cli::fig4::Fig4Args),
+    /// Generated scenes: `scenes generate` writes a deterministic set and its index.csv.
+    Scenes(cli::scenes::ScenesArgs),
 }
 
 fn main() -> ExitCode {
@@ -60,6 +62,7 @@ fn main() -> ExitCode {
         Command::Train(a) => cli::train::run(a),
         Command::Gmr(a) => cli::gmr::run(a),
         Command::Fig4(a) => cli::fig4::run(a),
+        Command::Scenes(a) => cli::scenes::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -9,6 +9,7 @@ mod determinism;
 mod doorway;
 mod eval;
 mod fig4;
+mod generate;
 mod learning;
 mod outputs;
 mod perception;
