@@ -115,6 +115,11 @@ pub struct TeacherParams {
     pub rollout_step: f32,
     /// Distance before the door plane of the approach waypoint, m.
     pub pre_door: f32,
+    /// Top speed of the teacher's crawl, m/s: how fast it goes where no turn it could show
+    /// keeps the margin at speed (a clinician edging through a tight spot).
+    pub crawl_speed: f32,
+    /// The crawl is at most this fraction of the speed it slows from.
+    pub crawl_factor: f32,
     /// Largest lateral acceleration v·ω the teacher shows, m/s²: what a clinician finds
     /// comfortable for a seated passenger (ride-comfort studies put it at 0.3–0.5 m/s²).
     /// It scales both sides' amplitudes by min(1, a_lat / (v · max_amplitude)), so the
@@ -139,6 +144,8 @@ impl Default for TeacherParams {
             slowdown_per_rad: 0.6,
             rollout_step: 0.1,
             pre_door: 1.3,
+            crawl_speed: 0.15,
+            crawl_factor: 0.5,
             max_lateral_accel: 0.35,
         }
     }
@@ -148,7 +155,8 @@ impl TeacherParams {
     /// Problems with the parameters, if any: speeds, rates, times, distances and the
     /// amplitude positive and finite, the margin finite and not negative, the full-amplitude
     /// clearance beyond the margin, the horizon at least a weave lobe, the dwell, the
-    /// slowdown and the cap steps fractions (the dwell below 1).
+    /// slowdown, the crawl factor and the cap steps fractions (the dwell below 1, the crawl
+    /// factor above 0).
     pub fn validate(&self) -> Result<(), ConfigError> {
         let positive = [
             ("slow_speed", self.slow_speed),
@@ -160,6 +168,7 @@ impl TeacherParams {
             ("side_ray_spacing", self.side_ray_spacing),
             ("lookahead", self.lookahead),
             ("pre_door", self.pre_door),
+            ("crawl_speed", self.crawl_speed),
             ("max_lateral_accel", self.max_lateral_accel),
             ("rollout_step", self.rollout_step),
         ];
@@ -200,6 +209,12 @@ impl TeacherParams {
             return Err(ConfigError::new(
                 "TeacherParams::dwell_fraction",
                 format!("must be in [0, 1), got {}", self.dwell_fraction),
+            ));
+        }
+        if !(self.crawl_factor > 0.0 && self.crawl_factor <= 1.0) {
+            return Err(ConfigError::new(
+                "TeacherParams::crawl_factor",
+                format!("must be in (0, 1], got {}", self.crawl_factor),
             ));
         }
         if !(0.0..=1.0).contains(&self.slowdown_per_rad) {
@@ -633,17 +648,25 @@ impl UserModel for Teacher {
         let hold = self.params.lobe_seconds();
         let mut omega = w_track + excursion;
         let fell_back = !self.safe(obs.scene, pose, v, omega, hold);
+        let crawl = (v * self.params.crawl_factor).min(self.params.crawl_speed);
+        let mut v_cmd = v;
         if fell_back {
-            // Fall back to tracking, then to gentler turns, then to straight ahead.
-            omega = [w_track, 0.5 * w_track, 0.0]
-                .into_iter()
-                .find(|&w| self.safe(obs.scene, pose, v, w, self.params.horizon))
-                .unwrap_or(w_track);
+            // Fall back to tracking, then to gentler turns, then to straight ahead, held for
+            // the horizon: first at speed, then at a crawl (which lets the tail clear a
+            // door jamb before the path's turn swings it), else track at a crawl.
+            let fallbacks = [w_track, 0.5 * w_track, 0.0];
+            let found = [v, crawl].into_iter().find_map(|speed| {
+                fallbacks
+                    .into_iter()
+                    .find(|&w| self.safe(obs.scene, pose, speed, w, self.params.horizon))
+                    .map(|w| (speed, w))
+            });
+            (v_cmd, omega) = found.unwrap_or((crawl, w_track));
         }
-        let v = if self.safe(obs.scene, pose, v, omega, 0.0) {
-            v
+        let v = if v_cmd < v || self.safe(obs.scene, pose, v, omega, 0.0) {
+            v_cmd
         } else {
-            (v * 0.5).min(0.15)
+            crawl
         };
         let omega = omega.clamp(-self.chair.max_angular_speed, self.chair.max_angular_speed);
         self.last = Some(TeachTick {
@@ -774,6 +797,10 @@ mod tests {
             },
             TeacherParams {
                 side_ray_spacing: 0.0,
+                ..p
+            },
+            TeacherParams {
+                crawl_factor: 0.0,
                 ..p
             },
         ] {
