@@ -74,9 +74,18 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<()> {
         "pose": [pose.x, pose.y, pose.theta.to_degrees()],
         "doorways": [],
     });
-    let mut reason = pose_problem(&scene, pose).map(|r| format!("no doorway: {r}"));
+    // A pose the chair cannot be at is the user's mistake: exit 2, not an empty answer.
+    if let Some(problem) = pose_problem(&scene, pose) {
+        let place = if args.pose.is_some() {
+            "--pose"
+        } else {
+            "start"
+        };
+        return Err(InputError::value(place, problem).into());
+    }
+    let mut reason = None;
     let mut doorways: Vec<Doorway> = Vec::new();
-    if reason.is_none() {
+    {
         let t0 = Instant::now();
         let cloud = capture(
             &scene,

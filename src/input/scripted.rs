@@ -209,7 +209,8 @@ impl UserSpec {
 }
 
 fn parse_polyline(s: &str) -> Result<Vec<Vec2>, String> {
-    s.split(';')
+    let points: Vec<Vec2> = s
+        .split(';')
         .filter(|p| !p.trim().is_empty())
         .map(|p| {
             let xy: Vec<f32> = p
@@ -218,11 +219,25 @@ fn parse_polyline(s: &str) -> Result<Vec<Vec2>, String> {
                 .collect::<Result<_, _>>()
                 .map_err(|_| format!("`{p}` is not x,y"))?;
             match xy[..] {
-                [x, y] if x.is_finite() && y.is_finite() => Ok(Vec2::new(x, y)),
-                _ => Err(format!("`{p}` is not x,y")),
+                [x, y]
+                    if x.is_finite()
+                        && y.is_finite()
+                        && x.abs() <= crate::scene::MAX_EXTENT_M as f32
+                        && y.abs() <= crate::scene::MAX_EXTENT_M as f32 =>
+                {
+                    Ok(Vec2::new(x, y))
+                }
+                _ => Err(format!(
+                    "`{p}` is not x,y within ±{} m (scene::MAX_EXTENT_M)",
+                    crate::scene::MAX_EXTENT_M
+                )),
             }
         })
-        .collect()
+        .collect::<Result<_, _>>()?;
+    if points.is_empty() {
+        return Err("expected at least one point `x,y` (points separated by `;`)".into());
+    }
+    Ok(points)
 }
 
 /// The scripted users other than replay.

@@ -483,3 +483,30 @@ fn simulated_durations_are_bounded() {
         assert!(err.contains(option) && err.contains("3600"), "{err}");
     }
 }
+
+/// Issue 17: `detect --pose` inside a wall (or outside the scene) exited 0 with an empty
+/// answer; `--waypoints ''` was accepted as a path of no points.
+#[test]
+fn impossible_poses_and_empty_waypoints_exit_2() {
+    for pose in ["1.5,3,90", "1e6,0,0"] {
+        let (code, _, err) =
+            blendchair(&["detect", "--scene", "scenes/hallway.ron", "--pose", pose]);
+        assert_eq!(code, 2, "--pose {pose}: {err}");
+        assert!(err.contains("--pose"), "{err}");
+    }
+    for w in ["", ";", "1e30,0"] {
+        let (code, _, err) = blendchair(&[
+            "run",
+            "--scene",
+            "scenes/hallway.ron",
+            "--user",
+            "waypoints",
+            "--waypoints",
+            w,
+            "--seconds",
+            "1",
+        ]);
+        assert_eq!(code, 2, "--waypoints {w:?}: {err}");
+        assert!(err.contains("--waypoints"), "{err}");
+    }
+}
