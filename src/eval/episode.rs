@@ -308,24 +308,44 @@ pub fn start_poses(scene: &Scene, n: usize, seed: u64) -> Vec<Pose2> {
     start_poses_for(scene, &ChairParams::default(), n, seed)
 }
 
-/// `n` start poses 2–4 m before the doorway, laterally within ±0.5 m and turned up to ±30°
-/// off the doorway normal, all clear of the scene for `chair` (sampled clearance over
-/// 0.15 m); deterministic in `seed`.
+/// How far a campaign's start poses are moved from the scene's own start along its heading
+/// (either way), m.
+pub const START_JITTER_FORWARD_M: f32 = 0.6;
+/// …sideways (either way), m.
+pub const START_JITTER_LATERAL_M: f32 = 0.5;
+/// …and turned (either way), degrees.
+pub const START_JITTER_TURN_DEG: f32 = 30.0;
+
+/// `n` start poses around the scene's own start — moved up to [`START_JITTER_FORWARD_M`]
+/// along its heading, [`START_JITTER_LATERAL_M`] sideways and turned up to
+/// [`START_JITTER_TURN_DEG`] — each clear of the scene for `chair` (sampled clearance over
+/// 0.15 m) and, where the scene has a target doorway, on the same side of it as the scene's
+/// start (so a start never lands behind a wall, outside the building); deterministic in
+/// `seed`. The scene's start is where its author (or the generator) put the chair, so this
+/// works for any layout, not only a door straight ahead.
 pub fn start_poses_for(scene: &Scene, chair: &ChairParams, n: usize, seed: u64) -> Vec<Pose2> {
     use rand::{Rng, SeedableRng};
-    let Some(d) = scene.truth else {
-        return vec![scene.start; n];
-    };
+    let base = scene.start;
+    let side = scene
+        .truth
+        .map(|d| d.signed_distance(base.position()).signum());
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x0057_A275);
     let mut out = Vec::new();
     let mut tries = 0;
     while out.len() < n && tries < 10_000 {
         tries += 1;
-        let back = rng.random_range(2.0f32..4.0);
-        let lateral = rng.random_range(-0.5f32..0.5);
-        let turn = rng.random_range(-30f32..30.0).to_radians();
-        let p = d.center - d.normal * back + d.normal.perp() * lateral;
-        let pose = Pose2::new(p.x, p.y, d.normal.to_angle() + turn);
+        let fwd = rng.random_range(-START_JITTER_FORWARD_M..START_JITTER_FORWARD_M);
+        let lateral = rng.random_range(-START_JITTER_LATERAL_M..START_JITTER_LATERAL_M);
+        let turn = rng
+            .random_range(-START_JITTER_TURN_DEG..START_JITTER_TURN_DEG)
+            .to_radians();
+        let p = base.position() + base.forward() * fwd + base.forward().perp() * lateral;
+        let pose = Pose2::new(p.x, p.y, base.theta + turn);
+        if let (Some(d), Some(side)) = (scene.truth, side) {
+            if d.signed_distance(p).signum() != side {
+                continue;
+            }
+        }
         let clearance = sampled_clearance(&chair.footprint_corners(), pose, |p| {
             scene.nearest_solid_distance(p, 0.0, chair.height)
         });

@@ -76,9 +76,30 @@ fn start_poses_are_varied_clear_and_deterministic() {
     let d = scene.truth.unwrap();
     for p in &a {
         let back = -d.signed_distance(p.position());
-        assert!((2.0..=4.0).contains(&back), "{back}");
+        assert!((2.0..=3.4).contains(&back), "{back}");
     }
     assert!(a.windows(2).any(|w| (w[0].x - w[1].x).abs() > 0.05));
+}
+
+/// Issue 13: starts follow the scene's own start, whatever the layout. In a corridor with a
+/// door in its side wall, the old sampler (2–4 m straight back from the door) put every start
+/// behind the corridor's far wall, outside the building.
+#[test]
+fn start_poses_stay_near_the_scenes_start_in_generated_corridors() {
+    use blendchair::scene::generate::{Family, generate};
+    for index in 0..6 {
+        let g = generate(Family::Corridor, 7, index).unwrap();
+        let scene = Scene::parse(&g.text, "corridor.ron").unwrap();
+        let d = scene.truth.unwrap();
+        let side = d.signed_distance(scene.start.position()).signum();
+        for p in start_poses(&scene, 8, 3) {
+            assert!(
+                p.position().distance(scene.start.position()) <= 0.8,
+                "{p:?}"
+            );
+            assert_eq!(d.signed_distance(p.position()).signum(), side);
+        }
+    }
 }
 
 #[test]
