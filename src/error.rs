@@ -215,7 +215,11 @@ pub fn read_text(path: &Path, what: &str) -> Result<String, InputError> {
         let at = e.utf8_error().valid_up_to();
         let before = &e.as_bytes()[..at];
         let line = 1 + before.iter().filter(|&&b| b == b'\n').count();
-        let col = 1 + at - before.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+        let col = 1 + at
+            - before
+                .iter()
+                .rposition(|&b| b == b'\n')
+                .map_or(0, |i| i + 1);
         InputError::at(
             path,
             format!("byte {at} (line {line}, column {col})"),

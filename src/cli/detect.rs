@@ -83,24 +83,20 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<()> {
         };
         return Err(InputError::value(place, problem).into());
     }
-    let mut reason = None;
-    let mut doorways: Vec<Doorway> = Vec::new();
-    {
-        let t0 = Instant::now();
-        let cloud = capture(
-            &scene,
-            pose,
-            &camera,
-            &mut ChaCha8Rng::seed_from_u64(args.seed),
-        );
-        let t1 = Instant::now();
-        let result = detect(&cloud, &params);
-        let elapsed = t1.elapsed();
-        out["capture_ms"] = json!((t1 - t0).as_secs_f64() * 1e3);
-        out["elapsed_ms"] = json!(elapsed.as_secs_f64() * 1e3);
-        doorways = result.doorways.iter().map(|d| d.to_world(pose)).collect();
-        reason = result.reason.map(|r| format!("no doorway: {r}"));
-    }
+    let t0 = Instant::now();
+    let cloud = capture(
+        &scene,
+        pose,
+        &camera,
+        &mut ChaCha8Rng::seed_from_u64(args.seed),
+    );
+    let t1 = Instant::now();
+    let result = detect(&cloud, &params);
+    let elapsed = t1.elapsed();
+    out["capture_ms"] = json!((t1 - t0).as_secs_f64() * 1e3);
+    out["elapsed_ms"] = json!(elapsed.as_secs_f64() * 1e3);
+    let doorways: Vec<Doorway> = result.doorways.iter().map(|d| d.to_world(pose)).collect();
+    let reason = result.reason.map(|r| format!("no doorway: {r}"));
     out["doorways"] = json!(doorways.iter().map(doorway_json).collect::<Vec<_>>());
     let errors = doorways
         .first()

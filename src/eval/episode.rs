@@ -341,10 +341,10 @@ pub fn start_poses_for(scene: &Scene, chair: &ChairParams, n: usize, seed: u64) 
             .to_radians();
         let p = base.position() + base.forward() * fwd + base.forward().perp() * lateral;
         let pose = Pose2::new(p.x, p.y, base.theta + turn);
-        if let (Some(d), Some(side)) = (scene.truth, side) {
-            if d.signed_distance(p).signum() != side {
-                continue;
-            }
+        if let (Some(d), Some(side)) = (scene.truth, side)
+            && d.signed_distance(p).signum() != side
+        {
+            continue;
         }
         let clearance = sampled_clearance(&chair.footprint_corners(), pose, |p| {
             scene.nearest_solid_distance(p, 0.0, chair.height)

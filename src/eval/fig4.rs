@@ -406,17 +406,7 @@ impl Image {
 
     /// The image as PNG bytes.
     pub fn encode_png(&self) -> Result<Vec<u8>, std::io::Error> {
-        let mut bytes = Vec::new();
-        {
-            let mut enc = png::Encoder::new(&mut bytes, self.width, self.height);
-            enc.set_color(png::ColorType::Rgb);
-            enc.set_depth(png::BitDepth::Eight);
-            let mut writer = enc.write_header().map_err(std::io::Error::other)?;
-            writer
-                .write_image_data(&self.rgb)
-                .map_err(std::io::Error::other)?;
-        }
-        Ok(bytes)
+        super::plot::encode_rgb_png(self.width, self.height, &self.rgb)
     }
 
     /// Fills a rectangle (clipped to the image).
@@ -431,25 +421,15 @@ impl Image {
 
     /// Draws `s` with the bitmap font at (x, y), `scale` image pixels per font pixel.
     fn text(&mut self, x: u32, y: u32, s: &str, scale: u32, rgb: [u8; 3]) {
-        for (i, c) in s.chars().enumerate() {
-            for (gy, row) in font::glyph(c).iter().enumerate() {
-                for gx in 0..font::GLYPH_W {
-                    if row & (1 << (font::GLYPH_W - 1 - gx)) == 0 {
-                        continue;
-                    }
-                    for dy in 0..scale {
-                        for dx in 0..scale {
-                            let px = x + ((i * font::ADVANCE + gx) as u32) * scale + dx;
-                            let py = y + (gy as u32) * scale + dy;
-                            if px < self.width && py < self.height {
-                                let o = ((py * self.width + px) * 3) as usize;
-                                self.rgb[o..o + 3].copy_from_slice(&rgb);
-                            }
-                        }
-                    }
-                }
-            }
-        }
+        super::plot::text(
+            &mut self.rgb,
+            self.width,
+            x as usize,
+            y as usize,
+            s,
+            scale as usize,
+            rgb,
+        );
     }
 }
 

@@ -25,7 +25,17 @@ const EXEC: RGBColor = RGBColor(30, 30, 30);
 const DIST: RGBColor = RGBColor(30, 160, 70);
 const BETA: RGBColor = RGBColor(200, 90, 30);
 
-fn text(buf: &mut [u8], w: u32, x: usize, y: usize, s: &str, scale: usize, rgb: [u8; 3]) {
+/// Draws `s` with the renderer's bitmap font into an RGB buffer `w` pixels wide, at (x, y),
+/// `scale` pixels per font pixel (clipped to the buffer).
+pub(crate) fn text(
+    buf: &mut [u8],
+    w: u32,
+    x: usize,
+    y: usize,
+    s: &str,
+    scale: usize,
+    rgb: [u8; 3],
+) {
     for (i, c) in s.chars().enumerate() {
         let rows = font::glyph(c);
         for (gy, row) in rows.iter().enumerate() {
@@ -262,6 +272,11 @@ pub fn frontier(path: &Path, title: &str, series: &[FrontierSeries]) -> std::io:
 
 /// Encodes an RGB buffer as PNG and writes it atomically.
 pub fn write_rgb_png(path: &Path, w: u32, h: u32, buf: &[u8]) -> std::io::Result<()> {
+    crate::error::write_atomically(path, &encode_rgb_png(w, h, buf)?)
+}
+
+/// Encodes an RGB buffer `w` × `h` as PNG bytes.
+pub fn encode_rgb_png(w: u32, h: u32, buf: &[u8]) -> std::io::Result<Vec<u8>> {
     let mut png_bytes = Vec::new();
     {
         let mut enc = png::Encoder::new(&mut png_bytes, w, h);
@@ -272,5 +287,5 @@ pub fn write_rgb_png(path: &Path, w: u32, h: u32, buf: &[u8]) -> std::io::Result
             .write_image_data(buf)
             .map_err(std::io::Error::other)?;
     }
-    crate::error::write_atomically(path, &png_bytes)
+    Ok(png_bytes)
 }
