@@ -7,7 +7,6 @@ use std::sync::Arc;
 
 use blendchair::blend::BlendMode;
 use blendchair::input::UserSpec;
-use blendchair::learning::gmr::CovarianceMode;
 use blendchair::scene::Scene;
 use blendchair::sim::{AssistConfig, Sim, SimConfig};
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -72,9 +71,7 @@ fn tick(c: &mut Criterion) {
             black_box(sim.pose())
         })
     });
-    let model = Arc::new(
-        blendchair::learning::load_gmr("assets/model.json", CovarianceMode::Paper).unwrap(),
-    );
+    let model = Arc::new(blendchair::learning::load_model("assets/model.json", None).unwrap());
     let assist = AssistConfig {
         mode: BlendMode::Variance,
         model: Some(model),

@@ -37,6 +37,8 @@ enum Command {
     Train(cli::train::TrainArgs),
     /// Query a model's GMR: σ_l, σ_r for rows of d_l, d_f, d_r, v_x.
     Gmr(cli::gmr::GmrArgs),
+    /// Compare the learning forms by leave-one-scene-out cross-validation.
+    Cv(cli::cv::CvArgs),
 }
 
 fn main() -> ExitCode {
@@ -57,6 +59,7 @@ fn main() -> ExitCode {
         Command::Drive(a) => cli::drive::run(a),
         Command::Train(a) => cli::train::run(a),
         Command::Gmr(a) => cli::gmr::run(a),
+        Command::Cv(a) => cli::cv::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

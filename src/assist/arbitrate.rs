@@ -12,7 +12,7 @@
 
 use crate::blend::{BlendInputs, BlendMode, BlendOutput, BlendParams, blend};
 use crate::chair::Twist;
-use crate::learning::gmr::Gmr;
+use crate::learning::VarianceModel;
 use crate::perception::features::Features;
 use crate::planner::{PlanOutput, PlannerStatus};
 
@@ -26,7 +26,7 @@ pub struct ArbiterInputs<'a> {
     pub mode: BlendMode,
     pub params: &'a BlendParams,
     /// The learned model (the variance blender's σ); ignored by the other blenders.
-    pub model: Option<&'a Gmr>,
+    pub model: Option<&'a VarianceModel>,
     pub features: Features,
     /// The chair's executed forward speed, m/s.
     pub speed: f32,
@@ -87,8 +87,8 @@ pub fn arbitrate(x: &ArbiterInputs) -> Arbitration {
     let f = x.features;
     let sigma = match (x.model, x.mode) {
         (Some(m), BlendMode::Variance) => {
-            let o = m.query([f.d_l, f.d_f, f.d_r, x.speed]);
-            (o.sigma[0], o.sigma[1])
+            let [l, r] = m.sigma([f.d_l, f.d_f, f.d_r, x.speed]);
+            (l, r)
         }
         _ => (0.0, 0.0),
     };

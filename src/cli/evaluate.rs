@@ -8,8 +8,7 @@ use blendchair::InputError;
 use blendchair::blend::BlendMode;
 use blendchair::eval::{Campaign, EpisodeParams, report};
 use blendchair::input::UserSpec;
-use blendchair::learning::gmr::{CovarianceMode, Gmr};
-use blendchair::learning::{Components, demo, gmm, train_model_from};
+use blendchair::learning::{Components, demo, gmm, train_form_from};
 use blendchair::scene::Scene;
 
 #[derive(clap::Args, Debug)]
@@ -34,6 +33,10 @@ pub struct EvaluateArgs {
     /// The variance blender's model.
     #[arg(long, default_value = "assets/model.json")]
     pub model: PathBuf,
+    /// Read the model as this learning form instead of the file's own `form` (see `run`);
+    /// the learning curve trains the same form.
+    #[arg(long, value_name = "FORM")]
+    pub sigma_form: Option<blendchair::learning::Form>,
     /// Demonstrations for the learning curve (trained on 1, 2, 4, 6 per scene).
     #[arg(long, default_value = "assets/demos")]
     pub demos: PathBuf,
@@ -130,7 +133,8 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
         return Err(InputError::value("--starts", "must be at least 1").into());
     }
     // The model is checked before any episode runs.
-    let assist = crate::cli::run::assist_config("variance", &args.model, &args.doorway)?;
+    let assist =
+        crate::cli::run::assist_config("variance", &args.model, &args.doorway, args.sigma_form)?;
     let model = assist.model.clone().expect("variance has a model");
     let mut learning_curve = Vec::new();
     if args.sweep_starts > 0 {
@@ -145,8 +149,9 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
                     subset.push(d.clone());
                 }
             }
-            let trained = train_model_from(
+            let trained = train_form_from(
                 &subset,
+                model.form(),
                 Components::Fixed(3),
                 &gmm::EmParams {
                     seed: args.seed,
@@ -156,13 +161,7 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
             .with_context(|| {
                 format!("training the learning-curve model on {n} demonstrations per scene")
             })?;
-            learning_curve.push((
-                n,
-                Arc::new(
-                    Gmr::new(&trained.gmm, CovarianceMode::Paper)
-                        .context("GMR of the learning-curve model")?,
-                ),
-            ));
+            learning_curve.push((n, Arc::new(trained.variance)));
         }
     }
     let campaign = Campaign {

@@ -4,6 +4,7 @@
 //! `evaluate --frames` exit with code 2 and a [`MissingFeature`] message, and so does `drive`
 //! without `live`.
 
+pub mod cv;
 pub mod detect;
 pub mod drive;
 pub mod evaluate;
@@ -44,12 +45,17 @@ pub struct AssistArgs {
     /// (the scene's ground truth, an oracle for ablations).
     #[arg(long, default_value = "detector")]
     pub doorway: String,
+    /// Read the model as this learning form instead of the file's own `form`: a split file
+    /// as paper, total-variance, floored-paper or floored-total, a signed file as signed or
+    /// signed-semi (see `blendchair::learning::form`).
+    #[arg(long, value_name = "FORM")]
+    pub sigma_form: Option<blendchair::learning::Form>,
 }
 
 impl AssistArgs {
     /// The assistance configuration these options describe (the model is loaded and checked).
     pub fn config(&self) -> anyhow::Result<blendchair::sim::AssistConfig> {
-        run::assist_config(&self.blend, &self.model, &self.doorway)
+        run::assist_config(&self.blend, &self.model, &self.doorway, self.sigma_form)
     }
 }
 

@@ -48,11 +48,14 @@ pub struct RunArgs {
     pub assist: super::AssistArgs,
 }
 
-/// Builds the assistance configuration from the CLI's `--blend`, `--model`, `--doorway`.
+/// Builds the assistance configuration from the CLI's `--blend`, `--model`, `--doorway` and
+/// `--sigma-form`: the model is read as `sigma_form` (a form of the file's representation)
+/// or, when that is `None`, as the file's own form.
 pub fn assist_config(
     blend: &str,
     model: &std::path::Path,
     doorway: &str,
+    sigma_form: Option<blendchair::learning::Form>,
 ) -> anyhow::Result<blendchair::sim::AssistConfig> {
     use blendchair::blend::BlendMode;
     use blendchair::sim::{AssistConfig, DoorwaySource};
@@ -69,9 +72,8 @@ pub fn assist_config(
         }
     };
     let model = if mode == BlendMode::Variance {
-        Some(Arc::new(blendchair::learning::load_gmr(
-            model,
-            blendchair::learning::gmr::CovarianceMode::Paper,
+        Some(Arc::new(blendchair::learning::load_model(
+            model, sigma_form,
         )?))
     } else {
         None

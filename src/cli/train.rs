@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use blendchair::learning::{self, Components, LearningError};
+use blendchair::learning::{self, Components, Form, LearningError};
 
 /// Arguments of `blendchair train`.
 #[derive(clap::Args, Debug)]
@@ -22,12 +22,16 @@ pub struct TrainArgs {
     /// Seed of the EM initialisation (k-means++).
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub seed: u64,
+    /// The learning form: paper, total-variance, floored-paper, floored-total, signed,
+    /// signed-semi (default: the cross-validation winner, see `blendchair cv`).
+    #[arg(long, value_name = "FORM", default_value_t = Form::DEFAULT)]
+    pub form: Form,
 }
 
 /// Runs `blendchair train`: loads, fits, saves and prints a short summary.
 pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
-    let trained =
-        learning::train_model(&args.demos, args.components, args.seed).map_err(into_anyhow)?;
+    let trained = learning::train_form(&args.demos, args.form, args.components, args.seed)
+        .map_err(into_anyhow)?;
     trained
         .model
         .save(&args.out)
@@ -48,7 +52,8 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
             .collect();
         println!("BIC by K:       {}", scores.join(", "));
     }
-    println!("components:     {}", trained.gmm.k());
+    println!("form:           {}", args.form);
+    println!("components:     {}", trained.variance.k());
     println!(
         "log-likelihood: {ll:.3} ({:.4} per sample)",
         ll / trained.n_samples as f64

@@ -8,7 +8,7 @@ use super::episode::{EpisodeMetrics, EpisodeParams, EpisodeSpec, run_episode, st
 use crate::blend::{BlendMode, BlendParams};
 use crate::chair::ChairParams;
 use crate::input::UserSpec;
-use crate::learning::gmr::Gmr;
+use crate::learning::VarianceModel;
 use crate::scene::Scene;
 use crate::sim::AssistConfig;
 
@@ -37,7 +37,7 @@ pub struct Campaign {
     /// The campaign's seed (start poses and episode seeds derive from it).
     pub seed: u64,
     /// The variance blender's model.
-    pub model: Arc<Gmr>,
+    pub model: Arc<VarianceModel>,
     /// The base assistance configuration (blend mode is set per episode).
     pub assist: AssistConfig,
     /// Episode limits and metric definitions.
@@ -47,7 +47,7 @@ pub struct Campaign {
     /// σ multipliers to sweep under stress (the paper: 1, 2, 3).
     pub sigma_sweep: Vec<f32>,
     /// Models trained on 1, 2, 4, 6 demonstrations per scene: (n, model).
-    pub learning_curve: Vec<(usize, Arc<Gmr>)>,
+    pub learning_curve: Vec<(usize, Arc<VarianceModel>)>,
     /// Starts per configuration in the sweeps and the learning curve.
     pub sweep_starts: usize,
     /// The chair every episode drives (and its start poses are chosen for).

@@ -242,6 +242,63 @@ impl Gmr {
         inputs.iter().map(|i| self.query(*i)).collect()
     }
 
+    /// ln p(ω | x) of the signed angular speed ω = ω_l − ω_r implied by this regression at
+    /// inputs `x`: the projection of the conditional distribution of (ω_l, ω_r) onto
+    /// ω_l − ω_r. With `mixture` false it is the Gaussian this regression reports,
+    /// N(ω; ω̂_l − ω̂_r, Σ̂_ll + Σ̂_rr − 2Σ̂_lr) with Σ̂ of its [`CovarianceMode`] (what the
+    /// blender is handed); with `mixture` true it is the full conditional mixture
+    /// Σ_k h_k N(ω; ξ̂_k,l − ξ̂_k,r, Σ̂_k,ll + Σ̂_k,rr − 2Σ̂_k,lr), the same for both modes.
+    ///
+    /// Why the projection: every demonstrated (ω_l, ω_r) lies on the axes, a set of zero
+    /// area, so the 2-D density there is not a density of anything the data can be scored
+    /// by (it integrates to 0 along the axes). ω ↦ (max(ω, 0), max(−ω, 0)) maps the line
+    /// one-to-one onto those axes and ω_l − ω_r inverts it, so the density of ω_l − ω_r is
+    /// the model's honest density of the signed ω, comparable with any other model of ω.
+    /// A component collapsed onto a plane keeps a proper variance in this projection: its
+    /// variance along the other output.
+    pub fn omega_log_density(&self, x: [f64; 4], omega: f64, mixture: bool) -> f64 {
+        use super::signed::{StreamingLogSumExp, log_normal};
+        let project = |m: [f64; 2], c: [f64; 3]| (m[0] - m[1], c[0] + c[2] - 2.0 * c[1]);
+        if !mixture || x.iter().any(|v| !v.is_finite()) {
+            let p = self.predict(x);
+            let c = p.covariance;
+            let (m, v) = project(p.mean, [c[0][0], c[0][1], c[1][1]]);
+            return log_normal(omega, m, v);
+        }
+        let mut num = StreamingLogSumExp::default();
+        let mut den = StreamingLogSumExp::default();
+        for c in &self.components {
+            let d = [
+                x[0] - c.mu_in[0],
+                x[1] - c.mu_in[1],
+                x[2] - c.mu_in[2],
+                x[3] - c.mu_in[3],
+            ];
+            let l = &c.linv;
+            let z0 = l[0] * d[0];
+            let z1 = l[1] * d[0] + l[2] * d[1];
+            let z2 = l[3] * d[0] + l[4] * d[1] + l[5] * d[2];
+            let z3 = l[6] * d[0] + l[7] * d[1] + l[8] * d[2] + l[9] * d[3];
+            let log_p = c.log_norm - 0.5 * (z0 * z0 + z1 * z1 + z2 * z2 + z3 * z3);
+            let g = &c.gain;
+            let m = [0, 1].map(|r| {
+                c.mu_out[r] + g[r][0] * d[0] + g[r][1] * d[1] + g[r][2] * d[2] + g[r][3] * d[3]
+            });
+            let (mw, vw) = project(m, c.cov);
+            den.push(log_p);
+            num.push(log_p + log_normal(omega, mw, vw));
+        }
+        let (n, dn) = (num.value(), den.value());
+        if dn.is_finite() {
+            n - dn
+        } else {
+            let p = self.fallback;
+            let c = p.covariance;
+            let (m, v) = project(p.mean, [c[0][0], c[0][1], c[1][1]]);
+            log_normal(omega, m, v)
+        }
+    }
+
     /// The full conditional Gaussian N(ξ̂, Σ̂) for inputs (d_l, d_f, d_r, v_x), in f64.
     pub fn predict(&self, x: [f64; 4]) -> GmrPrediction {
         if x.iter().any(|v| !v.is_finite()) {

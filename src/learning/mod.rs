@@ -17,8 +17,21 @@
 //! 4. [`model`]: the JSON model file that carries a fitted mixture from `train` to the
 //!    controller (and to Python).
 //!
-//! [`train_model`] runs steps 1–2 and packs the result as a [`model::ModelFile`], which is what
-//! `blendchair train` calls. A controller loads a model with [`load_gmr`].
+//! **Forms.** In the paper's 6-D space every sample lies on ω_l = 0 or ω_r = 0 and EM
+//! collapses components onto those planes (see [`form`]). The learning *forms* are the
+//! alternatives: the paper's printed form and its total-variance reading, the same split
+//! space with a physical floor on the output variances ([`form::OMEGA_RESOLUTION`]), and a
+//! 5-D signed-ω form ([`signed`]) whose σ_l, σ_r are one-sided spreads of the conditional
+//! mixture of ω. [`cv`] compares them by leave-one-scene-out cross-validation of
+//! log p(ω | d_l, d_f, d_r, v_x) (`blendchair cv`); the winner, [`form::Form::DEFAULT`]
+//! (`signed`), is the default of `train` and is what `assets/model.json` holds, while
+//! `assets/model-paper.json` keeps the paper's form. The controller queries any form
+//! through one type, [`variance::VarianceModel`].
+//!
+//! [`train_model`] runs steps 1–2 for the default form and packs the result as a
+//! [`model::ModelFile`] ([`train_form`] for any form), which is what `blendchair train`
+//! calls. A controller loads a model with [`load_model`] ([`load_gmr`] for a split form's
+//! bare regression).
 //!
 //! ```
 //! use blendchair::learning::{gmm, gmr::{CovarianceMode, Gmr}, synthetic};
@@ -31,12 +44,19 @@
 //! assert!(out.sigma[0] > 0.0 && out.sigma[1] > 0.0);
 //! ```
 
+pub mod cv;
 pub mod demo;
+pub mod form;
 pub mod gmm;
 pub mod gmr;
 pub mod model;
+pub mod signed;
 pub mod synthetic;
 mod table;
+pub mod variance;
+
+pub use form::Form;
+pub use variance::VarianceModel;
 
 use std::fmt;
 use std::ops::RangeInclusive;
@@ -150,13 +170,17 @@ impl fmt::Display for Components {
     }
 }
 
-/// The result of [`train_model`]: the model file to save and what the fit saw.
+/// The result of [`train_model`] / [`train_form`]: the model file to save and what the fit
+/// saw.
 #[derive(Debug, Clone)]
 pub struct Trained {
     /// The model, ready for [`model::ModelFile::save`].
     pub model: model::ModelFile,
-    /// The fitted mixture (the same numbers as `model`, with its fit report).
+    /// The fitted 6-D mixture, with its fit report. For a signed form this is the fit of the
+    /// 6-D embedding (see [`signed`]); the 5-D mixture is in `model` and `variance`.
     pub gmm: gmm::Gmm,
+    /// The model as the controller queries it.
+    pub variance: VarianceModel,
     /// Number of demonstrations read.
     pub n_demos: usize,
     /// Number of 6-D samples fitted.
@@ -165,11 +189,22 @@ pub struct Trained {
     pub bic_scores: Vec<(usize, f64)>,
 }
 
-/// Loads every demonstration in `demos_dir` and fits a model with `components` components
-/// from `seed` (the other EM settings are [`gmm::EmParams::default`]). Nothing is written:
-/// save the returned model with [`model::ModelFile::save`].
+/// Loads every demonstration in `demos_dir` and fits a model of the default form
+/// ([`Form::DEFAULT`]) with `components` components from `seed` (the other EM settings are
+/// [`gmm::EmParams::default`]). Nothing is written: save the returned model with
+/// [`model::ModelFile::save`].
 pub fn train_model(
     demos_dir: &Path,
+    components: Components,
+    seed: u64,
+) -> Result<Trained, LearningError> {
+    train_form(demos_dir, Form::DEFAULT, components, seed)
+}
+
+/// [`train_model`] for any form.
+pub fn train_form(
+    demos_dir: &Path,
+    form: Form,
     components: Components,
     seed: u64,
 ) -> Result<Trained, LearningError> {
@@ -178,13 +213,42 @@ pub fn train_model(
         seed,
         ..gmm::EmParams::default()
     };
-    train_model_from(&demos, components, &params)
+    train_form_from(&demos, form, components, &params)
 }
 
-/// Fits a model to already loaded demonstrations; `params.components` is replaced by
-/// `components`.
+/// Fits a model of the default form to already loaded demonstrations; `params.components`
+/// is replaced by `components`.
 pub fn train_model_from(
     demos: &[demo::Demo],
+    components: Components,
+    params: &gmm::EmParams,
+) -> Result<Trained, LearningError> {
+    train_form_from(demos, Form::DEFAULT, components, params)
+}
+
+/// The EM settings of `form`: `params` with the angular-speed variance floor of a floored
+/// form ([`form::OMEGA_RESOLUTION`]²) on the outputs' diagonal.
+pub fn form_em_params(form: Form, params: &gmm::EmParams) -> gmm::EmParams {
+    match (form.representation(), form.floored()) {
+        (form::Representation::Signed, _) => {
+            signed::signed_em_params(params, form::OMEGA_RESOLUTION)
+        }
+        (form::Representation::Split, true) => {
+            let mut p = params.clone();
+            for j in OUTPUT_INDICES {
+                p.variance_floor[j] = form::OMEGA_RESOLUTION * form::OMEGA_RESOLUTION;
+            }
+            p
+        }
+        (form::Representation::Split, false) => params.clone(),
+    }
+}
+
+/// Fits a model of `form` to already loaded demonstrations; `params.components` is replaced
+/// by `components`, and the form's floor is applied ([`form_em_params`]).
+pub fn train_form_from(
+    demos: &[demo::Demo],
+    form: Form,
     components: Components,
     params: &gmm::EmParams,
 ) -> Result<Trained, LearningError> {
@@ -192,45 +256,81 @@ pub fn train_model_from(
     if samples.is_empty() {
         return Err(LearningError::NoSamples);
     }
-    let (fitted, bic_scores) = match components {
-        Components::Fixed(k) => {
-            let fitted = gmm::fit(
-                &samples,
-                &gmm::EmParams {
-                    components: k,
-                    ..params.clone()
-                },
-            )?;
-            let score = (fitted.k(), fitted.bic(&samples));
-            (fitted, vec![score])
+    let params = form_em_params(form, params);
+    let fixed = |k: usize| gmm::EmParams {
+        components: k,
+        ..params.clone()
+    };
+    let info = |fitted: &gmm::Gmm, k: usize, log_likelihood: f64, bic: f64| {
+        let report = fitted.fit_report();
+        model::TrainingInfo {
+            n_samples: samples.len(),
+            n_demos: demos.len(),
+            components: k,
+            components_requested: components.to_string(),
+            seed: params.seed,
+            log_likelihood,
+            bic,
+            regularisation: report.map_or(0.0, |r| r.regularisation),
+            iterations: report.map_or(0, |r| r.iterations),
+            converged: report.is_some_and(|r| r.converged),
+            demos: demos.iter().map(|d| d.name.clone()).collect(),
+            omega_variance_floor: params.variance_floor[OUTPUT_INDICES[0]],
         }
-        Components::Auto => gmm::fit_auto_k(&samples, AUTO_COMPONENTS, params)?,
     };
-    let report = fitted.fit_report().cloned();
-    let training = model::TrainingInfo {
-        n_samples: samples.len(),
-        n_demos: demos.len(),
-        components: fitted.k(),
-        components_requested: components.to_string(),
-        seed: params.seed,
-        log_likelihood: fitted.log_likelihood(&samples),
-        bic: fitted.bic(&samples),
-        regularisation: report.as_ref().map_or(0.0, |r| r.regularisation),
-        iterations: report.as_ref().map_or(0, |r| r.iterations),
-        converged: report.as_ref().is_some_and(|r| r.converged),
-        demos: demos.iter().map(|d| d.name.clone()).collect(),
+    let (model, fitted, variance, bic_scores) = match form.representation() {
+        form::Representation::Split => {
+            let (fitted, bic_scores) = match components {
+                Components::Fixed(k) => {
+                    let fitted = gmm::fit(&samples, &fixed(k))?;
+                    let score = (fitted.k(), fitted.bic(&samples));
+                    (fitted, vec![score])
+                }
+                Components::Auto => gmm::fit_auto_k(&samples, AUTO_COMPONENTS, &params)?,
+            };
+            let training = info(
+                &fitted,
+                fitted.k(),
+                fitted.log_likelihood(&samples),
+                fitted.bic(&samples),
+            );
+            let variance = VarianceModel::split(&fitted, form)?;
+            let model = model::ModelFile::from_split(&fitted, form, Some(training));
+            (model, fitted, variance, bic_scores)
+        }
+        form::Representation::Signed => {
+            let s5: Vec<signed::SignedSample> = samples.iter().map(signed::to_signed).collect();
+            let ((mixture, fitted), bic_scores) = match components {
+                Components::Fixed(k) => {
+                    let fit = signed::fit_signed(&s5, &fixed(k))?;
+                    let score = (fit.0.k(), fit.0.bic(&s5));
+                    (fit, vec![score])
+                }
+                Components::Auto => signed::fit_signed_auto_k(&s5, AUTO_COMPONENTS, &params)?,
+            };
+            let training = info(
+                &fitted,
+                mixture.k(),
+                mixture.log_likelihood(&s5),
+                mixture.bic(&s5),
+            );
+            let variance = VarianceModel::signed(&mixture, form)?;
+            let model = model::ModelFile::from_signed(&mixture, form, Some(training));
+            (model, fitted, variance, bic_scores)
+        }
     };
-    let model = model::ModelFile::from_gmm(&fitted, Some(training));
     Ok(Trained {
         model,
         gmm: fitted,
+        variance,
         n_demos: demos.len(),
         n_samples: samples.len(),
         bic_scores,
     })
 }
 
-/// Loads a model file and builds the regression the controller queries every tick.
+/// Loads a split-form model file and builds its bare regression with covariance `mode`
+/// (a signed-form file is refused: use [`load_model`]).
 pub fn load_gmr(path: impl AsRef<Path>, mode: gmr::CovarianceMode) -> Result<gmr::Gmr, InputError> {
     let path = path.as_ref();
     let file = model::ModelFile::load(path)?;
@@ -238,4 +338,17 @@ pub fn load_gmr(path: impl AsRef<Path>, mode: gmr::CovarianceMode) -> Result<gmr
         .to_gmm()
         .map_err(|e| InputError::new(path, e.to_string()))?;
     gmr::Gmr::new(&mixture, mode).map_err(|e| InputError::new(path, e.to_string()))
+}
+
+/// Loads a model file and builds the [`VarianceModel`] the controller queries every tick:
+/// read as the file's `form`, or as `reading` (a form of the same representation: a split
+/// file as paper or total-variance, a signed file as signed or signed-semi).
+pub fn load_model(
+    path: impl AsRef<Path>,
+    reading: Option<Form>,
+) -> Result<VarianceModel, InputError> {
+    let path = path.as_ref();
+    let file = model::ModelFile::load(path)?;
+    file.to_variance_model(reading)
+        .map_err(|(place, message)| InputError::at(path, place, message))
 }

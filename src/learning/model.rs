@@ -1,37 +1,48 @@
 //! The model file: a fitted mixture as JSON, from `blendchair train` to the controller.
 //!
-//! # Format (version 1)
+//! # Format (version 2)
 //!
 //! ```json
 //! {
-//!   "format_version": 1,
-//!   "feature_names": ["d_l", "d_f", "d_r", "v_x", "omega_l", "omega_r"],
+//!   "format_version": 2,
+//!   "form": "signed",
+//!   "feature_names": ["d_l", "d_f", "d_r", "v_x", "omega"],
 //!   "input_indices": [0, 1, 2, 3],
-//!   "output_indices": [4, 5],
+//!   "output_indices": [4],
 //!   "priors": [0.4, 0.35, 0.25],
-//!   "means": [[d_l, d_f, d_r, v_x, omega_l, omega_r], ...],
-//!   "covariances": [[[6 numbers], ... 6 rows], ... K matrices],
-//!   "training": { "n_samples": 8640, "n_demos": 24, "components": 3, "seed": 0, ... }
+//!   "means": [[d_l, d_f, d_r, v_x, omega], ...],
+//!   "covariances": [[[5 numbers], ... 5 rows], ... K matrices],
+//!   "training": { "n_samples": 6460, "n_demos": 24, "components": 3, "seed": 0, ... }
 //! }
 //! ```
 //!
-//! `priors` has K entries, `means` is K×6 and `covariances` K×6×6, all in the column order of
-//! `feature_names` (which must be exactly the one above, with inputs 0–3 and outputs 4–5).
-//! `training` (see [`TrainingInfo`]) is informative and may be absent. [`ModelFile::load`]
-//! refuses, with the file and the JSON place: malformed JSON, wrong shapes, NaN or infinite
-//! numbers, non-symmetric or non-positive-definite covariances, negative priors or priors
-//! that do not sum to 1 (within [`PRIOR_SUM_TOLERANCE`]), and any other feature layout.
+//! `form` (see [`crate::learning::form`]) says which mixture the file holds and how σ is
+//! read from it. A split form (`paper`, `total-variance`, `floored-paper`, `floored-total`)
+//! holds a 6-D mixture with `feature_names` `["d_l", "d_f", "d_r", "v_x", "omega_l",
+//! "omega_r"]`, inputs 0–3 and outputs `[4, 5]`; a signed form (`signed`, `signed-semi`) a 5-D
+//! one with the names above and output `[4]`. `priors` has K entries, `means` is K×D and
+//! `covariances` K×D×D, in the column order of `feature_names`. `training` (see
+//! [`TrainingInfo`]) is informative and may be absent.
+//!
+//! **Version 1** files (no `form`; always the 6-D split layout) still load, as the paper's
+//! form; a `form` in a version-1 file is refused.
+//!
+//! [`ModelFile::load`] refuses, with the file and the JSON place: malformed JSON, an unknown
+//! form, wrong shapes or feature layout, NaN or infinite numbers, means or standard
+//! deviations beyond [`MAX_MAGNITUDE`], non-symmetric or non-positive-definite covariances,
+//! and negative priors or priors that do not sum to 1 (within [`PRIOR_SUM_TOLERANCE`]).
 //!
 //! # Using a model from Python
 //!
-//! The file loads directly into the [`gmr`](https://github.com/AlexanderFabisch/gmr) package:
+//! A split-form file loads directly into the [`gmr`](https://github.com/AlexanderFabisch/gmr)
+//! package (a signed-form file alike, with inputs `[0, 1, 2, 3]` and the single output ω):
 //!
 //! ```python
 //! import json
 //! import numpy as np
 //! from gmr import GMM
 //!
-//! m = json.load(open("assets/model.json"))
+//! m = json.load(open("assets/model-paper.json"))
 //! gmm = GMM(n_components=len(m["priors"]), priors=np.array(m["priors"]),
 //!           means=np.array(m["means"]), covariances=np.array(m["covariances"]))
 //! cond = gmm.condition([0, 1, 2, 3], np.array([d_l, d_f, d_r, v_x]))
@@ -44,12 +55,23 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use super::form::{Form, Representation};
 use super::gmm::Gmm;
+use super::signed::{SIGNED_DIM, SIGNED_FEATURE_NAMES, SIGNED_OUTPUT_INDEX, SignedMixture};
+use super::variance::VarianceModel;
 use super::{DIM, FEATURE_NAMES, INPUT_INDICES, LearningError, OUTPUT_INDICES};
 use crate::error::{InputError, write_atomically};
 
-/// The version of the model format this code writes and reads.
-pub const MODEL_FORMAT_VERSION: u32 = 1;
+/// The version of the model format this code writes (it reads this and version 1).
+pub const MODEL_FORMAT_VERSION: u32 = 2;
+
+/// The version-1 format: no `form`, the paper's 6-D split layout.
+pub const LEGACY_FORMAT_VERSION: u32 = 1;
+
+/// Largest magnitude a mean or a standard deviation in a model file may have. Every quantity
+/// of the learning space is a distance in m or a speed in m/s or rad/s, none beyond a few
+/// units; a value past 1e6 is garbage, not a fit, and is refused.
+pub const MAX_MAGNITUDE: f64 = 1e6;
 
 /// How far the priors may sum from 1 and still be accepted (they are then renormalised).
 pub const PRIOR_SUM_TOLERANCE: f64 = 1e-6;
@@ -84,36 +106,55 @@ pub struct TrainingInfo {
     /// Names of the demonstrations used.
     #[serde(default)]
     pub demos: Vec<String>,
+    /// The floor on the angular-speed variances applied in EM's M-step, (rad/s)²; 0 for none.
+    #[serde(default)]
+    pub omega_variance_floor: f64,
 }
 
 /// The JSON model file. Build one with [`ModelFile::from_gmm`]; read one with
 /// [`ModelFile::load`], which validates it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ModelFile {
-    /// [`MODEL_FORMAT_VERSION`].
+    /// [`MODEL_FORMAT_VERSION`] (or [`LEGACY_FORMAT_VERSION`] for an old file).
     pub format_version: u32,
-    /// Names of the six dimensions: must be [`FEATURE_NAMES`].
+    /// The learning form; required from version 2 on, absent in version 1 (the paper's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub form: Option<Form>,
+    /// Names of the dimensions: [`FEATURE_NAMES`] (split forms) or
+    /// [`SIGNED_FEATURE_NAMES`] (signed forms).
     pub feature_names: Vec<String>,
     /// Indices of the GMR inputs: must be [`INPUT_INDICES`].
     pub input_indices: Vec<usize>,
-    /// Indices of the GMR outputs: must be [`OUTPUT_INDICES`].
+    /// Indices of the GMR outputs: [`OUTPUT_INDICES`] or `[4]` (signed forms).
     pub output_indices: Vec<usize>,
     /// Mixing weights π_k, K entries summing to 1.
     pub priors: Vec<f64>,
-    /// Component means, K × 6.
+    /// Component means, K × D.
     pub means: Vec<Vec<f64>>,
-    /// Component covariances, K × 6 × 6, symmetric positive definite.
+    /// Component covariances, K × D × D, symmetric positive definite.
     pub covariances: Vec<Vec<Vec<f64>>>,
     /// How the model was trained, if known.
     #[serde(default)]
     pub training: Option<TrainingInfo>,
 }
 
+/// A validated mixture of either representation.
+enum Checked {
+    Split(Gmm),
+    Signed(SignedMixture),
+}
+
 impl ModelFile {
-    /// The model file of a mixture.
+    /// The model file of a 6-D mixture, as the paper's form.
     pub fn from_gmm(gmm: &Gmm, training: Option<TrainingInfo>) -> Self {
+        Self::from_split(gmm, Form::Paper, training)
+    }
+
+    /// The model file of a 6-D mixture read as split form `form`.
+    pub fn from_split(gmm: &Gmm, form: Form, training: Option<TrainingInfo>) -> Self {
         Self {
             format_version: MODEL_FORMAT_VERSION,
+            form: Some(form),
             feature_names: FEATURE_NAMES.iter().map(|s| s.to_string()).collect(),
             input_indices: INPUT_INDICES.to_vec(),
             output_indices: OUTPUT_INDICES.to_vec(),
@@ -124,6 +165,52 @@ impl ModelFile {
                 .collect(),
             training,
         }
+    }
+
+    /// The model file of a 5-D signed mixture read as signed form `form`.
+    pub fn from_signed(m: &SignedMixture, form: Form, training: Option<TrainingInfo>) -> Self {
+        Self {
+            format_version: MODEL_FORMAT_VERSION,
+            form: Some(form),
+            feature_names: SIGNED_FEATURE_NAMES.iter().map(|s| s.to_string()).collect(),
+            input_indices: INPUT_INDICES.to_vec(),
+            output_indices: vec![SIGNED_OUTPUT_INDEX],
+            priors: m.priors().to_vec(),
+            means: (0..m.k()).map(|k| m.mean(k).to_vec()).collect(),
+            covariances: (0..m.k())
+                .map(|k| m.covariance(k).iter().map(|r| r.to_vec()).collect())
+                .collect(),
+            training,
+        }
+    }
+
+    /// The form of the file: its `form`, or the paper's for a version-1 file.
+    pub fn effective_form(&self) -> Form {
+        self.form.unwrap_or(Form::Paper)
+    }
+
+    /// The variance model of this file, read as its form or — `reading` — as another form
+    /// of the same representation. Errors are (JSON place, message).
+    pub fn to_variance_model(
+        &self,
+        reading: Option<Form>,
+    ) -> Result<VarianceModel, (String, String)> {
+        let own = self.effective_form();
+        let form = match reading {
+            Some(r) => own.read_as(r).map_err(|m| ("form".to_string(), m))?,
+            None => own,
+        };
+        let built = match self.checked()? {
+            Checked::Split(g) => VarianceModel::split(&g, form),
+            Checked::Signed(m) => VarianceModel::signed(&m, form),
+        };
+        built.map_err(|e| match e {
+            LearningError::NotPositiveDefinite { component } => (
+                format!("covariances[{component}]"),
+                "the input block of the matrix is not positive definite".to_string(),
+            ),
+            other => (String::new(), other.to_string()),
+        })
     }
 
     /// Reads and validates a model file.
@@ -150,17 +237,38 @@ impl ModelFile {
 
     /// Checks everything [`ModelFile::load`] checks; `path` only names the file in errors.
     pub fn validate(&self, path: impl AsRef<Path>) -> Result<(), InputError> {
-        self.to_gmm_checked()
+        self.checked()
             .map(|_| ())
             .map_err(|(place, message)| InputError::at(path.as_ref(), place, message))
     }
 
-    /// The mixture this file describes (validated; priors renormalised, covariances
-    /// symmetrised).
+    /// The 6-D mixture of a split-form file (validated; priors renormalised, covariances
+    /// symmetrised). A signed-form file is an error.
     pub fn to_gmm(&self) -> Result<Gmm, LearningError> {
-        self.to_gmm_checked().map_err(|(place, message)| {
-            LearningError::InvalidParameter(format!("{place}: {message}"))
-        })
+        match self.checked() {
+            Ok(Checked::Split(g)) => Ok(g),
+            Ok(Checked::Signed(_)) => Err(LearningError::InvalidParameter(format!(
+                "form: a `{}` model holds a 5-D signed mixture, not a 6-D one",
+                self.effective_form()
+            ))),
+            Err((place, message)) => Err(LearningError::InvalidParameter(format!(
+                "{place}: {message}"
+            ))),
+        }
+    }
+
+    /// The 5-D mixture of a signed-form file (validated). A split-form file is an error.
+    pub fn to_signed(&self) -> Result<SignedMixture, LearningError> {
+        match self.checked() {
+            Ok(Checked::Signed(m)) => Ok(m),
+            Ok(Checked::Split(_)) => Err(LearningError::InvalidParameter(format!(
+                "form: a `{}` model holds a 6-D split mixture, not a 5-D one",
+                self.effective_form()
+            ))),
+            Err((place, message)) => Err(LearningError::InvalidParameter(format!(
+                "{place}: {message}"
+            ))),
+        }
     }
 
     /// Writes the file atomically (temp file, then rename), after validating it: an invalid
@@ -178,21 +286,49 @@ impl ModelFile {
         })
     }
 
-    fn to_gmm_checked(&self) -> Result<Gmm, (String, String)> {
+    fn checked(&self) -> Result<Checked, (String, String)> {
         let err = |place: &str, msg: String| Err((place.to_string(), msg));
-        if self.format_version != MODEL_FORMAT_VERSION {
-            return err(
-                "format_version",
-                format!(
-                    "version {} is not supported (this build reads version {MODEL_FORMAT_VERSION})",
-                    self.format_version
-                ),
-            );
-        }
-        if self.feature_names != FEATURE_NAMES {
+        let form = match (self.format_version, self.form) {
+            (LEGACY_FORMAT_VERSION, None) => Form::Paper,
+            (LEGACY_FORMAT_VERSION, Some(f)) => {
+                return err(
+                    "form",
+                    format!(
+                        "a version-1 file has no form (it is always the paper's), got `{f}`; \
+                         write format_version {MODEL_FORMAT_VERSION} to name a form"
+                    ),
+                );
+            }
+            (MODEL_FORMAT_VERSION, Some(f)) => f,
+            (MODEL_FORMAT_VERSION, None) => {
+                return err(
+                    "form",
+                    format!("version {MODEL_FORMAT_VERSION} needs a form"),
+                );
+            }
+            (v, _) => {
+                return err(
+                    "format_version",
+                    format!(
+                        "version {v} is not supported (this build reads versions \
+                         {LEGACY_FORMAT_VERSION} and {MODEL_FORMAT_VERSION})"
+                    ),
+                );
+            }
+        };
+        let signed = form.representation() == Representation::Signed;
+        let (names, outputs, dim): (&[&str], &[usize], usize) = if signed {
+            (&SIGNED_FEATURE_NAMES, &[SIGNED_OUTPUT_INDEX], SIGNED_DIM)
+        } else {
+            (&FEATURE_NAMES, &OUTPUT_INDICES, DIM)
+        };
+        if self.feature_names != names {
             return err(
                 "feature_names",
-                format!("expected {FEATURE_NAMES:?}, got {:?}", self.feature_names),
+                format!(
+                    "a `{form}` model expects {names:?}, got {:?}",
+                    self.feature_names
+                ),
             );
         }
         if self.input_indices != INPUT_INDICES {
@@ -201,10 +337,13 @@ impl ModelFile {
                 format!("expected {INPUT_INDICES:?}, got {:?}", self.input_indices),
             );
         }
-        if self.output_indices != OUTPUT_INDICES {
+        if self.output_indices != outputs {
             return err(
                 "output_indices",
-                format!("expected {OUTPUT_INDICES:?}, got {:?}", self.output_indices),
+                format!(
+                    "a `{form}` model expects {outputs:?}, got {:?}",
+                    self.output_indices
+                ),
             );
         }
         let k = self.priors.len();
@@ -241,12 +380,11 @@ impl ModelFile {
         if (sum - 1.0).abs() > PRIOR_SUM_TOLERANCE {
             return err("priors", format!("the priors sum to {sum}, not 1"));
         }
-        let mut means = Vec::with_capacity(k);
         for (i, m) in self.means.iter().enumerate() {
-            if m.len() != DIM {
+            if m.len() != dim {
                 return err(
                     &format!("means[{i}]"),
-                    format!("expected {DIM} numbers, got {}", m.len()),
+                    format!("expected {dim} numbers, got {}", m.len()),
                 );
             }
             if let Some(j) = m.iter().position(|v| !v.is_finite()) {
@@ -255,22 +393,27 @@ impl ModelFile {
                     format!("{} is not finite", m[j]),
                 );
             }
-            means.push(std::array::from_fn(|j| m[j]));
+            if let Some(j) = m.iter().position(|v| v.abs() > MAX_MAGNITUDE) {
+                return err(
+                    &format!("means[{i}][{j}]"),
+                    format!("{} is beyond ±{MAX_MAGNITUDE:e}: not a fitted mean", m[j]),
+                );
+            }
         }
-        let mut covariances = Vec::with_capacity(k);
+        let mut covariances: Vec<Vec<Vec<f64>>> = Vec::with_capacity(k);
         for (i, c) in self.covariances.iter().enumerate() {
             let place = format!("covariances[{i}]");
-            if c.len() != DIM {
+            if c.len() != dim {
                 return err(
                     &place,
-                    format!("expected a {DIM}×{DIM} matrix, got {} rows", c.len()),
+                    format!("expected a {dim}×{dim} matrix, got {} rows", c.len()),
                 );
             }
             for (r, row) in c.iter().enumerate() {
-                if row.len() != DIM {
+                if row.len() != dim {
                     return err(
                         &format!("{place}[{r}]"),
-                        format!("expected {DIM} numbers, got {}", row.len()),
+                        format!("expected {dim} numbers, got {}", row.len()),
                     );
                 }
                 if let Some(j) = row.iter().position(|v| !v.is_finite()) {
@@ -280,15 +423,25 @@ impl ModelFile {
                     );
                 }
             }
-            let mut m = [[0.0; DIM]; DIM];
-            for r in 0..DIM {
+            let mut m = vec![vec![0.0; dim]; dim];
+            for r in 0..dim {
                 if c[r][r] <= 0.0 {
                     return err(
                         &format!("{place}[{r}][{r}]"),
                         format!("a variance must be positive, got {}", c[r][r]),
                     );
                 }
-                for s in 0..DIM {
+                if c[r][r].sqrt() > MAX_MAGNITUDE {
+                    return err(
+                        &format!("{place}[{r}][{r}]"),
+                        format!(
+                            "a variance of {} (a standard deviation beyond {MAX_MAGNITUDE:e}) \
+                             is not a fitted variance",
+                            c[r][r]
+                        ),
+                    );
+                }
+                for s in 0..dim {
                     let scale = (c[r][r] * c[s][s]).sqrt();
                     if (c[r][s] - c[s][r]).abs() > SYMMETRY_TOLERANCE * scale {
                         return err(
@@ -304,13 +457,40 @@ impl ModelFile {
             }
             covariances.push(m);
         }
-        let priors = self.priors.iter().map(|p| p / sum).collect();
-        Gmm::new(priors, means, covariances).map_err(|e| match e {
+        let priors: Vec<f64> = self.priors.iter().map(|p| p / sum).collect();
+        let pd = |e: LearningError| match e {
             LearningError::NotPositiveDefinite { component } => (
                 format!("covariances[{component}]"),
                 "the matrix is not positive definite".to_string(),
             ),
             other => ("".to_string(), other.to_string()),
-        })
+        };
+        if signed {
+            let means = self
+                .means
+                .iter()
+                .map(|m| std::array::from_fn(|j| m[j]))
+                .collect();
+            let covs = covariances
+                .iter()
+                .map(|c| std::array::from_fn(|r| std::array::from_fn(|s| c[r][s])))
+                .collect();
+            SignedMixture::new(priors, means, covs)
+                .map(Checked::Signed)
+                .map_err(pd)
+        } else {
+            let means = self
+                .means
+                .iter()
+                .map(|m| std::array::from_fn(|j| m[j]))
+                .collect();
+            let covs = covariances
+                .iter()
+                .map(|c| std::array::from_fn(|r| std::array::from_fn(|s| c[r][s])))
+                .collect();
+            Gmm::new(priors, means, covs)
+                .map(Checked::Split)
+                .map_err(pd)
+        }
     }
 }

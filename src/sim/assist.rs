@@ -33,7 +33,7 @@ use crate::doorway::{
 };
 use crate::geom::Pose2;
 use crate::input::UserCommand;
-use crate::learning::gmr::Gmr;
+use crate::learning::VarianceModel;
 use crate::planner::{LocalPlanner, PlanOutput, PlannerParams, PlannerStatus};
 use crate::sensors::depth::DepthCameraParams;
 
@@ -51,8 +51,8 @@ pub enum DoorwaySource {
 pub struct AssistConfig {
     pub mode: BlendMode,
     pub blend: BlendParams,
-    /// The learned model (GMR over the GMM); required by `BlendMode::Variance`.
-    pub model: Option<Arc<Gmr>>,
+    /// The learned variance model (any learning form); required by `BlendMode::Variance`.
+    pub model: Option<Arc<VarianceModel>>,
     pub planner: PlannerParams,
     pub doorway_source: DoorwaySource,
     /// The doorway detector.

@@ -159,13 +159,7 @@ impl UserModel for Unplugged {
 #[test]
 fn a_disconnected_device_during_assistance_leaves_the_planner_in_charge() {
     let scene = Arc::new(Scene::load("scenes/open_doorway.ron").unwrap());
-    let model = Arc::new(
-        blendchair::learning::load_gmr(
-            "assets/model.json",
-            blendchair::learning::gmr::CovarianceMode::Paper,
-        )
-        .unwrap(),
-    );
+    let model = Arc::new(blendchair::learning::load_model("assets/model.json", None).unwrap());
     let assist = AssistConfig {
         mode: BlendMode::Variance,
         model: Some(model),

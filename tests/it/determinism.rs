@@ -8,12 +8,11 @@ use std::sync::Arc;
 use blendchair::blend::BlendMode;
 use blendchair::eval::{Campaign, EpisodeParams, report};
 use blendchair::input::UserSpec;
-use blendchair::learning::gmr::CovarianceMode;
 use blendchair::scene::Scene;
 use blendchair::sim::{AssistConfig, AssistState, DoorwaySource, Sim, SimConfig};
 
-fn model() -> Arc<blendchair::learning::gmr::Gmr> {
-    Arc::new(blendchair::learning::load_gmr("assets/model.json", CovarianceMode::Paper).unwrap())
+fn model() -> Arc<blendchair::learning::VarianceModel> {
+    Arc::new(blendchair::learning::load_model("assets/model.json", None).unwrap())
 }
 
 /// Hash of every tick's pose, IR readings and log row (user, blend, planner, β, σ) over an

@@ -7,16 +7,13 @@ use blendchair::blend::BlendMode;
 use blendchair::chair::ChairParams;
 use blendchair::eval::{Campaign, EpisodeParams, EpisodeSpec, report, run_episode, start_poses};
 use blendchair::input::UserSpec;
-use blendchair::learning::gmr::CovarianceMode;
 use blendchair::scene::Scene;
 use blendchair::sim::{AssistConfig, DoorwaySource};
 
 const SCENES: [&str; 4] = ["open_doorway", "wall_left", "wall_right", "hallway"];
 
 fn assist() -> AssistConfig {
-    let model = Arc::new(
-        blendchair::learning::load_gmr("assets/model.json", CovarianceMode::Paper).unwrap(),
-    );
+    let model = Arc::new(blendchair::learning::load_model("assets/model.json", None).unwrap());
     AssistConfig {
         model: Some(model),
         doorway_source: DoorwaySource::GroundTruth,
@@ -157,9 +154,7 @@ fn c1_holds_on_the_default_campaigns_stress_episodes() {
         .iter()
         .map(|n| Arc::new(Scene::load(format!("scenes/{n}.ron")).unwrap()))
         .collect();
-    let model = Arc::new(
-        blendchair::learning::load_gmr("assets/model.json", CovarianceMode::Paper).unwrap(),
-    );
+    let model = Arc::new(blendchair::learning::load_model("assets/model.json", None).unwrap());
     let assist = AssistConfig {
         model: Some(model.clone()),
         ..AssistConfig::default()

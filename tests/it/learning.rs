@@ -800,6 +800,7 @@ fn train_command_fits_saves_and_never_overwrites_with_a_failed_fit() {
         out: out.clone(),
         components: Components::Fixed(3),
         seed: 0,
+        form: blendchair::learning::Form::Paper,
     };
     train_cli::run(&args).unwrap();
     let model = ModelFile::load(&out).unwrap();
@@ -833,7 +834,7 @@ fn train_command_fits_saves_and_never_overwrites_with_a_failed_fit() {
         model: out.clone(),
         queries: queries.clone(),
         out: results.clone(),
-        covariance: CovarianceMode::Paper,
+        sigma_form: Some(blendchair::learning::Form::Paper),
     };
     gmr_cli::run(&gmr_args).unwrap();
     let text = std::fs::read_to_string(&results).unwrap();

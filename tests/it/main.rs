@@ -16,6 +16,7 @@ mod scene_limits;
 mod scenes;
 mod shipped;
 mod teach;
+mod variance;
 mod world;
 
 /// Every scene shipped in `scenes/`: the paper's four doorways and the two non-doorways.

@@ -1,8 +1,7 @@
 //! The shipped assets: 24 teacher demonstrations (6 per paper scene), and the model trained
 //! from them, whose σ narrows where the teacher could show less.
 
-use blendchair::learning::gmr::CovarianceMode;
-use blendchair::learning::{Components, load_gmr, train_model};
+use blendchair::learning::{Components, load_model, train_model};
 
 #[test]
 fn the_shipped_demonstrations_are_six_per_paper_scene_and_the_model_is_trained_from_them() {
@@ -35,7 +34,7 @@ fn the_shipped_demonstrations_are_six_per_paper_scene_and_the_model_is_trained_f
 
 #[test]
 fn shipped_sigma_is_smaller_in_the_doorway_than_in_open_space() {
-    let gmr = load_gmr("assets/model.json", CovarianceMode::Paper).unwrap();
+    let gmr = load_model("assets/model.json", None).unwrap();
     let open_slow = gmr.query([2.0, 2.5, 2.0, 0.2]).sigma;
     let door_slow = gmr.query([0.15, 3.0, 0.15, 0.3]).sigma;
     let door_fast = gmr.query([0.15, 3.0, 0.15, 0.55]).sigma;

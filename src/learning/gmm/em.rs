@@ -70,8 +70,11 @@ impl Params {
             .collect()
     }
 
-    /// The M-step from accumulated statistics.
-    pub(super) fn m_step(&mut self, acc: &[Acc], n: f64, lambda: f64) {
+    /// The M-step from accumulated statistics: every covariance gets λ on its diagonal, and
+    /// then each diagonal entry is raised to at least `floor[j]` (a per-dimension floor on
+    /// the variance, 0 where there is none). Raising a diagonal entry of an SPD matrix keeps
+    /// it SPD.
+    pub(super) fn m_step(&mut self, acc: &[Acc], n: f64, lambda: f64, floor: &Sample) {
         for (k, a) in acc.iter().enumerate() {
             self.priors[k] = (a.weight / n).max(MIN_PRIOR);
             if a.weight < MIN_COMPONENT_WEIGHT {
@@ -89,7 +92,7 @@ impl Params {
                 }
             }
             for j in 0..DIM {
-                cov[(j, j)] = cov[(j, j)].max(0.0) + lambda;
+                cov[(j, j)] = (cov[(j, j)].max(0.0) + lambda).max(floor[j]);
             }
             self.means[k] = mean;
             self.covariances[k] = cov;
@@ -212,7 +215,8 @@ impl Run {
                 return;
             }
             self.previous = Some(self.params.clone());
-            self.params.m_step(&self.acc, ctx.n, ctx.lambda);
+            self.params
+                .m_step(&self.acc, ctx.n, ctx.lambda, &ctx.em.variance_floor);
             self.m_steps += 1;
             self.evaluated = false;
         }

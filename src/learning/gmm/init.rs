@@ -144,6 +144,7 @@ pub(super) fn initial_params(
     centres: &[Sample],
     assign: &[usize],
     stats: &DataStats,
+    floor: &Sample,
 ) -> Params {
     let k = centres.len();
     let mut acc = vec![Acc::ZERO; k];
@@ -152,13 +153,16 @@ pub(super) fn initial_params(
         acc[*a].add(1.0, x);
     }
     // An empty cluster starts at its centre with the covariance of the whole data set.
-    let global = stats.covariance + Matrix6::identity() * stats.lambda;
+    let mut global = stats.covariance + Matrix6::identity() * stats.lambda;
+    for j in 0..DIM {
+        global[(j, j)] = global[(j, j)].max(floor[j]);
+    }
     let mut params = Params {
         priors: vec![1.0 / k as f64; k],
         means,
         covariances: vec![global; k],
     };
-    params.m_step(&acc, data.len() as f64, stats.lambda);
+    params.m_step(&acc, data.len() as f64, stats.lambda, floor);
     params
 }
 

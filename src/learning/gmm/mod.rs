@@ -17,6 +17,11 @@
 //!   × (mean per-dimension variance of the data). This keeps a component SPD when the data
 //!   are degenerate — a column that never varies (every ω_r = 0 when nobody turned right),
 //!   duplicated points, or fewer points than dimensions.
+//! - **Variance floor** ([`EmParams::variance_floor`], off by default): a per-dimension
+//!   lower bound on every covariance's diagonal, applied in the M-step after λ. It is how a
+//!   physical resolution enters the fit: on the outputs it stops a component from collapsing
+//!   onto a plane where the data are exactly constant (every ω_l = 0 in a right turn), a
+//!   collapse the likelihood otherwise rewards without bound but for λ.
 //! - **Convergence** on the relative change of the mean per-sample log-likelihood
 //!   ([`EmParams::tolerance`]), or after [`EmParams::max_iterations`].
 //! - **K is capped** at the number of distinct points, so duplicated data cannot leave a
@@ -87,6 +92,12 @@ pub struct EmParams {
     /// all) is added to every covariance. Default 1e-6: it keeps every covariance SPD and
     /// floors a standard deviation at 0.1 % of the data's typical spread.
     pub regularisation: f64,
+    /// Per-dimension floor on every component's variance, in the data's squared units: the
+    /// M-step raises each diagonal entry Σ_jj (after adding λ) to at least
+    /// `variance_floor[j]`. Default all 0 (no floor beyond λ): the paper's fit. The learning
+    /// forms that floor the angular-speed outputs set it from
+    /// [`crate::learning::form::OMEGA_RESOLUTION`].
+    pub variance_floor: Sample,
 }
 
 impl Default for EmParams {
@@ -100,6 +111,7 @@ impl Default for EmParams {
             max_iterations: 200,
             tolerance: 1e-5,
             regularisation: 1e-6,
+            variance_floor: [0.0; DIM],
         }
     }
 }
@@ -171,7 +183,7 @@ pub fn fit(samples: &[Sample], params: &EmParams) -> Result<Gmm, LearningError> 
     for _ in 0..params.restarts {
         let mut centres = kmeans_pp(&data, params.components, &w, &mut rng, &mut d2);
         let assign = lloyd(&data, &blocks, &mut centres, &w, params.kmeans_iterations);
-        let init = initial_params(&data, &centres, &assign, &stats);
+        let init = initial_params(&data, &centres, &assign, &stats, &params.variance_floor);
         let k = init.priors.len();
         lane_acc.resize(k, estep::LaneAcc::ZERO);
         scratch.resize(k, estep::Scratch::ZERO);
@@ -237,6 +249,13 @@ fn validate(samples: &[Sample], params: &EmParams) -> Result<(), LearningError> 
     }
     if !(params.regularisation > 0.0 && params.regularisation.is_finite()) {
         return bad("the regularisation must be a finite number > 0");
+    }
+    if params
+        .variance_floor
+        .iter()
+        .any(|f| !(f.is_finite() && *f >= 0.0))
+    {
+        return bad("every variance floor must be a finite number ≥ 0");
     }
     Ok(())
 }
