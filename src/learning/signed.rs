@@ -37,6 +37,14 @@
 //!   typical command, not of each turning direction: a range shifted away from a wall but
 //!   symmetric about its own centre gives σ_l = σ_r.
 //!
+//! **K.** Within one component the conditional variance s_k² does not depend on x (it is a
+//! Schur complement): σ changes with the inputs only through the weights h_k(x), i.e. only
+//! where components of different spread take over from each other. K must therefore be
+//! large enough to tile the input space where the spread changes; on the synthetic
+//! demonstrations (two speed classes) K = 3 spends its components on the speed classes and
+//! gives a flat σ along the clearance, while K = 8 recovers the true ratio. Which K is used
+//! is decided like every other choice, by cross-validation (`blendchair cv`).
+//!
 //! Φ is computed with `libm::erfc` (Φ(z) = ½ erfc(−z/√2)), which is accurate in both tails;
 //! std has no erf.
 //!

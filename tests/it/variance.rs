@@ -344,3 +344,32 @@ fn the_run_command_reads_a_model_as_another_form_or_refuses_with_exit_2() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("model.json") && err.contains("form"), "{err}");
 }
+
+#[test]
+fn on_synthetic_demonstrations_every_signed_reading_narrows_where_the_spread_does() {
+    // The synthetic spread of ω is 0.23× narrower at the door than in open space and 0.44×
+    // at the moderate speed (`learning::synthetic`); ω is symmetric about 0 there. Within a
+    // component the conditional variance is constant, so σ can only follow the spread
+    // through enough components: K = 8 here (K = 3 goes to the two speed classes).
+    let demos = blendchair::learning::synthetic::demos(12, 360, 2024);
+    for form in [Form::Signed, Form::SignedSemi] {
+        let t = train_form_from(
+            &demos,
+            form,
+            Components::Fixed(8),
+            &gmm::EmParams::default(),
+        )
+        .unwrap();
+        let open_slow = t.variance.sigma([2.3, 2.8, 2.3, 0.25]);
+        let tight_slow = t.variance.sigma([0.5, 0.6, 0.5, 0.25]);
+        let open_fast = t.variance.sigma([2.3, 2.8, 2.3, 0.6]);
+        for side in 0..2 {
+            let tight = tight_slow[side] / open_slow[side];
+            let fast = open_fast[side] / open_slow[side];
+            assert!(
+                tight < 0.6 && fast < 0.7,
+                "{form}, side {side}: {tight} {fast}"
+            );
+        }
+    }
+}
