@@ -20,7 +20,7 @@
 //!   same way — what the split fit knows, before a reading reduces it to one Gaussian.
 //!
 //! **K.** Each form is scored with K = [`CvParams::fixed_k`] (the paper's 3) and with K
-//! chosen by BIC on the training folds over [`CvParams::k_range`], BIC computed in the
+//! chosen by BIC on the training folds over [`CvParams::bic`], BIC computed in the
 //! form's own space (6-D or 5-D).
 
 use std::collections::BTreeMap;

@@ -542,7 +542,7 @@ impl SignedGmr {
         lse.value()
     }
 
-    /// (E[ω_l], E[ω_r]) and (σ_l, σ_r) at `x` in f64 (see the module docs for σ).
+    /// (E(ω_l), E(ω_r)) and (σ_l, σ_r) at `x` in f64 (see the module docs for σ).
     pub fn predict(&self, x: [f64; 4]) -> ([f64; 2], [f64; 2]) {
         let mut mean = 0.0;
         let mut first = [0.0; 2];
@@ -573,7 +573,7 @@ impl SignedGmr {
         (first, sigma)
     }
 
-    /// Single-precision (E[ω_l], E[ω_r]) and (σ_l, σ_r) for inputs (d_l, d_f, d_r, v_x).
+    /// Single-precision (E(ω_l), E(ω_r)) and (σ_l, σ_r) for inputs (d_l, d_f, d_r, v_x).
     /// Allocation-free.
     #[inline]
     pub fn query(&self, input: [f32; 4]) -> GmrOutput {
