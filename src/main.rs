@@ -41,6 +41,8 @@ enum Command {
     Fig4(cli::fig4::Fig4Args),
     /// Generated scenes: `scenes generate` writes a deterministic set and its index.csv.
     Scenes(cli::scenes::ScenesArgs),
+    /// Compare the learning forms by leave-one-scene-out cross-validation.
+    Cv(cli::cv::CvArgs),
 }
 
 fn main() -> ExitCode {
@@ -63,6 +65,7 @@ fn main() -> ExitCode {
         Command::Gmr(a) => cli::gmr::run(a),
         Command::Fig4(a) => cli::fig4::run(a),
         Command::Scenes(a) => cli::scenes::run(a),
+        Command::Cv(a) => cli::cv::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

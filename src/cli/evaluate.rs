@@ -9,8 +9,7 @@ use blendchair::blend::BlendMode;
 use blendchair::eval::campaign::{C1Study, CurveModel, EqualSafety};
 use blendchair::eval::{Campaign, EpisodeParams, manifest, report};
 use blendchair::input::UserSpec;
-use blendchair::learning::gmr::{CovarianceMode, Gmr};
-use blendchair::learning::{Components, demo, gmm, train_model_from};
+use blendchair::learning::{Components, demo, gmm, train_form_from};
 use blendchair::scene::Scene;
 
 #[derive(clap::Args, Debug)]
@@ -72,6 +71,10 @@ pub struct EvaluateArgs {
     /// The variance blender's model.
     #[arg(long, default_value = "assets/model.json")]
     pub model: PathBuf,
+    /// Read the model as this learning form instead of the file's own `form` (see `run`);
+    /// the learning curve trains the same form.
+    #[arg(long, value_name = "FORM")]
+    pub sigma_form: Option<blendchair::learning::Form>,
     /// Demonstrations: the learning curve's subsets and the constant-σ blender's σ (their
     /// overall angular-speed spread).
     #[arg(long, default_value = "assets/demos")]
@@ -169,7 +172,8 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
         return Err(InputError::value("--starts", "must be at least 1").into());
     }
     // The model is checked before any episode runs.
-    let assist = crate::cli::run::assist_config("variance", &args.model, &args.doorway)?;
+    let assist =
+        crate::cli::run::assist_config("variance", &args.model, &args.doorway, args.sigma_form)?;
     let model = assist.model.clone().expect("variance has a model");
     let demos = demo::load_demo_dir(&args.demos)?;
     let mut assist = assist;
@@ -188,7 +192,13 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
     }
     let studies = args.sweep_starts > 0;
     let learning_curve = if studies {
-        learning_curve(&demos, &args.curve_per_scene, args.curve_subsets, args.seed)?
+        learning_curve(
+            &demos,
+            model.form(),
+            &args.curve_per_scene,
+            args.curve_subsets,
+            args.seed,
+        )?
     } else {
         Vec::new()
     };
@@ -367,9 +377,10 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
 
 /// The learning curve's models: for each size n, `subsets` random subsets of n
 /// demonstrations per scene (drawn by seed; at the full size they differ in EM's seed only),
-/// each fitted with K = 3 and read with the paper's covariance. Trained in parallel.
+/// each fitted with K = 3 in the shipped model's learning form. Trained in parallel.
 fn learning_curve(
     demos: &[demo::Demo],
+    form: blendchair::learning::Form,
     sizes: &[usize],
     subsets: usize,
     seed: u64,
@@ -401,8 +412,9 @@ fn learning_curve(
                 list.shuffle(&mut rng);
                 subset.extend(list.into_iter().take(n).cloned());
             }
-            let trained = train_model_from(
+            let trained = train_form_from(
                 &subset,
+                form,
                 Components::Fixed(3),
                 &gmm::EmParams {
                     seed: seed.wrapping_add(k as u64),
@@ -414,12 +426,10 @@ fn learning_curve(
                     "training the learning-curve model on {n} demonstrations per scene (subset {k})"
                 )
             })?;
-            let model = Gmr::new(&trained.gmm, CovarianceMode::Paper)
-                .context("GMR of the learning-curve model")?;
             Ok(CurveModel {
                 per_scene: n,
                 subset: k,
-                model: Arc::new(model),
+                model: Arc::new(trained.variance),
             })
         })
         .collect()

@@ -10,7 +10,7 @@ use std::sync::Arc;
 use blendchair::InputError;
 use blendchair::blend::BlendParams;
 use blendchair::eval::fig4::{self, Fig4Config, Fig4Error};
-use blendchair::learning::{self, gmr};
+use blendchair::learning;
 use blendchair::scene::Scene;
 
 /// Arguments of `blendchair fig4`.
@@ -25,10 +25,10 @@ pub struct Fig4Args {
     /// Output folder (created if missing) for fig4_wedges.png and fig4_sigma_maps.png.
     #[arg(long, value_name = "DIR", default_value = "out/fig4")]
     pub out: PathBuf,
-    /// Conditional covariance: `paper` (Eq. 7) or `total-variance` (adds the spread of the
-    /// component means).
-    #[arg(long, value_name = "MODE", default_value = "paper")]
-    pub covariance: gmr::CovarianceMode,
+    /// Read the model as this learning form instead of the file's own `form` (a split file
+    /// as `paper` or `total-variance`, a signed one as `signed` or `signed-semi`).
+    #[arg(long, value_name = "FORM")]
+    pub sigma_form: Option<learning::Form>,
     /// k: the wedges' half-angles are k·σ rad per second of turning (the blender's σᵗ = k·σ).
     #[arg(long, default_value_t = BlendParams::default().sigma_multiplier)]
     pub sigma_multiplier: f32,
@@ -46,7 +46,7 @@ pub fn run(args: &Fig4Args) -> anyhow::Result<()> {
         )
         .into());
     }
-    let regression = learning::load_gmr(&args.model, args.covariance)?;
+    let model = learning::load_model(&args.model, args.sigma_form)?;
     let scene = Arc::new(Scene::load(&args.scene)?);
     let config = Fig4Config {
         sigma_multiplier: args.sigma_multiplier,
@@ -58,7 +58,7 @@ pub fn run(args: &Fig4Args) -> anyhow::Result<()> {
             .unwrap_or_default(),
         ..Fig4Config::default()
     };
-    let sigma = |x: [f32; 4]| regression.query(x).sigma;
+    let sigma = |x: [f32; 4]| model.sigma(x);
     let out = fig4::write_fig4(&sigma, &scene, &config, &args.out).map_err(into_anyhow)?;
     println!(
         "{}: {} wedges along {:.2} m of planner path ({}), σ maps at v_x = {:?} m/s",

@@ -30,7 +30,7 @@ use crate::blend::{BlendMode, BlendParams};
 use crate::chair::ChairParams;
 use crate::geom::Pose2;
 use crate::input::UserSpec;
-use crate::learning::gmr::Gmr;
+use crate::learning::VarianceModel;
 use crate::scene::Scene;
 use crate::sim::AssistConfig;
 
@@ -77,7 +77,7 @@ pub struct CurveModel {
     /// Which random subset (0-based).
     pub subset: usize,
     /// The model.
-    pub model: Arc<Gmr>,
+    pub model: Arc<VarianceModel>,
 }
 
 /// What to run.
@@ -96,7 +96,7 @@ pub struct Campaign {
     /// The campaign's seed (start poses and episode seeds derive from it).
     pub seed: u64,
     /// The variance blender's model.
-    pub model: Arc<Gmr>,
+    pub model: Arc<VarianceModel>,
     /// The base assistance configuration (blend mode and guard are set per episode).
     pub assist: AssistConfig,
     /// Episode limits and metric definitions.

@@ -8,16 +8,13 @@ use blendchair::chair::ChairParams;
 use blendchair::eval::campaign::{C1Study, CurveModel, EqualSafety};
 use blendchair::eval::{Campaign, EpisodeParams, EpisodeSpec, report, run_episode, start_poses};
 use blendchair::input::UserSpec;
-use blendchair::learning::gmr::CovarianceMode;
 use blendchair::scene::Scene;
 use blendchair::sim::{AssistConfig, DoorwaySource};
 
 const SCENES: [&str; 4] = ["open_doorway", "wall_left", "wall_right", "hallway"];
 
 fn assist() -> AssistConfig {
-    let model = Arc::new(
-        blendchair::learning::load_gmr("assets/model.json", CovarianceMode::Paper).unwrap(),
-    );
+    let model = Arc::new(blendchair::learning::load_model("assets/model.json", None).unwrap());
     AssistConfig {
         model: Some(model),
         doorway_source: DoorwaySource::GroundTruth,
@@ -210,9 +207,7 @@ fn the_guarded_product_never_collides_while_blending_under_stress() {
         .iter()
         .map(|n| Arc::new(Scene::load(format!("scenes/{n}.ron")).unwrap()))
         .collect();
-    let model = Arc::new(
-        blendchair::learning::load_gmr("assets/model.json", CovarianceMode::Paper).unwrap(),
-    );
+    let model = Arc::new(blendchair::learning::load_model("assets/model.json", None).unwrap());
     let assist = AssistConfig {
         model: Some(model.clone()),
         ..AssistConfig::default()
