@@ -380,7 +380,21 @@ pub fn load_demo(path: impl AsRef<Path>) -> Result<Demo, InputError> {
                 ));
             }
         }
-        rows.push(DemoRow::from_values(values));
+        let row = DemoRow::from_values(values);
+        let [d_l, d_f, d_r, v_x, w_l, w_r] = row.sample();
+        let problem = super::input_problem([d_l, d_f, d_r, v_x]).or_else(|| {
+            (w_l.max(w_r) > super::MAX_INPUT_SPEED).then(|| {
+                format!(
+                    "an angular speed of {} rad/s is beyond ±{} (learning::MAX_INPUT_SPEED)",
+                    w_l.max(w_r),
+                    super::MAX_INPUT_SPEED
+                )
+            })
+        });
+        if let Some(problem) = problem {
+            return Err(InputError::at(path, format!("row {}", i + 1), problem));
+        }
+        rows.push(row);
     }
     let name = path
         .file_stem()

@@ -429,11 +429,17 @@ pub const RESULT_COLUMNS: [&str; 8] = [
 pub fn read_queries(path: impl AsRef<Path>) -> Result<Vec<[f32; 4]>, InputError> {
     let path = path.as_ref();
     let table = super::table::read_numeric_csv(path, &QUERY_COLUMNS, "query")?;
-    Ok(table
+    table
         .rows
         .iter()
-        .map(|r| [r[0] as f32, r[1] as f32, r[2] as f32, r[3] as f32])
-        .collect())
+        .enumerate()
+        .map(
+            |(i, r)| match super::input_problem([r[0], r[1], r[2], r[3]]) {
+                Some(problem) => Err(InputError::at(path, format!("row {}", i + 1), problem)),
+                None => Ok([r[0] as f32, r[1] as f32, r[2] as f32, r[3] as f32]),
+            },
+        )
+        .collect()
 }
 
 /// Writes the queries and their answers as CSV with [`RESULT_COLUMNS`], atomically.

@@ -78,6 +78,34 @@ pub const INPUT_INDICES: [usize; 4] = [0, 1, 2, 3];
 /// Indices of the GMR outputs ξᴼ = (ω_l, ω_r) in [`FEATURE_NAMES`].
 pub const OUTPUT_INDICES: [usize; 2] = [4, 5];
 
+/// The largest distance feature (d_l, d_f, d_r) a query or demonstration may hold, m: far
+/// beyond any sensor's range (the IR see 1.5 m, the features are capped at a few metres), so
+/// only a broken file reaches it.
+pub const MAX_INPUT_DISTANCE_M: f64 = 100.0;
+
+/// The largest |speed| (v_x, m/s, or ω, rad/s) a query or demonstration may hold: ten times a
+/// powered wheelchair's top speed.
+pub const MAX_INPUT_SPEED: f64 = 10.0;
+
+/// Why the inputs (d_l, d_f, d_r, v_x) of a query or sample are physically impossible, if they
+/// are: a negative or absurd distance, an absurd speed.
+pub fn input_problem(x: [f64; 4]) -> Option<String> {
+    for (name, v) in ["d_l", "d_f", "d_r"].iter().zip(&x[..3]) {
+        if !(0.0..=MAX_INPUT_DISTANCE_M).contains(v) {
+            return Some(format!(
+                "{name} = {v} is not a distance in [0, {MAX_INPUT_DISTANCE_M}] m (learning::MAX_INPUT_DISTANCE_M)"
+            ));
+        }
+    }
+    if !(x[3].abs() <= MAX_INPUT_SPEED) {
+        return Some(format!(
+            "v_x = {} is not a speed within ±{MAX_INPUT_SPEED} m/s (learning::MAX_INPUT_SPEED)",
+            x[3]
+        ));
+    }
+    None
+}
+
 /// The range of K that `--components auto` tries, choosing the one with the lowest BIC.
 pub const AUTO_COMPONENTS: RangeInclusive<usize> = 1..=8;
 

@@ -9,6 +9,7 @@ mod determinism;
 mod doorway;
 mod eval;
 mod fig4;
+mod fuzz;
 mod generate;
 mod learning;
 mod outputs;
