@@ -97,7 +97,7 @@ pub fn input_problem(x: [f64; 4]) -> Option<String> {
             ));
         }
     }
-    if !(x[3].abs() <= MAX_INPUT_SPEED) {
+    if !(-MAX_INPUT_SPEED..=MAX_INPUT_SPEED).contains(&x[3]) {
         return Some(format!(
             "v_x = {} is not a speed within ±{MAX_INPUT_SPEED} m/s (learning::MAX_INPUT_SPEED)",
             x[3]
