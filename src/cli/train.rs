@@ -26,11 +26,39 @@ pub struct TrainArgs {
     /// signed-semi (default: the cross-validation winner, see `blendchair cv`).
     #[arg(long, value_name = "FORM", default_value_t = Form::DEFAULT)]
     pub form: Form,
+    /// Also fit demonstrations whose recording did not finish (by default they are skipped
+    /// and listed).
+    #[arg(long)]
+    pub include_incomplete: bool,
 }
 
 /// Runs `blendchair train`: loads, fits, saves and prints a short summary.
 pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
-    let trained = learning::train_form(&args.demos, args.form, args.components, args.seed)
+    let all = learning::demo::load_demo_dir_all(&args.demos)?;
+    let incomplete: Vec<String> = all.incomplete().map(|d| d.name.clone()).collect();
+    let demos = if args.include_incomplete {
+        all.demos
+    } else {
+        // The same refusal as the library's when nothing complete is left.
+        learning::demo::load_demo_dir(&args.demos)?
+    };
+    if !incomplete.is_empty() {
+        let what = if args.include_incomplete {
+            "included"
+        } else {
+            "skipped (use --include-incomplete to fit them)"
+        };
+        eprintln!(
+            "{} incomplete demonstration(s) {what}: {}",
+            incomplete.len(),
+            incomplete.join(", ")
+        );
+    }
+    let params = learning::gmm::EmParams {
+        seed: args.seed,
+        ..learning::gmm::EmParams::default()
+    };
+    let trained = learning::train_form_from(&demos, args.form, args.components, &params)
         .map_err(into_anyhow)?;
     trained
         .model

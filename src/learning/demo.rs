@@ -136,6 +136,17 @@ pub struct DemoMeta {
     /// Free-form notes.
     #[serde(default)]
     pub notes: String,
+    /// Whether the recording finished cleanly. [`DemoWriter::create`] writes `false` and
+    /// [`DemoWriter::finish`] rewrites it as `true` last, so a demonstration whose recording
+    /// was killed or failed stays marked incomplete and [`load_demo_dir`] skips it. Sidecars
+    /// written before the flag existed have no such field and count as complete.
+    #[serde(default = "legacy_complete")]
+    pub complete: bool,
+}
+
+/// A sidecar without the `complete` field predates it: its recording finished.
+fn legacy_complete() -> bool {
+    true
 }
 
 impl DemoMeta {
@@ -155,6 +166,7 @@ impl DemoMeta {
             seed: None,
             source,
             notes: String::new(),
+            complete: false,
         }
     }
 }
@@ -294,6 +306,7 @@ pub struct DemoWriter {
     writer: csv::Writer<File>,
     path: PathBuf,
     rows: usize,
+    meta: DemoMeta,
 }
 
 impl DemoWriter {
@@ -301,8 +314,14 @@ impl DemoWriter {
     /// it, and writes and flushes the header line. Missing parent directories are created.
     pub fn create(path: impl AsRef<Path>, meta: &DemoMeta) -> io::Result<Self> {
         let path = path.as_ref().to_path_buf();
-        let json = serde_json::to_vec_pretty(meta).map_err(io::Error::other)?;
+        let meta = DemoMeta {
+            complete: false,
+            ..meta.clone()
+        };
+        let json = serde_json::to_vec_pretty(&meta).map_err(io::Error::other)?;
         write_atomically(&sidecar_path(&path), &json)?;
+        crate::error::output_target(&path)
+            .map_err(|e| io::Error::new(io::ErrorKind::InvalidInput, e))?;
         let file = File::create(&path)?;
         let mut writer = csv::WriterBuilder::new()
             .has_headers(false)
@@ -313,6 +332,7 @@ impl DemoWriter {
             writer,
             path,
             rows: 0,
+            meta,
         })
     }
 
@@ -334,10 +354,14 @@ impl DemoWriter {
         &self.path
     }
 
-    /// Flushes, syncs the file to disk and returns the number of rows written.
+    /// Flushes and syncs the file to disk, then marks the demonstration complete in its
+    /// sidecar (atomically, last); returns the number of rows written.
     pub fn finish(mut self) -> io::Result<usize> {
         self.writer.flush()?;
         self.writer.get_ref().sync_all()?;
+        self.meta.complete = true;
+        let json = serde_json::to_vec_pretty(&self.meta).map_err(io::Error::other)?;
+        write_atomically(&sidecar_path(&self.path), &json)?;
         Ok(self.rows)
     }
 }
@@ -448,9 +472,46 @@ fn load_meta(csv_path: &Path) -> Result<DemoMeta, InputError> {
     Ok(meta)
 }
 
-/// Loads every `*.csv` demonstration in `dir`, sorted by file name. Hidden files (names
-/// starting with `.`) are skipped. A directory without demonstrations is an error.
+/// Loads every complete `*.csv` demonstration in `dir`, sorted by file name; incomplete ones
+/// (see [`DemoMeta::complete`]) are skipped. Hidden files (names starting with `.`) are
+/// skipped. A directory without complete demonstrations is an error.
 pub fn load_demo_dir(dir: impl AsRef<Path>) -> Result<Vec<Demo>, InputError> {
+    let dir = dir.as_ref();
+    let loaded = load_demo_dir_all(dir)?;
+    let n = loaded.demos.len();
+    let complete: Vec<Demo> = loaded
+        .demos
+        .into_iter()
+        .filter(|d| d.meta.complete)
+        .collect();
+    if complete.is_empty() {
+        return Err(InputError::new(
+            dir,
+            format!(
+                "none of the {n} demonstrations here is complete (their recordings were interrupted); `train --include-incomplete` uses them anyway"
+            ),
+        ));
+    }
+    Ok(complete)
+}
+
+/// What [`load_demo_dir_all`] found.
+#[derive(Debug, Clone)]
+pub struct DemoDir {
+    /// Every demonstration, complete or not, sorted by file name.
+    pub demos: Vec<Demo>,
+}
+
+impl DemoDir {
+    /// The demonstrations whose recording did not finish.
+    pub fn incomplete(&self) -> impl Iterator<Item = &Demo> {
+        self.demos.iter().filter(|d| !d.meta.complete)
+    }
+}
+
+/// Loads every `*.csv` demonstration in `dir`, complete or not (for `train
+/// --include-incomplete`, and to list what [`load_demo_dir`] skips).
+pub fn load_demo_dir_all(dir: impl AsRef<Path>) -> Result<DemoDir, InputError> {
     let dir = dir.as_ref();
     let entries = std::fs::read_dir(dir).map_err(|e| {
         InputError::new(dir, format!("cannot read the demonstration directory: {e}"))
@@ -480,7 +541,9 @@ pub fn load_demo_dir(dir: impl AsRef<Path>) -> Result<Vec<Demo>, InputError> {
         ));
     }
     paths.sort();
-    paths.iter().map(load_demo).collect()
+    Ok(DemoDir {
+        demos: paths.iter().map(load_demo).collect::<Result<_, _>>()?,
+    })
 }
 
 /// The 6-D learning samples of all `demos`, concatenated in order.

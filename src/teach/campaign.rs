@@ -270,6 +270,14 @@ impl TeachCampaign {
             if let Some(message) = err {
                 return Err(TeachError::Record { file, message });
             }
+            // A demonstration that collided is left marked incomplete (not finished).
+            if let Some(&event) = sim.collisions().first() {
+                return Err(TeachError::Collided {
+                    scene: path.to_path_buf(),
+                    index: i,
+                    event,
+                });
+            }
             let rows = writer
                 .map(|w| w.finish())
                 .transpose()
@@ -278,13 +286,6 @@ impl TeachCampaign {
                     error,
                 })?
                 .unwrap_or(0);
-            if let Some(&event) = sim.collisions().first() {
-                return Err(TeachError::Collided {
-                    scene: path.to_path_buf(),
-                    index: i,
-                    event,
-                });
-            }
             let demo = DemoSummary {
                 file,
                 rows,

@@ -472,7 +472,14 @@ fn demo_round_trip() {
     );
     let loaded = demo::load_demo(&path).unwrap();
     assert_eq!(loaded.name, "demo_a");
-    assert_eq!(loaded.meta, meta());
+    // Written whole, the demonstration is marked complete; the rest is what was given.
+    assert_eq!(
+        loaded.meta,
+        DemoMeta {
+            complete: true,
+            ..meta()
+        }
+    );
     assert_eq!(loaded.rows, rows);
     let samples = demo::samples(std::slice::from_ref(&loaded));
     assert_eq!(samples.len(), 30);
@@ -801,6 +808,7 @@ fn train_command_fits_saves_and_never_overwrites_with_a_failed_fit() {
         components: Components::Fixed(3),
         seed: 0,
         form: blendchair::learning::Form::Paper,
+        include_incomplete: false,
     };
     train_cli::run(&args).unwrap();
     let model = ModelFile::load(&out).unwrap();
@@ -933,4 +941,75 @@ fn a_teach_campaign_refuses_bad_scenes_as_input_and_bad_parameters_as_bugs() {
         std::fs::read_dir(dir.path()).unwrap().next().is_none(),
         "nothing written"
     );
+}
+
+/// Issue 17: a killed recording (14 of 200 rows) was accepted by `train` silently. Now the
+/// sidecar says `complete: false` until `finish`, `load_demo_dir` skips it and `train` lists it.
+#[test]
+fn an_interrupted_recording_is_marked_incomplete_and_skipped() {
+    let dir = tempfile::tempdir().unwrap();
+    let rows: Vec<DemoRow> = demo::load_demo(Path::new("assets/demos/hallway_00.csv"))
+        .unwrap()
+        .rows
+        .into_iter()
+        .take(40)
+        .collect();
+    let meta = DemoMeta::new(
+        "hallway",
+        Pose2::default(),
+        SpeedClass::Slow,
+        DemoSource::Teacher,
+    );
+    demo::write_demo(dir.path().join("done.csv"), &meta, &rows).unwrap();
+    {
+        // Killed midway: rows pushed, never finished.
+        let mut w = DemoWriter::create(dir.path().join("killed.csv"), &meta).unwrap();
+        for r in &rows[..14] {
+            w.push(r).unwrap();
+        }
+    }
+    let all = demo::load_demo_dir_all(dir.path()).unwrap();
+    let incomplete: Vec<&str> = all.incomplete().map(|d| d.name.as_str()).collect();
+    assert_eq!(incomplete, ["killed"]);
+    let loaded = demo::load_demo_dir(dir.path()).unwrap();
+    assert_eq!(loaded.len(), 1);
+    assert_eq!(loaded[0].name, "done");
+    assert!(loaded[0].meta.complete);
+
+    let out = dir.path().join("model.json");
+    let run = |extra: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_blendchair"))
+            .args(["train", "--demos"])
+            .arg(dir.path())
+            .arg("--out")
+            .arg(&out)
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let skipped = run(&[]);
+    let err = String::from_utf8_lossy(&skipped.stderr);
+    assert!(skipped.status.success(), "{err}");
+    assert!(err.contains("killed") && err.contains("skipped"), "{err}");
+    assert!(String::from_utf8_lossy(&skipped.stdout).contains("from 1 demonstrations"));
+    let included = run(&["--include-incomplete"]);
+    assert!(included.status.success());
+    assert!(String::from_utf8_lossy(&included.stdout).contains("from 2 demonstrations"));
+    // A directory of incomplete demonstrations only is refused (exit 2), not fitted.
+    std::fs::remove_file(dir.path().join("done.csv")).unwrap();
+    assert_eq!(run(&[]).status.code(), Some(2));
+}
+
+/// Sidecars written before the flag existed count as complete.
+#[test]
+fn a_sidecar_without_the_complete_flag_is_a_finished_recording() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("old.csv");
+    std::fs::copy("assets/demos/hallway_00.csv", &csv).unwrap();
+    let mut meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string("assets/demos/hallway_00.json").unwrap())
+            .unwrap();
+    meta.as_object_mut().unwrap().remove("complete");
+    std::fs::write(dir.path().join("old.json"), meta.to_string()).unwrap();
+    assert!(demo::load_demo(&csv).unwrap().meta.complete);
 }
