@@ -434,8 +434,8 @@ pub fn load_demo(path: impl AsRef<Path>) -> Result<Demo, InputError> {
 
 fn load_meta(csv_path: &Path) -> Result<DemoMeta, InputError> {
     let side = sidecar_path(csv_path);
-    let text = match std::fs::read_to_string(&side) {
-        Ok(t) => t,
+    let text = match std::fs::metadata(&side) {
+        Ok(_) => crate::error::read_text(&side, "demonstration sidecar")?,
         Err(e) if e.kind() == io::ErrorKind::NotFound => {
             return Err(InputError::new(
                 csv_path,

@@ -216,8 +216,7 @@ impl ModelFile {
     /// Reads and validates a model file.
     pub fn load(path: impl AsRef<Path>) -> Result<Self, InputError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| InputError::new(path, format!("cannot read model file: {e}")))?;
+        let text = crate::error::read_text(path, "model")?;
         Self::parse(&text, path)
     }
 

@@ -20,8 +20,7 @@ pub(crate) fn read_numeric_csv(
     what: &str,
 ) -> Result<Table, InputError> {
     let expected = columns.join(",");
-    let bytes = std::fs::read(path)
-        .map_err(|e| InputError::new(path, format!("cannot read {what} file: {e}")))?;
+    let bytes = crate::error::read_text(path, what)?.into_bytes();
     if bytes.iter().all(u8::is_ascii_whitespace) {
         return Err(InputError::new(
             path,

@@ -367,3 +367,44 @@ fn the_mutator_finds_numbers_and_applies_each_kind() {
     assert_eq!(mutate(b"abc", &[Mutation::Insert(1, 0)]), b"a,bc");
     assert_eq!(mutate(b"abc", &[Mutation::Byte(4, b'z')]), b"azc");
 }
+
+#[test]
+fn invalid_utf8_in_models_demonstrations_and_queries_names_its_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("m.json");
+    std::fs::write(&model, b"{\"format_version\": 2,\xc3\x28 }").unwrap();
+    let e = ModelFile::load(&model).unwrap_err();
+    assert!(e.place.starts_with("byte 21 (line 1, column 22)"), "{e}");
+    let csv = dir.path().join("d.csv");
+    std::fs::copy("assets/demos/hallway_00.json", dir.path().join("d.json")).unwrap();
+    std::fs::write(&csv, b"t,x\n0.0,\xff\n").unwrap();
+    let e = blendchair::learning::demo::load_demo(&csv).unwrap_err();
+    assert!(e.place.starts_with("byte 8 (line 2, column 5)"), "{e}");
+    std::fs::write(dir.path().join("d.json"), b"{\xfe}").unwrap();
+    let e = blendchair::learning::demo::load_demo(&csv).unwrap_err();
+    assert!(e.place.starts_with("byte 1"), "{e}");
+    let q = dir.path().join("q.csv");
+    std::fs::write(&q, b"d_l,d_f,d_r,v_x\n0.5,\x80,1,0.3\n").unwrap();
+    let e = blendchair::learning::gmr::read_queries(&q).unwrap_err();
+    assert!(e.place.starts_with("byte 20"), "{e}");
+}
+
+/// Issue 17: models with means of 1e300 or covariances of 1e200·I loaded and gave σ = inf.
+#[test]
+fn models_with_absurd_but_finite_numbers_are_refused() {
+    let text = std::fs::read_to_string("assets/model.json").unwrap();
+    let mut m: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let mut huge_mean = m.clone();
+    huge_mean["means"][0][0] = serde_json::json!(1e300);
+    let d = m["covariances"][0].as_array().unwrap().len();
+    for i in 0..d {
+        m["covariances"][0][i][i] = serde_json::json!(1e200);
+    }
+    for (what, v) in [("mean", huge_mean), ("covariance", m)] {
+        let e = ModelFile::parse(&v.to_string(), "absurd.json").unwrap_err();
+        assert!(
+            e.message.contains("1e6") || e.message.contains("1000000"),
+            "{what}: {e}"
+        );
+    }
+}
