@@ -306,17 +306,12 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
             continue;
         }
         let dir = args.out.join("fig4").join(scene.name());
-        let sigma = |x: [f32; 4]| campaign.model.query(x).sigma;
-        let config = blendchair::eval::fig4::Fig4Config {
-            sigma_multiplier: campaign.assist.blend.sigma_multiplier,
-            seed: args.seed,
-            label: args
-                .model
-                .file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_default(),
-            ..Default::default()
-        };
+        let sigma = |x: [f32; 4]| campaign.model.sigma(x);
+        let config = blendchair::eval::fig4::Fig4Config::for_model(
+            &args.model,
+            campaign.assist.blend.sigma_multiplier,
+            args.seed,
+        );
         let out = blendchair::eval::fig4::write_fig4(&sigma, scene, &config, &dir)
             .with_context(|| format!("drawing Fig. 4 for {}", scene.name()))?;
         for f in &out.files {

@@ -48,16 +48,7 @@ pub fn run(args: &Fig4Args) -> anyhow::Result<()> {
     }
     let model = learning::load_model(&args.model, args.sigma_form)?;
     let scene = Arc::new(Scene::load(&args.scene)?);
-    let config = Fig4Config {
-        sigma_multiplier: args.sigma_multiplier,
-        seed: args.seed,
-        label: args
-            .model
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default(),
-        ..Fig4Config::default()
-    };
+    let config = Fig4Config::for_model(&args.model, args.sigma_multiplier, args.seed);
     let sigma = |x: [f32; 4]| model.sigma(x);
     let out = fig4::write_fig4(&sigma, &scene, &config, &args.out).map_err(into_anyhow)?;
     println!(

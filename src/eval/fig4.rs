@@ -175,6 +175,22 @@ pub struct Fig4Config {
     pub label: String,
 }
 
+impl Fig4Config {
+    /// The defaults with the blender's multiplier `k`, the run's `seed`, and the model file's
+    /// name as the label.
+    pub fn for_model(model: &Path, k: f32, seed: u64) -> Self {
+        Self {
+            sigma_multiplier: k,
+            seed,
+            label: model
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default(),
+            ..Self::default()
+        }
+    }
+}
+
 impl Default for Fig4Config {
     fn default() -> Self {
         Self {

@@ -214,7 +214,10 @@ fn bad_input_exits_with_code_2_and_says_where() {
         dir.path().to_str().unwrap(),
     ]);
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("variance, distance, constant, user, planner"), "{err}");
+    assert!(
+        err.contains("variance, distance, constant, user, planner"),
+        "{err}"
+    );
     let model = dir.path().join("model.json");
     std::fs::write(&model, "{\"priors\": [1.0]}").unwrap();
     let (code, _, err) = blendchair(&[
