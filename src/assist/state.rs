@@ -71,6 +71,14 @@ pub enum AssistReason {
     /// The goal is held in the world frame: the doorway is out of the camera's view.
     #[error("holding the goal: the doorway is out of the camera's view")]
     HoldingOutOfView,
+    /// The goal past the door was infeasible and was moved nearer the door.
+    #[error(
+        "the goal was adapted to {past_door_m:.2} m past the door (the usual one is infeasible)"
+    )]
+    GoalAdapted {
+        /// How far past the door the adapted goal lies, m.
+        past_door_m: f32,
+    },
 }
 
 fn as_message<S: serde::Serializer>(e: &NoDoorway, s: S) -> Result<S::Ok, S::Error> {

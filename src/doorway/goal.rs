@@ -21,13 +21,39 @@ pub struct GoalParams {
     /// Distance of the goal past the doorway's centre along its normal, metres (paper
     /// Sec. III: 1 m).
     pub goal_distance_m: f32,
+    /// When the goal at `goal_distance_m` is infeasible (in an obstacle's inflation: a
+    /// hallway narrower than the chair's length plus its margins beyond the door), the goal is
+    /// moved back toward the door, but never nearer than this past it, metres (not in the
+    /// paper; half the paper's distance still has the whole chair through the doorway).
+    pub min_goal_distance_m: f32,
+    /// Step of that search, metres.
+    pub adapt_step_m: f32,
 }
 
 impl Default for GoalParams {
     fn default() -> Self {
         Self {
             goal_distance_m: 1.0,
+            min_goal_distance_m: 0.5,
+            adapt_step_m: 0.05,
         }
+    }
+}
+
+impl GoalParams {
+    /// The poses to try, in order, when the goal `goal` (heading along the doorway's normal)
+    /// is infeasible: moved back toward the door by one step at a time, down to
+    /// [`GoalParams::min_goal_distance_m`] past it.
+    pub fn fallbacks(&self, goal: Pose2) -> impl Iterator<Item = (f32, Pose2)> + use<> {
+        let span = (self.goal_distance_m - self.min_goal_distance_m).max(0.0);
+        let step = self.adapt_step_m.max(1e-3);
+        let n = (span / step).ceil() as usize;
+        let back = -goal.forward();
+        (1..=n).map(move |i| {
+            let d = (i as f32 * step).min(span);
+            let p = goal.position() + back * d;
+            (d, Pose2::new(p.x, p.y, goal.theta))
+        })
     }
 }
 
@@ -212,6 +238,24 @@ impl DoorwayTracker {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fallbacks_step_back_toward_the_door_down_to_the_minimum() {
+        let g = GoalParams::default();
+        let goal = Pose2::new(0.0, 4.0, std::f32::consts::FRAC_PI_2);
+        let f: Vec<(f32, Pose2)> = g.fallbacks(goal).collect();
+        assert_eq!(f.len(), 10);
+        assert!((f[0].0 - 0.05).abs() < 1e-6 && (f[9].0 - 0.5).abs() < 1e-6);
+        for (d, p) in &f {
+            assert!((p.y - (4.0 - d)).abs() < 1e-5 && p.x.abs() < 1e-5);
+            assert_eq!(p.theta, goal.theta);
+        }
+        let none = GoalParams {
+            min_goal_distance_m: 1.0,
+            ..GoalParams::default()
+        };
+        assert_eq!(none.fallbacks(goal).count(), 0);
+    }
     use glam::Vec2;
 
     fn door(x: f32) -> Doorway {

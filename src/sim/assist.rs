@@ -140,6 +140,9 @@ impl DoorwayTrack {
 pub struct PlannerState {
     pub planner: LocalPlanner,
     pub plan: Option<PlanOutput>,
+    /// (the tracked goal, the feasible goal planned to instead) while the tracked one is
+    /// infeasible ([`crate::doorway::GoalParams::fallbacks`]).
+    pub adapted: Option<(Pose2, Pose2)>,
 }
 
 /// What the blender did at the latest control tick.
@@ -176,6 +179,7 @@ impl SimPlugin for AssistancePlugin {
             .insert_resource(PlannerState {
                 planner: LocalPlanner::new(assist.planner, chair),
                 plan: None,
+                adapted: None,
             })
             .insert_resource(BlendTelemetry {
                 blend: BlendOutput::default(),
@@ -231,6 +235,7 @@ pub fn detect_doorway(
         let (_, transition) = m.step(AssistEvent::Released);
         if transition.is_some() {
             planner.plan = None;
+            planner.adapted = None;
             planner.planner.reset();
             track.reset();
         }
@@ -323,6 +328,7 @@ fn in_camera_view(cam: &DepthCameraParams, pose: Pose2, p: Vec2) -> bool {
 /// Plan (control rate): the local planner's command toward the goal; a reached goal ends
 /// assistance.
 pub fn plan_to_goal(
+    config: Res<AssistConfig>,
     mut status: ResMut<AssistStatus>,
     mut planner: ResMut<PlannerState>,
     perception: Res<Perception>,
@@ -336,9 +342,32 @@ pub fn plan_to_goal(
     let Some(goal) = m.goal() else { return };
     let (pose, vel) = *chair;
     let p = &mut *planner;
-    let out = p
+    let velocity = (vel.0.v, vel.0.omega);
+    let target = match p.adapted {
+        Some((tracked, adapted)) if tracked == goal => adapted,
+        _ => goal,
+    };
+    let mut out = p
         .planner
-        .plan(&perception.costmap, pose.0, (vel.0.v, vel.0.omega), goal);
+        .plan(&perception.costmap, pose.0, velocity, target);
+    if out.status == PlannerStatus::InvalidGoal {
+        // The goal past the door is infeasible (e.g. in a narrow hallway's far-wall
+        // inflation): the farthest feasible pose nearer the door, reported as adapted.
+        p.adapted = None;
+        for (back, candidate) in config.tracker.goal.fallbacks(goal) {
+            let o = p
+                .planner
+                .plan(&perception.costmap, pose.0, velocity, candidate);
+            if o.status != PlannerStatus::InvalidGoal {
+                out = o;
+                p.adapted = Some((goal, candidate));
+                m.step(AssistEvent::Note(AssistReason::GoalAdapted {
+                    past_door_m: config.goal_distance() - back,
+                }));
+                break;
+            }
+        }
+    }
     if out.status == PlannerStatus::GoalReached {
         m.step(AssistEvent::GoalReached { t: clock.time() });
     }

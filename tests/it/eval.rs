@@ -240,3 +240,44 @@ fn the_guarded_product_never_collides_while_blending_under_stress() {
         "the guarded product collided while blending under stress"
     );
 }
+
+/// Issue 13: a 0.86 m door into a hallway under 1.4 m wide puts the goal 1 m past the door
+/// into the far wall's inflation; the planner reported `InvalidGoal` and assistance gave up
+/// although the chair fits. The goal is now moved back toward the door (no nearer than
+/// `PlannerParams::min_goal_distance_m` past it) until it is feasible.
+#[test]
+fn a_narrow_hallway_gets_an_adapted_goal_and_is_reached() {
+    use blendchair::scene::generate::{Family, generate};
+    let mut tried = 0;
+    for index in 0..60 {
+        let g = generate(Family::Hallway, 11, index).unwrap();
+        let width = g.info.passage_width_m.unwrap();
+        if !(1.25..1.4).contains(&width) {
+            continue;
+        }
+        tried += 1;
+        let scene = Arc::new(Scene::parse(&g.text, "hallway.ron").unwrap());
+        let spec = EpisodeSpec {
+            start_index: 0,
+            start: scene.start,
+            blend: BlendMode::Planner,
+            user: UserSpec::parse("idle", None, None, None).unwrap(),
+            seed: 1,
+            assist: AssistConfig {
+                doorway_source: blendchair::sim::DoorwaySource::GroundTruth,
+                ..AssistConfig::default()
+            },
+            chair: ChairParams::default(),
+            scene,
+        };
+        let (m, _) = run_episode(&spec, &EpisodeParams::default());
+        assert!(
+            m.reached_goal && m.collisions == 0,
+            "hallway {width:.2} m wide (index {index}): {m:?}"
+        );
+        if tried == 3 {
+            break;
+        }
+    }
+    assert!(tried > 0, "no hallway in 1.25–1.4 m among the draws");
+}
