@@ -118,6 +118,46 @@ struct Component {
     cov: [f64; 3],
 }
 
+/// The inverse Cholesky factor `l_inv` of a 4 × 4 input covariance packed as its lower
+/// triangle row by row, and ½·ln|Σᴵ| from the factor `l` (shared by the split and the signed
+/// regressions).
+pub(crate) fn pack_input_factor(l: &Matrix4<f64>, l_inv: &Matrix4<f64>) -> ([f64; 10], f64) {
+    let mut linv = [0.0; 10];
+    let mut n = 0;
+    let mut log_det_half = 0.0;
+    for r in 0..4 {
+        log_det_half += l[(r, r)].ln();
+        for c in 0..=r {
+            linv[n] = l_inv[(r, c)];
+            n += 1;
+        }
+    }
+    (linv, log_det_half)
+}
+
+/// A component's input offset d = x − μᴵ and its log-weight `log_norm` − ½‖L⁻¹d‖² (Eq. 6
+/// before normalisation), with L⁻¹ packed by [`pack_input_factor`]. Allocation-free.
+#[inline(always)]
+pub(crate) fn input_log_density(
+    log_norm: f64,
+    mu_in: &[f64; 4],
+    linv: &[f64; 10],
+    x: &[f64; 4],
+) -> ([f64; 4], f64) {
+    let d = [
+        x[0] - mu_in[0],
+        x[1] - mu_in[1],
+        x[2] - mu_in[2],
+        x[3] - mu_in[3],
+    ];
+    let l = linv;
+    let z0 = l[0] * d[0];
+    let z1 = l[1] * d[0] + l[2] * d[1];
+    let z2 = l[3] * d[0] + l[4] * d[1] + l[5] * d[2];
+    let z3 = l[6] * d[0] + l[7] * d[1] + l[8] * d[2] + l[9] * d[3];
+    (d, log_norm - 0.5 * (z0 * z0 + z1 * z1 + z2 * z2 + z3 * z3))
+}
+
 /// Gaussian mixture regression of (ω_l, ω_r) on (d_l, d_f, d_r, v_x), ready for queries.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Gmr {
@@ -157,16 +197,7 @@ impl Gmr {
             // Eq. 5 prints a '+' here: that is a typo, since conditioning on the inputs can
             // only reduce the uncertainty of the outputs.
             let schur = s_out - gain * s_oi.transpose();
-            let mut linv = [0.0; 10];
-            let mut n = 0;
-            let mut log_det_half = 0.0;
-            for r in 0..4 {
-                log_det_half += l[(r, r)].ln();
-                for c in 0..=r {
-                    linv[n] = l_inv[(r, c)];
-                    n += 1;
-                }
-            }
+            let (linv, log_det_half) = pack_input_factor(&l, &l_inv);
             let comp = Component {
                 log_norm: prior.ln() - 2.0 * LN_2PI - log_det_half,
                 mu_in: INPUT_INDICES.map(|i| mean[i]),
@@ -268,18 +299,7 @@ impl Gmr {
         let mut num = StreamingLogSumExp::default();
         let mut den = StreamingLogSumExp::default();
         for c in &self.components {
-            let d = [
-                x[0] - c.mu_in[0],
-                x[1] - c.mu_in[1],
-                x[2] - c.mu_in[2],
-                x[3] - c.mu_in[3],
-            ];
-            let l = &c.linv;
-            let z0 = l[0] * d[0];
-            let z1 = l[1] * d[0] + l[2] * d[1];
-            let z2 = l[3] * d[0] + l[4] * d[1] + l[5] * d[2];
-            let z3 = l[6] * d[0] + l[7] * d[1] + l[8] * d[2] + l[9] * d[3];
-            let log_p = c.log_norm - 0.5 * (z0 * z0 + z1 * z1 + z2 * z2 + z3 * z3);
+            let (d, log_p) = input_log_density(c.log_norm, &c.mu_in, &c.linv, &x);
             let g = &c.gain;
             let m = [0, 1].map(|r| {
                 c.mu_out[r] + g[r][0] * d[0] + g[r][1] * d[1] + g[r][2] * d[2] + g[r][3] * d[3]
@@ -312,18 +332,7 @@ impl Gmr {
         let mut cov = [0.0; 3];
         let mut second = [0.0; 3];
         for c in &self.components {
-            let d = [
-                x[0] - c.mu_in[0],
-                x[1] - c.mu_in[1],
-                x[2] - c.mu_in[2],
-                x[3] - c.mu_in[3],
-            ];
-            let l = &c.linv;
-            let z0 = l[0] * d[0];
-            let z1 = l[1] * d[0] + l[2] * d[1];
-            let z2 = l[3] * d[0] + l[4] * d[1] + l[5] * d[2];
-            let z3 = l[6] * d[0] + l[7] * d[1] + l[8] * d[2] + l[9] * d[3];
-            let log_p = c.log_norm - 0.5 * (z0 * z0 + z1 * z1 + z2 * z2 + z3 * z3);
+            let (d, log_p) = input_log_density(c.log_norm, &c.mu_in, &c.linv, &x);
             if log_p.is_nan() || log_p == f64::NEG_INFINITY {
                 continue;
             }

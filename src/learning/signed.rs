@@ -60,7 +60,7 @@ use nalgebra::{Matrix4, SMatrix};
 
 use super::form::Form;
 use super::gmm::{self, EmParams, Gmm};
-use super::gmr::GmrOutput;
+use super::gmr::{GmrOutput, input_log_density, pack_input_factor};
 use super::{LearningError, demo};
 
 /// ln(2π).
@@ -408,16 +408,7 @@ impl SignedGmr {
             // The Schur complement; rounding can leave it a hair below zero when ω is (almost)
             // a linear function of the inputs.
             let var = (var_marginal - (gain * s_oi.transpose())[0]).max(0.0);
-            let mut linv = [0.0; 10];
-            let mut n = 0;
-            let mut log_det_half = 0.0;
-            for r in 0..4 {
-                log_det_half += l[(r, r)].ln();
-                for c in 0..=r {
-                    linv[n] = l_inv[(r, c)];
-                    n += 1;
-                }
-            }
+            let (linv, log_det_half) = pack_input_factor(&l, &l_inv);
             let comp = Component {
                 log_norm: prior.ln() - 2.0 * LN_2PI - log_det_half,
                 log_prior: prior.ln(),
@@ -463,18 +454,7 @@ impl SignedGmr {
         if marginal {
             return (c.log_prior, c.mu_out, c.var_marginal);
         }
-        let d = [
-            x[0] - c.mu_in[0],
-            x[1] - c.mu_in[1],
-            x[2] - c.mu_in[2],
-            x[3] - c.mu_in[3],
-        ];
-        let l = &c.linv;
-        let z0 = l[0] * d[0];
-        let z1 = l[1] * d[0] + l[2] * d[1];
-        let z2 = l[3] * d[0] + l[4] * d[1] + l[5] * d[2];
-        let z3 = l[6] * d[0] + l[7] * d[1] + l[8] * d[2] + l[9] * d[3];
-        let log_p = c.log_norm - 0.5 * (z0 * z0 + z1 * z1 + z2 * z2 + z3 * z3);
+        let (d, log_p) = input_log_density(c.log_norm, &c.mu_in, &c.linv, x);
         let g = &c.gain;
         let m = c.mu_out + g[0] * d[0] + g[1] * d[1] + g[2] * d[2] + g[3] * d[3];
         (log_p, m, c.var)
