@@ -1,4 +1,5 @@
-//! `blendchair evaluate`: the campaign, its metrics, its report.
+//! `blendchair evaluate`: the campaign, its metrics, its report; `--only ID` re-runs one of
+//! its episodes and prints its row.
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -6,10 +7,11 @@ use std::sync::Arc;
 use anyhow::Context;
 use blendchair::InputError;
 use blendchair::blend::BlendMode;
-use blendchair::eval::campaign::{C1Study, CurveModel, EqualSafety};
-use blendchair::eval::{Campaign, EpisodeParams, manifest, report};
+use blendchair::eval::campaign::{C1Study, CurveModel, Episode, EqualSafety};
+use blendchair::eval::{Campaign, EpisodeMetrics, EpisodeParams, manifest, report};
 use blendchair::input::UserSpec;
 use blendchair::learning::{Components, demo, gmm, train_form_from};
+use blendchair::record::RunLog;
 use blendchair::scene::Scene;
 
 #[derive(clap::Args, Debug)]
@@ -89,53 +91,60 @@ pub struct EvaluateArgs {
     #[arg(long, default_value_t = 40.0)]
     pub timeout: f32,
     /// Also render image sequences (PNG, 5 frames per second of simulated time) of the first
-    /// start of every scene × user with the variance blender, into OUT/frames/.
+    /// start of every scene × user with the variance blender, into OUT/frames/; with
+    /// `--only ID`, of that episode, into OUT/frames/ID/.
     #[arg(long)]
     pub frames: bool,
+    /// Re-run only the episode with this id (`metrics.csv`'s `episode` column; the other
+    /// flags must be the campaign's) and print its row as `metrics.csv` has it (after the
+    /// header line). Writes nothing else unless `--log` or `--frames` asks.
+    #[arg(long, value_name = "ID")]
+    pub only: Option<String>,
+    /// With `--only`: write the episode's per-tick CSV log here (as `run --log` does).
+    #[arg(long, value_name = "PATH", requires = "only")]
+    pub log: Option<PathBuf>,
 }
 
-/// Without the `render` feature there is no offscreen renderer (`main` refuses
-/// `--frames` before the campaign runs; this is the same refusal for any other caller).
-#[cfg(not(feature = "render"))]
-fn write_frames(
-    _campaign: &Campaign,
-    _params: &EpisodeParams,
-    _dir: &std::path::Path,
-) -> anyhow::Result<usize> {
-    Err(super::MissingFeature {
-        what: "evaluate --frames",
-        feature: "render",
-    }
-    .into())
-}
-
-/// Re-runs the variance blender's first episodes, rendering frames offscreen.
+/// Renders frames offscreen while episodes run: PNGs every [`FRAME_EVERY_TICKS`] ticks.
 #[cfg(feature = "render")]
-fn write_frames(
-    campaign: &Campaign,
-    params: &EpisodeParams,
-    dir: &std::path::Path,
-) -> anyhow::Result<usize> {
-    use blendchair::render::{Camera, FrameInput, OffscreenRenderer};
-    let (w, h) = (960u32, 540u32);
-    let mut renderer = OffscreenRenderer::new(w, h)?;
-    let mut count = 0;
-    for spec in campaign.first_episodes(BlendMode::Variance) {
-        let seq = dir.join(format!(
-            "{}_{}",
-            spec.scene.name(),
-            spec.user.name().replace('@', "_")
-        ));
-        std::fs::create_dir_all(&seq).with_context(|| format!("creating {}", seq.display()))?;
-        let camera = Camera::fit_scene(&spec.scene, glam::UVec2::new(w, h));
+struct FrameWriter {
+    renderer: blendchair::render::OffscreenRenderer,
+    size: glam::UVec2,
+}
+
+/// Ticks between two frames (at 100 Hz: 5 frames per simulated second).
+const FRAME_EVERY_TICKS: u64 = 20;
+
+#[cfg(feature = "render")]
+impl FrameWriter {
+    fn new() -> anyhow::Result<Self> {
+        let size = glam::UVec2::new(960, 540);
+        Ok(Self {
+            renderer: blendchair::render::OffscreenRenderer::new(size.x, size.y)?,
+            size,
+        })
+    }
+
+    /// Runs `episode` of `campaign`, writing its frames `NNNN.png` into `seq`; its row and
+    /// log, and the number of frames.
+    fn run(
+        &mut self,
+        campaign: &Campaign,
+        episode: &Episode,
+        seq: &std::path::Path,
+    ) -> anyhow::Result<(EpisodeMetrics, RunLog, usize)> {
+        use blendchair::render::{Camera, FrameInput};
+        std::fs::create_dir_all(seq).with_context(|| format!("creating {}", seq.display()))?;
+        let camera = Camera::fit_scene(&episode.spec.scene, self.size);
         let mut error = None;
         let mut n = 0usize;
-        blendchair::eval::run_episode_observed(&spec, params, &mut |sim| {
-            if error.is_some() || sim.ticks() % 20 != 0 {
+        let (m, _, log) = campaign.run_episode(episode, &mut |sim| {
+            if error.is_some() || sim.ticks() % FRAME_EVERY_TICKS != 0 {
                 return;
             }
             let path = seq.join(format!("{n:04}.png"));
-            let result = renderer
+            let result = self
+                .renderer
                 .render(&camera, &FrameInput::from_sim(sim))
                 .map_err(anyhow::Error::from)
                 .and_then(|img| img.write_png(&path).map_err(anyhow::Error::from));
@@ -144,15 +153,56 @@ fn write_frames(
                 Err(e) => error = Some(e.context(format!("rendering {}", path.display()))),
             }
         });
-        if let Some(e) = error {
-            return Err(e);
+        match error {
+            Some(e) => Err(e),
+            None => Ok((m, log, n)),
         }
-        count += n;
+    }
+}
+
+/// Without the `render` feature there is no offscreen renderer (`main` refuses `--frames`
+/// before the campaign runs; this is the same refusal for any other caller).
+#[cfg(not(feature = "render"))]
+enum FrameWriter {}
+
+#[cfg(not(feature = "render"))]
+impl FrameWriter {
+    fn new() -> anyhow::Result<Self> {
+        Err(super::MissingFeature {
+            what: "evaluate --frames",
+            feature: "render",
+        }
+        .into())
+    }
+
+    fn run(
+        &mut self,
+        _campaign: &Campaign,
+        _episode: &Episode,
+        _seq: &std::path::Path,
+    ) -> anyhow::Result<(EpisodeMetrics, RunLog, usize)> {
+        match *self {}
+    }
+}
+
+/// Re-runs the variance blender's first episodes, rendering frames offscreen.
+fn write_frames(campaign: &Campaign, dir: &std::path::Path) -> anyhow::Result<usize> {
+    let mut frames = FrameWriter::new()?;
+    let mut count = 0;
+    for episode in campaign.first_episodes(BlendMode::Variance) {
+        let seq = dir.join(format!(
+            "{}_{}",
+            episode.spec.scene.name(),
+            episode.spec.user.name().replace('@', "_")
+        ));
+        count += frames.run(campaign, &episode, &seq)?.2;
     }
     Ok(count)
 }
 
-pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
+/// The campaign the flags describe (scenes, models and values checked; the learning curve's
+/// models trained).
+fn campaign(args: &EvaluateArgs) -> anyhow::Result<Campaign> {
     let scenes = blendchair::scene::expand_paths(&args.scenes)?
         .iter()
         .map(|p| Scene::load(p).map(Arc::new))
@@ -234,6 +284,78 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
         curve_starts: args.curve_starts,
         chair: blendchair::sim::SimConfig::default().chair,
     };
+    if let Some((id, first, second)) = campaign.duplicate_id() {
+        return Err(InputError::value(
+            "--scenes/--users/--blend",
+            format!(
+                "two episodes would share the id {id} ({first}; {second}): a scene name, user, blender or value is listed twice; episodes are named by scene name, so two scenes need two names"
+            ),
+        )
+        .into());
+    }
+    Ok(campaign)
+}
+
+/// `--only ID`: runs that one episode, prints its `metrics.csv` row (header, then the row),
+/// writes its log and frames if asked; an id not in the campaign is bad input (exit 2).
+fn run_only(args: &EvaluateArgs, campaign: &Campaign, id: &str) -> anyhow::Result<()> {
+    let Some(episode) = campaign.find_episode(id) else {
+        return Err(InputError::value(
+            "--only",
+            format!(
+                "no episode `{id}` in this campaign: an id is the `episode` column of a metrics.csv row, and the other flags (--scenes, --users, --blend, --starts, --seed, the study sizes and values) must be those of the campaign that wrote it"
+            ),
+        )
+        .into());
+    };
+    eprintln!("episode {}: {}", episode.id, episode.describe());
+    let (row, log) = if args.frames {
+        let seq = args.out.join("frames").join(&episode.id);
+        let (row, log, n) = FrameWriter::new()?.run(campaign, &episode, &seq)?;
+        eprintln!("frames: {n} in {}", seq.display());
+        (row, log)
+    } else {
+        let (row, _, log) = campaign.run_episode(&episode, &mut |_| {});
+        (row, log)
+    };
+    if let Some(path) = &args.log {
+        log.write_csv(path)
+            .with_context(|| format!("writing the log {}", path.display()))?;
+        eprintln!("log: {}", path.display());
+    }
+    let csv = report::metrics_csv(std::slice::from_ref(&row)).context("formatting the row")?;
+    use std::io::Write as _;
+    std::io::stdout()
+        .write_all(&csv)
+        .context("printing the row")?;
+    Ok(())
+}
+
+/// The campaign's own command line, as the report's re-run commands start.
+fn rerun_command() -> String {
+    std::iter::once("blendchair".to_string())
+        .chain(std::env::args().skip(1).map(|a| shell_quote(&a)))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// `a` as a POSIX shell word (quoted when it holds anything but plain characters).
+fn shell_quote(a: &str) -> String {
+    let plain = !a.is_empty()
+        && a.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_./@=,:+".contains(c));
+    if plain {
+        a.to_string()
+    } else {
+        format!("'{}'", a.replace('\'', "'\\''"))
+    }
+}
+
+pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
+    let campaign = campaign(args)?;
+    if let Some(id) = &args.only {
+        return run_only(args, &campaign, id);
+    }
     let n = campaign.episode_count();
     let bar = indicatif::ProgressBar::new(n as u64);
     bar.set_style(
@@ -330,14 +452,15 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
             n_plots += 1;
         }
     }
-    let text = report::render_with_figures(&result, "blendchair evaluation", &figures);
+    let text =
+        report::render_with_rerun(&result, "blendchair evaluation", &figures, &rerun_command());
     let report_path = args.out.join("report.md");
     blendchair::error::write_atomically(&report_path, text.as_bytes())
         .with_context(|| format!("writing {}", report_path.display()))?;
     written.push(report_path.clone());
     if args.frames {
         let dir = args.out.join("frames");
-        let n = write_frames(&campaign, &campaign.params, &dir)?;
+        let n = write_frames(&campaign, &dir)?;
         for seq in std::fs::read_dir(&dir)?.flatten() {
             if seq.path().is_dir() {
                 for f in std::fs::read_dir(seq.path())?.flatten() {

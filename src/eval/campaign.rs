@@ -1,7 +1,10 @@
 //! The campaign: the episode sets that judge the paper's claims, run in parallel.
 //!
-//! A campaign is up to six sets of episodes, each with its own start poses and seeds so that
-//! no two sets share an episode:
+//! A campaign is up to six sets of episodes, each with its own seeds (and, but for main, C1
+//! and product, its own start poses) so that no two sets share an episode. Every start pose,
+//! seed and episode id derives from what the episode is — scene name, user, set, start index,
+//! campaign seed — never from list positions ([`super::identity`]): a scene's episodes are the
+//! same whatever else the campaign holds, and `evaluate --only ID` re-runs any one of them.
 //!
 //! - **main** — scenes × blenders × users × starts, with the guard as configured
 //!   ([`Campaign::main_guard`]; off by default: the paper's method). The per-scene tables,
@@ -25,12 +28,16 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
-use super::episode::{EpisodeMetrics, EpisodeParams, EpisodeSpec, run_episode, start_poses_for};
+use super::episode::{
+    EpisodeMetrics, EpisodeParams, EpisodeSpec, run_episode, run_episode_logged, start_pose_for,
+};
+use super::identity;
 use crate::blend::{BlendMode, BlendParams};
 use crate::chair::ChairParams;
 use crate::geom::Pose2;
 use crate::input::UserSpec;
 use crate::learning::VarianceModel;
+use crate::record::RunLog;
 use crate::scene::Scene;
 use crate::sim::AssistConfig;
 
@@ -83,7 +90,8 @@ pub struct CurveModel {
 /// What to run.
 #[derive(Clone)]
 pub struct Campaign {
-    /// The scenes.
+    /// The scenes (their names must differ: episodes are named by scene name; see
+    /// [`Campaign::duplicate_id`]).
     pub scenes: Vec<Arc<Scene>>,
     /// The blenders of the main matrix.
     pub blends: Vec<BlendMode>,
@@ -93,7 +101,7 @@ pub struct Campaign {
     pub starts: usize,
     /// Whether the main matrix runs with the safety guard.
     pub main_guard: bool,
-    /// The campaign's seed (start poses and episode seeds derive from it).
+    /// The campaign's seed (start poses, episode seeds and ids derive from it).
     pub seed: u64,
     /// The variance blender's model.
     pub model: Arc<VarianceModel>,
@@ -151,18 +159,17 @@ impl Set {
         }
     }
 
-    /// A small number that keeps the episode seeds of the sets apart.
-    fn salt(&self) -> u64 {
+    /// The family of start poses the set draws from (see [`super::identity`]).
+    pub fn start_family(&self) -> &'static str {
         match self {
-            Set::Main => 0,
-            Set::C1 => 1,
-            Set::Product => 2,
-            Set::Tune(..) => 3,
-            Set::Judge(..) => 4,
-            Set::Curve(..) => 5,
+            Set::Main | Set::C1 | Set::Product => START_FAMILY_SHARED,
+            other => other.name(),
         }
     }
 }
+
+/// The start family the main matrix, C1 and the product line share.
+pub const START_FAMILY_SHARED: &str = "shared";
 
 /// One episode's row with the set it belongs to.
 #[derive(Debug, Clone)]
@@ -199,11 +206,40 @@ impl CampaignResult {
     }
 }
 
-/// One job of the campaign.
-struct Job {
-    spec: EpisodeSpec,
-    set: Set,
+/// One episode of a campaign: its id, its set and what runs.
+#[derive(Clone)]
+pub struct Episode {
+    /// The id (`metrics.csv`'s `episode` column; see [`super::identity`]).
+    pub id: String,
+    /// The set it belongs to.
+    pub set: Set,
+    /// What runs.
+    pub spec: EpisodeSpec,
+    /// Whether the campaign keeps its trace (the main matrix's start 0, for the plots).
     keep_trace: bool,
+}
+
+impl Episode {
+    /// Writes the episode's id and set into its row.
+    fn label(&self, m: &mut EpisodeMetrics) {
+        m.episode = self.id.clone();
+        m.set = self.set.name().to_string();
+        m.param = self.set.param();
+    }
+
+    /// The episode in words: set, parameter, scene, blender, user, start, seed.
+    pub fn describe(&self) -> String {
+        let param = self.set.param().map_or(String::new(), |p| format!(" {p}"));
+        format!(
+            "{}{param} / {} / {} / {} / start {} / seed {}",
+            self.set.name(),
+            self.spec.scene.name(),
+            self.spec.blend.name(),
+            self.spec.user.name(),
+            self.spec.start_index,
+            self.spec.seed
+        )
+    }
 }
 
 /// The equal-safety rule: among a blender's settings, the one with the highest mean
@@ -249,14 +285,11 @@ impl Campaign {
             .collect()
     }
 
-    /// Start poses per scene the sets need, in this order: main, C1, product, tuning,
-    /// judging, curve — each set takes its own range of indices.
-    fn offsets(&self) -> [usize; 7] {
-        let c1 = self.c1.unwrap_or(C1Study {
-            starts: 0,
-            seeds: 0,
-            product_starts: 0,
-        });
+    /// Start poses per scene of each start family (see [`super::identity`]): main, C1 and
+    /// the product line share theirs (the per-scene tables and C1 see the same places);
+    /// tuning, judging and the learning curve each draw their own.
+    fn start_families(&self) -> [(&'static str, usize); 4] {
+        let c1 = self.c1.map_or(0, |c| c.starts.max(c.product_starts));
         let (tune, judge) = self
             .equal_safety
             .as_ref()
@@ -266,48 +299,61 @@ impl Campaign {
         } else {
             self.curve_starts
         };
-        // C1 and the product line share their starts (the product is the same episodes with
-        // the guard on); main shares them too, so the per-scene tables and C1 see the same
-        // places. Tuning, judging and the curve take their own.
-        let shared = self.starts.max(c1.starts).max(c1.product_starts);
-        let mut o = [0usize; 7];
-        o[1] = 0; // C1 from 0
-        o[2] = 0; // product from 0
-        o[3] = shared; // tuning
-        o[4] = o[3] + tune; // judging
-        o[5] = o[4] + judge; // curve
-        o[6] = o[5] + curve; // total
-        o
+        [
+            (Set::Main.start_family(), self.starts.max(c1)),
+            (Set::Tune(BlendMode::Variance, 0.0).start_family(), tune),
+            (Set::Judge(BlendMode::Variance, 0.0).start_family(), judge),
+            (Set::Curve(0, 0).start_family(), curve),
+        ]
     }
 
-    fn jobs(&self, chosen: Option<&[(BlendMode, f32)]>) -> Vec<Job> {
+    /// The campaign's episodes: the first pass (every set but judging) when `chosen` is
+    /// `None`, else the judging set at the `chosen` settings. Every start pose, seed and id
+    /// derives from what the episode is (see [`super::identity`]), never from the position of
+    /// its scene or user in the lists.
+    fn jobs(&self, chosen: Option<&[(BlendMode, f32)]>) -> Vec<Episode> {
         let mut jobs = Vec::new();
         let stress = self.stress();
-        let off = self.offsets();
         let unguarded = AssistConfig {
             guard: false,
             ..self.assist.clone()
         };
-        for (si, scene) in self.scenes.iter().enumerate() {
-            let starts: Vec<Pose2> = start_poses_for(
-                scene,
-                &self.chair,
-                off[6],
-                self.seed.wrapping_add(si as u64),
-            );
+        let families = self.start_families();
+        for scene in &self.scenes {
+            let name = scene.name();
+            let starts: BTreeMap<&str, Vec<Pose2>> = families
+                .iter()
+                .map(|&(family, n)| {
+                    let poses = (0..n)
+                        .map(|k| {
+                            let seed = identity::start_seed(self.seed, name, family, k);
+                            start_pose_for(scene, &self.chair, seed)
+                        })
+                        .collect();
+                    (family, poses)
+                })
+                .collect();
             let mut push = |set: Set,
                             blend: BlendMode,
                             user: &UserSpec,
-                            ui: usize,
                             k: usize,
-                            rep: usize,
+                            replicate: usize,
                             assist: AssistConfig,
                             keep_trace: bool| {
-                let seed = self
-                    .seed
-                    .wrapping_mul(1_000_003)
-                    .wrapping_add((si * 10_000 + ui * 100 + k) as u64)
-                    .wrapping_add((set.salt() * 7 + rep as u64) << 32);
+                let user_name = user.name();
+                let seed =
+                    identity::episode_seed(self.seed, name, &user_name, set.name(), k, replicate);
+                let id = identity::episode_id(&identity::EpisodeKey {
+                    campaign_seed: self.seed,
+                    scene: name,
+                    user: &user_name,
+                    set: set.name(),
+                    param: set.param(),
+                    replicate,
+                    blend: blend.name(),
+                    guard: assist.guard,
+                    start: k,
+                });
                 let assist = if blend == BlendMode::Variance && assist.model.is_none() {
                     AssistConfig {
                         model: Some(self.model.clone()),
@@ -316,11 +362,12 @@ impl Campaign {
                 } else {
                     assist
                 };
-                jobs.push(Job {
+                jobs.push(Episode {
+                    id,
                     spec: EpisodeSpec {
                         scene: scene.clone(),
                         start_index: k,
-                        start: starts[k],
+                        start: starts[set.start_family()][k],
                         blend,
                         user: user.clone(),
                         seed,
@@ -337,46 +384,29 @@ impl Campaign {
                     ..self.assist.clone()
                 };
                 for &blend in &self.blends {
-                    for (ui, user) in self.users.iter().enumerate() {
+                    for user in &self.users {
                         for k in 0..self.starts {
-                            push(Set::Main, blend, user, ui, k, 0, main.clone(), k == 0);
+                            push(Set::Main, blend, user, k, 0, main.clone(), k == 0);
                         }
                     }
                 }
                 if let Some(c1) = self.c1 {
-                    for (ui, user) in stress.iter().enumerate() {
+                    for user in &stress {
                         for k in 0..c1.starts {
                             for rep in 0..c1.seeds {
-                                let set = Set::C1;
-                                push(
-                                    set,
-                                    BlendMode::Variance,
-                                    user,
-                                    ui,
-                                    k,
-                                    rep,
-                                    unguarded.clone(),
-                                    false,
-                                );
+                                let assist = unguarded.clone();
+                                push(Set::C1, BlendMode::Variance, user, k, rep, assist, false);
                             }
                         }
                         for k in 0..c1.product_starts {
-                            push(
-                                Set::Product,
-                                BlendMode::Variance,
-                                user,
-                                ui,
-                                k,
-                                0,
-                                self.assist.clone(),
-                                false,
-                            );
+                            let assist = self.assist.clone();
+                            push(Set::Product, BlendMode::Variance, user, k, 0, assist, false);
                         }
                     }
                 }
                 if let Some(eq) = &self.equal_safety {
-                    for (ui, user) in stress.iter().enumerate() {
-                        for k in off[3]..off[3] + eq.tune_starts {
+                    for user in &stress {
+                        for k in 0..eq.tune_starts {
                             for (blend, values) in [
                                 (BlendMode::Variance, &eq.sigma_multipliers),
                                 (BlendMode::Constant, &eq.sigma_multipliers),
@@ -387,7 +417,7 @@ impl Campaign {
                                         blend: with_param(blend, p, &self.assist.blend),
                                         ..unguarded.clone()
                                     };
-                                    push(Set::Tune(blend, p), blend, user, ui, k, 0, assist, false);
+                                    push(Set::Tune(blend, p), blend, user, k, 0, assist, false);
                                 }
                             }
                         }
@@ -399,35 +429,27 @@ impl Campaign {
                     .map(|u| UserSpec::parse(u, Some(Some(0.0)), None, None).expect("known users"))
                     .collect();
                 for cm in &self.learning_curve {
-                    for (ui, user) in curve_users.iter().enumerate() {
-                        for k in off[5]..off[5] + self.curve_starts {
+                    for user in &curve_users {
+                        for k in 0..self.curve_starts {
                             let assist = AssistConfig {
                                 model: Some(cm.model.clone()),
                                 ..unguarded.clone()
                             };
                             let set = Set::Curve(cm.per_scene, cm.subset);
-                            push(
-                                set,
-                                BlendMode::Variance,
-                                user,
-                                ui,
-                                k,
-                                cm.subset,
-                                assist,
-                                false,
-                            );
+                            let blend = BlendMode::Variance;
+                            push(set, blend, user, k, cm.subset, assist, false);
                         }
                     }
                 }
             } else if let (Some(chosen), Some(eq)) = (chosen, &self.equal_safety) {
-                for (ui, user) in stress.iter().enumerate() {
-                    for k in off[4]..off[4] + eq.judge_starts {
+                for user in &stress {
+                    for k in 0..eq.judge_starts {
                         for &(blend, p) in chosen {
                             let assist = AssistConfig {
                                 blend: with_param(blend, p, &self.assist.blend),
                                 ..unguarded.clone()
                             };
-                            push(Set::Judge(blend, p), blend, user, ui, k, 0, assist, false);
+                            push(Set::Judge(blend, p), blend, user, k, 0, assist, false);
                         }
                     }
                 }
@@ -436,11 +458,70 @@ impl Campaign {
         jobs
     }
 
+    /// The episodes of the first pass: every set but judging, whose settings the tuning
+    /// chooses (see [`Campaign::find_episode`] for any episode by id).
+    pub fn episodes(&self) -> Vec<Episode> {
+        self.jobs(None)
+    }
+
+    /// The judging episodes at every setting the tuning may choose (each blender at each
+    /// value of its sweep): the ids a judging row can have, whichever setting was chosen.
+    pub fn judging_candidates(&self) -> Vec<Episode> {
+        let Some(eq) = &self.equal_safety else {
+            return Vec::new();
+        };
+        let mut every = Vec::new();
+        for (blend, values) in [
+            (BlendMode::Variance, &eq.sigma_multipliers),
+            (BlendMode::Constant, &eq.sigma_multipliers),
+            (BlendMode::Distance, &eq.gains),
+        ] {
+            every.extend(values.iter().map(|&p| (blend, p)));
+        }
+        self.jobs(Some(&every))
+    }
+
+    /// The episode with this id (a `metrics.csv` row's `episode`), in any set: judging rows
+    /// are found at every setting the tuning may have chosen, so no tuning runs. `None`: not
+    /// an episode of this campaign.
+    pub fn find_episode(&self, id: &str) -> Option<Episode> {
+        let id = id.trim().to_ascii_lowercase();
+        self.episodes()
+            .into_iter()
+            .chain(self.judging_candidates())
+            .find(|e| e.id == id)
+    }
+
+    /// Two episodes of the campaign with one id (a scene, user or value listed twice, or two
+    /// scenes of one name), if any: `(id, what the first is, what the second is)`.
+    pub fn duplicate_id(&self) -> Option<(String, String, String)> {
+        let mut seen: BTreeMap<String, String> = BTreeMap::new();
+        for e in self.episodes().into_iter().chain(self.judging_candidates()) {
+            let what = e.describe();
+            if let Some(first) = seen.insert(e.id.clone(), what.clone()) {
+                return Some((e.id, first, what));
+            }
+        }
+        None
+    }
+
+    /// Runs one episode as the campaign runs it (its row labelled with its id and set),
+    /// calling `observe` after every tick; also returns its per-tick log.
+    pub fn run_episode(
+        &self,
+        e: &Episode,
+        observe: &mut dyn FnMut(&crate::sim::Sim),
+    ) -> (EpisodeMetrics, super::episode::Trace, RunLog) {
+        let (mut m, trace, log) = run_episode_logged(&e.spec, &self.params, observe);
+        e.label(&mut m);
+        (m, trace, log)
+    }
+
     /// The main matrix's start-0 episodes of one blender (for image sequences).
-    pub fn first_episodes(&self, blend: BlendMode) -> Vec<EpisodeSpec> {
+    pub fn first_episodes(&self, blend: BlendMode) -> Vec<Episode> {
         let mut jobs = self.jobs(None);
         jobs.retain(|j| j.set == Set::Main && j.keep_trace && j.spec.blend == blend);
-        jobs.into_iter().map(|j| j.spec).collect()
+        jobs
     }
 
     /// Number of episodes the campaign will run (judging included).
@@ -453,14 +534,13 @@ impl Campaign {
 
     fn run_jobs(
         &self,
-        jobs: Vec<Job>,
+        jobs: Vec<Episode>,
         progress: &(dyn Fn() + Sync),
     ) -> Vec<(Set, bool, EpisodeMetrics, super::episode::Trace)> {
         jobs.into_par_iter()
             .map(|j| {
                 let (mut m, trace) = run_episode(&j.spec, &self.params);
-                m.set = j.set.name().to_string();
-                m.param = j.set.param();
+                j.label(&mut m);
                 progress();
                 let trace = if j.keep_trace {
                     trace

@@ -10,6 +10,7 @@ use crate::blend::BlendMode;
 use crate::chair::ChairParams;
 use crate::geom::{Pose2, sampled_clearance};
 use crate::input::UserSpec;
+use crate::record::RunLog;
 use crate::scene::{Scene, TaskPhase};
 use crate::sim::{AssistConfig, AssistState, Sim, SimConfig};
 
@@ -38,6 +39,9 @@ impl Default for EpisodeParams {
 /// One row of `metrics.csv`.
 #[derive(Debug, Clone, Serialize)]
 pub struct EpisodeMetrics {
+    /// The episode's id (12 hex digits, `eval::identity`): `evaluate --only ID` with the
+    /// campaign's flags re-runs it and prints this row. Empty outside a campaign.
+    pub episode: String,
     /// The campaign's set the episode belongs to (`main`, `c1`, `product`, `tune`, `judge`,
     /// `curve`; empty outside a campaign).
     pub set: String,
@@ -52,7 +56,8 @@ pub struct EpisodeMetrics {
     pub blend: String,
     /// The user's name.
     pub user: String,
-    /// The start pose's index.
+    /// The start pose's index among its set's starts (main, c1 and product share theirs;
+    /// tune, judge and curve each have their own: see `eval::identity`).
     pub start: usize,
     /// The start pose (so `run --pose x,y,θ --seed S` reproduces the episode).
     pub start_x: f32,
@@ -100,6 +105,7 @@ impl EpisodeMetrics {
     /// A row with no episode behind it (names empty, counts zero, authorities empty).
     pub fn empty() -> Self {
         Self {
+            episode: String::new(),
             set: String::new(),
             param: None,
             guard: false,
@@ -180,6 +186,27 @@ pub fn run_episode_observed(
     p: &EpisodeParams,
     observe: &mut dyn FnMut(&Sim),
 ) -> (EpisodeMetrics, Trace) {
+    let (m, trace, _) = run(spec, p, observe, false);
+    (m, trace)
+}
+
+/// [`run_episode_observed`], also returning the per-tick log (what `run --log` writes; empty
+/// when the episode failed to run).
+pub fn run_episode_logged(
+    spec: &EpisodeSpec,
+    p: &EpisodeParams,
+    observe: &mut dyn FnMut(&Sim),
+) -> (EpisodeMetrics, Trace, RunLog) {
+    let (m, trace, log) = run(spec, p, observe, true);
+    (m, trace, log.unwrap_or_default())
+}
+
+fn run(
+    spec: &EpisodeSpec,
+    p: &EpisodeParams,
+    observe: &mut dyn FnMut(&Sim),
+    keep_log: bool,
+) -> (EpisodeMetrics, Trace, Option<RunLog>) {
     let mut m = EpisodeMetrics {
         guard: spec.assist.guard,
         scene: spec.scene.name().to_string(),
@@ -212,14 +239,14 @@ pub fn run_episode_observed(
         Ok(u) => u,
         Err(e) => {
             m.error = e.to_string();
-            return (m, Trace::default());
+            return (m, Trace::default(), None);
         }
     };
     let mut sim = match Sim::new(spec.scene.clone(), config, user) {
         Ok(s) => s,
         Err(e) => {
             m.error = e.to_string();
-            return (m, Trace::default());
+            return (m, Trace::default(), None);
         }
     };
     // The episode ends the tick the goal is reached (assistance then hands back to the user).
@@ -300,7 +327,7 @@ pub fn run_episode_observed(
     m.authority_entry = mean(&auth_phase[1]);
     m.authority_exit = mean(&auth_phase[2]);
     m.jerk = mean(&jerk_sq).map(f32::sqrt).unwrap_or(0.0);
-    (m, trace)
+    (m, trace, keep_log.then(|| log.clone()))
 }
 
 /// [`start_poses_for`] the default chair.
@@ -324,32 +351,13 @@ pub const START_JITTER_TURN_DEG: f32 = 30.0;
 /// `seed`. The scene's start is where its author (or the generator) put the chair, so this
 /// works for any layout, not only a door straight ahead.
 pub fn start_poses_for(scene: &Scene, chair: &ChairParams, n: usize, seed: u64) -> Vec<Pose2> {
-    use rand::{Rng, SeedableRng};
-    let base = scene.start;
-    let side = scene
-        .truth
-        .map(|d| d.signed_distance(base.position()).signum());
+    use rand::SeedableRng;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x0057_A275);
     let mut out = Vec::new();
     let mut tries = 0;
     while out.len() < n && tries < 10_000 {
         tries += 1;
-        let fwd = rng.random_range(-START_JITTER_FORWARD_M..START_JITTER_FORWARD_M);
-        let lateral = rng.random_range(-START_JITTER_LATERAL_M..START_JITTER_LATERAL_M);
-        let turn = rng
-            .random_range(-START_JITTER_TURN_DEG..START_JITTER_TURN_DEG)
-            .to_radians();
-        let p = base.position() + base.forward() * fwd + base.forward().perp() * lateral;
-        let pose = Pose2::new(p.x, p.y, base.theta + turn);
-        if let (Some(d), Some(side)) = (scene.truth, side)
-            && d.signed_distance(p).signum() != side
-        {
-            continue;
-        }
-        let clearance = sampled_clearance(&chair.footprint_corners(), pose, |p| {
-            scene.nearest_solid_distance(p, 0.0, chair.height)
-        });
-        if clearance > START_CLEARANCE {
+        if let Some(pose) = start_candidate(scene, chair, &mut rng) {
             out.push(pose);
         }
     }
@@ -357,4 +365,46 @@ pub fn start_poses_for(scene: &Scene, chair: &ChairParams, n: usize, seed: u64) 
         out.push(scene.start);
     }
     out
+}
+
+/// Candidates [`start_pose_for`] draws before it falls back to the scene's own start (a
+/// scene whose start has no clear pose around it).
+pub const START_TRIES_PER_POSE: usize = 1_000;
+
+/// One start pose as [`start_poses_for`] draws them, from its own `seed`: the campaign's
+/// start k (`eval::identity::start_seed`), the same whatever else the campaign draws. The
+/// scene's own start when [`START_TRIES_PER_POSE`] candidates were all refused.
+pub fn start_pose_for(scene: &Scene, chair: &ChairParams, seed: u64) -> Pose2 {
+    use rand::SeedableRng;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    (0..START_TRIES_PER_POSE)
+        .find_map(|_| start_candidate(scene, chair, &mut rng))
+        .unwrap_or(scene.start)
+}
+
+/// One jittered candidate around the scene's start; `None` when it is not clear or lies on
+/// the other side of the target doorway.
+fn start_candidate(
+    scene: &Scene,
+    chair: &ChairParams,
+    rng: &mut rand_chacha::ChaCha8Rng,
+) -> Option<Pose2> {
+    use rand::Rng;
+    let base = scene.start;
+    let fwd = rng.random_range(-START_JITTER_FORWARD_M..START_JITTER_FORWARD_M);
+    let lateral = rng.random_range(-START_JITTER_LATERAL_M..START_JITTER_LATERAL_M);
+    let turn = rng
+        .random_range(-START_JITTER_TURN_DEG..START_JITTER_TURN_DEG)
+        .to_radians();
+    let p = base.position() + base.forward() * fwd + base.forward().perp() * lateral;
+    let pose = Pose2::new(p.x, p.y, base.theta + turn);
+    if let Some(d) = scene.truth
+        && d.signed_distance(p).signum() != d.signed_distance(base.position()).signum()
+    {
+        return None;
+    }
+    let clearance = sampled_clearance(&chair.footprint_corners(), pose, |p| {
+        scene.nearest_solid_distance(p, 0.0, chair.height)
+    });
+    (clearance > START_CLEARANCE).then_some(pose)
 }

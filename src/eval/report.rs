@@ -33,14 +33,18 @@ fn fmt_ms(x: Option<(f32, f32, usize)>) -> String {
 
 /// Writes `metrics.csv` atomically.
 pub fn write_metrics(path: &Path, rows: &[EpisodeMetrics]) -> std::io::Result<()> {
+    crate::error::write_atomically(path, &metrics_csv(rows)?)
+}
+
+/// `rows` as `metrics.csv` holds them: the header line, then one line per row (what
+/// `evaluate --only ID` prints, byte for byte).
+pub fn metrics_csv(rows: &[EpisodeMetrics]) -> std::io::Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());
     for r in rows {
         w.serialize(r).map_err(std::io::Error::other)?;
     }
-    let bytes = w
-        .into_inner()
-        .map_err(|e| std::io::Error::other(e.to_string()))?;
-    crate::error::write_atomically(path, &bytes)
+    w.into_inner()
+        .map_err(|e| std::io::Error::other(e.to_string()))
 }
 
 /// Every row of a campaign: the main matrix, then the other sets (the `set` column tells
@@ -297,6 +301,31 @@ pub fn render_with_figures(
     title: &str,
     figures: &[(String, String)],
 ) -> String {
+    render_with_rerun(r, title, figures, DEFAULT_RERUN)
+}
+
+/// The command a failing episode is re-run with when the caller does not say
+/// ([`render_with_rerun`]): right for a campaign run with the default flags.
+pub const DEFAULT_RERUN: &str = "blendchair evaluate";
+
+/// At most this many failing episodes are listed by id in the report (the rest are in
+/// `metrics.csv`: its rows with `collisions_assisted` > 0 or an `error`).
+pub const FAILING_LISTED: usize = 50;
+
+/// Whether an episode counts as failing in the report's list: it failed to run, or it
+/// collided while blending (what every safety verdict counts).
+pub fn is_failing(m: &EpisodeMetrics) -> bool {
+    !m.error.is_empty() || m.collisions_assisted > 0
+}
+
+/// [`render_with_figures`], naming the command that re-runs one of the campaign's episodes
+/// (`rerun` followed by `--only ID`: the campaign's own command line).
+pub fn render_with_rerun(
+    r: &CampaignResult,
+    title: &str,
+    figures: &[(String, String)],
+    rerun: &str,
+) -> String {
     let mut s = String::new();
     let c = claims(r);
     let _ = writeln!(s, "# {title}\n");
@@ -322,8 +351,8 @@ pub fn render_with_figures(
         for m in failed.iter().take(20) {
             let _ = writeln!(
                 s,
-                "- {} / {} / {} / start {}: {}",
-                m.scene, m.blend, m.user, m.start, m.error
+                "- `{}` {} / {} / {} / start {}: {}",
+                m.episode, m.scene, m.blend, m.user, m.start, m.error
             );
         }
         let _ = writeln!(s);
@@ -521,6 +550,7 @@ pub fn render_with_figures(
     for (path, caption) in figures {
         let _ = writeln!(s, "![{caption}]({path})\n");
     }
+    write_failing(&mut s, r, rerun);
     let _ = writeln!(
         s,
         "## Per scene × blender × user (main matrix, {})\n\nMean ± std over start poses.\n\n| scene | blend | user | n | success | collisions | min clearance (m) | time (s) | mean β | authority | approach | entry | exit |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|",
@@ -556,6 +586,62 @@ pub fn render_with_figures(
         );
     }
     s
+}
+
+/// The "Failing episodes" section: every failing episode ([`is_failing`]) by id, with the
+/// command that re-runs it (up to [`FAILING_LISTED`]).
+fn write_failing(s: &mut String, r: &CampaignResult, rerun: &str) {
+    let failing: Vec<&EpisodeMetrics> = r
+        .main
+        .iter()
+        .chain(r.studies.iter().map(|row| &row.metrics))
+        .filter(|m| is_failing(m))
+        .collect();
+    let _ = writeln!(
+        s,
+        "## Failing episodes
+"
+    );
+    if failing.is_empty() {
+        let _ = writeln!(
+            s,
+            "None: no episode failed to run or collided while blending.\n"
+        );
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "{} episodes failed to run or collided while blending. Each is re-run alone, printing its row of `metrics.csv`, by the command beside it (add `--log FILE` for its per-tick log, `--frames` for its images).\n",
+        failing.len()
+    );
+    for m in failing.iter().take(FAILING_LISTED) {
+        let param = m.param.map_or(String::new(), |p| format!(" {p}"));
+        let why = if m.error.is_empty() {
+            format!("{} collisions while blending", m.collisions_assisted)
+        } else {
+            format!("failed to run: {}", m.error)
+        };
+        let _ = writeln!(
+            s,
+            "- `{}` {}{param} / {} / {} / {} / start {}{}: {why} — `{rerun} --only {}`",
+            m.episode,
+            m.set,
+            m.scene,
+            m.blend,
+            m.user,
+            m.start,
+            if m.guard { " (guard on)" } else { "" },
+            m.episode
+        );
+    }
+    if failing.len() > FAILING_LISTED {
+        let _ = writeln!(
+            s,
+            "- … and {} more (in `metrics.csv`).",
+            failing.len() - FAILING_LISTED
+        );
+    }
+    let _ = writeln!(s);
 }
 
 /// The frontier plot's data from the tuning set: per blender (variance, constant-σ,

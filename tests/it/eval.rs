@@ -174,7 +174,14 @@ fn a_small_campaign_writes_a_report_and_metrics_that_parse() {
     ] {
         assert!(headers.iter().any(|h| h == col), "metrics.csv lacks {col}");
     }
-    let sets: Vec<String> = rdr.records().map(|r| r.unwrap()[0].to_string()).collect();
+    let set_col = headers
+        .iter()
+        .position(|h| h == "set")
+        .expect("a set column");
+    let sets: Vec<String> = rdr
+        .records()
+        .map(|r| r.unwrap()[set_col].to_string())
+        .collect();
     assert_eq!(sets.len(), result.episodes);
     for set in ["main", "c1", "product", "tune", "judge", "curve"] {
         assert!(

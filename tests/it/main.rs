@@ -7,6 +7,7 @@ mod cli;
 mod depth;
 mod determinism;
 mod doorway;
+mod episodes;
 mod eval;
 mod fig4;
 mod fuzz;
