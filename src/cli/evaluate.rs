@@ -113,6 +113,7 @@ struct FrameWriter {
 }
 
 /// Ticks between two frames (at 100 Hz: 5 frames per simulated second).
+#[cfg(feature = "render")]
 const FRAME_EVERY_TICKS: u64 = 20;
 
 #[cfg(feature = "render")]
