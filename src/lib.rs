@@ -10,6 +10,7 @@
 pub mod assist;
 pub mod blend;
 pub mod chair;
+pub mod config;
 pub mod doorway;
 pub mod error;
 pub mod eval;

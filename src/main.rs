@@ -43,6 +43,8 @@ enum Command {
     Scenes(cli::scenes::ScenesArgs),
     /// Compare the learning forms by leave-one-scene-out cross-validation.
     Cv(cli::cv::CvArgs),
+    /// The parameters file: `config defaults` writes every field, `config check` validates one.
+    Config(cli::config::ConfigArgs),
 }
 
 fn main() -> ExitCode {
@@ -66,6 +68,7 @@ fn main() -> ExitCode {
         Command::Fig4(a) => cli::fig4::run(a),
         Command::Scenes(a) => cli::scenes::run(a),
         Command::Cv(a) => cli::cv::run(a),
+        Command::Config(a) => cli::config::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -12,7 +12,10 @@ use crate::perception::costmap::Costmap;
 use crate::planner::dwa::{FootprintChecker, integrate};
 
 /// The guard's rollout. Each is a named parameter.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
+#[serde(default, deny_unknown_fields)]
 pub struct GuardParams {
     /// How far ahead the command is rolled out, s (1 s: the distance blenders need to
     /// stop from 0.6 m/s with margin).

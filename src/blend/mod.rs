@@ -86,7 +86,7 @@ impl BlendMode {
 }
 
 /// Blending parameters.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct BlendParams {
     /// σᵗ = `sigma_multiplier` · σ (paper Sec. IV-C: 3σ, chosen among {σ, 2σ, 3σ}).

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 /// A mid-wheel-drive indoor power chair (in the size class of a Permobil M3 or Quantum
 /// Q6 Edge). The chair frame's origin is the centre of the footprint, which is also the
 /// centre of rotation of a mid-wheel drive.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct ChairParams {
     /// Footprint length along x (front to back), metres. Issue: ~1.05 m.

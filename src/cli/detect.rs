@@ -29,6 +29,9 @@ pub struct DetectArgs {
     /// Seed for the depth camera's noise.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// The camera (`perception.depth`) and the detector (`assist.detector`) come from it.
+    #[command(flatten)]
+    pub config: super::ConfigArg,
 }
 
 /// Why a pose cannot be used, if it cannot: outside the scene's bounds, or the chair
@@ -65,9 +68,10 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<()> {
         Some(p) => parse_pose_deg(p).map_err(|m| InputError::value("--pose", m))?,
         None => scene.start,
     };
-    let camera = DepthCameraParams::default();
-    camera.validate().context("the default depth camera")?;
-    let params = DetectorParams::default();
+    let config = args.config.load()?;
+    let camera: DepthCameraParams = config.perception.depth;
+    camera.validate().context("the depth camera")?;
+    let params: DetectorParams = config.assist.detector;
 
     let mut out = json!({
         "scene": scene.name(),

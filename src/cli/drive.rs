@@ -47,6 +47,8 @@ pub struct DriveArgs {
     /// Window height, pixels.
     #[arg(long, default_value_t = 720)]
     pub height: u32,
+    #[command(flatten)]
+    pub config: super::ConfigArg,
 }
 
 /// Drives in a window until it closes; without the `live` feature, a
@@ -95,12 +97,8 @@ mod window {
     /// Opens the window and drives until it closes, then prints timing.
     pub fn run(args: &DriveArgs) -> anyhow::Result<()> {
         let scene = Arc::new(Scene::load(&args.scene)?);
-        let assist = args.assist.config()?;
-        let config = SimConfig {
-            seed: args.seed,
-            assist,
-            ..SimConfig::default()
-        };
+        let params = args.config.load()?;
+        let config: SimConfig = args.assist.sim_config(&params, args.seed)?;
         let replay = match &args.replay {
             Some(p) => Some(UserSpec::parse("replay", None, Some(p), None)?),
             None => None,

@@ -27,6 +27,8 @@ pub struct InspectArgs {
     pub settle: f32,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    #[command(flatten)]
+    pub config: super::ConfigArg,
 }
 
 pub fn run(args: &InspectArgs) -> anyhow::Result<()> {
@@ -36,7 +38,7 @@ pub fn run(args: &InspectArgs) -> anyhow::Result<()> {
     let config = SimConfig {
         seed: args.seed,
         start,
-        ..SimConfig::default()
+        ..args.config.load()?.sim_config()
     };
     let mut sim =
         Sim::new(scene.clone(), config.clone(), user).map_err(|e| super::sim_error(e, "--pose"))?;

@@ -4,6 +4,7 @@
 //! `evaluate --frames` exit with code 2 and a [`MissingFeature`] message, and so does `drive`
 //! without `live`.
 
+pub mod config;
 pub mod cv;
 pub mod detect;
 pub mod drive;
@@ -34,6 +35,25 @@ pub struct MissingFeature {
     pub feature: &'static str,
 }
 
+/// `--config FILE`, shared by every command that runs the simulation.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct ConfigArg {
+    /// Parameters file (RON; `blendchair config defaults` writes every field with its
+    /// documentation). Every field is optional; a flag given explicitly overrides the file.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+}
+
+impl ConfigArg {
+    /// The file's configuration (validated), or the built-in one without `--config`.
+    pub fn load(&self) -> Result<blendchair::config::Config, InputError> {
+        match &self.config {
+            Some(path) => blendchair::config::Config::load(path),
+            None => Ok(blendchair::config::Config::default()),
+        }
+    }
+}
+
 /// The assistance options shared by `run`, `render` and `drive`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct AssistArgs {
@@ -52,12 +72,52 @@ pub struct AssistArgs {
     /// signed-semi (see `blendchair::learning::form`).
     #[arg(long, value_name = "FORM")]
     pub sigma_form: Option<blendchair::learning::Form>,
+    /// The variance blender's σ multiplier (the paper's 3 in β = exp(−|Δω|/3σ)); overrides
+    /// `assist.blend.sigma_multiplier` of `--config` (default 3).
+    #[arg(long, value_name = "K")]
+    pub sigma_multiplier: Option<f32>,
+    /// The distance blender's gain; overrides `assist.blend.distance_gain` of `--config`
+    /// (default 2).
+    #[arg(long, value_name = "GAIN")]
+    pub distance_gain: Option<f32>,
 }
 
 impl AssistArgs {
-    /// The assistance configuration these options describe (the model is loaded and checked).
-    pub fn config(&self) -> anyhow::Result<blendchair::sim::AssistConfig> {
-        run::assist_config(&self.blend, &self.model, &self.doorway, self.sigma_form)
+    /// The assistance configuration these options describe over the parameters of
+    /// `params` (the model is loaded and checked; explicit flags override the file).
+    pub fn config(
+        &self,
+        params: &blendchair::config::Config,
+    ) -> anyhow::Result<blendchair::sim::AssistConfig> {
+        let mut a = run::assist_config(&self.blend, &self.model, &self.doorway, self.sigma_form)?;
+        params.assist.apply(&mut a);
+        if let Some(k) = self.sigma_multiplier {
+            a.blend.sigma_multiplier = k;
+        }
+        if let Some(g) = self.distance_gain {
+            a.blend.distance_gain = g;
+        }
+        a.blend.validate().map_err(|e| {
+            let flag = if e.parameter.ends_with("distance_gain") {
+                "--distance-gain"
+            } else {
+                "--sigma-multiplier"
+            };
+            InputError::value(flag, e.message)
+        })?;
+        Ok(a)
+    }
+
+    /// The simulation configuration of `params` with these assistance options and `seed`.
+    pub fn sim_config(
+        &self,
+        params: &blendchair::config::Config,
+        seed: u64,
+    ) -> anyhow::Result<blendchair::sim::SimConfig> {
+        let mut s = params.sim_config();
+        s.assist = self.config(params)?;
+        s.seed = seed;
+        Ok(s)
     }
 }
 

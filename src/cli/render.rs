@@ -40,6 +40,8 @@ pub struct RenderArgs {
     /// Frame height, pixels.
     #[arg(long, default_value_t = 720)]
     pub height: u32,
+    #[command(flatten)]
+    pub config: super::ConfigArg,
 }
 
 /// Renders the frame; without the `render` feature, a [`super::MissingFeature`] error
@@ -85,14 +87,12 @@ fn render_frame(args: &RenderArgs) -> anyhow::Result<()> {
     let start = super::pose_arg(args.pose.as_deref())?;
     let assist_at = blendchair::input::AssistAt::parse(Some(&args.assist_at))?.as_override();
     let user = UserSpec::parse(&args.user, assist_at, None, None)?;
-    let assist = args.assist.config()?;
+    let params = args.config.load()?;
     let config = SimConfig {
-        seed: args.seed,
         start,
-        assist,
-        ..SimConfig::default()
+        ..args.assist.sim_config(&params, args.seed)?
     };
-    let user = user.build_for(&config.chair, config.rates.control_hz)?;
+    let user = user.build_with(&config.chair, config.rates.control_hz, &params.users)?;
     let mut sim =
         Sim::new(scene.clone(), config, user).map_err(|e| super::sim_error(e, "--scene/--pose"))?;
     sim.step();

@@ -46,6 +46,8 @@ pub struct RunArgs {
     /// Blender, model and doorway source while assistance runs.
     #[command(flatten)]
     pub assist: super::AssistArgs,
+    #[command(flatten)]
+    pub config: super::ConfigArg,
 }
 
 /// Builds the assistance configuration from the CLI's `--blend`, `--model`, `--doorway` and
@@ -96,15 +98,13 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     )?;
     blendchair::sim::check_sim_seconds("--seconds", args.seconds)?;
     let start = super::pose_arg(args.pose.as_deref())?;
-    let assist = args.assist.config()?;
+    let params = args.config.load()?;
     let config = SimConfig {
-        seed: args.seed,
         log: args.log.is_some(),
         start,
-        assist,
-        ..SimConfig::default()
+        ..args.assist.sim_config(&params, args.seed)?
     };
-    let user = spec.build_for(&config.chair, config.rates.control_hz)?;
+    let user = spec.build_with(&config.chair, config.rates.control_hz, &params.users)?;
     let mut sim =
         Sim::new(scene.clone(), config, user).map_err(|e| super::sim_error(e, "--scene/--pose"))?;
     let t0 = Instant::now();

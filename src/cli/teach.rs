@@ -22,14 +22,18 @@ pub struct TeachArgs {
     /// Longest a demonstration may take, s.
     #[arg(long, default_value_t = 45.0)]
     pub max_seconds: f32,
+    #[command(flatten)]
+    pub config: super::ConfigArg,
 }
 
 pub fn run(args: &TeachArgs) -> anyhow::Result<()> {
     blendchair::sim::check_sim_seconds("--max-seconds", args.max_seconds)?;
+    let params = args.config.load()?;
     let campaign = TeachCampaign {
         per_scene: args.per_scene,
         seed: args.seed,
         max_seconds: args.max_seconds,
+        config: params.sim_config(),
         ..TeachCampaign::new(args.scenes.clone(), &args.out)
     };
     let report = campaign

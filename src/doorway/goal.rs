@@ -15,7 +15,7 @@ use super::detector::Doorway;
 use crate::geom::Pose2;
 
 /// Where the goal lies relative to the doorway.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct GoalParams {
     /// Distance of the goal past the doorway's centre along its normal, metres (paper
@@ -71,7 +71,7 @@ pub fn goal_pose_at(doorway: &Doorway, distance: f32) -> Pose2 {
 }
 
 /// Parameters of the doorway tracker.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct TrackerParams {
     /// How often the detector re-runs while assistance is on, Hz (2 Hz: the detector

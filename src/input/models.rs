@@ -24,7 +24,10 @@ use crate::scene::TaskPhase;
 /// Parameters of the human-like user models. [`HumanParams::for_run`]'s values are
 /// plausible for a powered-chair user with a proportional joystick; the chair's length and
 /// the control period come from the run.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
+#[serde(default, deny_unknown_fields)]
 pub struct HumanParams {
     /// Reaction lag between seeing and steering, s.
     pub lag: f32,
@@ -38,16 +41,74 @@ pub struct HumanParams {
     pub tremor_amplitude: f32,
     /// White noise on ω for `tremor`, rad/s.
     pub tremor_noise: f32,
-    /// Footprint length, for the traversal phase of the stress window, m.
+    /// Footprint length, for the traversal phase of the stress window, m (set from the
+    /// run's chair, never from a configuration file).
+    #[serde(skip)]
     pub chair_length: f32,
-    /// Control period, s (the models are called at the control rate).
+    /// Control period, s (the models are called at the control rate; set from the run's
+    /// rates, never from a configuration file).
+    #[serde(skip)]
     pub dt: f32,
+}
+
+impl Default for HumanParams {
+    /// The values of [`HumanParams::for_run`] for the default chair at the default control
+    /// rate.
+    fn default() -> Self {
+        Self::for_run(
+            &ChairParams::default(),
+            crate::sim::Rates::default().control_hz,
+        )
+    }
 }
 
 impl HumanParams {
     /// The models' parameters for a run with this chair whose input sources are called at
     /// `control_hz` (the run's `SimConfig::chair` and `rates.control_hz`).
     pub fn for_run(chair: &ChairParams, control_hz: f32) -> Self {
+        Self::tuning().with_run(chair, control_hz)
+    }
+
+    /// Checks the user-tunable values; the error names the field.
+    pub fn validate(&self) -> Result<(), (&'static str, String)> {
+        let non_negative = [
+            ("lag", self.lag),
+            ("error_sigma", self.error_sigma),
+            ("tremor_amplitude", self.tremor_amplitude),
+            ("tremor_noise", self.tremor_noise),
+        ];
+        for (name, v) in non_negative {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err((name, format!("must be zero or a positive number, got {v}")));
+            }
+        }
+        // The lag is a delay line at the control rate: bounded so it cannot take the memory.
+        if self.lag > MAX_LAG_S {
+            return Err((
+                "lag",
+                format!("must be at most {MAX_LAG_S} s, got {}", self.lag),
+            ));
+        }
+        for (name, v) in [("error_tau", self.error_tau), ("tremor_hz", self.tremor_hz)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err((name, format!("must be a positive number, got {v}")));
+            }
+        }
+        Ok(())
+    }
+
+    /// These parameters for a run with this chair at `control_hz`: the run-derived fields
+    /// (`chair_length`, `dt`) set from the run, the rest kept.
+    pub fn with_run(self, chair: &ChairParams, control_hz: f32) -> Self {
+        Self {
+            chair_length: chair.length,
+            dt: 1.0 / control_hz,
+            ..self
+        }
+    }
+
+    /// The user-tunable values (the run-derived fields are placeholders).
+    fn tuning() -> Self {
         Self {
             lag: 0.3,
             error_sigma: 0.15,
@@ -55,11 +116,15 @@ impl HumanParams {
             tremor_hz: 5.0,
             tremor_amplitude: 0.4,
             tremor_noise: 0.1,
-            chair_length: chair.length,
-            dt: 1.0 / control_hz,
+            chair_length: 1.0,
+            dt: 0.05,
         }
     }
 }
+
+/// The longest reaction lag a configuration may set, s: far beyond any person's (0.3 s),
+/// and small enough that the delay line stays a few hundred commands.
+pub const MAX_LAG_S: f32 = 10.0;
 
 /// When the stress test holds the stick hard over.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

@@ -190,12 +190,23 @@ impl UserSpec {
         chair: &ChairParams,
         control_hz: f32,
     ) -> Result<Box<dyn UserModel>, InputError> {
+        self.build_with(chair, control_hz, &HumanParams::default())
+    }
+
+    /// [`UserSpec::build_for`] with the human-like models' parameters `human` (their
+    /// run-derived fields are set from `chair` and `control_hz`).
+    pub fn build_with(
+        &self,
+        chair: &ChairParams,
+        control_hz: f32,
+        human: &HumanParams,
+    ) -> Result<Box<dyn UserModel>, InputError> {
         Ok(match &self.kind {
             UserKind::Replay(path) => Box::new(Replay::load(path)?),
             UserKind::Human(style) => Box::new(HumanUser::new(
                 self.name(),
                 *style,
-                HumanParams::for_run(chair, control_hz),
+                human.with_run(chair, control_hz),
                 self.assist_at,
                 self.seed,
             )),

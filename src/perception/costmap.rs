@@ -44,7 +44,7 @@ pub const NO_INFORMATION: u8 = 255;
 pub const FREE: u8 = 0;
 
 /// Parameters of the inflation layer.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct CostmapParams {
     /// Distance from an obstacle out to which cost is inflated, metres. Nav2's default is

@@ -37,7 +37,7 @@ use crate::chair::ChairParams;
 use crate::geom::Pose2;
 
 /// Parameters of the features.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct FeatureParams {
     /// Cap on every feature, metres: what a region with nothing in it (or nothing nearer)

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::InputError;
 
 /// Parameters of the local planner, with defaults for an indoor power wheelchair.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct PlannerParams {
     /// How often the planner runs, Hz (move_base's `controller_frequency`: 20 Hz).

@@ -13,15 +13,19 @@ use crate::geom::Pose2;
 
 /// Where one sensor sits on the chair: position in the chair frame and the direction it
 /// faces (radians, chair frame).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct IrMount {
+    /// Forward of the chair's centre, m.
     pub x: f32,
+    /// Left of the chair's centre, m.
     pub y: f32,
+    /// The beam's direction from the chair's heading, rad (counter-clockwise).
     pub yaw: f32,
 }
 
 /// Sensor parameters, shared by all six sensors.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct IrParams {
     /// Shortest measurable range, metres (issue: 0.1 m).

@@ -109,7 +109,16 @@ pub enum SimSystems {
 }
 
 /// The rates of everything that runs on the tick. Each is a named parameter.
-#[derive(Debug, Clone, Copy, PartialEq, Resource, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Resource,
+    serde::Serialize,
+    serde::Deserialize,
+    schemars::JsonSchema,
+)]
 #[serde(default, deny_unknown_fields)]
 pub struct Rates {
     /// The tick: physics and actuation, Hz.

@@ -21,7 +21,8 @@ use crate::sensors::depth::{self, DepthCameraParams};
 use crate::sensors::ir::IrReading;
 
 /// Perception configuration.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(default, deny_unknown_fields)]
 pub struct PerceptionConfig {
     /// The depth camera at full resolution (the doorway detector's input).
     pub depth: DepthCameraParams,

@@ -2,7 +2,8 @@
 
 use std::process::Command;
 
-fn blendchair(args: &[&str]) -> (i32, String, String) {
+/// Runs the binary: (exit code, stdout, stderr). Shared by the modules that test commands.
+pub(crate) fn blendchair(args: &[&str]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_blendchair"))
         .args(args)
         .output()

@@ -3,21 +3,15 @@
 //! colours change where σ does — and bad input exits 2 and writes nothing.
 
 use std::path::Path;
-use std::process::Command;
 use std::sync::Arc;
 
 use blendchair::eval::fig4::{self, Fig4Config, Fig4Error};
 use blendchair::scene::Scene;
 
+/// The binary's exit code and stderr.
 fn blendchair(args: &[&str]) -> (i32, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_blendchair"))
-        .args(args)
-        .output()
-        .expect("runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+    let (code, _, err) = crate::cli::blendchair(args);
+    (code, err)
 }
 
 /// A decoded RGB PNG: (width, height, bytes).

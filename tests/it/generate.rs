@@ -2,8 +2,6 @@
 //! within their documented ranges, starts clear, targets open and passable, negatives without
 //! a target; `evaluate --scenes DIR` expands directories.
 
-use std::process::Command;
-
 use blendchair::chair::ChairParams;
 use blendchair::geom::wrap_angle;
 use blendchair::scene::generate::*;
@@ -353,17 +351,7 @@ fn directories_expand_to_their_sorted_scene_files() {
     assert!(e.message.contains("no scene files"), "{e}");
 }
 
-fn blendchair(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_blendchair"))
-        .args(args)
-        .output()
-        .expect("runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use crate::cli::blendchair;
 
 #[test]
 fn the_command_writes_n_scenes_and_an_index_and_refuses_bad_arguments() {

@@ -4,6 +4,7 @@ mod assist;
 mod blend;
 mod boundaries;
 mod cli;
+mod config;
 mod depth;
 mod determinism;
 mod doorway;

@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 /// Parameters of the detector. Defaults suit a Kinect v1 at indoor doorways.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct DetectorParams {
     /// Narrowest clear width that is a doorway, metres (ADA 2010 §404.2.3: 32 in ≈ 0.815 m).

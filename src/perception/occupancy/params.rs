@@ -7,7 +7,7 @@ use super::logit;
 use crate::error::InputError;
 
 /// Parameters of the rolling occupancy grid.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct OccupancyParams {
     /// Side of the square window, metres (move_base local costmap: 6 m).

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 /// Axial (along the optical axis) depth noise of a Kinect v1, after Nguyen, Izadi & Lovell,
 /// "Modeling Kinect sensor noise for improved 3D reconstruction and tracking" (3DIMPVT 2012):
 /// σ_z(z) = base + quadratic·(z − offset)².
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct AxialNoise {
     /// Whether noise is added at all (tests of exact geometry switch it off).
@@ -45,7 +45,7 @@ impl AxialNoise {
 /// of 1/8 pixel, so depth comes in steps that grow with the square of the depth,
 /// Δz = step·z²/(focal·baseline) (Khoshelham & Elberink 2012: about 2.9 mm at 1 m and
 /// 4.6 cm at 4 m).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct DisparityQuantisation {
     /// Whether depth is quantised at all.

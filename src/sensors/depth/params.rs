@@ -7,7 +7,7 @@ use super::noise::{AxialNoise, DisparityQuantisation};
 use crate::error::InputError;
 
 /// Parameters of the front depth camera. Defaults: a Kinect v1 on a mast.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct DepthCameraParams {
     /// Image width, pixels (Kinect v1 depth stream: 640).

@@ -1,0 +1,575 @@
+//! The parameters file: one RON file for every parameter group of a run, the way Nav2 users
+//! keep one parameters file per stack.
+//!
+//! [`Config`] has one section per concern — rates, chair, IR sensors, contact measurement,
+//! perception (depth camera and its noise, occupancy grid, costmap, features), assistance
+//! (blender, planner, doorway detector and tracker, safety guard) and the human-like user
+//! models. Every section and every field is optional: what a file leaves out keeps the
+//! built-in value, *the same value a run without a file uses* (see [`Config::parse`]: a file
+//! is a patch over the defaults, at any depth, so `assist: (tracker: (gate_distance_m: 0.5))`
+//! changes that one field and keeps the run's 15 s loss timeout).
+//!
+//! `blendchair config defaults` writes the complete file with each field's documentation
+//! (its unit and, where there is one, the paper's value) as comments ([`defaults_text`],
+//! drawn from the doc comments by the schema in [`annotate`]); `--config FILE` on `run`,
+//! `render`, `drive`, `detect`, `inspect` and `teach` applies a file, and a command-line flag
+//! given explicitly overrides the file.
+//!
+//! # Validation
+//! A file is checked like a scene ([`Config::load`]): a RON syntax error, an unknown field
+//! or a value of the wrong type is an [`InputError`] naming the file and the line and column;
+//! a value out of range or an inconsistent combination (a control rate above the physics
+//! rate, an occupancy window smaller than the chair) names the file and the field
+//! (`assist.planner.max_speed`) with the expected range. The command exits with code 2.
+
+mod annotate;
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::assist::guard::GuardParams;
+use crate::blend::BlendParams;
+use crate::chair::ChairParams;
+use crate::doorway::detector::DetectorParams;
+use crate::doorway::goal::TrackerParams;
+use crate::error::InputError;
+use crate::input::models::HumanParams;
+use crate::planner::PlannerParams;
+use crate::sensors::ir::IrParams;
+use crate::sim::{AssistConfig, PerceptionConfig, Rates, SimConfig};
+
+pub use annotate::{annotated_text, defaults_text};
+
+/// Every parameter of a run, by concern. `Default` is the built-in configuration (what a run
+/// without `--config` uses).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct Config {
+    /// The tick (physics and actuation) and the control rate (input, planner, blending).
+    pub rates: Rates,
+    /// The chair: footprint, height, speed and acceleration limits.
+    pub chair: ChairParams,
+    /// The six side IR range sensors (paper Fig. 3b): mounts, range, noise, dropouts.
+    pub ir: IrParams,
+    /// How contacts and clearance are measured.
+    pub contact: ContactParams,
+    /// The depth camera (and its noise), the occupancy grid, the costmap and the sensor
+    /// features d_l, d_f, d_r.
+    pub perception: PerceptionConfig,
+    /// Blending, the local planner, the doorway detector and tracker, the safety guard.
+    pub assist: AssistParams,
+    /// The human-like user models of `run --user` and the evaluation (cooperative, tremor,
+    /// inattentive, stress).
+    pub users: HumanParams,
+}
+
+/// How contacts and clearance are measured (the physics' measurement settings).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct ContactParams {
+    /// Contact points closer than this count as touching, m.
+    pub contact_tolerance: f32,
+    /// Clearance is measured exactly up to this distance, m (beyond: reported as this).
+    pub clearance_horizon: f32,
+}
+
+impl Default for ContactParams {
+    fn default() -> Self {
+        let s = SimConfig::default();
+        Self {
+            contact_tolerance: s.contact_tolerance,
+            clearance_horizon: s.clearance_horizon,
+        }
+    }
+}
+
+/// The parameters of assistance (which blender runs, the model and the doorway source are
+/// the command line's `--blend`, `--model` and `--doorway`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct AssistParams {
+    /// The blenders: σ multiplier (the paper's 3σ), distance gain, constant σ, features.
+    pub blend: BlendParams,
+    /// The local planner (move_base-style DWA over a Dijkstra field).
+    pub planner: PlannerParams,
+    /// The doorway detector on the depth cloud (walls, gaps of door width, door volume).
+    pub detector: DetectorParams,
+    /// Doorway tracking while assistance runs and the goal past the doorway (paper: 1 m).
+    pub tracker: TrackerParams,
+    /// Whether the safety guard (not in the paper) checks blended commands.
+    pub guard: bool,
+    /// The guard's rollout.
+    pub guard_params: GuardParams,
+}
+
+impl Default for AssistParams {
+    fn default() -> Self {
+        Self::of(&AssistConfig::default())
+    }
+}
+
+impl AssistParams {
+    /// The parameters of an assistance configuration.
+    pub fn of(a: &AssistConfig) -> Self {
+        Self {
+            blend: a.blend,
+            planner: a.planner,
+            detector: a.detector,
+            tracker: a.tracker,
+            guard: a.guard,
+            guard_params: a.guard_params,
+        }
+    }
+
+    /// Sets these parameters on an assistance configuration (its mode, model and doorway
+    /// source are kept).
+    pub fn apply(&self, a: &mut AssistConfig) {
+        a.blend = self.blend;
+        a.planner = self.planner;
+        a.detector = self.detector;
+        a.tracker = self.tracker;
+        a.guard = self.guard;
+        a.guard_params = self.guard_params;
+    }
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Self::of(&SimConfig::default(), &HumanParams::default())
+    }
+}
+
+impl Config {
+    /// The parameters of a simulation configuration and the user models'.
+    pub fn of(s: &SimConfig, users: &HumanParams) -> Self {
+        Self {
+            rates: s.rates,
+            chair: s.chair,
+            ir: s.ir.clone(),
+            contact: ContactParams {
+                contact_tolerance: s.contact_tolerance,
+                clearance_horizon: s.clearance_horizon,
+            },
+            perception: s.perception.clone(),
+            assist: AssistParams::of(&s.assist),
+            users: *users,
+        }
+    }
+
+    /// Sets these parameters on a simulation configuration; what is not a parameter (seed,
+    /// start, log, blender, model, doorway source) is kept.
+    pub fn apply(&self, s: &mut SimConfig) {
+        s.rates = self.rates;
+        s.chair = self.chair;
+        s.ir = self.ir.clone();
+        s.contact_tolerance = self.contact.contact_tolerance;
+        s.clearance_horizon = self.contact.clearance_horizon;
+        s.perception = self.perception.clone();
+        self.assist.apply(&mut s.assist);
+    }
+
+    /// The simulation configuration of these parameters (defaults for everything else).
+    pub fn sim_config(&self) -> SimConfig {
+        let mut s = SimConfig::default();
+        self.apply(&mut s);
+        s
+    }
+
+    /// The user models' parameters for a run of this configuration.
+    pub fn human_params(&self) -> HumanParams {
+        self.users.with_run(&self.chair, self.rates.control_hz)
+    }
+
+    /// Reads, parses and validates a configuration file.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, InputError> {
+        let path = path.as_ref();
+        let text = crate::error::read_text(path, "configuration")?;
+        Self::parse(&text, path)
+    }
+
+    /// Parses and validates configuration text; `path` is used in error messages.
+    ///
+    /// The text is read twice. First as a [`Config`] on its own, for the errors a person
+    /// needs located (syntax, unknown fields, wrong types: line and column). Then as a
+    /// patch: the file's tree is laid over the defaults' at every depth, so a section that
+    /// names one field keeps every other field's built-in value — serde's own `default`
+    /// would take the *section type's* default instead, which differs from the run's where
+    /// the simulation overrides one (the tracker's loss timeout, the world's occupancy
+    /// decay).
+    pub fn parse(text: &str, path: impl AsRef<Path>) -> Result<Self, InputError> {
+        let path = path.as_ref();
+        let located = |e: ron::error::SpannedError| {
+            InputError::at(
+                path,
+                format!("line {}, column {}", e.position.line, e.position.col),
+                format!(
+                    "{} (`blendchair config defaults` writes every field with its documentation)",
+                    e.code
+                ),
+            )
+        };
+        ron::from_str::<Config>(text).map_err(located)?;
+        let given: ron::Value = ron::from_str(text).map_err(located)?;
+        let mut tree = serde_json::to_value(Config::default()).map_err(|e| {
+            InputError::new(path, format!("cannot lay the file over the defaults: {e}"))
+        })?;
+        let patch = serde_json::to_value(&given)
+            .map_err(|e| InputError::new(path, format!("cannot read the file as a tree: {e}")))?;
+        merge(&mut tree, patch);
+        let config: Config = serde_json::from_value(tree)
+            .map_err(|e| InputError::new(path, format!("cannot apply the file: {e}")))?;
+        config
+            .validate()
+            .map_err(|(field, message)| InputError::at(path, field, message))?;
+        Ok(config)
+    }
+
+    /// Checks every value and the combinations that cannot run; the error is (field path,
+    /// what was expected).
+    pub fn validate(&self) -> Result<(), (String, String)> {
+        let at = |section: &str| {
+            let section = section.to_string();
+            move |m: String| (section.clone(), m)
+        };
+        let r = self.rates;
+        for (name, v) in [("physics_hz", r.physics_hz), ("control_hz", r.control_hz)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err((
+                    format!("rates.{name}"),
+                    format!("must be a positive rate in Hz, got {v}"),
+                ));
+            }
+        }
+        if r.control_hz > r.physics_hz {
+            return Err((
+                "rates.control_hz".into(),
+                format!(
+                    "must be at most rates.physics_hz ({} Hz): the controller runs on the tick, got {}",
+                    r.physics_hz, r.control_hz
+                ),
+            ));
+        }
+        if r.physics_hz > MAX_PHYSICS_HZ {
+            return Err((
+                "rates.physics_hz".into(),
+                format!("must be at most {MAX_PHYSICS_HZ} Hz, got {}", r.physics_hz),
+            ));
+        }
+        self.chair.validate().map_err(at("chair"))?;
+        self.ir.validate().map_err(at("ir"))?;
+        let c = self.contact;
+        if !(c.contact_tolerance.is_finite()
+            && c.contact_tolerance >= 0.0
+            && c.contact_tolerance < 0.1)
+        {
+            return Err((
+                "contact.contact_tolerance".into(),
+                format!("must be in [0, 0.1) m, got {}", c.contact_tolerance),
+            ));
+        }
+        if !(c.clearance_horizon.is_finite()
+            && c.clearance_horizon > 0.0
+            && c.clearance_horizon <= 100.0)
+        {
+            return Err((
+                "contact.clearance_horizon".into(),
+                format!("must be in (0, 100] m, got {}", c.clearance_horizon),
+            ));
+        }
+        let p = &self.perception;
+        let named =
+            |section: &str, e: InputError| (format!("{section}.{}", field_of(&e.place)), e.message);
+        p.depth
+            .validate()
+            .map_err(|e| named("perception.depth", e))?;
+        p.occupancy
+            .validate()
+            .map_err(|e| named("perception.occupancy", e))?;
+        p.costmap
+            .validate()
+            .map_err(|e| named("perception.costmap", e))?;
+        if p.costmap_decimation == 0 || p.costmap_decimation > p.depth.width.min(p.depth.height) {
+            return Err((
+                "perception.costmap_decimation".into(),
+                format!(
+                    "must be between 1 and the camera's smaller side ({} pixels), got {}",
+                    p.depth.width.min(p.depth.height),
+                    p.costmap_decimation
+                ),
+            ));
+        }
+        for (name, v) in [("voxel", p.voxel), ("costmap_hz", p.costmap_hz)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err((
+                    format!("perception.{name}"),
+                    format!("must be a positive number, got {v}"),
+                ));
+            }
+        }
+        // The rolling window must hold the chair with room to plan around it: at least the
+        // footprint's diagonal on each side of the centre.
+        let diagonal = self.chair.half_extents().length() * 2.0;
+        if p.occupancy.size < 2.0 * diagonal {
+            return Err((
+                "perception.occupancy.size".into(),
+                format!(
+                    "the window ({} m) must be at least twice the chair's diagonal ({diagonal:.2} m) to hold the chair and the space around it",
+                    p.occupancy.size
+                ),
+            ));
+        }
+        let a = &self.assist;
+        a.blend.validate().map_err(|e| {
+            (
+                format!(
+                    "assist.blend.{}",
+                    e.parameter.trim_start_matches("BlendParams::")
+                ),
+                e.message,
+            )
+        })?;
+        a.planner
+            .validate()
+            .map_err(|e| named("assist.planner", e))?;
+        a.detector
+            .validate()
+            .map_err(|e| named("assist.detector", e))?;
+        validate_tracker(&a.tracker)?;
+        let g = a.guard_params;
+        if !(g.horizon_s.is_finite() && g.horizon_s > 0.0 && g.horizon_s <= 10.0) {
+            return Err((
+                "assist.guard_params.horizon_s".into(),
+                format!("must be in (0, 10] s, got {}", g.horizon_s),
+            ));
+        }
+        if !(g.step_s.is_finite() && g.step_s > 0.0 && g.step_s <= g.horizon_s) {
+            return Err((
+                "assist.guard_params.step_s".into(),
+                format!(
+                    "must be in (0, horizon_s = {}] s, got {}",
+                    g.horizon_s, g.step_s
+                ),
+            ));
+        }
+        self.users
+            .validate()
+            .map_err(|(f, m)| (format!("users.{f}"), m))?;
+        Ok(())
+    }
+}
+
+/// One field that differs between two configurations.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Difference {
+    /// The field's path, e.g. `assist.blend.sigma_multiplier` (`ir.mounts` for a list).
+    pub field: String,
+    /// Its value in the first configuration (RON-like text).
+    pub a: String,
+    /// Its value in the second.
+    pub b: String,
+}
+
+/// The fields whose values differ between `a` and `b`, sorted by field path (lists compare
+/// whole).
+pub fn differences(a: &Config, b: &Config) -> Vec<Difference> {
+    let (Ok(ta), Ok(tb)) = (serde_json::to_value(a), serde_json::to_value(b)) else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    diff_values("", &ta, &tb, &mut out);
+    out
+}
+
+fn diff_values(
+    path: &str,
+    a: &serde_json::Value,
+    b: &serde_json::Value,
+    out: &mut Vec<Difference>,
+) {
+    match (a, b) {
+        (serde_json::Value::Object(ma), serde_json::Value::Object(mb)) => {
+            for (k, va) in ma {
+                let p = if path.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{path}.{k}")
+                };
+                match mb.get(k) {
+                    Some(vb) => diff_values(&p, va, vb, out),
+                    None => out.push(Difference {
+                        field: p,
+                        a: text(va),
+                        b: "(none)".into(),
+                    }),
+                }
+            }
+        }
+        _ if a != b => out.push(Difference {
+            field: path.to_string(),
+            a: text(a),
+            b: text(b),
+        }),
+        _ => {}
+    }
+}
+
+/// A value as a person reads it: the parameters are f32, so a number that is an f32 is
+/// written as the shortest f32 text (`0.1`, not `0.10000000149011612`).
+fn text(v: &serde_json::Value) -> String {
+    match v.as_f64() {
+        Some(x) if v.is_f64() && f64::from(x as f32) == x => format!("{:?}", x as f32),
+        _ => v.to_string(),
+    }
+}
+
+/// The field a section's validator names in its error's place (`planner.max_speed`,
+/// ``depth camera `width` ``): the back-quoted name, or what follows the last dot.
+fn field_of(place: &str) -> &str {
+    let mut quoted = place.split('`');
+    match (quoted.next(), quoted.next()) {
+        (Some(_), Some(name)) => name,
+        _ => place.rsplit('.').next().unwrap_or(place),
+    }
+}
+
+/// The highest physics rate a configuration may set, Hz (ten times the default 100 Hz; above
+/// it an episode's ticks outgrow any campaign).
+pub const MAX_PHYSICS_HZ: f32 = 1000.0;
+
+fn validate_tracker(t: &TrackerParams) -> Result<(), (String, String)> {
+    let positive = [
+        ("redetect_rate_hz", t.redetect_rate_hz),
+        ("gate_distance_m", t.gate_distance_m),
+        ("gate_angle_deg", t.gate_angle_deg),
+        ("lost_timeout_s", t.lost_timeout_s),
+    ];
+    for (name, v) in positive {
+        if !(v.is_finite() && v > 0.0) {
+            return Err((
+                format!("assist.tracker.{name}"),
+                format!("must be a positive number, got {v}"),
+            ));
+        }
+    }
+    if !(t.smoothing > 0.0 && t.smoothing <= 1.0) {
+        return Err((
+            "assist.tracker.smoothing".into(),
+            format!("must be a weight in (0, 1], got {}", t.smoothing),
+        ));
+    }
+    let g = t.goal;
+    if !(g.min_goal_distance_m.is_finite()
+        && g.goal_distance_m.is_finite()
+        && g.min_goal_distance_m >= 0.0
+        && g.min_goal_distance_m <= g.goal_distance_m
+        && g.goal_distance_m <= 10.0)
+    {
+        return Err((
+            "assist.tracker.goal".into(),
+            format!(
+                "needs 0 ≤ min_goal_distance_m ≤ goal_distance_m ≤ 10 m, got {} and {}",
+                g.min_goal_distance_m, g.goal_distance_m
+            ),
+        ));
+    }
+    if !(g.adapt_step_m.is_finite() && g.adapt_step_m > 0.0) {
+        return Err((
+            "assist.tracker.goal.adapt_step_m".into(),
+            format!("must be a positive distance in m, got {}", g.adapt_step_m),
+        ));
+    }
+    Ok(())
+}
+
+/// Lays `patch` over `base`: objects merge key by key at every depth; anything else in the
+/// patch replaces the base's value (a list replaces a list whole).
+fn merge(base: &mut serde_json::Value, patch: serde_json::Value) {
+    match (base, patch) {
+        (serde_json::Value::Object(b), serde_json::Value::Object(p)) => {
+            for (k, v) in p {
+                match b.get_mut(&k) {
+                    Some(slot) => merge(slot, v),
+                    None => {
+                        b.insert(k, v);
+                    }
+                }
+            }
+        }
+        // `()` (an empty section) reads as unit, which becomes null: keep the section. A null
+        // over a number is an option's `None` and replaces it (the arm below).
+        (serde_json::Value::Object(_), serde_json::Value::Null) => {}
+        (slot, p) => *slot = p,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_defaults_are_the_runs_defaults() {
+        let c = Config::default();
+        let mut s = SimConfig {
+            seed: 7,
+            ..SimConfig::default()
+        };
+        c.apply(&mut s);
+        assert_eq!(Config::of(&s, &HumanParams::default()), c);
+        assert_eq!(s.seed, 7);
+        assert_eq!(
+            c.assist.tracker.lost_timeout_s,
+            AssistConfig::default().tracker.lost_timeout_s
+        );
+        assert!(c.validate().is_ok());
+    }
+
+    #[test]
+    fn a_section_naming_one_field_keeps_the_runs_other_values() {
+        let c = Config::parse("(assist: (tracker: (gate_distance_m: 0.5)))", "t.ron").unwrap();
+        assert_eq!(c.assist.tracker.gate_distance_m, 0.5);
+        // The run's 15 s, not TrackerParams::default()'s 5 s.
+        assert_eq!(
+            c.assist.tracker.lost_timeout_s,
+            AssistConfig::default().tracker.lost_timeout_s
+        );
+        let c = Config::parse("(perception: (occupancy: (size: 8.0)))", "t.ron").unwrap();
+        assert_eq!(c.perception.occupancy.size, 8.0);
+        assert_eq!(
+            c.perception.occupancy.decay_half_life,
+            crate::sim::WORLD_DECAY_HALF_LIFE
+        );
+    }
+
+    #[test]
+    fn differences_name_the_changed_fields() {
+        let mut b = Config::default();
+        b.assist.blend.sigma_multiplier = 2.0;
+        b.perception.occupancy.size = 8.1;
+        let d = differences(&Config::default(), &b);
+        let fields: Vec<&str> = d.iter().map(|d| d.field.as_str()).collect();
+        assert_eq!(
+            fields,
+            ["assist.blend.sigma_multiplier", "perception.occupancy.size"]
+        );
+        assert_eq!((d[0].a.as_str(), d[0].b.as_str()), ("3.0", "2.0"));
+        assert_eq!(d[1].b, "8.1");
+        assert!(differences(&b, &b).is_empty());
+    }
+
+    #[test]
+    fn an_empty_file_is_the_defaults() {
+        assert_eq!(Config::parse("()", "t.ron").unwrap(), Config::default());
+    }
+
+    #[test]
+    fn options_and_lists_replace_the_defaults() {
+        let c = Config::parse(
+            "(perception: (costmap: (inscribed_radius: Some(0.4))), ir: (mounts: [(x: 0.1, y: 0.3, yaw: 1.5)]))",
+            "t.ron",
+        )
+        .unwrap();
+        assert_eq!(c.perception.costmap.inscribed_radius, Some(0.4));
+        assert_eq!(c.ir.mounts.len(), 1);
+    }
+}

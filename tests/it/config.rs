@@ -1,0 +1,383 @@
+//! The parameters file as a user meets it: `config defaults` and `config check`, `--config`
+//! applied and overridden by flags, and every class of bad file refused with exit code 2.
+
+use std::collections::BTreeSet;
+use std::path::Path;
+
+use blendchair::config::{Config, defaults_text};
+
+use crate::cli::blendchair;
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.to_str().unwrap().to_string()
+}
+
+#[test]
+fn the_written_defaults_load_back_unchanged_and_check_clean() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("defaults.ron");
+    let (code, _, err) = blendchair(&["config", "defaults", "--out", path.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert_eq!(text, defaults_text());
+    assert_eq!(Config::load(&path).unwrap(), Config::default());
+    let (code, out, err) = blendchair(&["config", "check", path.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("valid; 0 fields differ"), "{out}");
+    // Standard output holds the same text.
+    let (code, out, _) = blendchair(&["config", "defaults"]);
+    assert_eq!(code, 0);
+    assert_eq!(out, text);
+}
+
+/// The parameter structs that are deliberately not in the file, each with its reason.
+const NOT_IN_THE_FILE: &[(&str, &str)] = &[
+    ("SceneFile", "a scene, not a parameter: its own file"),
+    ("StartPose", "part of a scene"),
+    ("Wall", "part of a scene"),
+    ("Doorway", "part of a scene"),
+    (
+        "SimConfig",
+        "the run's container: the file's sections are its parameters",
+    ),
+    (
+        "AssistConfig",
+        "the run's container: blender, model and source are flags",
+    ),
+    (
+        "FieldParams",
+        "derived from the planner's parameters each plan",
+    ),
+    (
+        "GenParams",
+        "the synthetic doorway generator of the detector's tests",
+    ),
+    (
+        "EpisodeParams",
+        "the evaluation's own flags (timeout, starts, …)",
+    ),
+    ("Fig4Config", "the fig4 command's flags"),
+    ("CvParams", "the cv command's flags"),
+    ("EmParams", "the train command's flags (K, restarts, seed)"),
+    (
+        "TeacherParams",
+        "the teach command's teacher: not yet in the file (issue 21)",
+    ),
+    ("StickParams", "the live window's gamepad mapping"),
+    ("KeyboardParams", "the live window's keyboard mapping"),
+    ("LiveParams", "the live window's loop"),
+];
+
+fn rust_files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            rust_files(&p, out);
+        } else if p.extension().is_some_and(|x| x == "rs") {
+            out.push(p);
+        }
+    }
+}
+
+#[test]
+fn every_parameter_struct_is_reachable_from_the_file() {
+    // Every `…Params` / `…Config` struct and every struct that refuses unknown fields.
+    let mut files = Vec::new();
+    rust_files(Path::new("src"), &mut files);
+    let mut found = BTreeSet::new();
+    for f in files {
+        let text = std::fs::read_to_string(&f).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        for (i, line) in lines.iter().enumerate() {
+            let Some(rest) = line.trim_start().strip_prefix("pub struct ") else {
+                continue;
+            };
+            let name: String = rest
+                .chars()
+                .take_while(|c| c.is_alphanumeric() || *c == '_')
+                .collect();
+            let strict = lines[i.saturating_sub(3)..i]
+                .iter()
+                .any(|l| l.contains("deny_unknown_fields"));
+            // `Config` is the file itself.
+            if name != "Config" && (strict || name.ends_with("Params") || name.ends_with("Config"))
+            {
+                found.insert(name);
+            }
+        }
+    }
+    let schema = schemars::schema_for!(Config);
+    let defs: BTreeSet<String> = schema
+        .as_value()
+        .get("$defs")
+        .and_then(|d| d.as_object())
+        .map(|d| d.keys().cloned().collect())
+        .unwrap_or_default();
+    let excluded: BTreeSet<&str> = NOT_IN_THE_FILE.iter().map(|(n, _)| *n).collect();
+    let missing: Vec<&String> = found
+        .iter()
+        .filter(|n| !defs.contains(*n) && !excluded.contains(n.as_str()))
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "parameter structs neither in the configuration file nor excluded with a reason: {missing:?}"
+    );
+    // The exclusions are real structs (a renamed one must not hide here).
+    for (n, _) in NOT_IN_THE_FILE {
+        assert!(found.contains(*n), "{n} is excluded but no longer exists");
+    }
+    for n in [
+        "PlannerParams",
+        "DetectorParams",
+        "CostmapParams",
+        "AxialNoise",
+        "HumanParams",
+        "GuardParams",
+    ] {
+        assert!(defs.contains(n), "{n} should be in the file");
+    }
+}
+
+/// β over a short variance-blended run with a tremor-like hard turn, from `run --log`.
+fn betas(extra: &[&str]) -> Vec<String> {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("log.csv");
+    let mut args = vec![
+        "run",
+        "--scene",
+        "scenes/open_doorway.ron",
+        "--user",
+        "hard-left",
+        "--assist-at",
+        "0",
+        "--seconds",
+        "3",
+        "--log",
+        log.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let (code, _, err) = blendchair(&args);
+    assert_eq!(code, 0, "{err}");
+    let mut r = csv::Reader::from_path(&log).unwrap();
+    let col = r
+        .headers()
+        .unwrap()
+        .iter()
+        .position(|h| h == "beta")
+        .expect("a beta column");
+    r.records()
+        .map(|row| row.unwrap()[col].to_string())
+        .collect()
+}
+
+#[test]
+fn the_sigma_multiplier_in_a_file_acts_as_the_flag_and_the_flag_overrides_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let one = write(
+        dir.path(),
+        "k1.ron",
+        "(assist: (blend: (sigma_multiplier: 1.0)))",
+    );
+    let from_file = betas(&["--config", &one]);
+    let from_flag = betas(&["--sigma-multiplier", "1"]);
+    let default = betas(&[]);
+    assert_eq!(from_file, from_flag);
+    assert_ne!(
+        from_file, default,
+        "the multiplier must change β on this run"
+    );
+    let overridden = betas(&["--config", &one, "--sigma-multiplier", "3"]);
+    assert_eq!(overridden, default);
+}
+
+#[test]
+fn a_file_changes_a_run_and_check_names_what_it_changes() {
+    let dir = tempfile::tempdir().unwrap();
+    let slow = write(
+        dir.path(),
+        "slow.ron",
+        "// a slower chair\n(chair: (max_forward_speed: 0.3))",
+    );
+    let (code, out, err) = blendchair(&["config", "check", &slow]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("1 field differs")
+            && out.contains("chair.max_forward_speed = 0.3 (default 1.0)"),
+        "{out}"
+    );
+    let distance = |extra: &[&str]| {
+        let mut args = vec![
+            "run",
+            "--scene",
+            "scenes/open_doorway.ron",
+            "--user",
+            "straight",
+            "--blend",
+            "user",
+            "--seconds",
+            "4",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        let (code, out, err) = blendchair(&args);
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+        v["distance_m"].as_f64().unwrap()
+    };
+    let (fast, slowed) = (distance(&[]), distance(&["--config", &slow]));
+    assert!(
+        slowed < 0.3 * 4.0 + 0.01 && slowed < fast,
+        "{slowed} vs {fast}"
+    );
+}
+
+/// Every class of bad file: exit code 2, the file named, the place and what was expected.
+#[test]
+fn bad_files_are_refused_with_the_file_the_place_and_the_expectation() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases: &[(&str, &str, &[&str])] = &[
+        (
+            "syntax.ron",
+            "(rates: (physics_hz: 100.0,)",
+            &["line 1", "column"],
+        ),
+        (
+            "unknown.ron",
+            "(\n  rates: (tick_hz: 50.0),\n)",
+            &["line 2", "tick_hz"],
+        ),
+        ("section.ron", "(plannner: ())", &["line 1", "plannner"]),
+        (
+            "type.ron",
+            "(rates: (physics_hz: \"fast\"))",
+            &["line 1, column 22", "Expected float"],
+        ),
+        (
+            "range.ron",
+            "(assist: (planner: (max_speed: -1.0)))",
+            &["assist.planner.max_speed", "positive"],
+        ),
+        (
+            "multiplier.ron",
+            "(assist: (blend: (sigma_multiplier: 0.0)))",
+            &["assist.blend.sigma_multiplier", "> 0"],
+        ),
+        (
+            "rates.ron",
+            "(rates: (physics_hz: 10.0, control_hz: 20.0))",
+            &["rates.control_hz", "at most rates.physics_hz"],
+        ),
+        (
+            "window.ron",
+            "(perception: (occupancy: (size: 1.0)))",
+            &["perception.occupancy.size", "diagonal"],
+        ),
+        (
+            "camera.ron",
+            "(perception: (depth: (width: 0)))",
+            &["perception.depth.width", "at least 1 pixel"],
+        ),
+        (
+            "user.ron",
+            "(users: (tremor_hz: 0.0))",
+            &["users.tremor_hz", "positive"],
+        ),
+        (
+            "goal.ron",
+            "(assist: (tracker: (goal: (goal_distance_m: 0.2))))",
+            &["assist.tracker.goal", "min_goal_distance_m"],
+        ),
+    ];
+    for (name, text, wants) in cases {
+        let path = write(dir.path(), name, text);
+        for command in [
+            vec!["config", "check", path.as_str()],
+            vec![
+                "run",
+                "--scene",
+                "scenes/open_doorway.ron",
+                "--seconds",
+                "1",
+                "--config",
+                path.as_str(),
+            ],
+        ] {
+            let (code, _, err) = blendchair(&command);
+            assert_eq!(code, 2, "{name} with {command:?}: {err}");
+            assert!(err.contains(name), "{name}: the file is named: {err}");
+            for w in *wants {
+                assert!(err.contains(w), "{name}: `{w}` in: {err}");
+            }
+        }
+    }
+    // A missing file, and flags out of range.
+    let (code, _, err) = blendchair(&[
+        "run",
+        "--scene",
+        "scenes/open_doorway.ron",
+        "--config",
+        "no/such.ron",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("no/such.ron"), "{err}");
+    let (code, _, err) = blendchair(&[
+        "run",
+        "--scene",
+        "scenes/open_doorway.ron",
+        "--sigma-multiplier=-2",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--sigma-multiplier"), "{err}");
+}
+
+#[test]
+fn detect_and_inspect_take_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    // A detector that needs doors at least 1.5 m wide finds none in the shipped doorway.
+    let wide = write(
+        dir.path(),
+        "wide.ron",
+        "(assist: (detector: (min_door_width_m: 1.5, max_door_width_m: 2.0)))",
+    );
+    let (code, out, err) = blendchair(&["detect", "--scene", "scenes/open_doorway.ron", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let found = |out: &str| {
+        let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+        v["doorways"].as_array().unwrap().len()
+    };
+    assert!(found(&out) >= 1);
+    let (code, out, err) = blendchair(&[
+        "detect",
+        "--scene",
+        "scenes/open_doorway.ron",
+        "--json",
+        "--config",
+        &wide,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(found(&out), 0, "{out}");
+    // inspect writes the grid of the file's window size.
+    let big = write(
+        dir.path(),
+        "big.ron",
+        "(perception: (occupancy: (size: 8.0)))",
+    );
+    let out_dir = dir.path().join("inspect");
+    let (code, _, err) = blendchair(&[
+        "inspect",
+        "--scene",
+        "scenes/open_doorway.ron",
+        "--settle",
+        "0.2",
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--config",
+        &big,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let pgm = std::fs::read(out_dir.join("occupancy.pgm")).unwrap();
+    let header = String::from_utf8_lossy(&pgm[..20]).to_string();
+    assert!(header.starts_with("P5\n160 160\n"), "{header}");
+}
