@@ -13,7 +13,11 @@ use blendchair::learning::{Components, demo, gmm, train_form_from};
 use blendchair::scene::Scene;
 
 #[derive(clap::Args, Debug)]
+#[command(args_conflicts_with_subcommands = true)]
 pub struct EvaluateArgs {
+    /// `evaluate diff A B`; without a subcommand, run the campaign.
+    #[command(subcommand)]
+    pub command: Option<EvaluateCommand>,
     /// Scene files, or directories of them (every `*.ron` inside, sorted; default: the paper's four).
     #[arg(long, num_args = 1.., default_values = ["scenes/open_doorway.ron", "scenes/wall_left.ron", "scenes/wall_right.ron", "scenes/hallway.ron"])]
     pub scenes: Vec<PathBuf>,
@@ -92,6 +96,23 @@ pub struct EvaluateArgs {
     /// start of every scene × user with the variance blender, into OUT/frames/.
     #[arg(long)]
     pub frames: bool,
+    /// Every episode's parameters; `--guard` and the sweeps' settings override its
+    /// `assist` section where they apply.
+    #[command(flatten)]
+    pub config: super::ConfigArg,
+}
+
+/// What `evaluate` does besides running a campaign.
+#[derive(clap::Subcommand, Debug)]
+pub enum EvaluateCommand {
+    /// Compare two finished evaluations: what differs in their manifests (configuration field
+    /// by field, inputs by hash, program, commit, seed, command) beside the metric deltas.
+    Diff {
+        /// The first evaluation's folder.
+        a: PathBuf,
+        /// The second's.
+        b: PathBuf,
+    },
 }
 
 /// Without the `render` feature there is no offscreen renderer (`main` refuses
@@ -153,6 +174,11 @@ fn write_frames(
 }
 
 pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
+    if let Some(EvaluateCommand::Diff { a, b }) = &args.command {
+        let d = blendchair::eval::diff::diff_results(a, b)?;
+        print!("{}", d.render(a, b));
+        return Ok(());
+    }
     let scenes = blendchair::scene::expand_paths(&args.scenes)?
         .iter()
         .map(|p| Scene::load(p).map(Arc::new))
@@ -171,12 +197,13 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
     if args.starts == 0 {
         return Err(InputError::value("--starts", "must be at least 1").into());
     }
+    let params = Arc::new(args.config.load()?);
     // The model is checked before any episode runs.
-    let assist =
+    let mut assist =
         crate::cli::run::assist_config("variance", &args.model, &args.doorway, args.sigma_form)?;
+    params.assist.apply(&mut assist);
     let model = assist.model.clone().expect("variance has a model");
     let demos = demo::load_demo_dir(&args.demos)?;
-    let mut assist = assist;
     if let Some(spread) = blendchair::eval::stats::omega_spread(&demo::samples(&demos)) {
         assist.blend.constant_sigma = spread as f32;
     }
@@ -232,7 +259,7 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
         learning_curve,
         curve_users: args.curve_users.clone(),
         curve_starts: args.curve_starts,
-        chair: blendchair::sim::SimConfig::default().chair,
+        config: params.clone(),
     };
     let n = campaign.episode_count();
     let bar = indicatif::ProgressBar::new(n as u64);
@@ -348,12 +375,30 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
         println!("frames: {n} in {}", dir.display());
     }
     written.sort();
+    // The parameters as the main matrix ran them (the constant σ from the demonstrations).
+    let mut effective = (*params).clone();
+    effective.assist = blendchair::config::AssistParams::of(&campaign.assist);
+    let mut provenance = blendchair::config::provenance::Provenance::now(
+        Some(&effective),
+        args.config.config.as_deref(),
+        Some(args.seed),
+    )?;
+    for scene in &campaign.scenes {
+        provenance.input("scene", &scene.path)?;
+    }
+    provenance.input("model", &args.model)?;
+    for d in &demos {
+        provenance.input("demonstration", &d.path)?;
+        provenance.input("demonstration sidecar", &d.path.with_extension("json"))?;
+    }
+    provenance.wall_seconds = result.wall_seconds;
     manifest::write(
         &args.out,
         std::env::args().collect(),
         result.episodes,
         result.wall_seconds,
         &written,
+        Some(provenance),
     )
     .with_context(|| format!("writing the manifest in {}", args.out.display()))?;
     let c = report::claims(&result);

@@ -114,6 +114,23 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         sim.run_log()
             .write_csv(path)
             .with_context(|| format!("writing the log {}", path.display()))?;
+        let effective = blendchair::config::Config::of(sim.config(), &params.users);
+        let mut p = blendchair::config::provenance::Provenance::now(
+            Some(&effective),
+            args.config.config.as_deref(),
+            Some(args.seed),
+        )?;
+        p.input("scene", &args.scene)?;
+        if sim.config().assist.model.is_some() {
+            p.input("model", &args.assist.model)?;
+        }
+        if let Some(replay) = &args.replay {
+            p.input("replay", replay)?;
+        }
+        p.wall_seconds = wall;
+        let manifest = blendchair::config::provenance::beside(path);
+        p.write(&manifest)
+            .with_context(|| format!("writing {}", manifest.display()))?;
     }
     let summary = RunSummary::from_sim(&sim);
     if args.json {

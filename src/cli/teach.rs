@@ -3,6 +3,7 @@
 
 use std::path::PathBuf;
 
+use anyhow::Context;
 use blendchair::teach::{TeachCampaign, TeachError};
 
 #[derive(clap::Args, Debug)]
@@ -27,6 +28,7 @@ pub struct TeachArgs {
 }
 
 pub fn run(args: &TeachArgs) -> anyhow::Result<()> {
+    let t0 = std::time::Instant::now();
     blendchair::sim::check_sim_seconds("--max-seconds", args.max_seconds)?;
     let params = args.config.load()?;
     let campaign = TeachCampaign {
@@ -57,5 +59,17 @@ pub fn run(args: &TeachArgs) -> anyhow::Result<()> {
         report.demos.len(),
         args.out.display()
     );
+    let mut p = blendchair::config::provenance::Provenance::now(
+        Some(&params),
+        args.config.config.as_deref(),
+        Some(args.seed),
+    )?;
+    for s in &args.scenes {
+        p.input("scene", s)?;
+    }
+    p.wall_seconds = t0.elapsed().as_secs_f64();
+    let manifest = args.out.join(blendchair::eval::manifest::MANIFEST_FILE);
+    p.write(&manifest)
+        .with_context(|| format!("writing {}", manifest.display()))?;
     Ok(())
 }

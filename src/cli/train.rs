@@ -34,6 +34,7 @@ pub struct TrainArgs {
 
 /// Runs `blendchair train`: loads, fits, saves and prints a short summary.
 pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
+    let t0 = std::time::Instant::now();
     let all = learning::demo::load_demo_dir_all(&args.demos)?;
     let incomplete: Vec<String> = all.incomplete().map(|d| d.name.clone()).collect();
     let demos = if args.include_incomplete {
@@ -96,6 +97,17 @@ pub fn run(args: &TrainArgs) -> anyhow::Result<()> {
         println!("EM:             {} iterations, {state}", report.iterations);
     }
     println!("model written:  {}", args.out.display());
+    // What produced the model: the demonstrations' hashes and the command line.
+    let manifest = blendchair::config::provenance::beside(&args.out);
+    let mut p = blendchair::config::provenance::Provenance::now(None, None, Some(args.seed))?;
+    for d in &demos {
+        p.input("demonstration", &d.path)?;
+        p.input("demonstration sidecar", &d.path.with_extension("json"))?;
+    }
+    p.wall_seconds = t0.elapsed().as_secs_f64();
+    p.write(&manifest)
+        .with_context(|| format!("writing {}", manifest.display()))?;
+    println!("provenance:     {}", manifest.display());
     Ok(())
 }
 

@@ -23,6 +23,7 @@
 //! (`assist.planner.max_speed`) with the expected range. The command exits with code 2.
 
 mod annotate;
+pub mod provenance;
 
 use std::path::Path;
 

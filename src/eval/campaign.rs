@@ -27,7 +27,6 @@ use rayon::prelude::*;
 
 use super::episode::{EpisodeMetrics, EpisodeParams, EpisodeSpec, run_episode, start_poses_for};
 use crate::blend::{BlendMode, BlendParams};
-use crate::chair::ChairParams;
 use crate::geom::Pose2;
 use crate::input::UserSpec;
 use crate::learning::VarianceModel;
@@ -111,8 +110,9 @@ pub struct Campaign {
     pub curve_users: Vec<String>,
     /// Start poses per scene of the learning curve.
     pub curve_starts: usize,
-    /// The chair every episode drives (and its start poses are chosen for).
-    pub chair: ChairParams,
+    /// Every episode's parameters besides assistance (`blendchair::config`): the chair (its
+    /// start poses are chosen for it), rates, sensors, perception, the user models.
+    pub config: Arc<crate::config::Config>,
 }
 
 /// Which set an episode belongs to, with its parameter.
@@ -291,7 +291,7 @@ impl Campaign {
         for (si, scene) in self.scenes.iter().enumerate() {
             let starts: Vec<Pose2> = start_poses_for(
                 scene,
-                &self.chair,
+                &self.config.chair,
                 off[6],
                 self.seed.wrapping_add(si as u64),
             );
@@ -325,7 +325,7 @@ impl Campaign {
                         user: user.clone(),
                         seed,
                         assist,
-                        chair: self.chair,
+                        config: self.config.clone(),
                     },
                     set,
                     keep_trace,

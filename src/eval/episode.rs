@@ -164,8 +164,10 @@ pub struct EpisodeSpec {
     pub seed: u64,
     /// The assistance configuration (its mode is `blend`).
     pub assist: AssistConfig,
-    /// The chair driven.
-    pub chair: ChairParams,
+    /// Every other parameter of the run: chair, rates, sensors, perception, the user
+    /// models (`blendchair::config`). Its `assist` section is not read: `assist` is the
+    /// episode's assistance, parameters included.
+    pub config: Arc<crate::config::Config>,
 }
 
 /// Runs one episode; a configuration error becomes a failed row, not a panic.
@@ -196,19 +198,17 @@ pub fn run_episode_observed(
         seed: spec.seed,
         start: Some(spec.start),
         log: true,
-        chair: spec.chair,
         assist: AssistConfig {
             mode: spec.blend,
             ..spec.assist.clone()
         },
-        ..SimConfig::default()
+        ..spec.config.sim_config()
     };
-    let user = match spec
-        .user
-        .clone()
-        .with_seed(spec.seed)
-        .build_for(&config.chair, config.rates.control_hz)
-    {
+    let user = match spec.user.clone().with_seed(spec.seed).build_with(
+        &config.chair,
+        config.rates.control_hz,
+        &spec.config.users,
+    ) {
         Ok(u) => u,
         Err(e) => {
             m.error = e.to_string();

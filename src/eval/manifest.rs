@@ -13,8 +13,8 @@ use serde::{Deserialize, Serialize};
 /// The manifest's file name inside the output folder.
 pub const MANIFEST_FILE: &str = "manifest.json";
 
-/// The manifest's format version.
-pub const MANIFEST_VERSION: u32 = 1;
+/// The manifest's format version (2: with [`Manifest::provenance`]).
+pub const MANIFEST_VERSION: u32 = 2;
 
 /// One file of the run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -38,6 +38,10 @@ pub struct Manifest {
     pub wall_seconds: f64,
     /// Every file of the run.
     pub files: Vec<ManifestEntry>,
+    /// What produced the run (configuration, inputs' hashes, program, commit, cores); absent
+    /// in version 1.
+    #[serde(default)]
+    pub provenance: Option<crate::config::provenance::Provenance>,
 }
 
 /// Marks `dir` as holding an unfinished run: removes its manifest, if any.
@@ -55,6 +59,7 @@ pub fn write(
     episodes: usize,
     wall_seconds: f64,
     files: &[PathBuf],
+    provenance: Option<crate::config::provenance::Provenance>,
 ) -> std::io::Result<Manifest> {
     let mut entries = Vec::with_capacity(files.len());
     for f in files {
@@ -70,6 +75,7 @@ pub fn write(
         episodes,
         wall_seconds,
         files: entries,
+        provenance,
     };
     let json = serde_json::to_vec_pretty(&m).map_err(std::io::Error::other)?;
     crate::error::write_atomically(&dir.join(MANIFEST_FILE), &json)?;

@@ -381,3 +381,117 @@ fn detect_and_inspect_take_the_file() {
     let header = String::from_utf8_lossy(&pgm[..20]).to_string();
     assert!(header.starts_with("P5\n160 160\n"), "{header}");
 }
+
+#[test]
+fn a_log_carries_its_provenance() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("log.csv");
+    let file = write(
+        dir.path(),
+        "k2.ron",
+        "(assist: (blend: (sigma_multiplier: 2.0)))",
+    );
+    let (code, _, err) = blendchair(&[
+        "run",
+        "--scene",
+        "scenes/open_doorway.ron",
+        "--seconds",
+        "1",
+        "--seed",
+        "5",
+        "--log",
+        log.to_str().unwrap(),
+        "--config",
+        &file,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(dir.path().join("log.csv.manifest.json")).unwrap();
+    let p: blendchair::config::provenance::Provenance = serde_json::from_str(&text).unwrap();
+    assert_eq!(p.seed, Some(5));
+    assert_eq!(
+        p.config.as_ref().unwrap().assist.blend.sigma_multiplier,
+        2.0
+    );
+    assert_eq!(p.config_file.as_ref().unwrap().path, Path::new(&file));
+    let roles: Vec<&str> = p.inputs.iter().map(|i| i.role.as_str()).collect();
+    assert_eq!(roles, ["scene", "model"]);
+    assert_eq!(
+        p.inputs[0].sha256,
+        blendchair::config::provenance::sha256_file(Path::new("scenes/open_doorway.ron")).unwrap()
+    );
+    assert!(p.program.starts_with("blendchair ") && p.cores >= 1 && p.wall_seconds > 0.0);
+    // Built from this checkout: the commit is recorded.
+    assert!(
+        p.git_commit.as_deref().is_some_and(|c| c.len() >= 40),
+        "{:?}",
+        p.git_commit
+    );
+}
+
+fn small_evaluation(out: &Path, extra: &[&str]) {
+    let mut args = vec![
+        "evaluate",
+        "--scenes",
+        "scenes/wall_right.ron",
+        "--blend",
+        "distance",
+        "--users",
+        "hard-left@exit",
+        "--starts",
+        "1",
+        "--sweep-starts",
+        "0",
+        "--doorway",
+        "truth",
+        "--timeout",
+        "12",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let (code, _, err) = blendchair(&args);
+    assert_eq!(code, 0, "{err}");
+}
+
+#[test]
+fn evaluate_diff_names_the_one_parameter_that_differs() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    let gain = write(
+        dir.path(),
+        "gain.ron",
+        "(assist: (blend: (distance_gain: 0.25)))",
+    );
+    small_evaluation(&a, &[]);
+    small_evaluation(&b, &["--config", &gain]);
+    let (code, out, err) =
+        blendchair(&["evaluate", "diff", a.to_str().unwrap(), b.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("config assist.blend.distance_gain: 2.0 → 0.25"),
+        "{out}"
+    );
+    let config_lines: Vec<&str> = out
+        .lines()
+        .filter(|l| l.trim_start().starts_with("config "))
+        .collect();
+    assert_eq!(config_lines.len(), 1, "{out}");
+    assert!(out.contains("Metrics"), "{out}");
+    // The same folder against itself: nothing differs.
+    let (code, out, _) =
+        blendchair(&["evaluate", "diff", a.to_str().unwrap(), a.to_str().unwrap()]);
+    assert_eq!(code, 0);
+    assert!(
+        out.contains("Provenance: identical") && out.contains("(no metric changed)"),
+        "{out}"
+    );
+    // A folder that holds no finished evaluation.
+    let (code, _, err) = blendchair(&[
+        "evaluate",
+        "diff",
+        a.to_str().unwrap(),
+        dir.path().to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("no finished evaluation"), "{err}");
+}

@@ -95,7 +95,7 @@ fn small_campaign() -> Campaign {
         learning_curve: Vec::new(),
         curve_users: Vec::new(),
         curve_starts: 0,
-        chair: blendchair::chair::ChairParams::default(),
+        config: Default::default(),
     }
 }
 

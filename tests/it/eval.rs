@@ -4,7 +4,6 @@
 use std::sync::Arc;
 
 use blendchair::blend::BlendMode;
-use blendchair::chair::ChairParams;
 use blendchair::eval::campaign::{C1Study, CurveModel, EqualSafety};
 use blendchair::eval::{Campaign, EpisodeParams, EpisodeSpec, report, run_episode, start_poses};
 use blendchair::input::UserSpec;
@@ -31,7 +30,7 @@ fn episode(scene: &Arc<Scene>, blend: BlendMode, user: &str) -> blendchair::eval
         user: UserSpec::parse(user, Some(Some(0.0)), None, None).unwrap(),
         seed: 1,
         assist: assist(),
-        chair: ChairParams::default(),
+        config: Default::default(),
     };
     run_episode(
         &spec,
@@ -137,7 +136,7 @@ fn a_small_campaign_writes_a_report_and_metrics_that_parse() {
         }),
         curve_users: vec!["hard-right@exit".into()],
         curve_starts: 1,
-        chair: ChairParams::default(),
+        config: Default::default(),
     };
     // Main matrix 2 × 2; per stress user: C1, product, tuning (variance, constant, distance at
     // one setting each) and judging (the same three); one curve model × one user.
@@ -230,7 +229,7 @@ fn the_guarded_product_never_collides_while_blending_under_stress() {
         learning_curve: Vec::new(),
         curve_users: Vec::new(),
         curve_starts: 0,
-        chair: ChairParams::default(),
+        config: Default::default(),
     };
     let result = campaign.run(&|| {});
     assert_eq!(result.main.len(), 64);
@@ -267,7 +266,7 @@ fn a_narrow_hallway_gets_an_adapted_goal_and_is_reached() {
                 doorway_source: blendchair::sim::DoorwaySource::GroundTruth,
                 ..AssistConfig::default()
             },
-            chair: ChairParams::default(),
+            config: Default::default(),
             scene,
         };
         let (m, _) = run_episode(&spec, &EpisodeParams::default());
