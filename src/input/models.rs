@@ -55,10 +55,7 @@ impl Default for HumanParams {
     /// The values of [`HumanParams::for_run`] for the default chair at the default control
     /// rate.
     fn default() -> Self {
-        Self::for_run(
-            &ChairParams::default(),
-            crate::sim::Rates::default().control_hz,
-        )
+        Self::for_run(&ChairParams::default(), super::scripted::DEFAULT_CONTROL_HZ)
     }
 }
 
