@@ -226,6 +226,80 @@ impl Config {
         Ok(config)
     }
 
+    /// This configuration with one field set from text, as `evaluate --sweep PATH=V1,V2,…`
+    /// does: `path` is a field path (`assist.blend.sigma_multiplier`) naming a number, a
+    /// boolean or an option of a number (`none` clears it); the result is validated. The
+    /// error is (what, expected), for the caller to place.
+    pub fn with_value(&self, path: &str, value: &str) -> Result<Self, (String, String)> {
+        let mut tree = serde_json::to_value(self).map_err(|e| (path.to_string(), e.to_string()))?;
+        let mut slot = &mut tree;
+        for (i, key) in path.split('.').enumerate() {
+            let fields = slot.as_object_mut().ok_or_else(|| {
+                (
+                    path.to_string(),
+                    format!(
+                        "`{}` is a value, not a section",
+                        path.split('.').take(i).collect::<Vec<_>>().join(".")
+                    ),
+                )
+            })?;
+            let known: Vec<String> = fields.keys().cloned().collect();
+            slot = fields.get_mut(key).ok_or_else(|| {
+                (
+                    path.to_string(),
+                    format!(
+                        "no field `{key}` here; expected one of: {}",
+                        known.join(", ")
+                    ),
+                )
+            })?;
+        }
+        let v = value.trim();
+        let new = match &*slot {
+            serde_json::Value::Object(_) | serde_json::Value::Array(_) => {
+                return Err((
+                    path.to_string(),
+                    "names a section or a list; a sweep sets a single number or boolean".into(),
+                ));
+            }
+            serde_json::Value::Bool(_) => match v {
+                "true" => serde_json::Value::Bool(true),
+                "false" => serde_json::Value::Bool(false),
+                _ => {
+                    return Err((
+                        path.to_string(),
+                        format!("expected true or false, got `{v}`"),
+                    ));
+                }
+            },
+            // A number, or an option of one that is `None` now.
+            _ if v.eq_ignore_ascii_case("none") => serde_json::Value::Null,
+            n if n.is_u64() || n.is_i64() => match v.parse::<i64>() {
+                Ok(i) => serde_json::json!(i),
+                _ => {
+                    return Err((
+                        path.to_string(),
+                        format!("expected a whole number, got `{v}`"),
+                    ));
+                }
+            },
+            _ => match v.parse::<f64>() {
+                Ok(x) if x.is_finite() => serde_json::json!(x),
+                _ => {
+                    return Err((
+                        path.to_string(),
+                        format!("expected a finite number, got `{v}`"),
+                    ));
+                }
+            },
+        };
+        *slot = new;
+        let config: Config = serde_json::from_value(tree)
+            .map_err(|e| (path.to_string(), format!("`{v}` does not fit: {e}")))?;
+        config.validate()?;
+        Ok(config)
+    }
+
     /// Checks every value and the combinations that cannot run; the error is (field path,
     /// what was expected).
     pub fn validate(&self) -> Result<(), (String, String)> {
@@ -556,6 +630,45 @@ mod tests {
         assert_eq!((d[0].a.as_str(), d[0].b.as_str()), ("3.0", "2.0"));
         assert_eq!(d[1].b, "8.1");
         assert!(differences(&b, &b).is_empty());
+    }
+
+    #[test]
+    fn one_field_is_set_from_text_and_checked() {
+        let c = Config::default();
+        let k = c.with_value("assist.blend.sigma_multiplier", "2").unwrap();
+        assert_eq!(k.assist.blend.sigma_multiplier, 2.0);
+        assert_eq!(differences(&c, &k).len(), 1);
+        let r = c
+            .with_value("perception.costmap.inscribed_radius", "0.4")
+            .unwrap();
+        assert_eq!(r.perception.costmap.inscribed_radius, Some(0.4));
+        assert_eq!(
+            r.with_value("perception.costmap.inscribed_radius", "none")
+                .unwrap(),
+            c
+        );
+        let g = c.with_value("assist.guard", "false").unwrap();
+        assert!(!g.assist.guard);
+        let n = c.with_value("assist.planner.v_samples", "9").unwrap();
+        assert_eq!(n.assist.planner.v_samples, 9);
+        for (path, value, want) in [
+            (
+                "assist.blend.sigma_multipler",
+                "2",
+                "no field `sigma_multipler`",
+            ),
+            ("assist.blend", "2", "section"),
+            ("assist.blend.sigma_multiplier.x", "2", "is a value"),
+            ("assist.blend.sigma_multiplier", "two", "finite number"),
+            ("assist.blend.sigma_multiplier", "-1", "> 0"),
+            ("assist.guard", "1", "true or false"),
+            ("assist.planner.v_samples", "2.5", "whole number"),
+            ("assist.planner.v_samples", "-3", "does not fit"),
+            ("ir.mounts", "1", "list"),
+        ] {
+            let (_, m) = c.with_value(path, value).unwrap_err();
+            assert!(m.contains(want), "{path}={value}: {m}");
+        }
     }
 
     #[test]
