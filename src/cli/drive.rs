@@ -124,12 +124,14 @@ mod window {
             anyhow!("cannot open a window ({e}); `drive` needs a display (or `xvfb-run`)")
         })?;
         let options = SessionOptions {
+            live: params.live.input,
+            keyboard: params.live.keyboard,
             replay,
             record_dir: args.record.clone(),
             ..SessionOptions::default()
         };
         let session = LiveSession::new(scene, config, options).map_err(session_error)?;
-        let mut app = App::new(args, session);
+        let mut app = App::new(args, session, params.live.stick);
         event_loop
             .run_app(&mut app)
             .map_err(|e| anyhow!("the window's event loop failed: {e}"))?;
@@ -196,7 +198,14 @@ mod window {
     }
 
     impl App {
-        fn new(args: &DriveArgs, session: LiveSession) -> Self {
+        /// `stick`: the configuration's stick shaping (`None`: from the chair's limits).
+        fn new(
+            args: &DriveArgs,
+            session: LiveSession,
+            #[cfg_attr(not(feature = "gamepad"), allow(unused_variables))] stick: Option<
+                blendchair::input::gamepad::StickParams,
+            >,
+        ) -> Self {
             #[cfg(feature = "gamepad")]
             let mut session = session;
             #[cfg(feature = "gamepad")]
@@ -213,8 +222,9 @@ mod window {
                 None => "no gamepad: the keyboard drives".to_string(),
             });
             #[cfg(feature = "gamepad")]
-            let stick =
-                blendchair::input::gamepad::StickParams::for_chair(&session.sim().config().chair);
+            let stick = stick.unwrap_or_else(|| {
+                blendchair::input::gamepad::StickParams::for_chair(&session.sim().config().chair)
+            });
             Self {
                 session,
                 #[cfg(feature = "gamepad")]

@@ -35,6 +35,9 @@ use crate::chair::ChairParams;
 use crate::doorway::detector::DetectorParams;
 use crate::doorway::goal::TrackerParams;
 use crate::error::InputError;
+use crate::input::gamepad::StickParams;
+use crate::input::keyboard::KeyboardParams;
+use crate::input::live::LiveParams;
 use crate::input::models::HumanParams;
 use crate::planner::PlannerParams;
 use crate::sensors::ir::IrParams;
@@ -63,6 +66,21 @@ pub struct Config {
     /// The human-like user models of `run --user` and the evaluation (cooperative, tremor,
     /// inattentive, stress).
     pub users: HumanParams,
+    /// Live driving (`drive`): input staleness, keyboard speeds, the gamepad stick.
+    pub live: LiveSection,
+}
+
+/// Live driving's input parameters (`drive`).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct LiveSection {
+    /// When live input counts as stale (the chair stops) and as moving.
+    pub input: LiveParams,
+    /// Keyboard driving speeds.
+    pub keyboard: KeyboardParams,
+    /// The gamepad stick's shaping; `None`: dead zone 0.12, exponent 2 and full deflection at
+    /// the chair's speed limits (`StickParams::for_chair`).
+    pub stick: Option<StickParams>,
 }
 
 /// How contacts and clearance are measured (the physics' measurement settings).
@@ -155,6 +173,7 @@ impl Config {
             perception: s.perception.clone(),
             assist: AssistParams::of(&s.assist),
             users: *users,
+            live: LiveSection::default(),
         }
     }
 
@@ -430,6 +449,53 @@ impl Config {
         self.users
             .validate()
             .map_err(|(f, m)| (format!("users.{f}"), m))?;
+        self.validate_live()
+    }
+
+    fn validate_live(&self) -> Result<(), (String, String)> {
+        let l = &self.live;
+        let mut non_negative = vec![
+            ("live.input.moving_epsilon", l.input.moving_epsilon),
+            ("live.keyboard.forward_speed", l.keyboard.forward_speed),
+            ("live.keyboard.reverse_speed", l.keyboard.reverse_speed),
+            ("live.keyboard.turn_rate", l.keyboard.turn_rate),
+        ];
+        if let Some(s) = &l.stick {
+            non_negative.extend([
+                ("live.stick.max_forward_speed", s.max_forward_speed),
+                ("live.stick.max_reverse_speed", s.max_reverse_speed),
+                ("live.stick.max_angular_speed", s.max_angular_speed),
+            ]);
+            if !(s.dead_zone >= 0.0 && s.dead_zone < 1.0) {
+                return Err((
+                    "live.stick.dead_zone".into(),
+                    format!("must be in [0, 1) of full deflection, got {}", s.dead_zone),
+                ));
+            }
+            if !(s.exponent.is_finite() && s.exponent > 0.0) {
+                return Err((
+                    "live.stick.exponent".into(),
+                    format!("must be a positive number, got {}", s.exponent),
+                ));
+            }
+        }
+        for (name, v) in non_negative {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err((
+                    name.into(),
+                    format!("must be zero or a positive number, got {v}"),
+                ));
+            }
+        }
+        if !(l.input.stale_after_s.is_finite() && l.input.stale_after_s > 0.0) {
+            return Err((
+                "live.input.stale_after_s".into(),
+                format!(
+                    "must be a positive number of seconds, got {}",
+                    l.input.stale_after_s
+                ),
+            ));
+        }
         Ok(())
     }
 }

@@ -19,7 +19,10 @@ use super::live::Action;
 use crate::chair::ChairParams;
 
 /// Stick shaping and scaling. Each is a named parameter.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
+#[serde(default, deny_unknown_fields)]
 pub struct StickParams {
     /// Deflections below this (of 1) read as zero: a centred stick never creeps.
     pub dead_zone: f32,

@@ -58,7 +58,10 @@ pub enum Key {
 }
 
 /// Keyboard driving speeds. Each is a named parameter.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
+#[serde(default, deny_unknown_fields)]
 pub struct KeyboardParams {
     /// Forward speed while forward is held, m/s.
     pub forward_speed: f32,

@@ -37,7 +37,10 @@ pub enum Action {
 }
 
 /// Live-input parameters.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
+#[serde(default, deny_unknown_fields)]
 pub struct LiveParams {
     /// A moving command older than this is stale → stop, s (issue 8: 0.5 s).
     pub stale_after_s: f32,

@@ -65,9 +65,6 @@ const NOT_IN_THE_FILE: &[(&str, &str)] = &[
         "TeacherParams",
         "the teach command's teacher: not yet in the file (issue 21)",
     ),
-    ("StickParams", "the live window's gamepad mapping"),
-    ("KeyboardParams", "the live window's keyboard mapping"),
-    ("LiveParams", "the live window's loop"),
 ];
 
 fn rust_files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
@@ -135,6 +132,9 @@ fn every_parameter_struct_is_reachable_from_the_file() {
         "AxialNoise",
         "HumanParams",
         "GuardParams",
+        "StickParams",
+        "KeyboardParams",
+        "LiveParams",
     ] {
         assert!(defs.contains(n), "{n} should be in the file");
     }
