@@ -15,7 +15,11 @@ use blendchair::record::RunLog;
 use blendchair::scene::Scene;
 
 #[derive(clap::Args, Debug)]
+#[command(args_conflicts_with_subcommands = true)]
 pub struct EvaluateArgs {
+    /// `evaluate diff A B`; without a subcommand, run the campaign.
+    #[command(subcommand)]
+    pub command: Option<EvaluateCommand>,
     /// Scene files, or directories of them (every `*.ron` inside, sorted; default: the paper's four).
     #[arg(long, num_args = 1.., default_values = ["scenes/open_doorway.ron", "scenes/wall_left.ron", "scenes/wall_right.ron", "scenes/hallway.ron"])]
     pub scenes: Vec<PathBuf>,
@@ -103,6 +107,23 @@ pub struct EvaluateArgs {
     /// With `--only`: write the episode's per-tick CSV log here (as `run --log` does).
     #[arg(long, value_name = "PATH", requires = "only")]
     pub log: Option<PathBuf>,
+    /// Every episode's parameters; `--guard` and the sweeps' settings override its
+    /// `assist` section where they apply.
+    #[command(flatten)]
+    pub config: super::ConfigArg,
+}
+
+/// What `evaluate` does besides running a campaign.
+#[derive(clap::Subcommand, Debug)]
+pub enum EvaluateCommand {
+    /// Compare two finished evaluations: what differs in their manifests (configuration field
+    /// by field, inputs by hash, program, commit, seed, command) beside the metric deltas.
+    Diff {
+        /// The first evaluation's folder.
+        a: PathBuf,
+        /// The second's.
+        b: PathBuf,
+    },
 }
 
 /// Renders frames offscreen while episodes run: PNGs every [`FRAME_EVERY_TICKS`] ticks.
@@ -222,12 +243,13 @@ fn campaign(args: &EvaluateArgs) -> anyhow::Result<Campaign> {
     if args.starts == 0 {
         return Err(InputError::value("--starts", "must be at least 1").into());
     }
+    let params = Arc::new(args.config.load()?);
     // The model is checked before any episode runs.
-    let assist =
+    let mut assist =
         crate::cli::run::assist_config("variance", &args.model, &args.doorway, args.sigma_form)?;
+    params.assist.apply(&mut assist);
     let model = assist.model.clone().expect("variance has a model");
     let demos = demo::load_demo_dir(&args.demos)?;
-    let mut assist = assist;
     if let Some(spread) = blendchair::eval::stats::omega_spread(&demo::samples(&demos)) {
         assist.blend.constant_sigma = spread as f32;
     }
@@ -283,7 +305,7 @@ fn campaign(args: &EvaluateArgs) -> anyhow::Result<Campaign> {
         learning_curve,
         curve_users: args.curve_users.clone(),
         curve_starts: args.curve_starts,
-        chair: blendchair::sim::SimConfig::default().chair,
+        config: params.clone(),
     };
     if let Some((id, first, second)) = campaign.duplicate_id() {
         return Err(InputError::value(
@@ -353,6 +375,11 @@ fn shell_quote(a: &str) -> String {
 }
 
 pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
+    if let Some(EvaluateCommand::Diff { a, b }) = &args.command {
+        let d = blendchair::eval::diff::diff_results(a, b)?;
+        print!("{}", d.render(a, b));
+        return Ok(());
+    }
     let campaign = campaign(args)?;
     if let Some(id) = &args.only {
         return run_only(args, &campaign, id);
@@ -472,12 +499,30 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
         println!("frames: {n} in {}", dir.display());
     }
     written.sort();
+    // The parameters as the main matrix ran them (the constant σ from the demonstrations).
+    let mut effective = (*campaign.config).clone();
+    effective.assist = blendchair::config::AssistParams::of(&campaign.assist);
+    let mut provenance = blendchair::config::provenance::Provenance::now(
+        Some(&effective),
+        args.config.config.as_deref(),
+        Some(args.seed),
+    )?;
+    for scene in &campaign.scenes {
+        provenance.input("scene", &scene.path)?;
+    }
+    provenance.input("model", &args.model)?;
+    for d in &demo::load_demo_dir(&args.demos)? {
+        provenance.input("demonstration", &d.path)?;
+        provenance.input("demonstration sidecar", &d.path.with_extension("json"))?;
+    }
+    provenance.wall_seconds = result.wall_seconds;
     manifest::write(
         &args.out,
         std::env::args().collect(),
         result.episodes,
         result.wall_seconds,
         &written,
+        Some(provenance),
     )
     .with_context(|| format!("writing the manifest in {}", args.out.display()))?;
     let c = report::claims(&result);

@@ -46,6 +46,8 @@ pub struct RunArgs {
     /// Blender, model and doorway source while assistance runs.
     #[command(flatten)]
     pub assist: super::AssistArgs,
+    #[command(flatten)]
+    pub config: super::ConfigArg,
 }
 
 /// Builds the assistance configuration from the CLI's `--blend`, `--model`, `--doorway` and
@@ -96,15 +98,13 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     )?;
     blendchair::sim::check_sim_seconds("--seconds", args.seconds)?;
     let start = super::pose_arg(args.pose.as_deref())?;
-    let assist = args.assist.config()?;
+    let params = args.config.load()?;
     let config = SimConfig {
-        seed: args.seed,
         log: args.log.is_some(),
         start,
-        assist,
-        ..SimConfig::default()
+        ..args.assist.sim_config(&params, args.seed)?
     };
-    let user = spec.build_for(&config.chair, config.rates.control_hz)?;
+    let user = spec.build_with(&config.chair, config.rates.control_hz, &params.users)?;
     let mut sim =
         Sim::new(scene.clone(), config, user).map_err(|e| super::sim_error(e, "--scene/--pose"))?;
     let t0 = Instant::now();
@@ -114,6 +114,23 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         sim.run_log()
             .write_csv(path)
             .with_context(|| format!("writing the log {}", path.display()))?;
+        let effective = blendchair::config::Config::of(sim.config(), &params.users);
+        let mut p = blendchair::config::provenance::Provenance::now(
+            Some(&effective),
+            args.config.config.as_deref(),
+            Some(args.seed),
+        )?;
+        p.input("scene", &args.scene)?;
+        if sim.config().assist.model.is_some() {
+            p.input("model", &args.assist.model)?;
+        }
+        if let Some(replay) = &args.replay {
+            p.input("replay", replay)?;
+        }
+        p.wall_seconds = wall;
+        let manifest = blendchair::config::provenance::beside(path);
+        p.write(&manifest)
+            .with_context(|| format!("writing {}", manifest.display()))?;
     }
     let summary = RunSummary::from_sim(&sim);
     if args.json {

@@ -3,6 +3,7 @@
 
 use std::path::PathBuf;
 
+use anyhow::Context;
 use blendchair::teach::{TeachCampaign, TeachError};
 
 #[derive(clap::Args, Debug)]
@@ -22,14 +23,19 @@ pub struct TeachArgs {
     /// Longest a demonstration may take, s.
     #[arg(long, default_value_t = 45.0)]
     pub max_seconds: f32,
+    #[command(flatten)]
+    pub config: super::ConfigArg,
 }
 
 pub fn run(args: &TeachArgs) -> anyhow::Result<()> {
+    let t0 = std::time::Instant::now();
     blendchair::sim::check_sim_seconds("--max-seconds", args.max_seconds)?;
+    let params = args.config.load()?;
     let campaign = TeachCampaign {
         per_scene: args.per_scene,
         seed: args.seed,
         max_seconds: args.max_seconds,
+        config: params.sim_config(),
         ..TeachCampaign::new(args.scenes.clone(), &args.out)
     };
     let report = campaign
@@ -53,5 +59,17 @@ pub fn run(args: &TeachArgs) -> anyhow::Result<()> {
         report.demos.len(),
         args.out.display()
     );
+    let mut p = blendchair::config::provenance::Provenance::now(
+        Some(&params),
+        args.config.config.as_deref(),
+        Some(args.seed),
+    )?;
+    for s in &args.scenes {
+        p.input("scene", s)?;
+    }
+    p.wall_seconds = t0.elapsed().as_secs_f64();
+    let manifest = args.out.join(blendchair::eval::manifest::MANIFEST_FILE);
+    p.write(&manifest)
+        .with_context(|| format!("writing {}", manifest.display()))?;
     Ok(())
 }

@@ -33,7 +33,6 @@ use super::episode::{
 };
 use super::identity;
 use crate::blend::{BlendMode, BlendParams};
-use crate::chair::ChairParams;
 use crate::geom::Pose2;
 use crate::input::UserSpec;
 use crate::learning::VarianceModel;
@@ -119,8 +118,9 @@ pub struct Campaign {
     pub curve_users: Vec<String>,
     /// Start poses per scene of the learning curve.
     pub curve_starts: usize,
-    /// The chair every episode drives (and its start poses are chosen for).
-    pub chair: ChairParams,
+    /// Every episode's parameters besides assistance (`blendchair::config`): the chair (its
+    /// start poses are chosen for it), rates, sensors, perception, the user models.
+    pub config: Arc<crate::config::Config>,
 }
 
 /// Which set an episode belongs to, with its parameter.
@@ -327,7 +327,7 @@ impl Campaign {
                     let poses = (0..n)
                         .map(|k| {
                             let seed = identity::start_seed(self.seed, name, family, k);
-                            start_pose_for(scene, &self.chair, seed)
+                            start_pose_for(scene, &self.config.chair, seed)
                         })
                         .collect();
                     (family, poses)
@@ -372,7 +372,7 @@ impl Campaign {
                         user: user.clone(),
                         seed,
                         assist,
-                        chair: self.chair,
+                        config: self.config.clone(),
                     },
                     set,
                     keep_trace,

@@ -8,7 +8,6 @@ use std::process::Command;
 use std::sync::Arc;
 
 use blendchair::blend::BlendMode;
-use blendchair::chair::ChairParams;
 use blendchair::eval::campaign::{
     C1Study, CampaignResult, CurveModel, EqualSafety, Row, STRESS_USERS, Set,
 };
@@ -70,7 +69,7 @@ fn campaign(scenes: &[&str], user_names: &[&str], starts: usize, studies: bool) 
         },
         curve_users: vec!["hard-left@exit".into()],
         curve_starts: 1,
-        chair: ChairParams::default(),
+        config: Default::default(),
     }
 }
 
