@@ -137,7 +137,7 @@ impl BlendParams {
 /// deviation of the signed angular speed ω = ω_l − ω_r over every sample of the shipped
 /// demonstrations (`assets/demos`), rad/s. The test
 /// `blend::default_constant_sigma_is_the_shipped_demonstrations_spread` keeps it true.
-pub const DEFAULT_CONSTANT_SIGMA: f32 = 0.526;
+pub const DEFAULT_CONSTANT_SIGMA: f32 = 0.542;
 
 /// Default gain of the distance blender (see [`BlendParams::distance_gain`]): the largest of
 /// the swept gains {0.25, 0.5, 1, 2, 4} with no collision while blending under the six timed

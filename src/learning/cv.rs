@@ -19,9 +19,10 @@
 //! - diagnostics (not candidates): the split GMMs' full conditional mixtures, projected the
 //!   same way — what the split fit knows, before a reading reduces it to one Gaussian.
 //!
-//! **K.** Each form is scored with K = [`CvParams::fixed_k`] (the paper's 3) and with K
-//! chosen by BIC on the training folds over [`CvParams::bic`], BIC computed in the
-//! form's own space (6-D or 5-D).
+//! **K.** Each form is scored with K = [`CvParams::fixed_k`] (the paper's 3), with every K
+//! of [`CvParams::more_ks`] (so that the number of components is chosen like everything
+//! else, by held-out likelihood), and with K chosen by BIC on the training folds over
+//! [`CvParams::bic`], BIC computed in the form's own space (6-D or 5-D).
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -37,6 +38,11 @@ use super::signed::{self, SignedMixture};
 use super::variance::VarianceModel;
 use super::{AUTO_COMPONENTS, LearningError, form_em_params};
 
+/// The fixed K that `blendchair cv` scores besides the paper's 3: enough components to tile
+/// the inputs where the spread changes (within one component the conditional variance is
+/// constant), up to the top of [`AUTO_COMPONENTS`].
+pub const CV_MORE_KS: [usize; 4] = [4, 5, 6, 8];
+
 /// What [`cross_validate`] compares.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CvParams {
@@ -44,6 +50,9 @@ pub struct CvParams {
     pub em: EmParams,
     /// The fixed K of the "K = 3" candidates (the paper's).
     pub fixed_k: usize,
+    /// Further fixed K scored for every form (each its own candidate row), after
+    /// [`fixed_k`](Self::fixed_k). Default [`CV_MORE_KS`].
+    pub more_ks: Vec<usize>,
     /// Whether to add the "K by BIC" candidates, and the range BIC chooses from.
     pub bic: Option<RangeInclusive<usize>>,
     /// The forms to score. Default: all of them.
@@ -57,6 +66,7 @@ impl Default for CvParams {
         Self {
             em: EmParams::default(),
             fixed_k: 3,
+            more_ks: CV_MORE_KS.to_vec(),
             bic: Some(AUTO_COMPONENTS),
             forms: Form::ALL.to_vec(),
             diagnostics: true,
@@ -110,26 +120,44 @@ pub struct CvTable {
     pub rows: Vec<CvRow>,
 }
 
-/// The fits of one fold, per fit type.
+/// The fits of one fold, per fit type: one per fixed K (in the order of
+/// [`CvParams::ks`]) and the BIC choice.
 struct FoldFits {
-    /// (K = fixed, K by BIC) 6-D fits, without and with the floor.
-    split: Option<(gmm::Gmm, Option<gmm::Gmm>)>,
-    floored: Option<(gmm::Gmm, Option<gmm::Gmm>)>,
-    signed: Option<(SignedMixture, Option<SignedMixture>)>,
+    /// 6-D fits, without and with the floors.
+    split: Option<(Vec<gmm::Gmm>, Option<gmm::Gmm>)>,
+    floored: Option<(Vec<gmm::Gmm>, Option<gmm::Gmm>)>,
+    signed: Option<(Vec<SignedMixture>, Option<SignedMixture>)>,
 }
 
-/// Fits K = `fixed` and (if `bic`) every K of the range, keeping the lowest BIC.
+impl CvParams {
+    /// Every fixed K scored: [`fixed_k`](Self::fixed_k), then [`more_ks`](Self::more_ks)
+    /// (repeats dropped).
+    pub fn ks(&self) -> Vec<usize> {
+        let mut ks = vec![self.fixed_k];
+        for &k in &self.more_ks {
+            if !ks.contains(&k) {
+                ks.push(k);
+            }
+        }
+        ks
+    }
+}
+
+/// Fits every K of `fixed` and (if `bic`) every K of the range, keeping the lowest BIC.
 fn fit_split(
     samples: &[gmm::Sample],
     em: &EmParams,
-    fixed: usize,
+    fixed: &[usize],
     bic: &Option<RangeInclusive<usize>>,
-) -> Result<(gmm::Gmm, Option<gmm::Gmm>), LearningError> {
+) -> Result<(Vec<gmm::Gmm>, Option<gmm::Gmm>), LearningError> {
     let with_k = |k: usize| EmParams {
         components: k,
         ..em.clone()
     };
-    let fixed_fit = gmm::fit(samples, &with_k(fixed))?;
+    let fixed_fit = fixed
+        .iter()
+        .map(|&k| gmm::fit(samples, &with_k(k)))
+        .collect::<Result<Vec<_>, _>>()?;
     let best = match bic {
         Some(range) => Some(gmm::fit_auto_k(samples, range.clone(), em)?.0),
         None => None,
@@ -140,14 +168,17 @@ fn fit_split(
 fn fit_signed(
     samples: &[signed::SignedSample],
     em: &EmParams,
-    fixed: usize,
+    fixed: &[usize],
     bic: &Option<RangeInclusive<usize>>,
-) -> Result<(SignedMixture, Option<SignedMixture>), LearningError> {
+) -> Result<(Vec<SignedMixture>, Option<SignedMixture>), LearningError> {
     let with_k = |k: usize| EmParams {
         components: k,
         ..em.clone()
     };
-    let fixed_fit = signed::fit_signed(samples, &with_k(fixed))?.0;
+    let fixed_fit = fixed
+        .iter()
+        .map(|&k| Ok(signed::fit_signed(samples, &with_k(k))?.0))
+        .collect::<Result<Vec<_>, LearningError>>()?;
     let best = match bic {
         Some(range) => Some(signed::fit_signed_auto_k(samples, range.clone(), em)?.0.0),
         None => None,
@@ -169,7 +200,8 @@ pub fn cross_validate(demos: &[Demo], params: &CvParams) -> Result<CvTable, Lear
             folds.len()
         )));
     }
-    if params.fixed_k == 0 {
+    let ks = params.ks();
+    if ks.contains(&0) {
         return Err(LearningError::InvalidParameter(
             "the number of components must be at least 1".into(),
         ));
@@ -197,7 +229,7 @@ pub fn cross_validate(demos: &[Demo], params: &CvParams) -> Result<CvTable, Lear
                         fit_split(
                             &train_s,
                             &form_em_params(Form::Paper, &params.em),
-                            params.fixed_k,
+                            &ks,
                             &params.bic,
                         )
                     })
@@ -207,7 +239,7 @@ pub fn cross_validate(demos: &[Demo], params: &CvParams) -> Result<CvTable, Lear
                         fit_split(
                             &train_s,
                             &form_em_params(Form::FlooredTotal, &params.em),
-                            params.fixed_k,
+                            &ks,
                             &params.bic,
                         )
                     })
@@ -218,7 +250,7 @@ pub fn cross_validate(demos: &[Demo], params: &CvParams) -> Result<CvTable, Lear
                         fit_signed(
                             &s5,
                             &form_em_params(Form::Signed, &params.em),
-                            params.fixed_k,
+                            &ks,
                             &params.bic,
                         )
                     })
@@ -288,11 +320,17 @@ fn score_fold(
         mean_score(test, |_, w| signed::log_normal(w, mean, var)),
         0,
     ));
-    let fixed_rule = format!("K={}", params.fixed_k);
-    let mut rules: Vec<(&str, bool)> = vec![(&fixed_rule, false)];
+    // (rule, index of the fixed K, or None for the BIC choice).
+    let fixed_rules: Vec<String> = params.ks().iter().map(|k| format!("K={k}")).collect();
+    let mut rules: Vec<(&str, Option<usize>)> = fixed_rules
+        .iter()
+        .enumerate()
+        .map(|(i, r)| (r.as_str(), Some(i)))
+        .collect();
     if params.bic.is_some() {
-        rules.push(("BIC", true));
+        rules.push(("BIC", None));
     }
+    let fixed_rule = &fixed_rules[0];
     let mut signed_done = false;
     for &form in &params.forms {
         if form.representation() == Representation::Signed {
@@ -301,7 +339,7 @@ fn score_fold(
             }
             signed_done = true;
         }
-        for &(rule, bic) in &rules {
+        for &(rule, fixed) in &rules {
             let (model, forms) = match form.representation() {
                 Representation::Split => {
                     let pair = if form.floored() {
@@ -310,12 +348,18 @@ fn score_fold(
                         &fits.split
                     };
                     let (a, b) = pair.as_ref().expect("fitted for this form");
-                    let g = if bic { b.as_ref().expect("BIC fit") } else { a };
+                    let g = match fixed {
+                        Some(i) => &a[i],
+                        None => b.as_ref().expect("BIC fit"),
+                    };
                     (VarianceModel::split(g, form)?, vec![form])
                 }
                 Representation::Signed => {
                     let (a, b) = fits.signed.as_ref().expect("fitted for this form");
-                    let m = if bic { b.as_ref().expect("BIC fit") } else { a };
+                    let m = match fixed {
+                        Some(i) => &a[i],
+                        None => b.as_ref().expect("BIC fit"),
+                    };
                     let forms: Vec<Form> = params
                         .forms
                         .iter()
@@ -342,11 +386,11 @@ fn score_fold(
             ("split mixture (6-D, floored)", &fits.floored),
         ] {
             if let Some((g, _)) = pair {
-                let gmr = Gmr::new(g, CovarianceMode::Paper)?;
+                let gmr = Gmr::new(&g[0], CovarianceMode::Paper)?;
                 rows.push(row(
                     format!("{label}, {fixed_rule}"),
                     vec![],
-                    &fixed_rule,
+                    fixed_rule,
                     RowKind::Diagnostic,
                     mean_score(test, |x, w| gmr.omega_log_density(x, w, true)),
                     gmr.k(),
@@ -468,12 +512,15 @@ mod tests {
         }
         let params = CvParams {
             bic: Some(1..=2),
+            more_ks: vec![2, 3],
             ..CvParams::default()
         };
         let t = cross_validate(&demos, &params).unwrap();
         assert_eq!(t.folds.len(), 3);
-        // Baseline, 5 forms (the signed ones share a row) × 2 rules, 2 diagnostics.
-        assert_eq!(t.rows.len(), 1 + 5 * 2 + 2);
+        // Baseline, 5 forms (the signed ones share a row) × 3 rules (K = 3, K = 2 — the
+        // repeated 3 is dropped — and BIC), 2 diagnostics.
+        assert_eq!(t.rows.len(), 1 + 5 * 3 + 2);
+        assert!(t.rows.iter().any(|r| r.rule == "K=2"));
         for r in &t.rows {
             assert_eq!(r.scores.len(), 3);
             assert!(r.scores.iter().all(|s| s.is_finite()), "{r:?}");

@@ -13,9 +13,9 @@
 //! |---|---|---|
 //! | [`Form::Paper`] | 6-D split, λ only | Eq. 7 (the paper's printed form) |
 //! | [`Form::TotalVariance`] | 6-D split, λ only | Eq. 7 + spread of the component means |
-//! | [`Form::FlooredPaper`] | 6-D split, output variances ≥ [`OMEGA_RESOLUTION`]² | Eq. 7 |
-//! | [`Form::FlooredTotal`] | 6-D split, output variances ≥ [`OMEGA_RESOLUTION`]² | total variance |
-//! | [`Form::Signed`] | 5-D on (d_l, d_f, d_r, v_x, ω), var(ω) ≥ [`OMEGA_RESOLUTION`]² | std of max(±ω, 0) |
+//! | [`Form::FlooredPaper`] | 6-D split, output variances ≥ [`OMEGA_RESOLUTION`]², inputs ≥ [`INPUT_RESOLUTION`]² | Eq. 7 |
+//! | [`Form::FlooredTotal`] | 6-D split, floored as floored-paper | total variance |
+//! | [`Form::Signed`] | 5-D on (d_l, d_f, d_r, v_x, ω), var(ω) ≥ [`OMEGA_RESOLUTION`]², inputs ≥ [`INPUT_RESOLUTION`]² | std of max(±ω, 0) |
 //! | [`Form::SignedSemi`] | the same 5-D GMM | semi-deviations of ω about its mean |
 //!
 //! The two signed readings are described in [`crate::learning::signed`]. [`Form::DEFAULT`]
@@ -37,6 +37,31 @@ use super::gmr::CovarianceMode;
 /// may claim an angular-speed variance below its square: the floor enters EM's M-step on the
 /// ω_l, ω_r diagonal (split forms) or the ω diagonal (signed forms).
 pub const OMEGA_RESOLUTION: f64 = 0.05;
+
+/// The resolution of the distance features d_l, d_f, d_r, m: the occupancy grid's cell
+/// (`OccupancyParams::default().resolution`, 0.05 m). A feature is the distance to the
+/// centre of the nearest occupied cell, so readings that differ by less than a cell do not
+/// tell two places apart. The floored forms floor the variance of each distance feature at
+/// its square: without it, the many samples at exactly the features' cap (3 m, "nothing
+/// seen" — a third to a half of every demonstration) let a component collapse onto the plane
+/// d = 3 m with a spread of λ (under a millimetre), just as the split outputs collapse onto
+/// ω_l = 0, and a query on that plane is then answered by that one component alone.
+pub const FEATURE_RESOLUTION: f64 = 0.05;
+
+/// The resolution of the translational speed v_x, m/s: as for ω ([`OMEGA_RESOLUTION`]),
+/// about 2 % of a joystick's travel, over the chair's −0.4…1.0 m/s (1.4 m/s) ≈ 0.03 m/s. A
+/// demonstrator's cruise is held by the chair to far better than that, which without a
+/// floor lets a component collapse onto one cruise speed.
+pub const SPEED_RESOLUTION: f64 = 0.03;
+
+/// The floors of the inputs (d_l, d_f, d_r, v_x) in the floored forms, as resolutions (the
+/// variance floor is their square).
+pub const INPUT_RESOLUTION: [f64; 4] = [
+    FEATURE_RESOLUTION,
+    FEATURE_RESOLUTION,
+    FEATURE_RESOLUTION,
+    SPEED_RESOLUTION,
+];
 
 /// How the GMM is fitted and read (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -102,7 +127,8 @@ impl Form {
         }
     }
 
-    /// Whether the fit floors the angular-speed variances at [`OMEGA_RESOLUTION`]².
+    /// Whether the fit floors the angular-speed variances at [`OMEGA_RESOLUTION`]² and the
+    /// inputs' at [`INPUT_RESOLUTION`]².
     pub fn floored(self) -> bool {
         !matches!(self, Form::Paper | Form::TotalVariance)
     }

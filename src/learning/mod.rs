@@ -254,17 +254,21 @@ pub fn train_model_from(
     train_form_from(demos, Form::DEFAULT, components, params)
 }
 
-/// The EM settings of `form`: `params` with the angular-speed variance floor of a floored
-/// form ([`form::OMEGA_RESOLUTION`]²) on the outputs' diagonal.
+/// The EM settings of `form`: `params` with the floors of a floored form on the diagonal —
+/// the angular-speed resolution ([`form::OMEGA_RESOLUTION`]²) on the outputs and the inputs'
+/// resolutions ([`form::INPUT_RESOLUTION`]²) on the inputs.
 pub fn form_em_params(form: Form, params: &gmm::EmParams) -> gmm::EmParams {
     match (form.representation(), form.floored()) {
         (form::Representation::Signed, _) => {
-            signed::signed_em_params(params, form::OMEGA_RESOLUTION)
+            signed::signed_em_params(params, form::OMEGA_RESOLUTION, form::INPUT_RESOLUTION)
         }
         (form::Representation::Split, true) => {
             let mut p = params.clone();
             for j in OUTPUT_INDICES {
                 p.variance_floor[j] = form::OMEGA_RESOLUTION * form::OMEGA_RESOLUTION;
+            }
+            for (j, r) in INPUT_INDICES.iter().zip(form::INPUT_RESOLUTION) {
+                p.variance_floor[*j] = r * r;
             }
             p
         }
@@ -304,6 +308,7 @@ pub fn train_form_from(
             converged: report.is_some_and(|r| r.converged),
             demos: demos.iter().map(|d| d.name.clone()).collect(),
             omega_variance_floor: params.variance_floor[OUTPUT_INDICES[0]],
+            input_variance_floor: INPUT_INDICES.map(|j| params.variance_floor[j]).to_vec(),
         }
     };
     let (model, fitted, variance, bic_scores) = match form.representation() {

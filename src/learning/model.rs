@@ -109,6 +109,10 @@ pub struct TrainingInfo {
     /// The floor on the angular-speed variances applied in EM's M-step, (rad/s)²; 0 for none.
     #[serde(default)]
     pub omega_variance_floor: f64,
+    /// The floors on the input variances (d_l, d_f, d_r in m², v_x in (m/s)²) applied in
+    /// EM's M-step; empty (older files) or 0 for none.
+    #[serde(default)]
+    pub input_variance_floor: Vec<f64>,
 }
 
 /// The JSON model file. Build one with [`ModelFile::from_gmm`]; read one with

@@ -97,9 +97,13 @@ pub fn embed(samples: &[SignedSample]) -> Vec<gmm::Sample> {
 }
 
 /// The EM settings of a signed fit: `params` with the variance of ω floored at
-/// `resolution`² (and no floor elsewhere).
-pub fn signed_em_params(params: &EmParams, resolution: f64) -> EmParams {
+/// `resolution`² and that of each input (d_l, d_f, d_r, v_x) at `inputs`² (none on the
+/// constant sixth coordinate of the embedding).
+pub fn signed_em_params(params: &EmParams, resolution: f64, inputs: [f64; 4]) -> EmParams {
     let mut floor = [0.0; 6];
+    for (f, r) in floor.iter_mut().zip(inputs) {
+        *f = r * r;
+    }
     floor[SIGNED_OUTPUT_INDEX] = resolution * resolution;
     EmParams {
         variance_floor: floor,
@@ -637,11 +641,18 @@ mod tests {
     fn the_embedded_fit_equals_a_density_over_five_dimensions() {
         let demos = crate::learning::synthetic::demos(4, 60, 3);
         let s = signed_samples(&demos);
-        let p = signed_em_params(&EmParams::default(), OMEGA_RESOLUTION);
+        let p = signed_em_params(
+            &EmParams::default(),
+            OMEGA_RESOLUTION,
+            crate::learning::form::INPUT_RESOLUTION,
+        );
         let (m, _) = fit_signed(&s, &p).unwrap();
         assert_eq!(m.k(), 3);
         for k in 0..m.k() {
             assert!(m.covariance(k)[4][4] >= OMEGA_RESOLUTION.powi(2) * (1.0 - 1e-12));
+            for (j, r) in crate::learning::form::INPUT_RESOLUTION.iter().enumerate() {
+                assert!(m.covariance(k)[j][j] >= r * r * (1.0 - 1e-12));
+            }
         }
         // The conditional mixture integrates to 1 over ω.
         let g = SignedGmr::new(&m, SignedReading::Rectified).unwrap();

@@ -2,9 +2,14 @@
 //! (scenes × exits × speeds), each a CSV with its JSON sidecar in one directory, the way
 //! `learning::demo` loads them.
 //!
-//! Demonstration `i` of a scene drives to exit `i mod exits` at the slow speed for even
-//! `i`, the moderate one for odd `i`, from the scene's start varied by a seeded draw (kept
-//! clear of walls). A collision fails the campaign: the teacher never collides (tested).
+//! Demonstrations come in pairs, one at each speed: demonstration `i` of a scene drives to
+//! exit `(i / 2) mod exits` at the slow speed for even `i` and the moderate one for odd `i`
+//! ([`plan_of`]), so every exit driven is driven at both speeds and the speed is never
+//! confounded with the way the chair turns (with `i mod exits`, six demonstrations in a
+//! scene with seven exits drove every left-turning exit at the moderate speed and every
+//! right-turning one slowly). Each starts from the scene's start varied by a seeded draw
+//! (kept clear of walls). A collision fails the campaign: the teacher never collides
+//! (tested).
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -169,6 +174,18 @@ pub enum TeachError {
     },
 }
 
+/// The exit (an index into the scene's `exits` candidates) and the speed of a scene's
+/// demonstration `i`: exit `(i / 2) mod exits`, slow for even `i`, moderate for odd `i` —
+/// every exit at both speeds, in pairs.
+pub fn plan_of(i: usize, exits: usize) -> (usize, TeachSpeed) {
+    let speed = if i % 2 == 0 {
+        TeachSpeed::Slow
+    } else {
+        TeachSpeed::Moderate
+    };
+    ((i / 2) % exits.max(1), speed)
+}
+
 /// Runs `campaign` with no progress reports.
 pub fn run(campaign: &TeachCampaign) -> Result<TeachReport, TeachError> {
     campaign.run(&mut |_| {})
@@ -215,12 +232,8 @@ impl TeachCampaign {
         let total = report.demos.len();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(self.seed ^ (total as u64 + 1));
         for i in 0..self.per_scene {
-            let exit = exits[i % exits.len()];
-            let speed = if i % 2 == 0 {
-                TeachSpeed::Slow
-            } else {
-                TeachSpeed::Moderate
-            };
+            let (exit_index, speed) = plan_of(i, exits.len());
+            let exit = exits[exit_index];
             let start = self.vary_start(&scene, &mut rng);
             let plan = TeachPlan {
                 exit,
@@ -255,11 +268,7 @@ impl TeachCampaign {
             );
             meta.exit = Some(exit);
             meta.seed = Some(seed);
-            meta.notes = format!(
-                "scripted teacher, exit {} of {}",
-                i % exits.len(),
-                exits.len()
-            );
+            meta.notes = format!("scripted teacher, exit {exit_index} of {}", exits.len());
             let writer = DemoWriter::create(&file, &meta).map_err(|error| TeachError::Create {
                 file: file.clone(),
                 error,
@@ -332,5 +341,26 @@ impl TeachCampaign {
                 break;
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_exit_driven_is_driven_at_both_speeds() {
+        for exits in 1..=7 {
+            let plans: Vec<_> = (0..6).map(|i| plan_of(i, exits)).collect();
+            for &(e, _) in &plans {
+                assert!(e < exits);
+                for speed in [TeachSpeed::Slow, TeachSpeed::Moderate] {
+                    assert!(plans.contains(&(e, speed)), "{exits} exits: {plans:?}");
+                }
+            }
+        }
+        assert_eq!(plan_of(0, 7), (0, TeachSpeed::Slow));
+        assert_eq!(plan_of(1, 7), (0, TeachSpeed::Moderate));
+        assert_eq!(plan_of(4, 7), (2, TeachSpeed::Slow));
     }
 }

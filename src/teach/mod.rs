@@ -241,13 +241,19 @@ impl TeacherParams {
     /// measures it) shows at speed `v` (m/s), before the rollout safety cap, rad/s.
     ///
     /// Zero at or below the margin, the full amplitude at and beyond
-    /// [`full_clearance`](Self::full_clearance), a smoothstep (continuous slope, monotone)
-    /// between; times min(1, a_lat / (|v| · max_amplitude)) for the lateral-acceleration
+    /// [`full_clearance`](Self::full_clearance), and between the cubic ½(3x − x³) of the
+    /// clearance's fraction x of the way from the margin to the full clearance: monotone,
+    /// joining the full amplitude with zero slope (no kink where the wall stops mattering),
+    /// and steepest next to the wall (1.5× the straight line's slope), where every centimetre
+    /// of clearance is worth the most turn. A smoothstep, flat at the margin too, showed
+    /// less than the demonstrator's resolution in a doorway (0.3 % of the amplitude at
+    /// 0.1 m): the demonstrations could not tell a doorway at one speed from one at the
+    /// other. Times min(1, a_lat / (|v| · max_amplitude)) for the lateral-acceleration
     /// limit. A non-finite clearance that is not +∞ counts as none.
     pub fn side_amplitude(&self, clearance: f32, v: f32) -> f32 {
         let x = (clearance - self.margin) / (self.full_clearance - self.margin);
         let x = if x.is_nan() { 0.0 } else { x.clamp(0.0, 1.0) };
-        let shape = x * x * (3.0 - 2.0 * x);
+        let shape = 0.5 * x * (3.0 - x * x);
         let widest = if v.abs() > MIN_SPEED_FOR_ACCEL_LIMIT {
             self.max_amplitude.min(self.max_lateral_accel / v.abs())
         } else {
@@ -703,7 +709,8 @@ mod tests {
             let c = p.margin + (p.full_clearance - p.margin) * k as f32 / n as f32;
             let a = p.side_amplitude(c, 0.3);
             assert!(a > previous, "{c}: {a} after {previous}");
-            // Smooth: no step bigger than the smoothstep's steepest slope allows.
+            // Continuous: no step bigger than the shape's steepest slope (1.5, at the
+            // margin) allows.
             assert!(
                 a - previous < 1.5 * p.max_amplitude / n as f32 + 1e-6,
                 "{c}"

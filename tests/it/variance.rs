@@ -74,7 +74,7 @@ fn the_shipped_model_is_the_default_form_and_the_paper_form_ships_beside_it() {
 }
 
 #[test]
-#[ignore = "issue 12, open: on the re-recorded demonstrations the CV winner gives ρ = −1.00 (left) and −1.00 (right), σ_near/σ_far = 1.14 and 0.99 at 0.3 m; the demonstrations hardly cover this sweep (one side ≤ 0.3 m, the other open, d_f open); run with --ignored"]
+#[ignore = "issue 12, open: on the demonstrations re-recorded with the per-side teacher (½(3x − x³) narrowing) and exits × speeds, the shipped signed K = 3 model is flat along the sweep (σ_l 0.332–0.330, σ_r 0.330–0.331): ρ = −1.00 (left) and +1.00 (right), σ_near/σ_far = 1.01 and 1.00 at 0.3 m. The data do narrow there (std of max(ω, 0) toward a wall 0.3–0.6 m away with the other side ≥ 1 m at 0.2–0.4 m/s: 0.21 left, 0.17–0.23 right, against 0.41–0.44 in the open), but 6.6 % of the samples have one side under 0.6 m and the other open, and K = 3 spends its components on the doorway, the cap d_l = 3 m and the rest, while every larger K loses held-out likelihood (cv); run with --ignored"]
 fn sigma_on_each_side_grows_with_that_sides_clearance() {
     for side in 0..2 {
         let (d, s) = sweep(&MODEL, side);
@@ -97,7 +97,7 @@ fn sigma_on_each_side_grows_with_that_sides_clearance() {
 }
 
 #[test]
-#[ignore = "issue 12, open: σ_r in the doorway is 0.027 at 0.6 m/s vs 0.022 at 0.3 m/s (σ_l 0.023 vs 0.025; sides differ by 11 % and 14 %); the demonstrations' own ω spread there is 0.070 slow vs 0.078 moderate; run with --ignored"]
+#[ignore = "issue 12, open: σ_l in the doorway narrows (0.0314 at 0.6 m/s vs 0.0356 at 0.3) but σ_r does not (0.0364 vs 0.0342); the sides differ by 4 % and 14 %. The demonstrations narrow there now (ω std with both sides < 0.3 m: 0.062 at 0.25–0.35 m/s, 0.049 at 0.55–0.65 m/s; were 0.038 and 0.045), but one K = 3 component holds the whole doorway at both speeds; run with --ignored"]
 fn in_the_doorway_sigma_narrows_with_speed_and_is_the_same_both_ways() {
     let slow = MODEL.sigma([DOOR, open(), DOOR, SLOW]);
     let fast = MODEL.sigma([DOOR, open(), DOOR, MODERATE]);
@@ -118,7 +118,6 @@ fn in_the_doorway_sigma_narrows_with_speed_and_is_the_same_both_ways() {
 }
 
 #[test]
-#[ignore = "issue 12, open: the doorway component's var(ω) sits at the floor (0.05 rad/s)²: the demonstrations vary less than the stated resolution there; run with --ignored"]
 fn no_component_of_the_shipped_model_sits_at_the_floor() {
     let file = ModelFile::load(SHIPPED).unwrap();
     let floor = OMEGA_RESOLUTION * OMEGA_RESOLUTION;
@@ -166,7 +165,7 @@ fn max_relative_change(a: &VarianceModel, b: &VarianceModel) -> f64 {
 }
 
 #[test]
-#[ignore = "issue 12, open: seed 2 moves σ by 54 % on the grid (K = 3 signed fit, different EM optima); run with --ignored"]
+#[ignore = "issue 12, open: with 48 EM restarts every seed reaches the same family of optima (log-likelihood −11,599 to −11,847 for seeds 0–5; with the former 4 restarts seeds ended 6,000 nats apart), but σ on the grid still moves by 64.4, 24.6, 50.7, 35.6 and 54.7 % for seeds 1–5: near-equal optima of the K = 3 signed fit that differ where the demonstrations are sparse; run with --ignored"]
 fn retraining_with_five_seeds_moves_sigma_by_less_than_ten_percent() {
     let file = ModelFile::load(SHIPPED).unwrap();
     let k = file.priors.len();
@@ -189,6 +188,7 @@ fn retraining_with_five_seeds_moves_sigma_by_less_than_ten_percent() {
 fn the_shipped_form_beats_constant_sigma_in_held_out_log_likelihood() {
     let params = CvParams {
         fixed_k: ModelFile::load(SHIPPED).unwrap().priors.len(),
+        more_ks: vec![],
         bic: None,
         forms: vec![MODEL.form()],
         diagnostics: false,
@@ -204,6 +204,41 @@ fn the_shipped_form_beats_constant_sigma_in_held_out_log_likelihood() {
         b.mean(),
         table.to_text()
     );
+}
+
+/// Standard deviation of the shipped demonstrations' ω over the samples that `keep`.
+fn demo_omega_std(keep: impl Fn(&[f64; 6]) -> bool) -> (f64, usize) {
+    let w: Vec<f64> = demo::samples(&DEMOS)
+        .iter()
+        .filter(|s| keep(s))
+        .map(|s| s[4] - s[5])
+        .collect();
+    let n = w.len() as f64;
+    let mean = w.iter().sum::<f64>() / n;
+    let var = w.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n;
+    (var.sqrt(), w.len())
+}
+
+#[test]
+fn the_shipped_demonstrations_narrow_with_speed_in_the_doorway_and_in_the_open() {
+    // What the model can learn at most: the demonstrations themselves. In the doorway (both
+    // sides under 0.3 m) the spread is above the demonstrator's resolution at the slow speed
+    // and narrower at the moderate one; in the open (both sides ≥ 1 m) too.
+    let slow = |v: f64| (0.25..0.35).contains(&v);
+    let moderate = |v: f64| (0.55..0.65).contains(&v);
+    let door = |s: &[f64; 6]| s[0] < 0.3 && s[2] < 0.3;
+    let open_space = |s: &[f64; 6]| s[0] >= 1.0 && s[2] >= 1.0;
+    let (door_slow, n1) = demo_omega_std(|s| door(s) && slow(s[3]));
+    let (door_moderate, n2) = demo_omega_std(|s| door(s) && moderate(s[3]));
+    let (open_slow, n3) = demo_omega_std(|s| open_space(s) && slow(s[3]));
+    let (open_moderate, n4) = demo_omega_std(|s| open_space(s) && moderate(s[3]));
+    eprintln!(
+        "doorway: {door_slow:.3} (n={n1}) slow, {door_moderate:.3} (n={n2}) moderate; open: {open_slow:.3} (n={n3}), {open_moderate:.3} (n={n4})"
+    );
+    assert!(n1.min(n2).min(n3).min(n4) >= 100);
+    assert!(door_slow > OMEGA_RESOLUTION, "doorway, slow: {door_slow}");
+    assert!(door_moderate < door_slow);
+    assert!(open_moderate < open_slow);
 }
 
 #[test]

@@ -118,6 +118,9 @@ pub(super) struct Run {
     acc: Vec<Acc>,
     /// Log-likelihood of the parameters the run will return.
     pub(super) log_likelihood: f64,
+    /// With a variance floor: the best evaluated parameters so far and their
+    /// log-likelihood, if they are not the current ones (see [`Run::advance`]).
+    best: Option<(f64, Params)>,
     /// `Some(converged)` once the run has stopped.
     pub(super) stopped: Option<bool>,
 }
@@ -146,8 +149,20 @@ impl Run {
             evaluated: false,
             acc: vec![Acc::ZERO; k],
             log_likelihood: f64::NEG_INFINITY,
+            best: None,
             stopped: None,
         }
+    }
+
+    /// Stops the run; with a floor, returns to the best parameters it has evaluated.
+    fn stop(&mut self, converged: bool) {
+        if let Some((ll, p)) = self.best.take()
+            && ll > self.log_likelihood
+        {
+            self.params = p;
+            self.log_likelihood = ll;
+        }
+        self.stopped = Some(converged);
     }
 
     /// Stops the run and falls back to the parameters before the last M-step (whose
@@ -163,6 +178,15 @@ impl Run {
 
     /// Iterates until convergence, failure, or `m_step_limit` M-steps (the run can then be
     /// resumed with a higher limit).
+    ///
+    /// Without a variance floor every M-step maximises, so the log-likelihood never falls:
+    /// a fall can only be rounding at convergence, and the run stops there with the previous
+    /// mixture. A floored M-step (the diagonal raised to the floor) is not the constrained
+    /// maximum, and the log-likelihood can dip on the way to a better optimum — stopping at
+    /// the first dip ends most floored runs a few iterations in, far from convergence and
+    /// wherever their initialisation happened to be. So with a floor a dip larger than the
+    /// tolerance does not stop the run: it goes on until the gain is within the tolerance
+    /// (either way) or the iterations run out, and returns the best mixture it evaluated.
     pub(super) fn advance(
         &mut self,
         ctx: &Context,
@@ -188,9 +212,22 @@ impl Run {
                 self.acc = acc;
                 self.evaluated = true;
                 self.log_likelihood = ll;
+                let floored = ctx.em.variance_floor.iter().any(|f| *f > 0.0);
                 if let Some(last) = last {
                     let gain = (ll - last) / ctx.n;
-                    if gain < 0.0 {
+                    let tolerance = ctx.em.tolerance * (ll / ctx.n).abs().max(1.0);
+                    if floored {
+                        if gain < 0.0 && self.best.as_ref().is_none_or(|(b, _)| last > *b) {
+                            // Keep the mixture before the dip (the one `previous` holds).
+                            if let Some(p) = &self.previous {
+                                self.best = Some((last, p.clone()));
+                            }
+                        }
+                        if gain.abs() <= tolerance {
+                            self.stop(true);
+                            return;
+                        }
+                    } else if gain < 0.0 {
                         // A decrease can only come from rounding at convergence: the
                         // previous mixture is the better one.
                         if let Some(p) = self.previous.take() {
@@ -201,14 +238,14 @@ impl Run {
                         self.stopped = Some(true);
                         return;
                     }
-                    if gain <= ctx.em.tolerance * (ll / ctx.n).abs().max(1.0) {
+                    if !floored && gain <= tolerance {
                         self.stopped = Some(true);
                         return;
                     }
                 }
             }
             if self.m_steps >= ctx.em.max_iterations {
-                self.stopped = Some(false);
+                self.stop(false);
                 return;
             }
             if self.m_steps >= m_step_limit {

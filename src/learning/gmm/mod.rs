@@ -72,7 +72,12 @@ pub struct EmParams {
     /// Capped at the number of distinct samples.
     pub components: usize,
     /// Number of independent k-means++ initialisations; the fit with the highest
-    /// log-likelihood is kept. Default 4.
+    /// log-likelihood is kept (scikit-learn's `n_init`). Default 48: on the shipped
+    /// demonstrations (signed form, K = 3) the optimum EM reaches depends on where it starts
+    /// — with 4 restarts six seeds ended 6,000 nats apart (−12,237 to −18,442), with 16 still
+    /// 6,200 apart, with 48 within 450 (−12,191 to −12,639; the best solutions put a
+    /// component on the features' cap, d_l = 3 m, which few initialisations find). Screening
+    /// keeps that cheap.
     pub restarts: usize,
     /// Seed of the random stream (`ChaCha8Rng`) that drives the initialisations. Default 0.
     pub seed: u64,
@@ -80,7 +85,9 @@ pub struct EmParams {
     pub kmeans_iterations: usize,
     /// Screening ("small EM", Biernacki, Celeux & Govaert 2003): every restart first runs
     /// this many EM iterations, and only the one with the highest log-likelihood then
-    /// continues to convergence. 0 runs every restart to convergence. Default 15.
+    /// continues to convergence. 0 runs every restart to convergence. Default 20 (on the
+    /// shipped demonstrations it picks the same winners as running every restart to the
+    /// end).
     pub screening_iterations: usize,
     /// Most EM iterations (M-steps) of a run. Default 200.
     pub max_iterations: usize,
@@ -104,10 +111,10 @@ impl Default for EmParams {
     fn default() -> Self {
         Self {
             components: 3,
-            restarts: 4,
+            restarts: 48,
             seed: 0,
             kmeans_iterations: 5,
-            screening_iterations: 15,
+            screening_iterations: 20,
             max_iterations: 200,
             tolerance: 1e-5,
             regularisation: 1e-6,
