@@ -178,7 +178,7 @@ pub enum TeachError {
 /// demonstration `i`: exit `(i / 2) mod exits`, slow for even `i`, moderate for odd `i` —
 /// every exit at both speeds, in pairs.
 pub fn plan_of(i: usize, exits: usize) -> (usize, TeachSpeed) {
-    let speed = if i % 2 == 0 {
+    let speed = if i.is_multiple_of(2) {
         TeachSpeed::Slow
     } else {
         TeachSpeed::Moderate

@@ -186,6 +186,53 @@ fn em_log_likelihood_never_decreases() {
 }
 
 #[test]
+fn a_floored_fit_runs_past_its_dips_and_returns_the_best_mixture_it_saw() {
+    // The shipped demonstrations in the signed form's floored space: the floored M-step is
+    // not an exact maximisation and the log-likelihood dips on the way.
+    let demos = demo::load_demo_dir("assets/demos").unwrap();
+    let samples =
+        blendchair::learning::signed::embed(&blendchair::learning::signed::signed_samples(&demos));
+    let mut went_on = 0;
+    for seed in 0..3 {
+        let params = blendchair::learning::form_em_params(
+            blendchair::learning::Form::Signed,
+            &EmParams {
+                restarts: 1,
+                seed,
+                ..EmParams::default()
+            },
+        );
+        let fit = gmm::fit(&samples, &params).unwrap();
+        let report = fit.fit_report().unwrap();
+        let best = report
+            .trace
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert_eq!(
+            report.log_likelihood, best,
+            "seed {seed}: {:?}",
+            report.trace
+        );
+        assert!(
+            (fit.log_likelihood(&samples) - best).abs() < 1e-9 * best.abs(),
+            "seed {seed}: the returned mixture is not the best one evaluated"
+        );
+        // A dip larger than the tolerance, with iterations after it.
+        let n = samples.len() as f64;
+        let dips = report
+            .trace
+            .windows(2)
+            .enumerate()
+            .filter(|(_, w)| (w[0] - w[1]) / n > params.tolerance * (w[1] / n).abs().max(1.0));
+        if dips.map(|(i, _)| i).any(|i| i + 2 < report.trace.len()) {
+            went_on += 1;
+        }
+    }
+    assert!(went_on > 0, "no run went on past a dip");
+}
+
+#[test]
 fn the_same_seed_gives_the_same_model() {
     let samples = demo::samples(&synthetic::demos(4, 100, 1));
     let a = gmm::fit(&samples, &EmParams::default()).unwrap();

@@ -28,7 +28,8 @@
 //!   component without points.
 //!
 //! The log-likelihood of every iteration of the winning restart is kept in
-//! [`FitReport::trace`] (EM never lets it decrease). [`fit_auto_k`] chooses K by BIC.
+//! [`FitReport::trace`] (without a variance floor EM never lets it decrease; a floored run
+//! can dip and returns the best mixture it evaluated). [`fit_auto_k`] chooses K by BIC.
 //!
 //! The inner loop (one pass over the data per iteration, doing the E-step and accumulating
 //! the M-step statistics at once, with each component's inverse Cholesky factor precomputed)
@@ -129,8 +130,10 @@ pub struct FitReport {
     /// Total log-likelihood of the samples under the returned mixture (natural log).
     pub log_likelihood: f64,
     /// Total log-likelihood at every EM iteration of the winning restart, starting with the
-    /// initial mixture. EM stops at the first entry that is not higher than the one before
-    /// (or within the tolerance of it); `log_likelihood` is the highest entry.
+    /// initial mixture. Without a variance floor EM stops at the first entry that is not
+    /// higher than the one before (or within the tolerance of it); a floored run stops once
+    /// an entry is within the tolerance of the one before, either way, or at the iteration
+    /// limit. `log_likelihood` is the highest entry.
     pub trace: Vec<f64>,
     /// M-steps done by the winning restart.
     pub iterations: usize,
