@@ -28,7 +28,8 @@
 //!   component without points.
 //!
 //! The log-likelihood of every iteration of the winning restart is kept in
-//! [`FitReport::trace`] (EM never lets it decrease). [`fit_auto_k`] chooses K by BIC.
+//! [`FitReport::trace`] (without a variance floor EM never lets it decrease; a floored run
+//! can dip and returns the best mixture it evaluated). [`fit_auto_k`] chooses K by BIC.
 //!
 //! The inner loop (one pass over the data per iteration, doing the E-step and accumulating
 //! the M-step statistics at once, with each component's inverse Cholesky factor precomputed)
@@ -72,7 +73,12 @@ pub struct EmParams {
     /// Capped at the number of distinct samples.
     pub components: usize,
     /// Number of independent k-means++ initialisations; the fit with the highest
-    /// log-likelihood is kept. Default 4.
+    /// log-likelihood is kept (scikit-learn's `n_init`). Default 48: on the shipped
+    /// demonstrations (signed form, K = 3) the optimum EM reaches depends on where it starts
+    /// — with 4 restarts six seeds ended 6,000 nats apart (−12,237 to −18,442), with 16 still
+    /// 6,200 apart, with 48 within 450 (−12,191 to −12,639; the best solutions put a
+    /// component on the features' cap, d_l = 3 m, which few initialisations find). Screening
+    /// keeps that cheap.
     pub restarts: usize,
     /// Seed of the random stream (`ChaCha8Rng`) that drives the initialisations. Default 0.
     pub seed: u64,
@@ -80,7 +86,9 @@ pub struct EmParams {
     pub kmeans_iterations: usize,
     /// Screening ("small EM", Biernacki, Celeux & Govaert 2003): every restart first runs
     /// this many EM iterations, and only the one with the highest log-likelihood then
-    /// continues to convergence. 0 runs every restart to convergence. Default 15.
+    /// continues to convergence. 0 runs every restart to convergence. Default 20 (on the
+    /// shipped demonstrations it picks the same winners as running every restart to the
+    /// end).
     pub screening_iterations: usize,
     /// Most EM iterations (M-steps) of a run. Default 200.
     pub max_iterations: usize,
@@ -104,10 +112,10 @@ impl Default for EmParams {
     fn default() -> Self {
         Self {
             components: 3,
-            restarts: 4,
+            restarts: 48,
             seed: 0,
             kmeans_iterations: 5,
-            screening_iterations: 15,
+            screening_iterations: 20,
             max_iterations: 200,
             tolerance: 1e-5,
             regularisation: 1e-6,
@@ -122,8 +130,10 @@ pub struct FitReport {
     /// Total log-likelihood of the samples under the returned mixture (natural log).
     pub log_likelihood: f64,
     /// Total log-likelihood at every EM iteration of the winning restart, starting with the
-    /// initial mixture. EM stops at the first entry that is not higher than the one before
-    /// (or within the tolerance of it); `log_likelihood` is the highest entry.
+    /// initial mixture. Without a variance floor EM stops at the first entry that is not
+    /// higher than the one before (or within the tolerance of it); a floored run stops once
+    /// an entry is within the tolerance of the one before, either way, or at the iteration
+    /// limit. `log_likelihood` is the highest entry.
     pub trace: Vec<f64>,
     /// M-steps done by the winning restart.
     pub iterations: usize,
