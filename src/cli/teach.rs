@@ -36,6 +36,7 @@ pub fn run(args: &TeachArgs) -> anyhow::Result<()> {
         seed: args.seed,
         max_seconds: args.max_seconds,
         config: params.sim_config(),
+        teacher: params.teacher,
         ..TeachCampaign::new(args.scenes.clone(), &args.out)
     };
     let report = campaign

@@ -42,6 +42,7 @@ use crate::input::models::HumanParams;
 use crate::planner::PlannerParams;
 use crate::sensors::ir::IrParams;
 use crate::sim::{AssistConfig, PerceptionConfig, Rates, SimConfig};
+use crate::teach::TeacherParams;
 
 pub use annotate::{annotated_text, defaults_text};
 
@@ -68,6 +69,8 @@ pub struct Config {
     pub users: HumanParams,
     /// Live driving (`drive`): input staleness, keyboard speeds, the gamepad stick.
     pub live: LiveSection,
+    /// The scripted teacher of `teach`: speeds, per-side amplitudes, the safety rollout.
+    pub teacher: TeacherParams,
 }
 
 /// Live driving's input parameters (`drive`).
@@ -174,6 +177,7 @@ impl Config {
             assist: AssistParams::of(&s.assist),
             users: *users,
             live: LiveSection::default(),
+            teacher: TeacherParams::default(),
         }
     }
 
@@ -449,6 +453,10 @@ impl Config {
         self.users
             .validate()
             .map_err(|(f, m)| (format!("users.{f}"), m))?;
+        self.teacher.validate().map_err(|e| {
+            let field = e.parameter.rsplit("::").next().unwrap_or(&e.parameter);
+            (format!("teacher.{field}"), e.message)
+        })?;
         self.validate_live()
     }
 

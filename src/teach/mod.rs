@@ -64,7 +64,10 @@ pub enum Side {
 }
 
 /// Teacher parameters.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
+#[serde(default, deny_unknown_fields)]
 pub struct TeacherParams {
     /// Cruise speed of the slow class, m/s.
     pub slow_speed: f32,

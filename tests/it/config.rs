@@ -61,10 +61,6 @@ const NOT_IN_THE_FILE: &[(&str, &str)] = &[
     ("Fig4Config", "the fig4 command's flags"),
     ("CvParams", "the cv command's flags"),
     ("EmParams", "the train command's flags (K, restarts, seed)"),
-    (
-        "TeacherParams",
-        "the teach command's teacher: not yet in the file (issue 21)",
-    ),
 ];
 
 fn rust_files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
@@ -135,6 +131,7 @@ fn every_parameter_struct_is_reachable_from_the_file() {
         "StickParams",
         "KeyboardParams",
         "LiveParams",
+        "TeacherParams",
     ] {
         assert!(defs.contains(n), "{n} should be in the file");
     }
@@ -494,4 +491,50 @@ fn evaluate_diff_names_the_one_parameter_that_differs() {
     ]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("no finished evaluation"), "{err}");
+}
+
+#[test]
+fn teach_takes_the_teacher_from_the_file_and_teach_and_train_record_their_provenance() {
+    let dir = tempfile::tempdir().unwrap();
+    let demos = dir.path().join("demos");
+    let slow = write(dir.path(), "slow.ron", "(teacher: (slow_speed: 0.2))");
+    let (code, _, err) = blendchair(&[
+        "teach",
+        "--scenes",
+        "scenes/open_doorway.ron",
+        "--per-scene",
+        "1",
+        "--out",
+        demos.to_str().unwrap(),
+        "--config",
+        &slow,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let read = |p: &Path| -> blendchair::config::provenance::Provenance {
+        serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+    };
+    let taught = read(&demos.join("manifest.json"));
+    assert_eq!(taught.config.as_ref().unwrap().teacher.slow_speed, 0.2);
+    assert_eq!(taught.inputs[0].role, "scene");
+    // The slow demonstration cruises at the file's speed, not the default 0.3 m/s.
+    let mut r = csv::Reader::from_path(demos.join("open_doorway_00.csv")).unwrap();
+    let v = r.headers().unwrap().iter().position(|h| h == "v").unwrap();
+    let top = r
+        .records()
+        .map(|row| row.unwrap()[v].parse::<f32>().unwrap())
+        .fold(0.0f32, f32::max);
+    assert!(top <= 0.21 && top > 0.15, "top speed {top}");
+    let model = dir.path().join("model.json");
+    let (code, _, err) = blendchair(&[
+        "train",
+        "--demos",
+        demos.to_str().unwrap(),
+        "--out",
+        model.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let trained = read(&dir.path().join("model.json.manifest.json"));
+    let roles: Vec<&str> = trained.inputs.iter().map(|i| i.role.as_str()).collect();
+    assert_eq!(roles, ["demonstration", "demonstration sidecar"]);
+    assert!(trained.config.is_none());
 }
