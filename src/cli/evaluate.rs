@@ -111,6 +111,12 @@ pub struct EvaluateArgs {
     /// `assist` section where they apply.
     #[command(flatten)]
     pub config: super::ConfigArg,
+    /// Sweep one parameter of the configuration over the main matrix:
+    /// `PATH=V1,V2,…` (e.g. `assist.blend.sigma_multiplier=1,2,3`,
+    /// `assist.planner.max_speed=0.5,0.8`, `assist.guard=false,true`); every main episode runs
+    /// once per value (set `sweep`, the value in `param`), and the report tabulates them.
+    #[arg(long, value_name = "PATH=V1,V2,…")]
+    pub sweep: Option<String>,
 }
 
 /// What `evaluate` does besides running a campaign.
@@ -306,7 +312,22 @@ fn campaign(args: &EvaluateArgs) -> anyhow::Result<Campaign> {
         curve_users: args.curve_users.clone(),
         curve_starts: args.curve_starts,
         config: params.clone(),
+        sweep: None,
     };
+    let mut campaign = campaign;
+    if let Some(spec) = &args.sweep {
+        let bad = |m: String| InputError::value("--sweep", m);
+        let (path, values) = spec.split_once('=').ok_or_else(|| {
+            bad(format!(
+                "expected PATH=V1,V2,… (e.g. assist.blend.sigma_multiplier=1,2,3), got `{spec}`"
+            ))
+        })?;
+        let values: Vec<String> = values.split(',').map(str::to_string).collect();
+        let sweep = campaign
+            .sweep_of(path.trim(), &values)
+            .map_err(|(what, m)| bad(format!("{what}: {m}")))?;
+        campaign.sweep = Some(sweep);
+    }
     if let Some((id, first, second)) = campaign.duplicate_id() {
         return Err(InputError::value(
             "--scenes/--users/--blend",

@@ -121,6 +121,30 @@ pub struct Campaign {
     /// Every episode's parameters besides assistance (`blendchair::config`): the chair (its
     /// start poses are chosen for it), rates, sensors, perception, the user models.
     pub config: Arc<crate::config::Config>,
+    /// A sweep of one parameter over the main matrix (`evaluate --sweep`); `None`: none. Build
+    /// it with [`Campaign::sweep_of`].
+    pub sweep: Option<Sweep>,
+}
+
+/// One parameter swept over the main matrix: every main episode (same starts, and seeds
+/// shared across the values, so the values are compared on the same episodes) once per value.
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    /// The field's path in the configuration (`assist.blend.sigma_multiplier`).
+    pub path: String,
+    /// The values, in the order given.
+    pub values: Vec<SweepValue>,
+}
+
+/// One value of a [`Sweep`].
+#[derive(Debug, Clone)]
+pub struct SweepValue {
+    /// As given (`2`, `true`, `none`).
+    pub text: String,
+    /// As `metrics.csv`'s `param` (booleans 0/1; `none` NaN).
+    pub param: f32,
+    /// The main matrix's effective configuration with this value set.
+    pub config: Arc<crate::config::Config>,
 }
 
 /// Which set an episode belongs to, with its parameter.
@@ -135,6 +159,8 @@ pub enum Set {
     Judge(BlendMode, f32),
     /// Learning curve: demonstrations per scene, subset.
     Curve(usize, usize),
+    /// A parameter sweep over the main matrix at this value (see [`Sweep`]).
+    Sweep(f32),
 }
 
 impl Set {
@@ -147,13 +173,14 @@ impl Set {
             Set::Tune(..) => "tune",
             Set::Judge(..) => "judge",
             Set::Curve(..) => "curve",
+            Set::Sweep(..) => "sweep",
         }
     }
 
     /// The set's parameter in `metrics.csv` (see [`EpisodeMetrics::param`]).
     pub fn param(&self) -> Option<f32> {
         match self {
-            Set::Tune(_, p) | Set::Judge(_, p) => Some(*p),
+            Set::Tune(_, p) | Set::Judge(_, p) | Set::Sweep(p) => Some(*p),
             Set::Curve(n, _) => Some(*n as f32),
             _ => None,
         }
@@ -162,7 +189,7 @@ impl Set {
     /// The family of start poses the set draws from (see [`super::identity`]).
     pub fn start_family(&self) -> &'static str {
         match self {
-            Set::Main | Set::C1 | Set::Product => START_FAMILY_SHARED,
+            Set::Main | Set::C1 | Set::Product | Set::Sweep(_) => START_FAMILY_SHARED,
             other => other.name(),
         }
     }
@@ -194,6 +221,8 @@ pub struct CampaignResult {
     pub wall_seconds: f64,
     /// Episodes run.
     pub episodes: usize,
+    /// The swept parameter's path and its values' text (`evaluate --sweep`), if any.
+    pub sweep: Option<(String, Vec<(f32, String)>)>,
 }
 
 impl CampaignResult {
@@ -333,6 +362,9 @@ impl Campaign {
                     (family, poses)
                 })
                 .collect();
+            // The configuration of the next pushed episode when it is not the campaign's (a
+            // sweep's value); a cell, because `push` holds `jobs` while the sweep sets it.
+            let sweep_config = std::cell::RefCell::new(None::<Arc<crate::config::Config>>);
             let mut push = |set: Set,
                             blend: BlendMode,
                             user: &UserSpec,
@@ -372,7 +404,10 @@ impl Campaign {
                         user: user.clone(),
                         seed,
                         assist,
-                        config: self.config.clone(),
+                        config: sweep_config
+                            .borrow()
+                            .clone()
+                            .unwrap_or_else(|| self.config.clone()),
                     },
                     set,
                     keep_trace,
@@ -441,6 +476,22 @@ impl Campaign {
                         }
                     }
                 }
+                if let Some(sw) = &self.sweep {
+                    for v in &sw.values {
+                        let mut assist = main.clone();
+                        v.config.assist.apply(&mut assist);
+                        for &blend in &self.blends {
+                            for user in &self.users {
+                                for k in 0..self.starts {
+                                    let set = Set::Sweep(v.param);
+                                    *sweep_config.borrow_mut() = Some(v.config.clone());
+                                    push(set, blend, user, k, 0, assist.clone(), false);
+                                }
+                            }
+                        }
+                    }
+                    *sweep_config.borrow_mut() = None;
+                }
             } else if let (Some(chosen), Some(eq)) = (chosen, &self.equal_safety) {
                 for user in &stress {
                     for k in 0..eq.judge_starts {
@@ -456,6 +507,47 @@ impl Campaign {
             }
         }
         jobs
+    }
+
+    /// A sweep of the configuration field `path` over `values` (text, as on the command
+    /// line), each applied to the main matrix's effective configuration: the campaign's
+    /// configuration with its assistance parameters (the guard as the main matrix runs). The
+    /// error is (what, expected) for the caller to place; a value listed twice is refused.
+    pub fn sweep_of(&self, path: &str, values: &[String]) -> Result<Sweep, (String, String)> {
+        let mut base = (*self.config).clone();
+        base.assist = crate::config::AssistParams::of(&AssistConfig {
+            guard: self.main_guard,
+            ..self.assist.clone()
+        });
+        let mut out = Vec::new();
+        for text in values {
+            let config = base.with_value(path, text)?;
+            let t = text.trim();
+            let param = match t {
+                "true" => 1.0,
+                "false" => 0.0,
+                _ if t.eq_ignore_ascii_case("none") => f32::NAN,
+                _ => t.parse::<f64>().map_or(f32::NAN, |x| x as f32),
+            };
+            if out
+                .iter()
+                .any(|v: &SweepValue| v.param.to_bits() == param.to_bits())
+            {
+                return Err((path.to_string(), format!("the value `{t}` is listed twice")));
+            }
+            out.push(SweepValue {
+                text: t.to_string(),
+                param,
+                config: Arc::new(config),
+            });
+        }
+        if out.is_empty() {
+            return Err((path.to_string(), "expected at least one value".into()));
+        }
+        Ok(Sweep {
+            path: path.to_string(),
+            values: out,
+        })
     }
 
     /// The episodes of the first pass: every set but judging, whose settings the tuning
@@ -582,6 +674,10 @@ impl Campaign {
             traces: Vec::new(),
             wall_seconds: 0.0,
             episodes,
+            sweep: self.sweep.as_ref().map(|s| {
+                let values = s.values.iter().map(|v| (v.param, v.text.clone())).collect();
+                (s.path.clone(), values)
+            }),
         };
         for (set, keep, m, trace) in results {
             if set == Set::Main {

@@ -547,6 +547,46 @@ pub fn render_with_rerun(
         }
         let _ = writeln!(s);
     }
+    if let Some((path, values)) = &r.sweep {
+        let _ = writeln!(
+            s,
+            "### Sweep: `{path}` over the main matrix ({})\n\nEvery main episode once per value (the same starts and seeds for every value).\n\n| blender | {path} | episodes | colliding while blending | success | authority | min clearance (m) |\n|---|---|---|---|---|---|---|",
+            if r.main_guard {
+                "safety guard on"
+            } else {
+                "safety guard off"
+            }
+        );
+        let mut blends: Vec<String> = Vec::new();
+        for row in r.rows(|st| matches!(st, Set::Sweep(_))) {
+            if !blends.contains(&row.metrics.blend) {
+                blends.push(row.metrics.blend.clone());
+            }
+        }
+        for blend in &blends {
+            for (p, text) in values {
+                let ms: Vec<&EpisodeMetrics> = r
+                    .rows(|st| matches!(st, Set::Sweep(v) if v.to_bits() == p.to_bits()))
+                    .map(|row| &row.metrics)
+                    .filter(|m| &m.blend == blend)
+                    .collect();
+                let _ = writeln!(
+                    s,
+                    "| {blend} | {text} | {} | {} | {} | {} | {} |",
+                    ms.len(),
+                    ms.iter().filter(|m| m.collisions_assisted > 0).count(),
+                    proportion_ci(ms.iter().map(|m| m.success), REPORT_SEED + 50)
+                        .map_or("–".into(), |i| i.show_percent()),
+                    show(mean_ci(
+                        authority_of(ms.iter().copied(), |m| m.authority),
+                        REPORT_SEED + 51
+                    )),
+                    fmt_ms(mean_std(ms.iter().map(|m| m.min_clearance_m)))
+                );
+            }
+        }
+        let _ = writeln!(s);
+    }
     for (path, caption) in figures {
         let _ = writeln!(s, "![{caption}]({path})\n");
     }

@@ -538,3 +538,92 @@ fn teach_takes_the_teacher_from_the_file_and_teach_and_train_record_their_proven
     assert_eq!(roles, ["demonstration", "demonstration sidecar"]);
     assert!(trained.config.is_none());
 }
+
+#[test]
+fn evaluate_sweeps_any_parameter_and_tabulates_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sweep");
+    let sweep = "assist.blend.distance_gain=0.5,4";
+    small_evaluation(&out, &["--sweep", sweep]);
+    let mut r = csv::Reader::from_path(out.join("metrics.csv")).unwrap();
+    let h = r.headers().unwrap().clone();
+    let col = |n: &str| h.iter().position(|c| c == n).unwrap();
+    let rows: Vec<csv::StringRecord> = r.records().map(|x| x.unwrap()).collect();
+    let swept: Vec<&csv::StringRecord> = rows
+        .iter()
+        .filter(|row| &row[col("set")] == "sweep")
+        .collect();
+    let params: Vec<&str> = swept.iter().map(|row| &row[col("param")]).collect();
+    assert_eq!(
+        params,
+        ["0.5", "4.0"],
+        "one row per value of the one main episode"
+    );
+    // The gain changes what the distance blender does with the same episode.
+    assert_ne!(swept[0][col("mean_beta")], swept[1][col("mean_beta")]);
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let table = report
+        .split("### Sweep: `assist.blend.distance_gain`")
+        .nth(1)
+        .expect("a sweep table");
+    assert!(
+        table.contains("| distance | 0.5 | 1 |") && table.contains("| distance | 4 | 1 |"),
+        "{table}"
+    );
+    // A sweep row re-runs exactly from its id with the same flags.
+    let id = &swept[1][col("episode")];
+    let (code, stdout, err) = blendchair(&[
+        "evaluate",
+        "--scenes",
+        "scenes/wall_right.ron",
+        "--blend",
+        "distance",
+        "--users",
+        "hard-left@exit",
+        "--starts",
+        "1",
+        "--sweep-starts",
+        "0",
+        "--doorway",
+        "truth",
+        "--timeout",
+        "12",
+        "--sweep",
+        sweep,
+        "--only",
+        id,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let line = std::fs::read_to_string(out.join("metrics.csv"))
+        .unwrap()
+        .lines()
+        .find(|l| l.starts_with(id))
+        .unwrap()
+        .to_string();
+    assert_eq!(stdout.lines().nth(1), Some(line.as_str()));
+    // Bad sweeps: exit 2, naming the option and what is wrong.
+    for (bad, want) in [
+        ("assist.blend.distance_gian=1,2", "no field `distance_gian`"),
+        ("assist.blend.distance_gain", "PATH=V1,V2"),
+        ("assist.blend.distance_gain=1,x", "finite number"),
+        ("assist.blend.distance_gain=1,1", "listed twice"),
+        ("assist.planner=1", "section"),
+    ] {
+        let (code, _, err) = blendchair(&[
+            "evaluate",
+            "--scenes",
+            "scenes/wall_right.ron",
+            "--sweep-starts",
+            "0",
+            "--sweep",
+            bad,
+            "--out",
+            dir.path().join("bad").to_str().unwrap(),
+        ]);
+        assert_eq!(code, 2, "{bad}: {err}");
+        assert!(
+            err.contains("--sweep") && err.contains(want),
+            "{bad}: {err}"
+        );
+    }
+}

@@ -96,6 +96,7 @@ fn small_campaign() -> Campaign {
         curve_users: Vec::new(),
         curve_starts: 0,
         config: Default::default(),
+        sweep: None,
     }
 }
 

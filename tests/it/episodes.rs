@@ -70,6 +70,7 @@ fn campaign(scenes: &[&str], user_names: &[&str], starts: usize, studies: bool) 
         curve_users: vec!["hard-left@exit".into()],
         curve_starts: 1,
         config: Default::default(),
+        sweep: None,
     }
 }
 
@@ -273,6 +274,7 @@ fn the_report_lists_failing_episodes_with_the_command_that_reruns_them() {
         traces: Vec::new(),
         wall_seconds: 1.0,
         episodes: 3,
+        sweep: None,
     };
     let cmd = "blendchair evaluate --seed 3";
     let text = report::render_with_rerun(&result, "t", &[], cmd);

@@ -137,6 +137,7 @@ fn a_small_campaign_writes_a_report_and_metrics_that_parse() {
         curve_users: vec!["hard-right@exit".into()],
         curve_starts: 1,
         config: Default::default(),
+        sweep: None,
     };
     // Main matrix 2 × 2; per stress user: C1, product, tuning (variance, constant, distance at
     // one setting each) and judging (the same three); one curve model × one user.
@@ -237,6 +238,7 @@ fn the_guarded_product_never_collides_while_blending_under_stress() {
         curve_users: Vec::new(),
         curve_starts: 0,
         config: Default::default(),
+        sweep: None,
     };
     let result = campaign.run(&|| {});
     assert_eq!(result.main.len(), 64);
