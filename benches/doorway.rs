@@ -1,9 +1,11 @@
 //! Doorway detection speed: a full 640×480 Kinect cloud of a paper scene → detections
-//! (issue target: ≤ 15 ms on one core).
+//! (issue target: ≤ 15 ms on one core); and the accumulating detector with six frames of
+//! evidence.
 
 use std::hint::black_box;
 
-use blendchair::doorway::{DetectorParams, detect};
+use blendchair::doorway::{DetectorParams, DoorwayAccumulator, detect};
+use blendchair::geom::Pose2;
 use blendchair::scene::Scene;
 use blendchair::sensors::depth::{DepthCameraParams, capture};
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -26,5 +28,44 @@ fn bench_doorway(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench_doorway);
+/// The accumulating detector as the simulation calls it: one frame at 2 Hz while the chair
+/// turns in place, with the last 3 s of frames' evidence summed (six frames).
+fn bench_accumulate(c: &mut Criterion) {
+    let params = DetectorParams::default();
+    let scene = Scene::load("scenes/open_doorway.ron").unwrap();
+    let poses: Vec<Pose2> = (0..6)
+        .map(|k| {
+            let s = scene.start;
+            Pose2::new(s.x, s.y, s.theta + (k as f32 - 2.5) * 0.12)
+        })
+        .collect();
+    let clouds: Vec<_> = poses
+        .iter()
+        .map(|p| {
+            capture(
+                &scene,
+                *p,
+                &DepthCameraParams::default(),
+                &mut ChaCha8Rng::seed_from_u64(1),
+            )
+        })
+        .collect();
+    let mut acc = DoorwayAccumulator::new();
+    let mut t = 0.0;
+    for (cl, p) in clouds.iter().zip(&poses) {
+        acc.detect(cl, *p, t, &params);
+        t += 0.5;
+    }
+    let mut k = 0;
+    c.bench_function("doorway_accumulate_640x480_open_doorway_turning", |b| {
+        b.iter(|| {
+            let r = acc.detect(black_box(&clouds[k % 6]), poses[k % 6], t, &params);
+            k += 1;
+            t += 0.5;
+            r
+        })
+    });
+}
+
+criterion_group!(benches, bench_doorway, bench_accumulate);
 criterion_main!(benches);

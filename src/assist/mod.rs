@@ -1,6 +1,7 @@
 //! Assistance as plain types: the state machine that decides whether the chair is being
 //! assisted ([`state`]), the typed reasons it reports when it is not, the safety guard that
-//! vets a blended command before it is executed ([`guard`]), and the arbitration that turns
+//! vets a blended command before it is executed ([`guard`]), the bounded look-around when no
+//! doorway is in view at the request ([`look`]), and the arbitration that turns
 //! the user's and the planner's commands into the drive command ([`arbitrate`]).
 //!
 //! Nothing here knows about the ECS: the simulation's assistance systems (`sim::assist`)
@@ -21,8 +22,10 @@
 
 pub mod arbitrate;
 pub mod guard;
+pub mod look;
 pub mod state;
 
 pub use arbitrate::{ArbiterInputs, arbitrate};
 pub use guard::{GuardParams, GuardVerdict, SafetyGuard};
+pub use look::{LookAround, LookOutcome, LookParams, LookStep, sweep_is_known_free};
 pub use state::{AssistEvent, AssistMachine, AssistReason, AssistState, Transition};

@@ -4,9 +4,10 @@
 //! | from | event | to |
 //! |---|---|---|
 //! | any but `Off` | [`AssistEvent::Released`] | `Off` (goal and reason cleared) |
-//! | `Off`, `NoDoorway`, `Active` | [`AssistEvent::GoalFound`] | `Active` (goal set) |
+//! | `Off`, `NoDoorway`, `Looking`, `Active` | [`AssistEvent::GoalFound`] | `Active` (goal set) |
 //! | `Active` | [`AssistEvent::GoalHeld`] | `Active` (goal kept; the doorway is out of view) |
-//! | `Off`, `NoDoorway`, `Active` | [`AssistEvent::NoGoal`] | `NoDoorway` (goal cleared, reason set) |
+//! | `Off`, `NoDoorway`, `Looking` | [`AssistEvent::Look`] | `Looking` (no goal yet: turning in place to find one) |
+//! | `Off`, `NoDoorway`, `Looking`, `Active` | [`AssistEvent::NoGoal`] | `NoDoorway` (goal cleared, reason set) |
 //! | `Active` | [`AssistEvent::GoalReached`] | `Reached` (time kept) |
 //! | `Reached` | anything but `Released` | `Reached`: assistance has ended; the user drives |
 //!
@@ -27,6 +28,9 @@ pub enum AssistState {
     Off,
     /// Requested, but no doorway (yet): the user drives, and the reason says why.
     NoDoorway,
+    /// Requested, no doorway in view yet: turning in place (a bounded look-around,
+    /// [`crate::assist::look`]) to find one.
+    Looking,
     /// Driving to the goal, blending.
     Active,
     /// The goal was reached: assistance ended; the user drives again.
@@ -34,11 +38,13 @@ pub enum AssistState {
 }
 
 impl AssistState {
-    /// The state's name in logs and on the HUD (`off`, `no-doorway`, `active`, `reached`).
+    /// The state's name in logs and on the HUD (`off`, `no-doorway`, `looking`, `active`,
+    /// `reached`).
     pub fn name(self) -> &'static str {
         match self {
             AssistState::Off => "off",
             AssistState::NoDoorway => "no-doorway",
+            AssistState::Looking => "looking",
             AssistState::Active => "active",
             AssistState::Reached => "reached",
         }
@@ -71,6 +77,28 @@ pub enum AssistReason {
     /// The goal is held in the world frame: the doorway is out of the camera's view.
     #[error("holding the goal: the doorway is out of the camera's view")]
     HoldingOutOfView,
+    /// No doorway in view at the request: looking around for one.
+    #[error("no doorway in view: looking around (up to ±{max_deg:.0}°)")]
+    LookingAround {
+        /// The look-around's largest turn either side, degrees.
+        max_deg: f32,
+    },
+    /// The look-around ended without a doorway; the detector's latest reason.
+    #[error(
+        "no doorway after looking around ({left_deg:.0}° left, {right_deg:.0}° right{}): {detail}",
+        if *refused { "; the rest of the turn swept cells not known free" } else { "" }
+    )]
+    NotFoundAfterLooking {
+        /// How far the chair turned left, degrees.
+        left_deg: f32,
+        /// How far it turned right, degrees.
+        right_deg: f32,
+        /// Whether a side's turn stopped short because its swept cells were not known free.
+        refused: bool,
+        /// The detector's latest reason, serialized as its message.
+        #[serde(serialize_with = "as_message")]
+        detail: NoDoorway,
+    },
     /// The goal past the door was infeasible and was moved nearer the door.
     #[error(
         "the goal was adapted to {past_door_m:.2} m past the door (the usual one is infeasible)"
@@ -96,6 +124,8 @@ pub enum AssistEvent {
     GoalHeld,
     /// Goal finding has no goal, and why.
     NoGoal(AssistReason),
+    /// No goal yet, and a look-around is under way (the reason says so).
+    Look(AssistReason),
     /// Why the latest detection failed, while the state stays as it is.
     Note(AssistReason),
     /// The planner reports the goal reached at this time, s.
@@ -143,6 +173,13 @@ impl AssistMachine {
                 self.goal = None;
                 self.reason = Some(reason);
                 self.state = AssistState::NoDoorway;
+            }
+            AssistEvent::Look(reason) => {
+                if from != AssistState::Active {
+                    self.goal = None;
+                    self.reason = Some(reason);
+                    self.state = AssistState::Looking;
+                }
             }
             AssistEvent::Note(reason) => self.reason = Some(reason),
             AssistEvent::GoalReached { t } => {
@@ -272,6 +309,55 @@ mod tests {
         assert_eq!((m.goal(), m.reached_at()), (Some(goal()), Some(7.25)));
         assert_eq!(m.step(AssistEvent::Released).0, AssistState::Off);
         assert!(m.wants_goal());
+    }
+
+    #[test]
+    fn looking_waits_for_a_goal_and_ends_in_one_or_in_no_doorway() {
+        let mut m = AssistMachine::default();
+        let look = AssistReason::LookingAround { max_deg: 60.0 };
+        let (s, t) = m.step(AssistEvent::Look(look.clone()));
+        assert_eq!(
+            (s, t.map(|t| t.from)),
+            (AssistState::Looking, Some(AssistState::Off))
+        );
+        assert_eq!(AssistState::Looking.name(), "looking");
+        assert!(m.wants_goal() && m.goal().is_none());
+        assert_eq!(
+            m.reason().map(|r| r.to_string()).as_deref(),
+            Some("no doorway in view: looking around (up to ±60°)")
+        );
+        // Found while looking: active.
+        assert_eq!(
+            m.step(AssistEvent::GoalFound(goal())).0,
+            AssistState::Active
+        );
+        // An active goal is not given up for a look-around.
+        assert_eq!(
+            m.step(AssistEvent::Look(look.clone())),
+            (AssistState::Active, None)
+        );
+        assert_eq!(m.goal(), Some(goal()));
+        // Released while looking: off.
+        let mut m = AssistMachine::default();
+        m.step(AssistEvent::Look(look.clone()));
+        assert_eq!(m.step(AssistEvent::Released).0, AssistState::Off);
+        // The look-around ends without a doorway: no-doorway, and why.
+        let mut m = AssistMachine::default();
+        m.step(AssistEvent::Look(look));
+        let end = AssistReason::NotFoundAfterLooking {
+            left_deg: 60.0,
+            right_deg: 20.0,
+            refused: true,
+            detail: NoDoorway::NoWall,
+        };
+        assert_eq!(m.step(AssistEvent::NoGoal(end)).0, AssistState::NoDoorway);
+        assert_eq!(
+            m.reason().map(|r| r.to_string()).as_deref(),
+            Some(
+                "no doorway after looking around (60° left, 20° right; the rest of the turn \
+                 swept cells not known free): no wall (vertical plane) found"
+            )
+        );
     }
 
     #[test]

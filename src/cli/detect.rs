@@ -1,5 +1,7 @@
 //! `blendchair detect`: one depth frame from a pose in a scene, the doorway detector on it,
-//! and the result (in the world frame) with its errors against the scene's ground truth.
+//! and the result (in the world frame) with its errors against the scene's ground truth;
+//! with `--scenes`, the detection survey ([`blendchair::eval::detection`]) over many scenes
+//! in the full simulation, by family.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -8,18 +10,31 @@ use anyhow::Context;
 use blendchair::InputError;
 use blendchair::chair::ChairParams;
 use blendchair::doorway::{DetectorParams, Doorway, detect};
+use blendchair::eval::detection::{DetectionCase, DetectionTally, SurveyParams, survey_scene};
 use blendchair::geom::{Pose2, parse_pose_deg};
 use blendchair::scene::{Scene, StartPose};
 use blendchair::sensors::depth::{DepthCameraParams, capture};
+use blendchair::sim::SimConfig;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 use serde_json::json;
+use std::collections::BTreeMap;
+use std::sync::Arc;
 
 #[derive(clap::Args, Debug)]
+#[command(group(clap::ArgGroup::new("input").required(true).args(["scene", "scenes"])))]
 pub struct DetectArgs {
     /// Scene file (RON), e.g. scenes/open_doorway.ron.
     #[arg(long)]
-    pub scene: PathBuf,
+    pub scene: Option<PathBuf>,
+    /// Survey these scenes (files or directories, e.g. a `scenes generate` set) in the full
+    /// simulation: button held, detector, look-around; the detection rate by family.
+    #[arg(long, num_args = 1.., conflicts_with = "pose")]
+    pub scenes: Vec<PathBuf>,
+    /// With `--scenes`: the longest wait for a goal, simulated seconds.
+    #[arg(long, default_value_t = SurveyParams::default().seconds)]
+    pub seconds: f32,
     /// Chair pose `x,y,theta_deg` in the world frame (default: the scene's start).
     #[arg(long, allow_hyphen_values = true)]
     pub pose: Option<String>,
@@ -59,8 +74,106 @@ fn doorway_json(d: &Doorway) -> serde_json::Value {
     json!({ "center": [d.center.x, d.center.y], "normal": [d.normal.x, d.normal.y], "width_m": d.width, "confidence": d.confidence })
 }
 
+/// The family of a generated scene's name (`FAMILY-SEED-INDEX`), or the whole name.
+fn family_of(name: &str) -> String {
+    let mut parts = name.rsplitn(3, '-');
+    match (parts.next(), parts.next(), parts.next()) {
+        (Some(i), Some(s), Some(f))
+            if i.chars().all(|c| c.is_ascii_digit()) && s.chars().all(|c| c.is_ascii_digit()) =>
+        {
+            f.to_string()
+        }
+        _ => name.to_string(),
+    }
+}
+
+fn survey(args: &DetectArgs) -> anyhow::Result<()> {
+    let seconds = blendchair::sim::check_sim_seconds("--seconds", args.seconds)?;
+    let paths = blendchair::scene::expand_paths(&args.scenes)?;
+    let scenes: Vec<Arc<Scene>> = paths
+        .iter()
+        .map(|p| Scene::load(p).map(Arc::new))
+        .collect::<Result<_, _>>()?;
+    let params = SurveyParams {
+        seconds,
+        ..SurveyParams::default()
+    };
+    let config = SimConfig {
+        seed: args.seed,
+        ..SimConfig::default()
+    };
+    let t0 = Instant::now();
+    let cases: Vec<DetectionCase> = scenes
+        .par_iter()
+        .map(|s| survey_scene(s.clone(), &config, &params))
+        .collect::<Result<_, _>>()
+        .context("a surveyed scene could not be simulated")?;
+    let mut by_family: BTreeMap<String, DetectionTally> = BTreeMap::new();
+    let mut all = DetectionTally::default();
+    for c in &cases {
+        by_family.entry(family_of(&c.scene)).or_default().add(c);
+        all.add(c);
+    }
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string(&json!({ "all": all, "families": by_family, "cases": cases }))?
+        );
+        return Ok(());
+    }
+    println!(
+        "{} scenes, {:.0} s of wall time; in scope: target within {} m and {}° of the heading at the request",
+        cases.len(),
+        t0.elapsed().as_secs_f64(),
+        params.scope_distance_m,
+        params.scope_bearing_deg
+    );
+    println!(
+        "{:<12} {:>6} {:>16} {:>14} {:>11} {:>15}",
+        "family", "scenes", "in scope found", "all targets", "wrong goal", "negative goals"
+    );
+    let row = |name: &str, t: &DetectionTally| {
+        println!(
+            "{:<12} {:>6} {:>9}/{:<3} {:>3.0}% {:>9}/{:<4} {:>11} {:>9}/{:<5}",
+            name,
+            t.scenes,
+            t.in_scope_found,
+            t.in_scope,
+            100.0 * t.in_scope_rate(),
+            t.found,
+            t.with_target,
+            t.wrong_goals,
+            t.negative_goals,
+            t.negatives
+        );
+    };
+    for (f, t) in &by_family {
+        row(f, t);
+    }
+    row("all", &all);
+    for c in cases
+        .iter()
+        .filter(|c| (c.in_scope && !c.goal_is_target) || (!c.has_target && c.goal_at_s.is_some()))
+    {
+        println!(
+            "  missed or wrong: {} (target {:.2} m, {:.0}°): {}",
+            c.scene,
+            c.target_distance_m.unwrap_or(f32::NAN),
+            c.target_bearing_deg.unwrap_or(f32::NAN),
+            c.reason.clone().unwrap_or_else(|| match c.centre_error_m {
+                Some(e) => format!("goal at {e:.2} m from the target's centre"),
+                None => "a goal on a negative scene".into(),
+            })
+        );
+    }
+    Ok(())
+}
+
 pub fn run(args: &DetectArgs) -> anyhow::Result<()> {
-    let scene = Scene::load(&args.scene)?;
+    let Some(scene_path) = &args.scene else {
+        return survey(args);
+    };
+    let scene = Scene::load(scene_path)?;
     let pose = match &args.pose {
         Some(p) => parse_pose_deg(p).map_err(|m| InputError::value("--pose", m))?,
         None => scene.start,

@@ -1,7 +1,8 @@
 //! Doorway detection from the depth point cloud (Derry & Argall) and the assistance goal.
 //!
 //! - [`detector`]: [`detect`] finds open doorways in an organised cloud (chair frame) from
-//!   the cloud alone: ground, walls, gaps of door width, door volume.
+//!   the cloud alone: ground, walls, gaps of door width, door volume; [`DoorwayAccumulator`]
+//!   the same with each wall's evidence summed over the last few frames.
 //! - [`goal`]: the assistance goal 1 m past the doorway (paper Sec. III), and
 //!   [`DoorwayTracker`], which holds the doorway in the world frame while assistance runs.
 //! - [`generator`]: seeded random doorway scenes (and scenes without one) for tests and evaluation.
@@ -27,6 +28,7 @@ pub mod generator;
 pub mod goal;
 
 pub use detector::{
-    DetectionResult, DetectorParams, Doorway, GapReport, GroundPlane, NoDoorway, WallLine, detect,
+    DetectionResult, DetectorParams, Doorway, DoorwayAccumulator, GapReport, GroundPlane,
+    NoDoorway, WallLine, detect,
 };
 pub use goal::{DoorwayTracker, GoalParams, TrackStatus, TrackerParams, goal_pose, goal_pose_at};

@@ -8,6 +8,7 @@
 //! curve over the number of demonstrations.
 
 pub mod campaign;
+pub mod detection;
 pub mod episode;
 pub mod fig4;
 pub mod manifest;

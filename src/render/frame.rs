@@ -183,6 +183,7 @@ pub fn assist_name(s: AssistState) -> &'static str {
     match s {
         AssistState::Off => "off",
         AssistState::NoDoorway => "no doorway",
+        AssistState::Looking => "looking around",
         AssistState::Active => "active",
         AssistState::Reached => "reached",
     }

@@ -24,12 +24,14 @@ use super::sensing::DetectorFrame;
 use super::{Sim, SimClock, SimConfig, SimError, SimSystems, every};
 use crate::assist::{
     ArbiterInputs, AssistEvent, AssistMachine, AssistReason, AssistState, GuardParams,
-    GuardVerdict, SafetyGuard, arbitrate,
+    GuardVerdict, LookAround, LookOutcome, LookParams, LookStep, SafetyGuard, arbitrate,
+    sweep_is_known_free,
 };
 use crate::blend::{BlendMode, BlendOutput, BlendParams};
 use crate::chair::{ChairParams, Twist};
 use crate::doorway::{
-    DetectionResult, DetectorParams, Doorway, DoorwayTracker, TrackStatus, TrackerParams,
+    DetectionResult, DetectorParams, Doorway, DoorwayAccumulator, DoorwayTracker, NoDoorway,
+    TrackStatus, TrackerParams,
 };
 use crate::geom::Pose2;
 use crate::input::UserCommand;
@@ -68,6 +70,8 @@ pub struct AssistConfig {
     pub guard: bool,
     /// The guard's rollout horizon and step.
     pub guard_params: GuardParams,
+    /// The bounded look-around when no doorway is in view at the request (issue 13).
+    pub look: LookParams,
 }
 
 impl Default for AssistConfig {
@@ -87,6 +91,7 @@ impl Default for AssistConfig {
             },
             guard: true,
             guard_params: GuardParams::default(),
+            look: LookParams::default(),
         }
     }
 }
@@ -119,6 +124,8 @@ pub struct AssistStatus(pub AssistMachine);
 #[derive(Resource, Debug)]
 pub struct DoorwayTrack {
     pub tracker: DoorwayTracker,
+    /// The detector, with its evidence accumulated over the last frames (world frame).
+    pub accumulator: DoorwayAccumulator,
     /// The latest detection attempt's result (chair frame), for front ends to show.
     pub last_result: Option<DetectionResult>,
     /// The last doorway the tracker held (world frame).
@@ -130,9 +137,18 @@ pub struct DoorwayTrack {
 impl DoorwayTrack {
     fn reset(&mut self) {
         self.tracker.reset();
+        self.accumulator.reset();
         self.last_doorway = None;
         self.taken_at = None;
     }
+}
+
+/// The look-around (issue 13): under way while the state is `Looking`; its outcome once
+/// it is over, until the button is released.
+#[derive(Resource, Debug, Default)]
+pub struct LookState {
+    pub look: Option<LookAround>,
+    pub outcome: Option<LookOutcome>,
 }
 
 /// The local planner and its latest output.
@@ -170,8 +186,10 @@ impl SimPlugin for AssistancePlugin {
         let (assist, chair, control_hz) =
             (config.assist.clone(), config.chair, config.rates.control_hz);
         sim.insert_resource(AssistStatus::default())
+            .insert_resource(LookState::default())
             .insert_resource(DoorwayTrack {
                 tracker: DoorwayTracker::new(assist.tracker),
+                accumulator: DoorwayAccumulator::new(),
                 last_result: None,
                 last_doorway: None,
                 taken_at: None,
@@ -222,6 +240,7 @@ pub fn detect_doorway(
     mut status: ResMut<AssistStatus>,
     mut track: ResMut<DoorwayTrack>,
     mut planner: ResMut<PlannerState>,
+    mut look: ResMut<LookState>,
     mut frame: Option<ResMut<DetectorFrame>>,
     config: Res<AssistConfig>,
     sim_config: Res<SimConfig>,
@@ -239,6 +258,7 @@ pub fn detect_doorway(
             planner.planner.reset();
             track.reset();
         }
+        *look = LookState::default();
         return;
     }
     if !m.wants_goal() {
@@ -268,7 +288,9 @@ pub fn detect_doorway(
                 return;
             };
             let pose = chair.0;
-            let result = crate::doorway::detect(&cloud, &config.detector);
+            let result = track
+                .accumulator
+                .detect(&cloud, pose, t as f64, &config.detector);
             let found = result.best().map(|d| d.to_world(pose));
             let t64 = t as f64;
             let track = &mut *track;
@@ -283,6 +305,7 @@ pub fn detect_doorway(
                 Some(goal) => {
                     track.last_doorway = track.tracker.doorway();
                     m.step(AssistEvent::GoalFound(goal));
+                    look.look = None;
                 }
                 None => {
                     // A doorway the camera cannot see from here (the chair is in it or past
@@ -293,8 +316,31 @@ pub fn detect_doorway(
                         && track
                             .last_doorway
                             .is_some_and(|d| !in_camera_view(camera, pose, d.center));
+                    // Nothing found since the request: look around (once per request)
+                    // before saying "no doorway".
+                    let never_found = tracked == TrackStatus::NotFound && m.goal().is_none();
                     if out_of_view {
                         m.step(AssistEvent::GoalHeld);
+                    } else if never_found && config.look.enabled && look.outcome.is_none() {
+                        if look.look.is_none() {
+                            look.look = Some(LookAround::new(pose));
+                        }
+                        m.step(AssistEvent::Look(AssistReason::LookingAround {
+                            max_deg: config.look.max_angle_deg,
+                        }));
+                    } else if let Some(outcome) = look.outcome.filter(|_| never_found) {
+                        let detail = track
+                            .last_result
+                            .as_ref()
+                            .and_then(|r| r.reason.clone())
+                            .unwrap_or(NoDoorway::NoWall);
+                        m.step(AssistEvent::NoGoal(AssistReason::NotFoundAfterLooking {
+                            left_deg: outcome.left_deg,
+                            right_deg: outcome.right_deg,
+                            refused: outcome.refused,
+                            detail,
+                        }));
+                        planner.plan = None;
                     } else {
                         let reason = if tracked == TrackStatus::Lost {
                             Some(AssistReason::Lost {
@@ -326,21 +372,66 @@ fn in_camera_view(cam: &DepthCameraParams, pose: Pose2, p: Vec2) -> bool {
 }
 
 /// Plan (control rate): the local planner's command toward the goal; a reached goal ends
-/// assistance.
+/// assistance. While looking around, the command is the look-around's turn in place.
+#[allow(clippy::too_many_arguments)]
 pub fn plan_to_goal(
     config: Res<AssistConfig>,
+    sim_config: Res<SimConfig>,
     mut status: ResMut<AssistStatus>,
     mut planner: ResMut<PlannerState>,
+    mut look: ResMut<LookState>,
     perception: Res<Perception>,
     clock: Res<SimClock>,
     chair: Single<(&ChairPose, &ChairVelocity), With<Chair>>,
 ) {
     let m = &mut status.0;
+    let (pose, vel) = *chair;
+    if m.state() == AssistState::Looking {
+        // The planner's command while looking is the turn.
+        let half = sim_config.chair.half_extents();
+        let (grid, costmap) = (&perception.grid, &perception.costmap);
+        let step = match look.look.as_mut() {
+            Some(l) => {
+                let stood = l.start();
+                l.step(
+                    pose.0.theta,
+                    |from, to| {
+                        sweep_is_known_free(
+                            grid,
+                            costmap,
+                            half,
+                            pose.0.position(),
+                            from,
+                            to,
+                            stood,
+                            &config.look,
+                        )
+                    },
+                    &config.look,
+                )
+            }
+            // Over (its outcome kept): stopped until Detect reports "no doorway".
+            None => LookStep::Turn(0.0),
+        };
+        let omega = match step {
+            LookStep::Turn(w) => w,
+            LookStep::Finished(outcome) => {
+                look.look = None;
+                look.outcome = Some(outcome);
+                0.0
+            }
+        };
+        planner.plan = Some(PlanOutput {
+            v: 0.0,
+            omega,
+            status: PlannerStatus::Driving,
+        });
+        return;
+    }
     if m.state() != AssistState::Active {
         return;
     }
     let Some(goal) = m.goal() else { return };
-    let (pose, vel) = *chair;
     let p = &mut *planner;
     let velocity = (vel.0.v, vel.0.omega);
     let target = match p.adapted {
@@ -394,7 +485,7 @@ pub fn blend_commands(
         user: cmd.is_usable().then(|| Twist::new(cmd.v, cmd.omega)),
         plan: planner
             .plan
-            .filter(|_| status.0.state() == AssistState::Active),
+            .filter(|_| matches!(status.0.state(), AssistState::Active | AssistState::Looking)),
         mode: config.mode,
         params: &config.blend,
         model: config.model.as_deref(),

@@ -5,6 +5,7 @@ mod blend;
 mod boundaries;
 mod cli;
 mod depth;
+mod detect_generated;
 mod determinism;
 mod doorway;
 mod eval;

@@ -3,7 +3,6 @@
 
 use glam::{Mat3, Vec2, Vec3};
 
-use super::DetectorParams;
 use super::gaps::Gap;
 use super::ground::Level;
 use super::params::MAX_REACH_M;
@@ -70,21 +69,15 @@ impl Frame {
         }
     }
 
-    /// The doorway of a gap, in the chair frame. The levelled frame is the chair frame
+    /// The doorway of a gap, in the chair frame, its centre half the measured thickness
+    /// behind the face. The levelled frame is the chair frame
     /// corrected for a mount pitch error (a rotation about the camera's centre), so its
     /// floor-plan coordinates are the chair frame's.
-    pub(super) fn doorway_to_chair(
-        &self,
-        wall: &WallLine,
-        gap: &Gap,
-        params: &DetectorParams,
-    ) -> Doorway {
+    pub(super) fn doorway_to_chair(&self, wall: &WallLine, gap: &Gap) -> Doorway {
         let n = wall.normal;
         let along = n.perp();
         let foot = n * wall.rho;
-        let centre = foot
-            + along * (0.5 * (gap.u_left + gap.u_right))
-            + n * (0.5 * params.assumed_wall_thickness_m);
+        let centre = foot + along * (0.5 * (gap.u_left + gap.u_right)) + n * (0.5 * gap.thickness);
         Doorway {
             center: centre,
             normal: n,

@@ -2,6 +2,17 @@
 //! bins along the wall (wall, open, blocked); the bins are classified, short unobserved
 //! stretches filled, noisy wall ends trimmed, and the runs of non-wall bins with wall on
 //! both sides become gaps, their jambs' edges placed by the face density or the reveals.
+//!
+//! A ray whose point lies behind the face (a jamb's reveal, a door leaf set back in the
+//! wall) passed the face plane where it crossed it: it counts as open there as well as wall
+//! where its point is. Seen at a grazing angle, most of an opening's rays end on the far
+//! jamb's reveal; without this their crossings would be unobserved and the gap not seen
+//! through. The deepest reveal point measures the wall's thickness, which places the
+//! doorway's centre on the wall's centre line.
+//!
+//! The tally of one wall is a plain sum ([`BinTally::add`]), so the accumulator
+//! (`accumulate`) can add the tallies of several frames in world-aligned bins and find the
+//! gaps in the sum ([`gaps_in`]).
 
 use std::ops::Range;
 
@@ -34,6 +45,13 @@ pub(super) struct Gap {
     pub(super) jambs_tall: bool,
     /// Whether the lintel above the gap was seen.
     pub(super) lintel_seen: bool,
+    /// The wall's thickness: the deepest reveal point behind the face at either jamb, or
+    /// [`DetectorParams::assumed_wall_thickness_m`] where no reveal was seen, metres.
+    pub(super) thickness: f32,
+    /// Wall points in the gap's bins inside the edge margins (the strided door volume).
+    pub(super) inner_points: u32,
+    /// Rays crossing the face plane in those bins, in the door's height band.
+    pub(super) inner_rays: u32,
 }
 
 /// What a bin along the wall is.
@@ -45,8 +63,8 @@ enum BinClass {
 }
 
 /// What the rays of one bin along the wall saw.
-#[derive(Clone, Copy, Debug)]
-struct BinTally {
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct BinTally {
     /// Wall points in the height band (on the face or up to `max_wall_depth_m` behind it).
     wall: u32,
     /// Of those, points on the face itself (within the range tolerance), for the jambs' edges.
@@ -63,10 +81,15 @@ struct BinTally {
     top: f32,
     /// Wall points just above the door height (a lintel).
     lintel: u32,
+    /// Rays whose crossing of the face plane lies in this bin, in the height band (the
+    /// rays that cross an opening here, whatever they hit).
+    cross: u32,
+    /// Deepest point behind the face among the `behind` points, metres.
+    behind_max: f32,
 }
 
 impl BinTally {
-    const EMPTY: BinTally = BinTally {
+    pub(super) const EMPTY: BinTally = BinTally {
         wall: 0,
         face: 0,
         behind: 0,
@@ -75,23 +98,39 @@ impl BinTally {
         block: 0,
         top: f32::NEG_INFINITY,
         lintel: 0,
+        cross: 0,
+        behind_max: f32::NEG_INFINITY,
     };
 
     /// Rays that reached the bin at all.
     fn total(&self) -> u32 {
         self.wall + self.open + self.block
     }
+
+    /// Adds another observation of the same bin (another frame's).
+    pub(super) fn add(&mut self, o: &BinTally) {
+        self.wall += o.wall;
+        self.face += o.face;
+        self.behind += o.behind;
+        self.behind_u += o.behind_u;
+        self.open += o.open;
+        self.block += o.block;
+        self.top = self.top.max(o.top);
+        self.lintel += o.lintel;
+        self.cross += o.cross;
+        self.behind_max = self.behind_max.max(o.behind_max);
+    }
 }
 
 /// The bins along one wall: their size, count and the along-wall position of bin 0.
-#[derive(Clone, Copy)]
-struct Bins {
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Bins {
     /// Bin size, metres.
-    size: f32,
+    pub(super) size: f32,
     /// Number of bins.
-    count: usize,
+    pub(super) count: usize,
     /// Along-wall position of the start of bin 0, metres.
-    base: f32,
+    pub(super) base: f32,
 }
 
 impl Bins {
@@ -114,22 +153,54 @@ pub(super) fn scan_wall(
     wall: &WallLine,
     params: &DetectorParams,
 ) -> Vec<Gap> {
+    match tally_wall(cloud, depth, frame, wall, 0.0, params) {
+        Some((tally, bins)) => gaps_in(&tally, &bins, frame, wall, params),
+        None => Vec::new(),
+    }
+}
+
+/// The tally of every (strided) pixel's ray against `wall`'s face, in bins whose edges lie
+/// on multiples of the bin size in the coordinate `u + offset` (u along the wall from its
+/// foot point): bins of different frames then line up when `offset` moves each frame's
+/// along-wall positions into one world coordinate. `None` when the camera is not in front
+/// of the wall.
+pub(super) fn tally_wall(
+    cloud: &PointCloud,
+    depth: &[f32],
+    frame: &Frame,
+    wall: &WallLine,
+    offset: f32,
+    params: &DetectorParams,
+) -> Option<(Vec<BinTally>, Bins)> {
     let view = WallView::new(frame, wall);
     if view.gap0 <= 0.0 {
-        return Vec::new();
+        return None;
     }
     let size = params.scan_bin_m.max(MIN_SCAN_BIN_M);
     let reach = frame.reach();
+    let first = ((view.u_cam - reach + offset) / size).floor();
     let bins = Bins {
         size,
-        count: ((2.0 * reach / size).ceil() as usize).max(1),
-        base: view.u_cam - reach,
+        count: ((2.0 * reach / size).ceil() as usize + 1).max(1),
+        base: first * size - offset,
     };
     let tally = tally_rays(cloud, depth, frame, &view, &bins, params);
-    let mut class = classify_bins(&tally, params);
-    fill_unobserved(&mut class, &tally, &bins, params);
-    trim_spills(&mut class, &tally, params);
-    find_gaps(&class, &tally, frame, wall, &view, &bins, params)
+    Some((tally, bins))
+}
+
+/// The gaps in a tally of `wall` (one frame's, or the sum of several in the same bins).
+pub(super) fn gaps_in(
+    tally: &[BinTally],
+    bins: &Bins,
+    frame: &Frame,
+    wall: &WallLine,
+    params: &DetectorParams,
+) -> Vec<Gap> {
+    let view = WallView::new(frame, wall);
+    let mut class = classify_bins(tally, params);
+    fill_unobserved(&mut class, tally, bins, params);
+    trim_spills(&mut class, tally, params);
+    find_gaps(&class, tally, frame, wall, &view, bins, params)
 }
 
 /// Tallies what every (strided) pixel's ray saw where it meets the wall's face.
@@ -168,15 +239,32 @@ fn tally_rays(
             let ar = arow[v] + acol[u];
             let hc = o.z + tw * rz;
             let in_band = hc >= band_lo && hc <= band_hi;
+            // The bin where the ray crosses the face plane, if in the band.
+            let crossing = if in_band {
+                bins.locate(u_cam + tw * ar)
+            } else {
+                None
+            };
+            if let Some(b) = crossing {
+                tally[b].cross += 1;
+            }
             let i = v * w + u;
             let t = depth[i];
             if t.is_finite() {
                 let delta = (t - tw) * den;
                 if delta < -tolerance(params, t) {
-                    if in_band && let Some(b) = bins.locate(u_cam + tw * ar) {
+                    if let Some(b) = crossing {
                         tally[b].block += 1;
                     }
                 } else if delta <= params.max_wall_depth_m {
+                    // Behind the face (as a reveal point is): the ray passed the face
+                    // plane where it crossed it (see the module docs).
+                    let behind = delta
+                        > params.reveal_tolerance_fraction
+                            * tolerance(params, t).min(params.reveal_depth_cap_m);
+                    if behind && let Some(b) = crossing {
+                        tally[b].open += 1;
+                    }
                     let hp = o.z + t * rz;
                     if let Some(b) = bins.locate(u_cam + t * ar) {
                         let bin = &mut tally[b];
@@ -184,30 +272,28 @@ fn tally_rays(
                             bin.wall += 1;
                             let tol = tolerance(params, t);
                             bin.face += (delta <= tol) as u32;
-                            if delta
-                                > params.reveal_tolerance_fraction
-                                    * tol.min(params.reveal_depth_cap_m)
-                            {
+                            if behind {
                                 bin.behind += 1;
                                 bin.behind_u += u_cam + t * ar;
+                                bin.behind_max = bin.behind_max.max(delta);
                             }
                             bin.top = bin.top.max(hp);
                         } else if hp > band_hi && hp < band_hi + params.lintel_band_m {
                             bin.lintel += 1;
                         }
                     }
-                } else if in_band && let Some(b) = bins.locate(u_cam + tw * ar) {
+                } else if let Some(b) = crossing {
                     tally[b].open += 1;
                 }
             } else {
                 match cloud.status[i] {
                     PixelStatus::TooFar | PixelStatus::NoReturn if tw < range_limit => {
-                        if in_band && let Some(b) = bins.locate(u_cam + tw * ar) {
+                        if let Some(b) = crossing {
                             tally[b].open += 1;
                         }
                     }
                     PixelStatus::TooNear => {
-                        if in_band && let Some(b) = bins.locate(u_cam + tw * ar) {
+                        if let Some(b) = crossing {
                             tally[b].block += 1;
                         }
                     }
@@ -394,6 +480,13 @@ fn find_gaps(
         let need_r = params.min_jamb_height_m.min(seen_top(u_right));
         let lintel_seen = tally[start..end].iter().map(|t| t.lintel).sum::<u32>()
             >= params.min_bin_rays * params.lintel_min_rays_factor;
+        let thickness = [el, er]
+            .into_iter()
+            .filter_map(|e| measure_reveal_depth(tally, e, params))
+            .fold(None, |a: Option<f32>, d| Some(a.map_or(d, |a| a.max(d))))
+            .map(|d| d.clamp(params.min_wall_thickness_m, params.max_wall_depth_m))
+            .unwrap_or(params.assumed_wall_thickness_m);
+        let (inner_points, inner_rays) = tally_inner(tally, bins, u_left, u_right, params);
         gaps.push(Gap {
             u_left,
             u_right,
@@ -403,6 +496,9 @@ fn find_gaps(
             jamb_right_m: right_jamb as f32 * bin,
             jambs_tall: lt >= need_l && rt >= need_r,
             lintel_seen,
+            thickness,
+            inner_points,
+            inner_rays,
         });
     }
     gaps
@@ -458,6 +554,45 @@ fn locate_reveal(tally: &[BinTally], centre: usize, params: &DetectorParams) -> 
     let n: u32 = tally[range.clone()].iter().map(|t| t.behind).sum();
     let sum: f32 = tally[range].iter().map(|t| t.behind_u).sum();
     (n >= params.reveal_min_rays_factor * params.min_bin_rays).then(|| sum / n as f32)
+}
+
+/// How deep behind the face the reveal near bin `centre` reaches (its deepest point), if
+/// there are enough reveal points to place it, metres.
+fn measure_reveal_depth(tally: &[BinTally], centre: usize, params: &DetectorParams) -> Option<f32> {
+    let range = centre.saturating_sub(params.reveal_window_bins)
+        ..(centre + params.reveal_window_bins).min(tally.len());
+    let n: u32 = tally[range.clone()].iter().map(|t| t.behind).sum();
+    (n >= params.reveal_min_rays_factor * params.min_bin_rays).then(|| {
+        tally[range]
+            .iter()
+            .map(|t| t.behind_max)
+            .fold(f32::NEG_INFINITY, f32::max)
+    })
+}
+
+/// Wall points and crossing rays in the bins between `u_left` and `u_right`, less the
+/// edge margin on each side (the door volume as the strided scan sees it).
+fn tally_inner(
+    tally: &[BinTally],
+    bins: &Bins,
+    u_left: f32,
+    u_right: f32,
+    params: &DetectorParams,
+) -> (u32, u32) {
+    let (ul, ur) = (
+        u_left + params.edge_margin_m,
+        u_right - params.edge_margin_m,
+    );
+    if ur <= ul {
+        return (0, 0);
+    }
+    let lo = ((ul - bins.base) / bins.size).ceil().max(0.0) as usize;
+    let hi = (((ur - bins.base) / bins.size).floor().max(0.0) as usize).min(tally.len());
+    tally
+        .get(lo..hi.max(lo))
+        .unwrap_or(&[])
+        .iter()
+        .fold((0, 0), |(p, r), t| (p + t.wall, r + t.cross))
 }
 
 /// The highest wall point over the bins `range`, metres above the floor.

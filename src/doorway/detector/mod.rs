@@ -28,6 +28,7 @@
 //! [`DetectorParams`], in `params`) and the order of the doorways found; `result` holds
 //! what [`detect`] reports.
 
+mod accumulate;
 mod frame;
 mod gaps;
 mod ground;
@@ -37,6 +38,7 @@ mod score;
 mod volume;
 mod walls;
 
+pub use accumulate::DoorwayAccumulator;
 pub use params::DetectorParams;
 pub use result::{DetectionResult, Doorway, GapReport, GroundPlane, NoDoorway, WallLine};
 
@@ -47,43 +49,14 @@ use ground::Level;
 
 /// Detects open doorways in an organised cloud (chair frame). See the module docs.
 pub fn detect(cloud: &PointCloud, params: &DetectorParams) -> DetectionResult {
-    let (w, h) = (cloud.width as usize, cloud.height as usize);
-    if w == 0 || h == 0 || cloud.points.len() != w * h || cloud.status.len() != w * h {
-        return DetectionResult::none(NoDoorway::EmptyCloud);
-    }
-    let cam = cloud.camera;
-    if cam.width != cloud.width
-        || cam.height != cloud.height
-        || !cam.origin.is_finite()
-        || !(cam.fx > 0.0 && cam.fy > 0.0)
-    {
-        return DetectionResult::none(NoDoorway::EmptyCloud);
-    }
-    // Optical depth of every valid pixel (NaN elsewhere).
-    let fwd = cam.forward();
-    let depth: Vec<f32> = cloud
-        .points
-        .iter()
-        .zip(&cloud.status)
-        .map(|(p, s)| {
-            if *s == PixelStatus::Valid && p.is_finite() {
-                (*p - cam.origin).dot(fwd)
-            } else {
-                f32::NAN
-            }
-        })
-        .collect();
-    if !depth.iter().any(|d| d.is_finite()) {
-        return DetectionResult::none(NoDoorway::AllInvalid { pixels: w * h });
-    }
-
-    // 1. Ground.
-    let ground = match ground::fit_ground(cloud, params) {
-        Ok(g) => g,
-        Err(e) => return DetectionResult::none(e),
+    let Prepared {
+        depth,
+        ground,
+        frame,
+    } = match prepare(cloud, params) {
+        Ok(p) => p,
+        Err(reason) => return DetectionResult::none(reason),
     };
-    let level = Level::new(&ground, cam.origin);
-    let frame = Frame::new(cloud, &level);
 
     // 2. Walls.
     let walls = walls::find_walls(cloud, &depth, &frame, params);
@@ -104,8 +77,24 @@ pub fn detect(cloud: &PointCloud, params: &DetectorParams) -> DetectionResult {
             gaps.push(report);
         }
     }
+    conclude(found, gaps, walls, ground, params)
+}
+
+/// The result from the doorways found (with their tie-break costs) and the gaps examined:
+/// ranked doorways, or the most informative reason why there is none.
+fn conclude(
+    found: Vec<(Doorway, f32)>,
+    gaps: Vec<GapReport>,
+    walls: Vec<WallLine>,
+    ground: GroundPlane,
+    params: &DetectorParams,
+) -> DetectionResult {
     if found.is_empty() {
-        let reason = score::summarise(&gaps, walls.len(), params);
+        let reason = if walls.is_empty() {
+            NoDoorway::NoWall
+        } else {
+            score::summarise(&gaps, walls.len(), params)
+        };
         return DetectionResult {
             doorways: Vec::new(),
             reason: Some(reason),
@@ -123,6 +112,56 @@ pub fn detect(cloud: &PointCloud, params: &DetectorParams) -> DetectionResult {
         walls,
         gaps,
     }
+}
+
+/// What every detection starts from: the optical depth of every pixel, the ground and the
+/// levelled frame's ray tables.
+struct Prepared {
+    /// Optical depth of every valid pixel (NaN elsewhere).
+    depth: Vec<f32>,
+    ground: GroundPlane,
+    frame: Frame,
+}
+
+/// Checks the cloud and finds the ground (step 1); why there is no doorway when that fails.
+fn prepare(cloud: &PointCloud, params: &DetectorParams) -> Result<Prepared, NoDoorway> {
+    let (w, h) = (cloud.width as usize, cloud.height as usize);
+    if w == 0 || h == 0 || cloud.points.len() != w * h || cloud.status.len() != w * h {
+        return Err(NoDoorway::EmptyCloud);
+    }
+    let cam = cloud.camera;
+    if cam.width != cloud.width
+        || cam.height != cloud.height
+        || !cam.origin.is_finite()
+        || !(cam.fx > 0.0 && cam.fy > 0.0)
+    {
+        return Err(NoDoorway::EmptyCloud);
+    }
+    let fwd = cam.forward();
+    let depth: Vec<f32> = cloud
+        .points
+        .iter()
+        .zip(&cloud.status)
+        .map(|(p, s)| {
+            if *s == PixelStatus::Valid && p.is_finite() {
+                (*p - cam.origin).dot(fwd)
+            } else {
+                f32::NAN
+            }
+        })
+        .collect();
+    if !depth.iter().any(|d| d.is_finite()) {
+        return Err(NoDoorway::AllInvalid { pixels: w * h });
+    }
+    // 1. Ground.
+    let ground = ground::fit_ground(cloud, params)?;
+    let level = Level::new(&ground, cam.origin);
+    let frame = Frame::new(cloud, &level);
+    Ok(Prepared {
+        depth,
+        ground,
+        frame,
+    })
 }
 
 /// Tests one gap of `wall` (index `wi`) against the door width, the observed fraction, the
@@ -171,8 +210,16 @@ fn examine_gap(
         report.rejected = Some(NoDoorway::GapOccupied { points });
         return (report, None);
     }
+    // The same test on the (strided, possibly accumulated) scan's bins: it also covers a
+    // door volume that was seen in earlier frames and is out of this one's view.
+    let scanned = cand.inner_points as usize;
+    if scanned as f32 > volume::compute_volume_limit(params, cand.inner_rays as usize) {
+        report.volume_points = report.volume_points.max(scanned);
+        report.rejected = Some(NoDoorway::GapOccupied { points: scanned });
+        return (report, None);
+    }
     let confidence = score::score_confidence(cand, points, limit, params);
-    let d = frame.doorway_to_chair(wall, cand, params);
+    let d = frame.doorway_to_chair(wall, cand);
     let doorway = Doorway { confidence, ..d };
     let cost = score::measure_tie_cost(&doorway, cloud.camera.origin.truncate());
     (report, Some((doorway, cost)))

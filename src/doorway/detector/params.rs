@@ -162,6 +162,22 @@ pub struct DetectorParams {
     pub duplicate_distance_m: f32,
     /// ... and whose normals' cosine exceeds this are one doorway (e.g. found on both lines of a thick wall).
     pub duplicate_cos: f32,
+    /// Thinnest wall the reveal depth may measure, metres (below it the measurement is
+    /// noise on the face; the generated scenes' walls are 0.10–0.35 m thick).
+    pub min_wall_thickness_m: f32,
+    /// The accumulator (`DoorwayAccumulator`) sums each wall's tallies over the frames of
+    /// the last this many seconds (issue 13: a door seen one jamb at a time while the chair
+    /// turns; 3 s is six frames at the 2 Hz re-detection rate, a 90° turn at 0.5 rad/s).
+    pub accumulate_window_s: f32,
+    /// A wall found in a frame is a tracked wall if their normals' cosine exceeds this ...
+    pub accumulate_wall_cos: f32,
+    /// ... and their faces lie within this of each other at the camera, metres.
+    pub accumulate_wall_rho_m: f32,
+    /// Weight of a new sighting in a tracked wall's line (at least; the first sightings are
+    /// averaged equally).
+    pub accumulate_line_smoothing: f32,
+    /// Most walls the accumulator tracks.
+    pub accumulate_max_walls: usize,
 }
 
 impl Default for DetectorParams {
@@ -241,6 +257,12 @@ impl Default for DetectorParams {
             confidence_lintel_bonus: 0.1,
             duplicate_distance_m: 0.3,
             duplicate_cos: 0.9,
+            min_wall_thickness_m: 0.05,
+            accumulate_window_s: 3.0,
+            accumulate_wall_cos: 0.996,
+            accumulate_wall_rho_m: 0.1,
+            accumulate_line_smoothing: 0.2,
+            accumulate_max_walls: 16,
         }
     }
 }
@@ -261,6 +283,9 @@ impl DetectorParams {
             ("min_wall_length_m", self.min_wall_length_m),
             ("ground_histogram_bin_m", self.ground_histogram_bin_m),
             ("confidence_jamb_m", self.confidence_jamb_m),
+            ("min_wall_thickness_m", self.min_wall_thickness_m),
+            ("accumulate_window_s", self.accumulate_window_s),
+            ("accumulate_wall_rho_m", self.accumulate_wall_rho_m),
         ];
         for (field, v) in positive {
             if !(v.is_finite() && v > 0.0) {
@@ -301,6 +326,8 @@ impl DetectorParams {
             ("open_fraction", self.open_fraction),
             ("spill_fraction", self.spill_fraction),
             ("edge_density_fraction", self.edge_density_fraction),
+            ("accumulate_wall_cos", self.accumulate_wall_cos),
+            ("accumulate_line_smoothing", self.accumulate_line_smoothing),
         ] {
             if !(0.0..=1.0).contains(&v) {
                 return err(field, format!("must be a fraction in [0, 1], got {v}"));

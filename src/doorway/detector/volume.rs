@@ -12,7 +12,7 @@ use crate::pointcloud::PointCloud;
 
 /// Counts the full-resolution cloud's points inside the door volume (floor margin to door
 /// height, jambs less a margin, the wall's face to its back face with the range
-/// tolerance), and the rays that cross the opening. Only the pixels onto which the volume
+/// tolerance; the thickness the reveals measured), and the rays that cross the opening. Only the pixels onto which the volume
 /// projects are visited.
 pub(super) fn door_volume(
     cloud: &PointCloud,
@@ -34,7 +34,7 @@ pub(super) fn door_volume(
         return (0, 0);
     }
     let (zl, zh) = (params.floor_margin_m, params.door_height_m);
-    let back = params.assumed_wall_thickness_m;
+    let back = gap.thickness;
     // The pixel box the volume projects into (the whole image if a corner is behind the camera).
     let cam = cloud.camera;
     let inv = frame.rot.transpose();

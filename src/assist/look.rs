@@ -1,0 +1,346 @@
+//! The bounded look-around (issue 13, not in the paper): when assistance is asked for and
+//! no doorway is in view, the chair turns in place — first left up to
+//! [`LookParams::max_angle_deg`] from its heading at the request, then right up to the same
+//! angle on the other side, then back to that heading — while the detector keeps looking.
+//! A doorway found ends it (the caller switches to the goal); the button released ends it;
+//! when the sweep is over without a doorway the caller reports "no doorway".
+//!
+//! A turn is made only where it is known to be safe: before each step the footprint swept
+//! over the next [`LookParams::check_ahead_deg`] is sampled on the occupancy grid, and every
+//! sample outside the footprint the chair stood on at the request must lie in a cell whose
+//! costmap cell is not lethal and that was observed free (not occupied, and not unknown
+//! unless it lies within [`LookParams::blind_margin_m`] of that footprint, where no sensor
+//! on the chair can look). Where it is not, that side's turn ends there (reported as
+//! refused) and the sweep goes on to the other side.
+//!
+//! Plain logic: [`LookAround::step`] takes the heading and a predicate saying whether a
+//! turn between two headings is known free ([`sweep_is_known_free`] for the real check),
+//! and gives the command.
+
+use glam::Vec2;
+use serde::{Deserialize, Serialize};
+
+use crate::geom::{Pose2, wrap_angle};
+use crate::perception::costmap::{Costmap, LETHAL};
+use crate::perception::occupancy::{CellState, OccupancyGrid};
+
+/// Parameters of the look-around. Each is a named, documented choice.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LookParams {
+    /// Whether to look around at all when no doorway is in view at the request.
+    pub enabled: bool,
+    /// Largest turn either side of the heading at the request, degrees (issue 13: ±60°,
+    /// which with the camera's 57° field of view brings anything within ±88° into view).
+    pub max_angle_deg: f32,
+    /// Turn rate, rad/s (0.5 rad/s: the 2 Hz detector sees a frame every 14°, a quarter of
+    /// the field of view, so each bearing is in about four frames).
+    pub turn_rate_rad_s: f32,
+    /// Within this of a sweep's end the turn slows linearly (rate · remaining / this), degrees.
+    pub slow_down_deg: f32,
+    /// A sweep's end is reached within this, degrees.
+    pub arrive_tolerance_deg: f32,
+    /// The swept footprint is checked this far ahead of the heading before each step,
+    /// degrees (more than the turn of one control period, 1.4° at 0.5 rad/s and 20 Hz,
+    /// plus what the chair turns while it stops).
+    pub check_ahead_deg: f32,
+    /// Angular spacing of the footprints sampled in a swept check, degrees.
+    pub sweep_sample_deg: f32,
+    /// Spacing of the samples inside one footprint, metres (half the grid's 5 cm cell).
+    pub footprint_sample_m: f32,
+    /// Unknown cells this close to the footprint the chair stood on at the request are
+    /// accepted, metres: no sensor on the chair sees there before the turn (the camera sees
+    /// nothing nearer than 0.8 m or outside its 57°, the IR only along six beams). A turn in
+    /// place of the 1.05 × 0.65 m footprint moves its corners at most 0.09 m past its front
+    /// and rear edges; past its sides, the IR beam at x = ±0.4 m sweeps a corner's path 18°
+    /// before the corner gets there, in which the corner moves out 0.145 m. Farther out
+    /// every swept cell must have been observed free.
+    pub blind_margin_m: f32,
+}
+
+impl Default for LookParams {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            max_angle_deg: 60.0,
+            turn_rate_rad_s: 0.5,
+            slow_down_deg: 10.0,
+            arrive_tolerance_deg: 2.0,
+            check_ahead_deg: 8.0,
+            sweep_sample_deg: 2.0,
+            footprint_sample_m: 0.025,
+            blind_margin_m: 0.15,
+        }
+    }
+}
+
+/// Which part of the sweep the chair is in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LookPhase {
+    /// Turning left toward +max.
+    Left,
+    /// Turning right toward −max.
+    Right,
+    /// Turning back to the heading at the request.
+    Return,
+    /// Over.
+    Done,
+}
+
+/// What the look-around asks for on one control tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LookStep {
+    /// Turn in place at this angular speed, rad/s (positive left).
+    Turn(f32),
+    /// The sweep is over: stop.
+    Finished(LookOutcome),
+}
+
+/// How a finished look-around went.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LookOutcome {
+    /// Farthest turn to the left of the heading at the request, degrees.
+    pub left_deg: f32,
+    /// Farthest turn to the right, degrees (positive).
+    pub right_deg: f32,
+    /// Whether a side stopped short of the maximum because its swept cells were not known free.
+    pub refused: bool,
+}
+
+/// One look-around. See the module docs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LookAround {
+    /// The chair's pose at the request (its footprint there counts as free).
+    start: Pose2,
+    phase: LookPhase,
+    left: f32,
+    right: f32,
+    refused: bool,
+}
+
+impl LookAround {
+    /// A look-around from the chair's pose at the request.
+    pub fn new(start: Pose2) -> Self {
+        Self {
+            start,
+            phase: LookPhase::Left,
+            left: 0.0,
+            right: 0.0,
+            refused: false,
+        }
+    }
+
+    /// The pose at the request.
+    pub fn start(&self) -> Pose2 {
+        self.start
+    }
+
+    /// The current phase.
+    pub fn phase(&self) -> LookPhase {
+        self.phase
+    }
+
+    /// The outcome so far.
+    pub fn outcome(&self) -> LookOutcome {
+        LookOutcome {
+            left_deg: self.left.to_degrees(),
+            right_deg: self.right.to_degrees(),
+            refused: self.refused,
+        }
+    }
+
+    /// The command for a chair at `heading` (world, radians); `free(from, to)` says whether
+    /// turning in place from heading `from` to `to` sweeps only known-free cells.
+    pub fn step(
+        &mut self,
+        heading: f32,
+        free: impl Fn(f32, f32) -> bool,
+        params: &LookParams,
+    ) -> LookStep {
+        let max = params.max_angle_deg.max(0.0).to_radians();
+        let tol = params.arrive_tolerance_deg.max(0.0).to_radians();
+        let ahead = params.check_ahead_deg.max(0.0).to_radians();
+        for _ in 0..5 {
+            let offset = wrap_angle(heading - self.start.theta);
+            self.left = self.left.max(offset);
+            self.right = self.right.max(-offset);
+            let (target, next) = match self.phase {
+                LookPhase::Left => (max, LookPhase::Right),
+                LookPhase::Right => (-max, LookPhase::Return),
+                LookPhase::Return => (0.0, LookPhase::Done),
+                LookPhase::Done => return LookStep::Finished(self.outcome()),
+            };
+            let remaining = target - offset;
+            if remaining.abs() <= tol {
+                self.phase = next;
+                continue;
+            }
+            let dir = remaining.signum();
+            let check_to = offset + dir * ahead.min(remaining.abs());
+            if !free(heading, self.start.theta + check_to) {
+                if self.phase != LookPhase::Return {
+                    self.refused = true;
+                }
+                self.phase = next;
+                continue;
+            }
+            let slow = params.slow_down_deg.max(1e-3).to_radians();
+            let rate = params.turn_rate_rad_s.max(0.0) * (remaining.abs() / slow).min(1.0);
+            return LookStep::Turn(dir * rate);
+        }
+        LookStep::Finished(self.outcome())
+    }
+}
+
+/// Whether turning in place at `position` from heading `from` to `to` (radians) sweeps only
+/// known-free cells: every sample of the footprint (half extents `half`) at headings
+/// `sweep_sample_deg` apart lies inside the footprint at `stood` (where the chair stood at
+/// the request), or in a cell that is not lethal on the costmap and was observed free on
+/// the grid (or is unknown within [`LookParams::blind_margin_m`] of that footprint).
+#[allow(clippy::too_many_arguments)]
+pub fn sweep_is_known_free(
+    grid: &OccupancyGrid,
+    costmap: &Costmap,
+    half: Vec2,
+    position: Vec2,
+    from: f32,
+    to: f32,
+    stood: Pose2,
+    params: &LookParams,
+) -> bool {
+    let span = wrap_angle(to - from);
+    let steps = (span.abs() / params.sweep_sample_deg.max(0.1).to_radians()).ceil() as usize;
+    let ds = params.footprint_sample_m.max(1e-3);
+    let (nx, ny) = (
+        (2.0 * half.x / ds).ceil() as usize,
+        (2.0 * half.y / ds).ceil() as usize,
+    );
+    for k in 0..=steps.max(1) {
+        let theta = from + span * (k as f32 / steps.max(1) as f32);
+        let pose = Pose2::new(position.x, position.y, theta);
+        for i in 0..=nx {
+            for j in 0..=ny {
+                let local = Vec2::new(
+                    -half.x + 2.0 * half.x * i as f32 / nx as f32,
+                    -half.y + 2.0 * half.y * j as f32 / ny as f32,
+                );
+                let p = pose.transform_point(local);
+                let on_stood = stood.inverse_transform_point(p);
+                let outside = (on_stood.abs() - half).max(Vec2::ZERO).length();
+                if outside == 0.0 {
+                    continue;
+                }
+                if costmap.cost_at(p).is_none_or(|c| c == LETHAL) {
+                    return false;
+                }
+                match grid.state_at(p) {
+                    Some(CellState::Free) => {}
+                    Some(CellState::Unknown) if outside <= params.blind_margin_m => {}
+                    _ => return false,
+                }
+            }
+        }
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(
+        look: &mut LookAround,
+        free: impl Fn(f32, f32) -> bool,
+        params: &LookParams,
+    ) -> (Vec<f32>, LookOutcome) {
+        // Integrate the commands at 20 Hz.
+        let mut heading = look.start().theta;
+        let mut trace = Vec::new();
+        for _ in 0..2000 {
+            match look.step(heading, &free, params) {
+                LookStep::Turn(w) => {
+                    heading += w * 0.05;
+                    trace.push(wrap_angle(heading - look.start().theta));
+                }
+                LookStep::Finished(o) => return (trace, o),
+            }
+        }
+        panic!("the look-around never ended");
+    }
+
+    #[test]
+    fn the_swept_check_needs_known_free_cells_beyond_the_blind_margin() {
+        use crate::chair::ChairParams;
+        use crate::perception::costmap::CostmapParams;
+        use crate::perception::occupancy::OccupancyParams;
+        use crate::scene::Scene;
+        let chair = ChairParams::default();
+        let half = chair.half_extents();
+        let p = LookParams::default();
+        let scene = Scene::load("scenes/open_doorway.ron").unwrap();
+        let at = scene.start;
+        let known =
+            OccupancyGrid::from_scene(&scene, at.position(), OccupancyParams::default()).unwrap();
+        let costmap = Costmap::from_grid(&known, CostmapParams::default(), &chair).unwrap();
+        let check = |grid: &OccupancyGrid, to: f32| {
+            sweep_is_known_free(grid, &costmap, half, at.position(), at.theta, to, at, &p)
+        };
+        // The whole room known: a 60° turn is free.
+        assert!(check(&known, at.theta + 1.0));
+        // Nothing known: only the turn whose swept cells stay within the blind margin.
+        let unknown = OccupancyGrid::new(OccupancyParams::default(), at.position()).unwrap();
+        assert!(check(&unknown, at.theta + 5f32.to_radians()));
+        assert!(!check(&unknown, at.theta + 1.0));
+        // 0.10 m from the right wall's face (x = 2.44), facing north: a small turn is free,
+        // a large one either way swings a corner into the wall and is refused.
+        let mut near = scene.clone();
+        near.start = Pose2::new(2.44 - half.y - 0.10, 0.0, at.theta);
+        let s = near.start;
+        let known =
+            OccupancyGrid::from_scene(&near, s.position(), OccupancyParams::default()).unwrap();
+        let costmap = Costmap::from_grid(&known, CostmapParams::default(), &chair).unwrap();
+        let turn =
+            |to: f32| sweep_is_known_free(&known, &costmap, half, s.position(), s.theta, to, s, &p);
+        assert!(turn(s.theta - 3f32.to_radians()));
+        assert!(!turn(s.theta - 1.0) && !turn(s.theta + 1.0));
+    }
+
+    #[test]
+    fn sweeps_left_then_right_then_back_within_the_bound() {
+        let p = LookParams::default();
+        let mut look = LookAround::new(Pose2::new(1.0, 2.0, 3.0));
+        let (trace, out) = run(&mut look, |_, _| true, &p);
+        let max = p.max_angle_deg.to_radians();
+        let hi = trace.iter().cloned().fold(f32::MIN, f32::max);
+        let lo = trace.iter().cloned().fold(f32::MAX, f32::min);
+        assert!(hi <= max + 1e-3 && hi > max - 0.05, "left {hi}");
+        assert!(lo >= -max - 1e-3 && lo < -max + 0.05, "right {lo}");
+        assert!(trace.last().unwrap().abs() < p.arrive_tolerance_deg.to_radians() + 1e-3);
+        assert!(!out.refused && out.left_deg > 57.0 && out.right_deg > 57.0);
+        // Never faster than the turn rate.
+        for w in trace.windows(2) {
+            assert!((w[1] - w[0]).abs() <= p.turn_rate_rad_s * 0.05 + 1e-5);
+        }
+        assert_eq!(look.phase(), LookPhase::Done);
+    }
+
+    #[test]
+    fn a_side_not_known_free_is_refused_and_the_other_side_still_swept() {
+        let p = LookParams::default();
+        let start = Pose2::new(0.0, 0.0, 0.5);
+        let mut look = LookAround::new(start);
+        // Known free only up to 20° left; the right is free.
+        let limit = 0.5 + 20f32.to_radians();
+        let (trace, out) = run(&mut look, |_, to| to <= limit, &p);
+        assert!(out.refused);
+        assert!(out.left_deg <= 20.0 + 1e-3, "{}", out.left_deg);
+        assert!(out.right_deg > 57.0);
+        assert!(trace.iter().all(|o| *o <= 20f32.to_radians() + 1e-3));
+        // Nothing known free: it ends at once, without turning.
+        let mut look = LookAround::new(start);
+        let (trace, out) = run(&mut look, |_, _| false, &p);
+        assert!(trace.is_empty() && out.refused);
+        assert_eq!((out.left_deg, out.right_deg), (0.0, 0.0));
+    }
+}
