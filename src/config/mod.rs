@@ -30,6 +30,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::assist::guard::GuardParams;
+use crate::assist::look::LookParams;
 use crate::blend::BlendParams;
 use crate::chair::ChairParams;
 use crate::doorway::detector::DetectorParams;
@@ -123,6 +124,8 @@ pub struct AssistParams {
     pub guard: bool,
     /// The guard's rollout.
     pub guard_params: GuardParams,
+    /// The bounded look-around when no doorway is in view at the request.
+    pub look: LookParams,
 }
 
 impl Default for AssistParams {
@@ -141,6 +144,7 @@ impl AssistParams {
             tracker: a.tracker,
             guard: a.guard,
             guard_params: a.guard_params,
+            look: a.look,
         }
     }
 
@@ -153,6 +157,7 @@ impl AssistParams {
         a.tracker = self.tracker;
         a.guard = self.guard;
         a.guard_params = self.guard_params;
+        a.look = self.look;
     }
 }
 
@@ -450,6 +455,7 @@ impl Config {
                 ),
             ));
         }
+        validate_look(&a.look)?;
         self.users
             .validate()
             .map_err(|(f, m)| (format!("users.{f}"), m))?;
@@ -585,6 +591,43 @@ fn field_of(place: &str) -> &str {
 /// The highest physics rate a configuration may set, Hz (ten times the default 100 Hz; above
 /// it an episode's ticks outgrow any campaign).
 pub const MAX_PHYSICS_HZ: f32 = 1000.0;
+
+fn validate_look(l: &LookParams) -> Result<(), (String, String)> {
+    if !(l.max_angle_deg.is_finite() && (0.0..=180.0).contains(&l.max_angle_deg)) {
+        return Err((
+            "assist.look.max_angle_deg".into(),
+            format!("must be in [0, 180] degrees, got {}", l.max_angle_deg),
+        ));
+    }
+    let positive = [
+        ("turn_rate_rad_s", l.turn_rate_rad_s),
+        ("arrive_tolerance_deg", l.arrive_tolerance_deg),
+        ("sweep_sample_deg", l.sweep_sample_deg),
+        ("footprint_sample_m", l.footprint_sample_m),
+    ];
+    for (name, v) in positive {
+        if !(v.is_finite() && v > 0.0) {
+            return Err((
+                format!("assist.look.{name}"),
+                format!("must be a positive number, got {v}"),
+            ));
+        }
+    }
+    let non_negative = [
+        ("slow_down_deg", l.slow_down_deg),
+        ("check_ahead_deg", l.check_ahead_deg),
+        ("blind_margin_m", l.blind_margin_m),
+    ];
+    for (name, v) in non_negative {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err((
+                format!("assist.look.{name}"),
+                format!("must be zero or a positive number, got {v}"),
+            ));
+        }
+    }
+    Ok(())
+}
 
 fn validate_tracker(t: &TrackerParams) -> Result<(), (String, String)> {
     let positive = [

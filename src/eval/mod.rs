@@ -9,6 +9,7 @@
 //! curve over the number of demonstrations.
 
 pub mod campaign;
+pub mod detection;
 pub mod diff;
 pub mod episode;
 pub mod fig4;

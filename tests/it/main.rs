@@ -6,6 +6,7 @@ mod boundaries;
 mod cli;
 mod config;
 mod depth;
+mod detect_generated;
 mod determinism;
 mod doorway;
 mod episodes;
