@@ -91,9 +91,9 @@ pub struct EvaluateArgs {
     /// Output directory for metrics.csv and report.md.
     #[arg(long, default_value = "out/evaluation")]
     pub out: PathBuf,
-    /// Longest episode, s.
-    #[arg(long, default_value_t = 40.0)]
-    pub timeout: f32,
+    /// Longest episode, s (default: the configuration's `evaluation.timeout`, 40 s).
+    #[arg(long)]
+    pub timeout: Option<f32>,
     /// Also render image sequences (PNG, 5 frames per second of simulated time) of the first
     /// start of every scene × user with the variance blender, into OUT/frames/; with
     /// `--only ID`, of that episode, into OUT/frames/ID/.
@@ -245,7 +245,9 @@ fn campaign(args: &EvaluateArgs) -> anyhow::Result<Campaign> {
         .iter()
         .map(|u| UserSpec::parse(u, Some(Some(0.0)), None, None))
         .collect::<Result<Vec<_>, _>>()?;
-    blendchair::sim::check_sim_seconds("--timeout", args.timeout)?;
+    if let Some(t) = args.timeout {
+        blendchair::sim::check_sim_seconds("--timeout", t)?;
+    }
     if args.starts == 0 {
         return Err(InputError::value("--starts", "must be at least 1").into());
     }
@@ -294,8 +296,8 @@ fn campaign(args: &EvaluateArgs) -> anyhow::Result<Campaign> {
         model,
         assist,
         params: EpisodeParams {
-            timeout: args.timeout,
-            ..EpisodeParams::default()
+            timeout: args.timeout.unwrap_or(params.evaluation.timeout),
+            ..params.evaluation
         },
         c1: studies.then_some(C1Study {
             starts: args.c1_starts,

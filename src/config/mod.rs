@@ -72,6 +72,9 @@ pub struct Config {
     pub live: LiveSection,
     /// The scripted teacher of `teach`: speeds, per-side amplitudes, the safety rollout.
     pub teacher: TeacherParams,
+    /// The evaluation's episodes (`evaluate`): time limit, the authority's disagreement
+    /// threshold.
+    pub evaluation: EpisodeParams,
 }
 
 /// Live driving's input parameters (`drive`).
@@ -85,6 +88,27 @@ pub struct LiveSection {
     /// The gamepad stick's shaping; `None`: dead zone 0.12, exponent 2 and full deflection at
     /// the chair's speed limits (`StickParams::for_chair`).
     pub stick: Option<StickParams>,
+}
+
+/// An evaluation episode's limits and metric definitions (`evaluate`; re-exported as
+/// `eval::EpisodeParams`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct EpisodeParams {
+    /// Longest an episode may run, s (`evaluate --timeout` overrides it).
+    pub timeout: f32,
+    /// The user "disagrees" with the planner when |ω_H − ω_P| exceeds this, rad/s; only
+    /// those control ticks count toward authority.
+    pub disagreement: f32,
+}
+
+impl Default for EpisodeParams {
+    fn default() -> Self {
+        Self {
+            timeout: 40.0,
+            disagreement: 0.1,
+        }
+    }
 }
 
 /// How contacts and clearance are measured (the physics' measurement settings).
@@ -183,6 +207,7 @@ impl Config {
             users: *users,
             live: LiveSection::default(),
             teacher: TeacherParams::default(),
+            evaluation: EpisodeParams::default(),
         }
     }
 
@@ -463,6 +488,26 @@ impl Config {
             let field = e.parameter.rsplit("::").next().unwrap_or(&e.parameter);
             (format!("teacher.{field}"), e.message)
         })?;
+        let e = self.evaluation;
+        if !(e.timeout.is_finite() && e.timeout > 0.0 && e.timeout <= crate::sim::MAX_SIM_SECONDS) {
+            return Err((
+                "evaluation.timeout".into(),
+                format!(
+                    "must be in (0, {}] s, got {}",
+                    crate::sim::MAX_SIM_SECONDS,
+                    e.timeout
+                ),
+            ));
+        }
+        if !(e.disagreement.is_finite() && e.disagreement >= 0.0) {
+            return Err((
+                "evaluation.disagreement".into(),
+                format!(
+                    "must be zero or a positive rate in rad/s, got {}",
+                    e.disagreement
+                ),
+            ));
+        }
         self.validate_live()
     }
 

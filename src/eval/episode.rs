@@ -17,24 +17,9 @@ use crate::sim::{AssistConfig, AssistState, Sim, SimConfig};
 /// Clearance a start pose keeps from everything, m.
 const START_CLEARANCE: f32 = 0.15;
 
-/// Episode limits and metric definitions.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct EpisodeParams {
-    /// Longest an episode may run, s.
-    pub timeout: f32,
-    /// The user "disagrees" with the planner when |ω_H − ω_P| exceeds this, rad/s; only
-    /// those control ticks count toward authority.
-    pub disagreement: f32,
-}
-
-impl Default for EpisodeParams {
-    fn default() -> Self {
-        Self {
-            timeout: 40.0,
-            disagreement: 0.1,
-        }
-    }
-}
+/// Episode limits and metric definitions: a section of the parameters file
+/// (`evaluation`), defined there so the file can hold it.
+pub use crate::config::EpisodeParams;
 
 /// One row of `metrics.csv`.
 #[derive(Debug, Clone, Serialize)]

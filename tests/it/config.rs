@@ -54,10 +54,6 @@ const NOT_IN_THE_FILE: &[(&str, &str)] = &[
         "GenParams",
         "the synthetic doorway generator of the detector's tests",
     ),
-    (
-        "EpisodeParams",
-        "the evaluation's own flags (timeout, starts, …)",
-    ),
     ("Fig4Config", "the fig4 command's flags"),
     ("CvParams", "the cv command's flags"),
     (
@@ -136,6 +132,7 @@ fn every_parameter_struct_is_reachable_from_the_file() {
         "KeyboardParams",
         "LiveParams",
         "TeacherParams",
+        "EpisodeParams",
     ] {
         assert!(defs.contains(n), "{n} should be in the file");
     }
@@ -630,4 +627,47 @@ fn evaluate_sweeps_any_parameter_and_tabulates_it() {
             "{bad}: {err}"
         );
     }
+}
+
+#[test]
+fn the_evaluation_section_sets_the_episode_limit_and_the_flag_overrides_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let short = write(dir.path(), "short.ron", "(evaluation: (timeout: 3.0))");
+    let longest = |extra: &[&str]| {
+        let out = dir.path().join(format!("e{}", extra.len()));
+        let mut args = vec![
+            "evaluate",
+            "--scenes",
+            "scenes/wall_right.ron",
+            "--blend",
+            "user",
+            "--users",
+            "inattentive",
+            "--starts",
+            "1",
+            "--sweep-starts",
+            "0",
+            "--doorway",
+            "truth",
+            "--config",
+            &short,
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let (code, _, err) = blendchair(&args);
+        assert_eq!(code, 0, "{err}");
+        let mut r = csv::Reader::from_path(out.join("metrics.csv")).unwrap();
+        let col = r
+            .headers()
+            .unwrap()
+            .iter()
+            .position(|h| h == "time_s")
+            .unwrap();
+        r.records()
+            .map(|row| row.unwrap()[col].parse::<f32>().unwrap())
+            .fold(0.0f32, f32::max)
+    };
+    assert!(longest(&[]) <= 3.0 + 1e-3);
+    assert!(longest(&["--timeout", "5"]) > 3.5);
 }
