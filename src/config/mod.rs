@@ -361,14 +361,10 @@ impl Config {
             move |m: String| (section.clone(), m)
         };
         let r = self.rates;
-        for (name, v) in [("physics_hz", r.physics_hz), ("control_hz", r.control_hz)] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err((
-                    format!("rates.{name}"),
-                    format!("must be a positive rate in Hz, got {v}"),
-                ));
-            }
-        }
+        positive(
+            "rates",
+            &[("physics_hz", r.physics_hz), ("control_hz", r.control_hz)],
+        )?;
         if r.control_hz > r.physics_hz {
             return Err((
                 "rates.control_hz".into(),
@@ -427,14 +423,10 @@ impl Config {
                 ),
             ));
         }
-        for (name, v) in [("voxel", p.voxel), ("costmap_hz", p.costmap_hz)] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err((
-                    format!("perception.{name}"),
-                    format!("must be a positive number, got {v}"),
-                ));
-            }
-        }
+        positive(
+            "perception",
+            &[("voxel", p.voxel), ("costmap_hz", p.costmap_hz)],
+        )?;
         // The rolling window must hold the chair with room to plan around it: at least the
         // footprint's diagonal on each side of the centre.
         let diagonal = self.chair.half_extents().length() * 2.0;
@@ -513,47 +505,33 @@ impl Config {
 
     fn validate_live(&self) -> Result<(), (String, String)> {
         let l = &self.live;
-        let mut non_negative = vec![
-            ("live.input.moving_epsilon", l.input.moving_epsilon),
-            ("live.keyboard.forward_speed", l.keyboard.forward_speed),
-            ("live.keyboard.reverse_speed", l.keyboard.reverse_speed),
-            ("live.keyboard.turn_rate", l.keyboard.turn_rate),
-        ];
+        non_negative("live.input", &[("moving_epsilon", l.input.moving_epsilon)])?;
+        positive("live.input", &[("stale_after_s", l.input.stale_after_s)])?;
+        let k = l.keyboard;
+        non_negative(
+            "live.keyboard",
+            &[
+                ("forward_speed", k.forward_speed),
+                ("reverse_speed", k.reverse_speed),
+                ("turn_rate", k.turn_rate),
+            ],
+        )?;
         if let Some(s) = &l.stick {
-            non_negative.extend([
-                ("live.stick.max_forward_speed", s.max_forward_speed),
-                ("live.stick.max_reverse_speed", s.max_reverse_speed),
-                ("live.stick.max_angular_speed", s.max_angular_speed),
-            ]);
+            non_negative(
+                "live.stick",
+                &[
+                    ("max_forward_speed", s.max_forward_speed),
+                    ("max_reverse_speed", s.max_reverse_speed),
+                    ("max_angular_speed", s.max_angular_speed),
+                ],
+            )?;
+            positive("live.stick", &[("exponent", s.exponent)])?;
             if !(s.dead_zone >= 0.0 && s.dead_zone < 1.0) {
                 return Err((
                     "live.stick.dead_zone".into(),
                     format!("must be in [0, 1) of full deflection, got {}", s.dead_zone),
                 ));
             }
-            if !(s.exponent.is_finite() && s.exponent > 0.0) {
-                return Err((
-                    "live.stick.exponent".into(),
-                    format!("must be a positive number, got {}", s.exponent),
-                ));
-            }
-        }
-        for (name, v) in non_negative {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err((
-                    name.into(),
-                    format!("must be zero or a positive number, got {v}"),
-                ));
-            }
-        }
-        if !(l.input.stale_after_s.is_finite() && l.input.stale_after_s > 0.0) {
-            return Err((
-                "live.input.stale_after_s".into(),
-                format!(
-                    "must be a positive number of seconds, got {}",
-                    l.input.stale_after_s
-                ),
-            ));
         }
         Ok(())
     }
@@ -637,6 +615,31 @@ fn field_of(place: &str) -> &str {
 /// it an episode's ticks outgrow any campaign).
 pub const MAX_PHYSICS_HZ: f32 = 1000.0;
 
+/// The first of `fields` (named under `section`) that is not a positive finite number.
+fn positive(section: &str, fields: &[(&str, f32)]) -> Result<(), (String, String)> {
+    require(section, fields, |v| v > 0.0, "a positive number")
+}
+
+/// The first of `fields` (named under `section`) that is not zero or a positive finite number.
+fn non_negative(section: &str, fields: &[(&str, f32)]) -> Result<(), (String, String)> {
+    require(section, fields, |v| v >= 0.0, "zero or a positive number")
+}
+
+fn require(
+    section: &str,
+    fields: &[(&str, f32)],
+    ok: fn(f32) -> bool,
+    want: &str,
+) -> Result<(), (String, String)> {
+    match fields.iter().find(|(_, v)| !(v.is_finite() && ok(*v))) {
+        Some((name, v)) => Err((
+            format!("{section}.{name}"),
+            format!("must be {want}, got {v}"),
+        )),
+        None => Ok(()),
+    }
+}
+
 fn validate_look(l: &LookParams) -> Result<(), (String, String)> {
     if !(l.max_angle_deg.is_finite() && (0.0..=180.0).contains(&l.max_angle_deg)) {
         return Err((
@@ -644,51 +647,35 @@ fn validate_look(l: &LookParams) -> Result<(), (String, String)> {
             format!("must be in [0, 180] degrees, got {}", l.max_angle_deg),
         ));
     }
-    let positive = [
-        ("turn_rate_rad_s", l.turn_rate_rad_s),
-        ("arrive_tolerance_deg", l.arrive_tolerance_deg),
-        ("sweep_sample_deg", l.sweep_sample_deg),
-        ("footprint_sample_m", l.footprint_sample_m),
-    ];
-    for (name, v) in positive {
-        if !(v.is_finite() && v > 0.0) {
-            return Err((
-                format!("assist.look.{name}"),
-                format!("must be a positive number, got {v}"),
-            ));
-        }
-    }
-    let non_negative = [
-        ("slow_down_deg", l.slow_down_deg),
-        ("check_ahead_deg", l.check_ahead_deg),
-        ("blind_margin_m", l.blind_margin_m),
-    ];
-    for (name, v) in non_negative {
-        if !(v.is_finite() && v >= 0.0) {
-            return Err((
-                format!("assist.look.{name}"),
-                format!("must be zero or a positive number, got {v}"),
-            ));
-        }
-    }
-    Ok(())
+    positive(
+        "assist.look",
+        &[
+            ("turn_rate_rad_s", l.turn_rate_rad_s),
+            ("arrive_tolerance_deg", l.arrive_tolerance_deg),
+            ("sweep_sample_deg", l.sweep_sample_deg),
+            ("footprint_sample_m", l.footprint_sample_m),
+        ],
+    )?;
+    non_negative(
+        "assist.look",
+        &[
+            ("slow_down_deg", l.slow_down_deg),
+            ("check_ahead_deg", l.check_ahead_deg),
+            ("blind_margin_m", l.blind_margin_m),
+        ],
+    )
 }
 
 fn validate_tracker(t: &TrackerParams) -> Result<(), (String, String)> {
-    let positive = [
-        ("redetect_rate_hz", t.redetect_rate_hz),
-        ("gate_distance_m", t.gate_distance_m),
-        ("gate_angle_deg", t.gate_angle_deg),
-        ("lost_timeout_s", t.lost_timeout_s),
-    ];
-    for (name, v) in positive {
-        if !(v.is_finite() && v > 0.0) {
-            return Err((
-                format!("assist.tracker.{name}"),
-                format!("must be a positive number, got {v}"),
-            ));
-        }
-    }
+    positive(
+        "assist.tracker",
+        &[
+            ("redetect_rate_hz", t.redetect_rate_hz),
+            ("gate_distance_m", t.gate_distance_m),
+            ("gate_angle_deg", t.gate_angle_deg),
+            ("lost_timeout_s", t.lost_timeout_s),
+        ],
+    )?;
     if !(t.smoothing > 0.0 && t.smoothing <= 1.0) {
         return Err((
             "assist.tracker.smoothing".into(),

@@ -469,31 +469,33 @@ impl ModelFile {
             other => ("".to_string(), other.to_string()),
         };
         if signed {
-            let means = self
-                .means
-                .iter()
-                .map(|m| std::array::from_fn(|j| m[j]))
-                .collect();
-            let covs = covariances
-                .iter()
-                .map(|c| std::array::from_fn(|r| std::array::from_fn(|s| c[r][s])))
-                .collect();
+            let (means, covs) = fixed(&self.means, &covariances);
             SignedMixture::new(priors, means, covs)
                 .map(Checked::Signed)
                 .map_err(pd)
         } else {
-            let means = self
-                .means
-                .iter()
-                .map(|m| std::array::from_fn(|j| m[j]))
-                .collect();
-            let covs = covariances
-                .iter()
-                .map(|c| std::array::from_fn(|r| std::array::from_fn(|s| c[r][s])))
-                .collect();
+            let (means, covs) = fixed(&self.means, &covariances);
             Gmm::new(priors, means, covs)
                 .map(Checked::Split)
                 .map_err(pd)
         }
     }
+}
+
+/// The file's means and covariances as fixed-size `D`-dimensional arrays (their sizes were
+/// checked against the form's dimension before).
+#[allow(clippy::type_complexity)]
+fn fixed<const D: usize>(
+    means: &[Vec<f64>],
+    covariances: &[Vec<Vec<f64>>],
+) -> (Vec<[f64; D]>, Vec<[[f64; D]; D]>) {
+    let means = means
+        .iter()
+        .map(|m| std::array::from_fn(|j| m[j]))
+        .collect();
+    let covs = covariances
+        .iter()
+        .map(|c| std::array::from_fn(|r| std::array::from_fn(|s| c[r][s])))
+        .collect();
+    (means, covs)
 }

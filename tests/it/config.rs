@@ -426,26 +426,28 @@ fn a_log_carries_its_provenance() {
     );
 }
 
+/// A one-episode campaign's flags (the distance blender, one stress user, one start).
+const SMALL_EVALUATION: &[&str] = &[
+    "evaluate",
+    "--scenes",
+    "scenes/wall_right.ron",
+    "--blend",
+    "distance",
+    "--users",
+    "hard-left@exit",
+    "--starts",
+    "1",
+    "--sweep-starts",
+    "0",
+    "--doorway",
+    "truth",
+    "--timeout",
+    "12",
+];
+
 fn small_evaluation(out: &Path, extra: &[&str]) {
-    let mut args = vec![
-        "evaluate",
-        "--scenes",
-        "scenes/wall_right.ron",
-        "--blend",
-        "distance",
-        "--users",
-        "hard-left@exit",
-        "--starts",
-        "1",
-        "--sweep-starts",
-        "0",
-        "--doorway",
-        "truth",
-        "--timeout",
-        "12",
-        "--out",
-        out.to_str().unwrap(),
-    ];
+    let mut args = SMALL_EVALUATION.to_vec();
+    args.extend_from_slice(&["--out", out.to_str().unwrap()]);
     args.extend_from_slice(extra);
     let (code, _, err) = blendchair(&args);
     assert_eq!(code, 0, "{err}");
@@ -573,27 +575,9 @@ fn evaluate_sweeps_any_parameter_and_tabulates_it() {
     );
     // A sweep row re-runs exactly from its id with the same flags.
     let id = &swept[1][col("episode")];
-    let (code, stdout, err) = blendchair(&[
-        "evaluate",
-        "--scenes",
-        "scenes/wall_right.ron",
-        "--blend",
-        "distance",
-        "--users",
-        "hard-left@exit",
-        "--starts",
-        "1",
-        "--sweep-starts",
-        "0",
-        "--doorway",
-        "truth",
-        "--timeout",
-        "12",
-        "--sweep",
-        sweep,
-        "--only",
-        id,
-    ]);
+    let mut rerun = SMALL_EVALUATION.to_vec();
+    rerun.extend_from_slice(&["--sweep", sweep, "--only", id]);
+    let (code, stdout, err) = blendchair(&rerun);
     assert_eq!(code, 0, "{err}");
     let line = std::fs::read_to_string(out.join("metrics.csv"))
         .unwrap()
