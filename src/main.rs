@@ -17,6 +17,9 @@ struct Cli {
     command: Command,
 }
 
+// Parsed once per process: the size of `evaluate`'s many flags (with `--shard` and `merge`)
+// costs nothing worth a box.
+#[allow(clippy::large_enum_variant)]
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Run one headless episode and print a summary.

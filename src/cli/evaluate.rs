@@ -1,23 +1,24 @@
 //! `blendchair evaluate`: the campaign, its metrics, its report; `--only ID` re-runs one of
 //! its episodes and prints its row.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use anyhow::Context;
 use blendchair::InputError;
 use blendchair::blend::BlendMode;
 use blendchair::eval::campaign::{C1Study, CurveModel, Episode, EqualSafety};
-use blendchair::eval::{Campaign, EpisodeMetrics, EpisodeParams, manifest, report};
+use blendchair::eval::shard::{self, ShardSpec};
+use blendchair::eval::{Campaign, CampaignResult, EpisodeMetrics, EpisodeParams, manifest, report};
 use blendchair::input::UserSpec;
 use blendchair::learning::{Components, demo, gmm, train_form_from};
 use blendchair::record::RunLog;
 use blendchair::scene::Scene;
 
-#[derive(clap::Args, Debug)]
+#[derive(clap::Args, Debug, Clone)]
 #[command(args_conflicts_with_subcommands = true)]
 pub struct EvaluateArgs {
-    /// `evaluate diff A B`; without a subcommand, run the campaign.
+    /// `evaluate diff A B`, `evaluate merge DIR…`; without a subcommand, run the campaign.
     #[command(subcommand)]
     pub command: Option<EvaluateCommand>,
     /// Scene files, or directories of them (every `*.ron` inside, sorted; default: the paper's four).
@@ -117,10 +118,16 @@ pub struct EvaluateArgs {
     /// once per value (set `sweep`, the value in `param`), and the report tabulates them.
     #[arg(long, value_name = "PATH=V1,V2,…")]
     pub sweep: Option<String>,
+    /// Run only the K-th of N disjoint slices of the campaign's episodes (1 ≤ K ≤ N; every
+    /// N-th episode from the K-th) and write a partial result into `--out` (its rows,
+    /// traces and `shard.json`); `evaluate merge` joins the N folders into the campaign's
+    /// `metrics.csv` and `report.md`. The other flags must be the same in every shard.
+    #[arg(long, value_name = "K/N", conflicts_with = "only")]
+    pub shard: Option<String>,
 }
 
 /// What `evaluate` does besides running a campaign.
-#[derive(clap::Subcommand, Debug)]
+#[derive(clap::Subcommand, Debug, Clone)]
 pub enum EvaluateCommand {
     /// Compare two finished evaluations: what differs in their manifests (configuration field
     /// by field, inputs by hash, program, commit, seed, command) beside the metric deltas.
@@ -129,6 +136,18 @@ pub enum EvaluateCommand {
         a: PathBuf,
         /// The second's.
         b: PathBuf,
+    },
+    /// Join the partial results of `evaluate --shard K/N` (all N folders, any order) into
+    /// the campaign's `metrics.csv`, `report.md`, plots and manifest, as one unsharded run
+    /// writes them. The campaign's flags are read from the shards (its inputs must still
+    /// be where they were, unchanged).
+    Merge {
+        /// The shards' `--out` folders.
+        #[arg(required = true, num_args = 1..)]
+        shards: Vec<PathBuf>,
+        /// Output directory for metrics.csv and report.md.
+        #[arg(long)]
+        out: PathBuf,
     },
 }
 
@@ -231,6 +250,12 @@ fn write_frames(campaign: &Campaign, dir: &std::path::Path) -> anyhow::Result<us
 /// The campaign the flags describe (scenes, models and values checked; the learning curve's
 /// models trained).
 fn campaign(args: &EvaluateArgs) -> anyhow::Result<Campaign> {
+    campaign_trained(args, true)
+}
+
+/// [`campaign`]; with `train` false the learning curve's models are not trained (the main
+/// model stands in): for a caller that runs none of its episodes (`evaluate merge`).
+fn campaign_trained(args: &EvaluateArgs, train: bool) -> anyhow::Result<Campaign> {
     let scenes = blendchair::scene::expand_paths(&args.scenes)?
         .iter()
         .map(|p| Scene::load(p).map(Arc::new))
@@ -272,7 +297,9 @@ fn campaign(args: &EvaluateArgs) -> anyhow::Result<Campaign> {
         }
     }
     let studies = args.sweep_starts > 0;
-    let learning_curve = if studies {
+    let learning_curve = if !studies {
+        Vec::new()
+    } else if train {
         learning_curve(
             &demos,
             model.form(),
@@ -281,7 +308,22 @@ fn campaign(args: &EvaluateArgs) -> anyhow::Result<Campaign> {
             args.seed,
         )?
     } else {
-        Vec::new()
+        // The merge runs no learning-curve episode: the main model stands in for each
+        // subset's (an episode's id, seed and start do not depend on its model).
+        let mut stand_ins = Vec::new();
+        for &per_scene in &args.curve_per_scene {
+            if per_scene == 0 {
+                return Err(
+                    InputError::value("--curve-per-scene", "sizes must be at least 1").into(),
+                );
+            }
+            stand_ins.extend((0..args.curve_subsets).map(|subset| CurveModel {
+                per_scene,
+                subset,
+                model: model.clone(),
+            }));
+        }
+        stand_ins
     };
     for u in &args.curve_users {
         UserSpec::parse(u, Some(Some(0.0)), None, None)?;
@@ -377,10 +419,11 @@ fn run_only(args: &EvaluateArgs, campaign: &Campaign, id: &str) -> anyhow::Resul
     Ok(())
 }
 
-/// The campaign's own command line, as the report's re-run commands start.
-fn rerun_command() -> String {
+/// The campaign's own command line (`argv`, the program first), as the report's re-run
+/// commands start.
+fn rerun_command(argv: &[String]) -> String {
     std::iter::once("blendchair".to_string())
-        .chain(std::env::args().skip(1).map(|a| shell_quote(&a)))
+        .chain(argv.iter().skip(1).map(|a| shell_quote(a)))
         .collect::<Vec<_>>()
         .join(" ")
 }
@@ -398,16 +441,38 @@ fn shell_quote(a: &str) -> String {
 }
 
 pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
-    if let Some(EvaluateCommand::Diff { a, b }) = &args.command {
-        let d = blendchair::eval::diff::diff_results(a, b)?;
-        print!("{}", d.render(a, b));
-        return Ok(());
+    match &args.command {
+        Some(EvaluateCommand::Diff { a, b }) => {
+            let d = blendchair::eval::diff::diff_results(a, b)?;
+            print!("{}", d.render(a, b));
+            return Ok(());
+        }
+        Some(EvaluateCommand::Merge { shards, out }) => return merge(shards, out),
+        None => {}
     }
+    // A bad `--shard` is refused before the learning curve trains.
+    let shard = args.shard.as_deref().map(ShardSpec::parse).transpose()?;
     let campaign = campaign(args)?;
     if let Some(id) = &args.only {
         return run_only(args, &campaign, id);
     }
-    let n = campaign.episode_count();
+    // The folder is checked and marked unfinished before the first episode: from here until
+    // the manifest (a shard's `shard.json`) is written last, a reader sees no finished run
+    // in it.
+    prepare_out(&args.out)?;
+    if let Some(spec) = shard {
+        return run_shard(args, &campaign, spec);
+    }
+    manifest::mark_incomplete(&args.out)
+        .with_context(|| format!("removing the old manifest in {}", args.out.display()))?;
+    let bar = progress_bar(campaign.episode_count());
+    let result = campaign.run(&|| bar.inc(1));
+    bar.finish_and_clear();
+    let argv: Vec<String> = std::env::args().collect();
+    write_outputs(args, &campaign, &result, &rerun_command(&argv))
+}
+
+fn progress_bar(n: usize) -> indicatif::ProgressBar {
     let bar = indicatif::ProgressBar::new(n as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
@@ -415,22 +480,200 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
         )
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    // The folder is checked and marked unfinished before the first episode: from here until
-    // the manifest is written last, a reader sees no finished run in it.
-    if args.out.exists() && !args.out.is_dir() {
-        return Err(
-            InputError::new(&args.out, "the output must be a folder (or not exist yet)").into(),
-        );
+    bar
+}
+
+/// Checks that `out` is a folder or does not exist yet, and makes it.
+fn prepare_out(out: &Path) -> anyhow::Result<()> {
+    if out.exists() && !out.is_dir() {
+        return Err(InputError::new(out, "the output must be a folder (or not exist yet)").into());
     }
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    Ok(())
+}
+
+/// The campaign's fingerprint: what a shard must share with the others to merge with them
+/// (every flag but `--out` and `--shard`, the effective configuration, the input files'
+/// hashes, the program and commit, every episode id).
+fn fingerprint(args: &EvaluateArgs, campaign: &Campaign) -> anyhow::Result<String> {
+    use blendchair::eval::identity::StableHash;
+    let mut flags = args.clone();
+    flags.out = PathBuf::new();
+    flags.shard = None;
+    flags.command = None;
+    let p = provenance(args, campaign)?;
+    let mut h = StableHash::new("campaign")
+        .str(&p.program)
+        .str(p.git_commit.as_deref().unwrap_or(""))
+        .str(&format!("{flags:?}"))
+        .str(&serde_json::to_string(&p.config).context("the configuration as JSON")?)
+        .str(p.config_file.as_ref().map_or("", |f| f.sha256.as_str()));
+    for f in &p.inputs {
+        h = h.str(&f.role).str(&f.path.to_string_lossy()).str(&f.sha256);
+    }
+    for e in campaign.shardable_episodes() {
+        h = h.str(&e.id);
+    }
+    Ok(format!("{:016x}", h.finish()))
+}
+
+/// `--shard K/N`: runs the shard's episodes, writes its partial result.
+fn run_shard(args: &EvaluateArgs, campaign: &Campaign, spec: ShardSpec) -> anyhow::Result<()> {
+    shard::mark_incomplete(&args.out)
+        .with_context(|| format!("removing the old shard.json in {}", args.out.display()))?;
     manifest::mark_incomplete(&args.out)
         .with_context(|| format!("removing the old manifest in {}", args.out.display()))?;
-    let result = campaign.run(&|| bar.inc(1));
+    let campaign_id = fingerprint(args, campaign)?;
+    let jobs = campaign.shard(spec.index, spec.count);
+    let ids: Vec<String> = jobs.iter().map(|e| e.id.clone()).collect();
+    let bar = progress_bar(jobs.len());
+    let t0 = std::time::Instant::now();
+    let rows = campaign.run_episodes(jobs, &|| bar.inc(1));
     bar.finish_and_clear();
+    let wall_seconds = t0.elapsed().as_secs_f64();
+    let info = shard::ShardInfo {
+        format: shard::SHARD_FORMAT,
+        shard: spec.index,
+        of: spec.count,
+        campaign: campaign_id,
+        command: std::env::args().collect(),
+        wall_seconds,
+        ids,
+    };
+    shard::write_partial(&args.out, &info, &rows)
+        .with_context(|| format!("writing the shard's files in {}", args.out.display()))?;
+    println!(
+        "shard {spec}: {} of {} episodes in {wall_seconds:.1} s; partial result in {} (join the {} shards with `blendchair evaluate merge DIR… --out DIR`)",
+        rows.len(),
+        campaign.shardable_episodes().len(),
+        args.out.display(),
+        spec.count
+    );
+    Ok(())
+}
+
+/// `evaluate merge DIR… --out OUT`: checks the shards, rebuilds the campaign from the first
+/// one's flags, assembles its result and writes it as an unsharded run does.
+fn merge(dirs: &[PathBuf], out: &Path) -> anyhow::Result<()> {
+    let infos = dirs
+        .iter()
+        .map(|d| shard::read_info(d).map(|i| (d.clone(), i)))
+        .collect::<Result<Vec<_>, _>>()?;
+    let shards = shard::check_set(infos)?;
+    let (first_dir, first) = &shards[0];
+    let first_file = first_dir.join(shard::SHARD_FILE);
+    if let Ok(o) = out.canonicalize() {
+        for (d, _) in &shards {
+            if d.canonicalize().is_ok_and(|d| d == o) {
+                return Err(InputError::value(
+                    "--out",
+                    format!(
+                        "{} is one of the shards: merge into another folder",
+                        out.display()
+                    ),
+                )
+                .into());
+            }
+        }
+    }
+    let Some(at) = first.command.iter().position(|a| a == "evaluate") else {
+        return Err(InputError::new(&first_file, "its command is not an `evaluate`").into());
+    };
+    #[derive(clap::Parser)]
+    struct Flags {
+        #[command(flatten)]
+        args: EvaluateArgs,
+    }
+    let argv =
+        std::iter::once("evaluate".to_string()).chain(first.command[at + 1..].iter().cloned());
+    let mut args = <Flags as clap::Parser>::try_parse_from(argv)
+        .map_err(|e| {
+            InputError::new(
+                &first_file,
+                format!("its command's flags do not parse: {e}"),
+            )
+        })?
+        .args;
+    args.out = out.to_path_buf();
+    args.shard = None;
+    let campaign = campaign_trained(&args, false)
+        .with_context(|| format!("rebuilding the campaign of {}", first_file.display()))?;
+    if fingerprint(&args, &campaign)? != first.campaign {
+        return Err(InputError::new(
+            &first_file,
+            "the campaign its flags describe now differs from the one the shards ran (a scene, the model, a demonstration, the configuration file or the program changed since): re-run the shards",
+        )
+        .into());
+    }
+    let result = shard::merge(&campaign, &shards)?;
+    prepare_out(out)?;
+    manifest::mark_incomplete(out)
+        .with_context(|| format!("removing the old manifest in {}", out.display()))?;
+    write_outputs(
+        &args,
+        &campaign,
+        &result,
+        &rerun_command(&unsharded_command(&first.command, out)),
+    )
+}
+
+/// A shard's command line as the unsharded run's: without `--shard`, with `--out` (if
+/// given) set to `out`.
+fn unsharded_command(command: &[String], out: &Path) -> Vec<String> {
+    let mut argv = Vec::with_capacity(command.len());
+    let mut it = command.iter();
+    while let Some(a) = it.next() {
+        if a == "--shard" {
+            it.next();
+        } else if a.starts_with("--shard=") {
+        } else if a == "--out" {
+            argv.push(a.clone());
+            it.next();
+            argv.push(out.display().to_string());
+        } else if a.starts_with("--out=") {
+            argv.push(format!("--out={}", out.display()));
+        } else {
+            argv.push(a.clone());
+        }
+    }
+    argv
+}
+
+/// The provenance of the campaign's result: the parameters as the main matrix ran them
+/// (the constant σ from the demonstrations), every input file with its hash.
+fn provenance(
+    args: &EvaluateArgs,
+    campaign: &Campaign,
+) -> anyhow::Result<blendchair::config::provenance::Provenance> {
+    let mut effective = (*campaign.config).clone();
+    effective.assist = blendchair::config::AssistParams::of(&campaign.assist);
+    let mut provenance = blendchair::config::provenance::Provenance::now(
+        Some(&effective),
+        args.config.config.as_deref(),
+        Some(args.seed),
+    )?;
+    for scene in &campaign.scenes {
+        provenance.input("scene", &scene.path)?;
+    }
+    provenance.input("model", &args.model)?;
+    for d in &demo::load_demo_dir(&args.demos)? {
+        provenance.input("demonstration", &d.path)?;
+        provenance.input("demonstration sidecar", &d.path.with_extension("json"))?;
+    }
+    Ok(provenance)
+}
+
+/// Writes a campaign's result into `args.out` (metrics, plots, Fig. 4, report, frames if
+/// asked, the manifest last); `rerun` starts the report's re-run commands.
+fn write_outputs(
+    args: &EvaluateArgs,
+    campaign: &Campaign,
+    result: &CampaignResult,
+    rerun: &str,
+) -> anyhow::Result<()> {
     let mut written = Vec::new();
     let metrics = args.out.join("metrics.csv");
-    report::write_metrics(&metrics, &report::all_rows(&result))
+    report::write_metrics(&metrics, &report::all_rows(result))
         .with_context(|| format!("writing {}", metrics.display()))?;
     written.push(metrics.clone());
     let plots = args.out.join("plots");
@@ -457,7 +700,7 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
         n_plots += 1;
     }
     let mut figures = Vec::new();
-    let series = report::frontier_series(&result);
+    let series = report::frontier_series(result);
     if !series.is_empty() {
         let file = plots.join("frontier.png");
         blendchair::eval::plot::frontier(
@@ -503,15 +746,14 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
             n_plots += 1;
         }
     }
-    let text =
-        report::render_with_rerun(&result, "blendchair evaluation", &figures, &rerun_command());
+    let text = report::render_with_rerun(result, "blendchair evaluation", &figures, rerun);
     let report_path = args.out.join("report.md");
     blendchair::error::write_atomically(&report_path, text.as_bytes())
         .with_context(|| format!("writing {}", report_path.display()))?;
     written.push(report_path.clone());
     if args.frames {
         let dir = args.out.join("frames");
-        let n = write_frames(&campaign, &dir)?;
+        let n = write_frames(campaign, &dir)?;
         for seq in std::fs::read_dir(&dir)?.flatten() {
             if seq.path().is_dir() {
                 for f in std::fs::read_dir(seq.path())?.flatten() {
@@ -522,22 +764,7 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
         println!("frames: {n} in {}", dir.display());
     }
     written.sort();
-    // The parameters as the main matrix ran them (the constant σ from the demonstrations).
-    let mut effective = (*campaign.config).clone();
-    effective.assist = blendchair::config::AssistParams::of(&campaign.assist);
-    let mut provenance = blendchair::config::provenance::Provenance::now(
-        Some(&effective),
-        args.config.config.as_deref(),
-        Some(args.seed),
-    )?;
-    for scene in &campaign.scenes {
-        provenance.input("scene", &scene.path)?;
-    }
-    provenance.input("model", &args.model)?;
-    for d in &demo::load_demo_dir(&args.demos)? {
-        provenance.input("demonstration", &d.path)?;
-        provenance.input("demonstration sidecar", &d.path.with_extension("json"))?;
-    }
+    let mut provenance = provenance(args, campaign)?;
     provenance.wall_seconds = result.wall_seconds;
     manifest::write(
         &args.out,
@@ -548,7 +775,7 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
         Some(provenance),
     )
     .with_context(|| format!("writing the manifest in {}", args.out.display()))?;
-    let c = report::claims(&result);
+    let c = report::claims(result);
     println!(
         "{} episodes in {:.1} s; C1 (guard off): {} of {} episodes of `variance` under stress collided while blending",
         result.episodes, result.wall_seconds, c.c1_colliding, c.c1_episodes

@@ -22,6 +22,8 @@
 //!   under stress: C5.
 //!
 //! Tuning must finish before judging starts, so [`Campaign::run`] runs in two rayon passes.
+//! A sharded campaign ([`super::shard`]) cannot wait for the tuning: its shards also run the
+//! judging episodes of every candidate setting, and [`Campaign::assemble`] keeps the chosen.
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -624,11 +626,7 @@ impl Campaign {
         self.jobs(None).len() + judge
     }
 
-    fn run_jobs(
-        &self,
-        jobs: Vec<Episode>,
-        progress: &(dyn Fn() + Sync),
-    ) -> Vec<(Set, bool, EpisodeMetrics, super::episode::Trace)> {
+    fn run_jobs(&self, jobs: Vec<Episode>, progress: &(dyn Fn() + Sync)) -> Vec<JobResult> {
         jobs.into_par_iter()
             .map(|j| {
                 let (mut m, trace) = run_episode(&j.spec, &self.params);
@@ -648,24 +646,41 @@ impl Campaign {
     pub fn run(&self, progress: &(dyn Fn() + Sync)) -> CampaignResult {
         let t0 = std::time::Instant::now();
         let mut results = self.run_jobs(self.jobs(None), progress);
-        let mut chosen = Vec::new();
+        let chosen = self.choose(&results);
         if self.equal_safety.is_some() {
-            for blend in [
-                BlendMode::Variance,
-                BlendMode::Constant,
-                BlendMode::Distance,
-            ] {
-                let rows = results.iter().filter_map(|(set, _, m, _)| match set {
-                    Set::Tune(b, p) if *b == blend => Some((*p, m)),
-                    _ => None,
-                });
-                if let Some(p) = choose_setting(rows) {
-                    chosen.push((blend, p));
-                }
-            }
             results.extend(self.run_jobs(self.jobs(Some(&chosen)), progress));
         }
-        let episodes = results.len();
+        let mut out = self.result_of(results, chosen);
+        out.wall_seconds = t0.elapsed().as_secs_f64();
+        out
+    }
+
+    /// The settings the tuning chooses per blender (variance, constant, distance) from the
+    /// first pass's results; empty without the equal-safety comparison.
+    fn choose(&self, results: &[JobResult]) -> Vec<(BlendMode, f32)> {
+        let mut chosen = Vec::new();
+        if self.equal_safety.is_none() {
+            return chosen;
+        }
+        for blend in [
+            BlendMode::Variance,
+            BlendMode::Constant,
+            BlendMode::Distance,
+        ] {
+            let rows = results.iter().filter_map(|(set, _, m, _)| match set {
+                Set::Tune(b, p) if *b == blend => Some((*p, m)),
+                _ => None,
+            });
+            if let Some(p) = choose_setting(rows) {
+                chosen.push((blend, p));
+            }
+        }
+        chosen
+    }
+
+    /// The campaign's result from its episodes' results, in the order they were listed
+    /// (wall time zero: the caller sets it).
+    fn result_of(&self, results: Vec<JobResult>, chosen: Vec<(BlendMode, f32)>) -> CampaignResult {
         let mut out = CampaignResult {
             main: Vec::new(),
             studies: Vec::new(),
@@ -673,7 +688,7 @@ impl Campaign {
             main_guard: self.main_guard,
             traces: Vec::new(),
             wall_seconds: 0.0,
-            episodes,
+            episodes: results.len(),
             sweep: self.sweep.as_ref().map(|s| {
                 let values = s.values.iter().map(|v| (v.param, v.text.clone())).collect();
                 (s.path.clone(), values)
@@ -690,10 +705,82 @@ impl Campaign {
                 out.studies.push(Row { set, metrics: m });
             }
         }
-        out.wall_seconds = t0.elapsed().as_secs_f64();
         out
     }
+
+    /// Every episode a shard may run (see [`super::shard`]): the first pass, then judging at
+    /// every setting the tuning may choose (the choice needs every tuning row, which no one
+    /// shard has; the merge keeps the judging rows of the chosen settings).
+    pub fn shardable_episodes(&self) -> Vec<Episode> {
+        let mut all = self.episodes();
+        all.extend(self.judging_candidates());
+        all
+    }
+
+    /// Shard `index` (1-based) of `count`: every `count`-th episode of
+    /// [`Campaign::shardable_episodes`] from position `index − 1`, so the shards are
+    /// disjoint, together hold every episode, and each mixes every set (similar costs).
+    pub fn shard(&self, index: usize, count: usize) -> Vec<Episode> {
+        let count = count.max(1);
+        self.shardable_episodes()
+            .into_iter()
+            .enumerate()
+            .filter(|(i, _)| i % count + 1 == index)
+            .map(|(_, e)| e)
+            .collect()
+    }
+
+    /// Runs `jobs` in parallel as the campaign runs them: each row labelled with its id and
+    /// set, with its trace where the campaign keeps one (the main matrix's start 0).
+    pub fn run_episodes(
+        &self,
+        jobs: Vec<Episode>,
+        progress: &(dyn Fn() + Sync),
+    ) -> Vec<(EpisodeMetrics, Option<super::episode::Trace>)> {
+        self.run_jobs(jobs, progress)
+            .into_iter()
+            .map(|(_, keep, m, trace)| (m, keep.then_some(trace)))
+            .collect()
+    }
+
+    /// The campaign's result from rows run elsewhere (the shards' `metrics.csv`), by episode
+    /// id, with the traces of the episodes that keep one: the same result [`Campaign::run`]
+    /// gives, the same rows in the same order (judging at the settings the tuning rows
+    /// choose; rows of the other candidate settings are not used). `Err(episode)`: the
+    /// episode (its id and what it is) has no row. Wall time zero: the caller sets it.
+    pub fn assemble(
+        &self,
+        rows: &BTreeMap<String, (EpisodeMetrics, Option<super::episode::Trace>)>,
+    ) -> Result<CampaignResult, String> {
+        let take = |jobs: Vec<Episode>| -> Result<Vec<JobResult>, String> {
+            jobs.into_iter()
+                .map(|j| {
+                    let (m, trace) = rows
+                        .get(&j.id)
+                        .ok_or_else(|| format!("{} ({})", j.id, j.describe()))?;
+                    let trace = match (j.keep_trace, trace) {
+                        (true, Some(t)) => t.clone(),
+                        (true, None) => {
+                            return Err(format!("{} ({}): its trace", j.id, j.describe()));
+                        }
+                        (false, _) => Default::default(),
+                    };
+                    Ok((j.set, j.keep_trace, m.clone(), trace))
+                })
+                .collect()
+        };
+        let mut results = take(self.jobs(None))?;
+        let chosen = self.choose(&results);
+        if self.equal_safety.is_some() {
+            results.extend(take(self.jobs(Some(&chosen)))?);
+        }
+        Ok(self.result_of(results, chosen))
+    }
 }
+
+/// One episode's result as [`Campaign::run`] collects it: its set, whether its trace is
+/// kept, its row, its trace (empty unless kept).
+type JobResult = (Set, bool, EpisodeMetrics, super::episode::Trace);
 
 #[cfg(test)]
 mod tests {

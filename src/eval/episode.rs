@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::summary::{RunSummary, goal_reached};
 use crate::blend::BlendMode;
@@ -21,8 +21,8 @@ const START_CLEARANCE: f32 = 0.15;
 /// (`evaluation`), defined there so the file can hold it.
 pub use crate::config::EpisodeParams;
 
-/// One row of `metrics.csv`.
-#[derive(Debug, Clone, Serialize)]
+/// One row of `metrics.csv` (read back by `evaluate merge` from the shards' files).
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct EpisodeMetrics {
     /// The episode's id (12 hex digits, `eval::identity`): `evaluate --only ID` with the
     /// campaign's flags re-runs it and prints this row. Empty outside a campaign.

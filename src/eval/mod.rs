@@ -17,6 +17,7 @@ pub mod identity;
 pub mod manifest;
 pub mod plot;
 pub mod report;
+pub mod shard;
 pub mod stats;
 pub mod summary;
 

@@ -21,6 +21,7 @@ mod planner;
 mod render;
 mod scene_limits;
 mod scenes;
+mod shard;
 mod shipped;
 mod teach;
 mod variance;
