@@ -38,6 +38,10 @@ bin=$(cd "$(dirname "$bin")" && pwd)/$(basename "$bin")
 tmp=$(mktemp -d /tmp/blendchair-slurm-ci.XXXXXX)
 chmod 755 "$tmp"
 started_munged=""
+# Steps of another Slurm on this machine (none on a CI machine) are left alone.
+steps_before=$(pgrep -x slurmstepd | tr '\n' ' ' || true)
+# Whether a process runs (a zombie no one reaps, as a daemon's can be in a container, does not).
+alive() { [ -r "/proc/$1/stat" ] && ! grep -q '^[0-9]* (.*) Z' "/proc/$1/stat"; }
 cleanup() {
   local rc=$?
   set +e
@@ -50,11 +54,30 @@ cleanup() {
       SLURM_CONF="$tmp/slurm.conf" scontrol show job "$j" 2>/dev/null
     done
   fi
+  # Cancel what is left, give the steps time to end, then stop the daemons (waiting for
+  # them) and any step they left behind.
   if [ -f "$tmp/out/jobs" ]; then
     SLURM_CONF="$tmp/slurm.conf" scancel $(cat "$tmp/out/jobs") 2>/dev/null
+    for _ in $(seq 20); do
+      [ -z "$(SLURM_CONF="$tmp/slurm.conf" squeue -h 2>/dev/null)" ] && break
+      sleep 1
+    done
   fi
   for pidfile in "$tmp/slurmd.pid" "$tmp/slurmctld.pid"; do
-    [ -s "$pidfile" ] && kill "$(cat "$pidfile")" 2>/dev/null
+    [ -s "$pidfile" ] || continue
+    pid=$(cat "$pidfile")
+    kill "$pid" 2>/dev/null
+    for _ in $(seq 20); do
+      alive "$pid" || break
+      sleep 0.5
+    done
+    kill -9 "$pid" 2>/dev/null
+  done
+  for pid in $(pgrep -x slurmstepd); do
+    case " $steps_before " in
+      *" $pid "*) ;;
+      *) kill -9 "$pid" 2>/dev/null ;;
+    esac
   done
   if [ -n "$started_munged" ] && [ -s /run/munge/munged.pid ]; then
     kill "$(cat /run/munge/munged.pid)" 2>/dev/null
