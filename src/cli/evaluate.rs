@@ -8,6 +8,7 @@ use anyhow::Context;
 use blendchair::InputError;
 use blendchair::blend::BlendMode;
 use blendchair::eval::campaign::{C1Study, CurveModel, Episode, EqualSafety};
+use blendchair::eval::report::{FigureAt, ReportFigure};
 use blendchair::eval::{Campaign, EpisodeMetrics, EpisodeParams, manifest, report};
 use blendchair::input::UserSpec;
 use blendchair::learning::{Components, demo, gmm, train_form_from};
@@ -436,6 +437,8 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
     let plots = args.out.join("plots");
     std::fs::create_dir_all(&plots).with_context(|| format!("creating {}", plots.display()))?;
     let mut n_plots = 0usize;
+    let mut figures = Vec::new();
+    let rel = |f: &std::path::Path| f.strip_prefix(&args.out).unwrap_or(f).display().to_string();
     for (scene, blend, user, trace) in &result.traces {
         if blend != "variance" || trace.t.is_empty() {
             continue;
@@ -446,30 +449,57 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
             .find(|(s, b, u, _)| s == scene && b == "distance" && u == user)
             .map(|x| &x.3);
         let file = plots.join(format!("{scene}_{}.png", user.replace('@', "_")));
-        blendchair::eval::plot::fig5(
+        let who = user.replace('@', " at ");
+        let files = blendchair::eval::plot::fig5(
             &file,
-            &format!("{scene} {}", user.replace('@', " at ")),
+            &format!("Fig. 5: {scene}, {who} (variance blender; distance blender for comparison)"),
             trace,
             distance,
         )
         .with_context(|| format!("writing {}", file.display()))?;
-        written.push(file);
+        figures.push(ReportFigure::new(
+            rel(&file),
+            format!("Fig. 5, {scene}, {who}: user and executed ω and β over time, phases shaded"),
+            if scene == "wall_right" {
+                FigureAt::C3
+            } else {
+                FigureAt::C4
+            },
+        ));
+        written.extend(files);
         n_plots += 1;
     }
-    let mut figures = Vec::new();
     let series = report::frontier_series(&result);
     if !series.is_empty() {
         let file = plots.join("frontier.png");
-        blendchair::eval::plot::frontier(
+        let files = blendchair::eval::plot::frontier(
             &file,
-            "EQUAL SAFETY: AUTHORITY AGAINST COLLISIONS (TUNING SET, GUARD OFF)",
+            "Equal safety: authority against collisions (tuning set, guard off)",
             &series,
         )
         .with_context(|| format!("writing {}", file.display()))?;
-        written.push(file);
-        figures.push((
-            "plots/frontier.png".to_string(),
-            "Authority against the share of episodes colliding while blending, per setting (tuning set)".to_string(),
+        written.extend(files);
+        figures.push(ReportFigure::new(
+            rel(&file),
+            "Authority against the share of episodes colliding while blending, per setting (tuning set)",
+            FigureAt::EqualSafety,
+        ));
+        n_plots += 1;
+    }
+    let curve = report::curve_points(&result);
+    if !curve.is_empty() {
+        let file = plots.join("learning_curve.png");
+        let files = blendchair::eval::plot::learning_curve(
+            &file,
+            "C5: the learning curve (variance blender, guard off)",
+            &curve,
+        )
+        .with_context(|| format!("writing {}", file.display()))?;
+        written.extend(files);
+        figures.push(ReportFigure::new(
+            rel(&file),
+            "The learning curve: success, authority and colliding share against demonstrations per scene",
+            FigureAt::C5,
         ));
         n_plots += 1;
     }
@@ -488,18 +518,27 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
         let out = blendchair::eval::fig4::write_fig4(&sigma, scene, &config, &dir)
             .with_context(|| format!("drawing Fig. 4 for {}", scene.name()))?;
         for f in &out.files {
-            let rel = f.strip_prefix(&args.out).unwrap_or(f);
-            figures.push((
-                rel.display().to_string(),
-                format!(
-                    "Fig. 4, {}: {}",
-                    scene.name(),
-                    f.file_stem()
-                        .map(|n| n.to_string_lossy().into_owned())
-                        .unwrap_or_default()
-                ),
-            ));
             written.push(f.clone());
+        }
+        for f in out
+            .files
+            .iter()
+            .filter(|f| f.extension().is_some_and(|e| e == "png"))
+        {
+            let what = if f.ends_with(blendchair::eval::fig4::WEDGES_FILE) {
+                "σ wedges along the planner's path"
+            } else {
+                "σ_l and σ_r over (d_l, d_r)"
+            };
+            figures.push(ReportFigure::new(
+                rel(f),
+                format!("Fig. 4, {}: {what}", scene.name()),
+                if scene.name() == "wall_right" {
+                    FigureAt::C3
+                } else {
+                    FigureAt::End
+                },
+            ));
             n_plots += 1;
         }
     }

@@ -21,15 +21,20 @@
 //!   shared colour scale.
 //!
 //! The model is only a σ function `(d_l, d_f, d_r, v_x) → (σ_l, σ_r)`, so this module knows
-//! nothing of the model's type. Labels use the renderer's bitmap font (no system font).
-//! Both images are drawn and encoded before either is written; each is written atomically.
+//! nothing of the model's type. Both figures are drawn in the style of [`super::figure`] (axes
+//! with ticks and units, the embedded font: no system font) as PNG and as SVG; all four files
+//! are drawn and encoded before any is written, each atomically.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use glam::{IVec2, Vec2};
+use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+
+use super::figure::{self, Figure, Msg};
 
 use crate::blend::{BlendMode, BlendParams};
 use crate::error::{InputError, write_atomically};
@@ -37,7 +42,6 @@ use crate::geom::Pose2;
 use crate::input::UserSpec;
 use crate::perception::FeatureParams;
 use crate::perception::costmap::{FREE, INSCRIBED, NO_INFORMATION};
-use crate::render::font;
 use crate::scene::{Footprint, Scene, SolidKind};
 use crate::sim::{AssistConfig, AssistState, DoorwaySource, Sim, SimConfig, SimError};
 
@@ -82,9 +86,9 @@ pub const PANEL_PX: u32 = MAP_CELLS * MAP_CELL_PX;
 /// Left edge of the first σ-map panel column, pixels.
 const PANEL_LEFT: u32 = 80;
 /// Top edge of the first σ-map panel row, pixels.
-const PANEL_TOP: u32 = 80;
+const PANEL_TOP: u32 = 100;
 /// Horizontal and vertical gap between σ-map panels, pixels.
-const PANEL_GAP: u32 = 90;
+const PANEL_GAP: u32 = 100;
 /// The most steps between the colour bar's tick labels.
 const MAX_BAR_TICKS: u32 = 8;
 /// Width of the σ maps' colour bar, pixels.
@@ -125,9 +129,10 @@ const COLOUR_STOPS: [[u8; 3]; 5] = [
     [94, 201, 98],
     [253, 231, 37],
 ];
-/// Text colours.
-const INK: [u8; 3] = [0, 0, 0];
-const INK_SOFT: [u8; 3] = [70, 70, 70];
+/// The wedge's fill over white (its legend key).
+const WEDGE_KEY: RGBColor = RGBColor(169, 193, 247);
+/// Room for the tick numbers and the axis label beside and below a map, pixels.
+const MAP_AXIS_PX: u32 = 60;
 
 /// Something that stopped the figure from being drawn.
 #[derive(Debug, thiserror::Error)]
@@ -392,67 +397,8 @@ pub fn trace_doorway_path(scene: &Arc<Scene>, config: &Fig4Config) -> Result<Pat
     })
 }
 
-/// An RGB image, 8 bits per channel, rows top first.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Image {
-    /// Width, pixels.
-    pub width: u32,
-    /// Height, pixels.
-    pub height: u32,
-    /// `width × height × 3` bytes.
-    pub rgb: Vec<u8>,
-}
-
-impl Image {
-    fn new(width: u32, height: u32) -> Self {
-        Self {
-            width,
-            height,
-            rgb: vec![255; (width * height * 3) as usize],
-        }
-    }
-
-    /// The pixel at (x, y), or `None` outside.
-    pub fn pixel(&self, x: u32, y: u32) -> Option<[u8; 3]> {
-        (x < self.width && y < self.height).then(|| {
-            let o = ((y * self.width + x) * 3) as usize;
-            [self.rgb[o], self.rgb[o + 1], self.rgb[o + 2]]
-        })
-    }
-
-    /// The image as PNG bytes.
-    pub fn encode_png(&self) -> Result<Vec<u8>, std::io::Error> {
-        super::plot::encode_rgb_png(self.width, self.height, &self.rgb)
-    }
-
-    /// Fills a rectangle (clipped to the image).
-    fn fill_rect(&mut self, x: u32, y: u32, w: u32, h: u32, rgb: [u8; 3]) {
-        for py in y..(y + h).min(self.height) {
-            for px in x..(x + w).min(self.width) {
-                let o = ((py * self.width + px) * 3) as usize;
-                self.rgb[o..o + 3].copy_from_slice(&rgb);
-            }
-        }
-    }
-
-    /// Draws `s` with the bitmap font at (x, y), `scale` image pixels per font pixel.
-    fn text(&mut self, x: u32, y: u32, s: &str, scale: u32, rgb: [u8; 3]) {
-        super::plot::text(
-            &mut self.rgb,
-            self.width,
-            x as usize,
-            y as usize,
-            s,
-            scale as usize,
-            rgb,
-        );
-    }
-}
-
-/// Width of `s` in the bitmap font at `scale`, pixels.
-fn text_width(s: &str, scale: u32) -> u32 {
-    (s.chars().count() * font::ADVANCE) as u32 * scale
-}
+/// A drawn figure: the RGB bitmap and the same drawing as SVG.
+pub type Image = figure::Rendered;
 
 /// How the wedge figure maps the world (x east, y north) onto its pixels (y down).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -504,7 +450,7 @@ impl TopDownView {
             min: lo,
             max: lo + size,
             px_per_m: MAP_LONG_SIDE_PX / size.max_element(),
-            offset: (20, 60),
+            offset: (MAP_AXIS_PX + 20, 70),
         }
     }
 
@@ -591,23 +537,51 @@ fn cost_colour(cost: u8) -> RGBColor {
     )
 }
 
-/// Draws the wedge figure: the scene around the path, the costmap seen, the path and the
-/// wedges, with a numbered table of each wedge's features and σ beside the map.
+/// Draws the wedge figure: the scene around the path with metric axes, the costmap seen, the
+/// path and the wedges, with a numbered table of each wedge's features and σ and a legend
+/// beside the map.
 pub fn draw_wedges(
     scene: &Scene,
     trace: &PathTrace,
     wedges: &[Wedge],
     config: &Fig4Config,
 ) -> Result<(Image, TopDownView), Fig4Error> {
-    let err = draw_err("the wedge figure");
     let view = TopDownView::fit(scene, trace);
-    let (mw, mh) = view.size_px();
-    let width = view.offset.0 + mw + 20 + WEDGE_TABLE_W;
-    let height = (view.offset.1 + mh + 60).max(view.offset.1 + 40 + 12 * wedges.len() as u32);
-    let mut img = Image::new(width, height);
-    {
-        let root = BitMapBackend::with_buffer(&mut img.rgb, (width, height)).into_drawing_area();
-        root.fill(&WHITE_BG).map_err(|e| err(e.to_string()))?;
+    let fig = WedgeFigure {
+        scene,
+        trace,
+        wedges,
+        config,
+        view,
+    };
+    let img = figure::render(&fig).map_err(draw_err("the wedge figure"))?;
+    Ok((img, view))
+}
+
+/// Height of a row of the wedge table, pixels.
+const ROW_PX: u32 = 17;
+
+struct WedgeFigure<'a> {
+    scene: &'a Scene,
+    trace: &'a PathTrace,
+    wedges: &'a [Wedge],
+    config: &'a Fig4Config,
+    view: TopDownView,
+}
+
+impl Figure for WedgeFigure<'_> {
+    fn size(&self) -> (u32, u32) {
+        let (mw, mh) = self.view.size_px();
+        let width = self.view.offset.0 + mw + 30 + WEDGE_TABLE_W;
+        let height = (self.view.offset.1 + mh + MAP_AXIS_PX + 10)
+            .max(self.view.offset.1 + 2 * ROW_PX + ROW_PX * self.wedges.len() as u32 + 220);
+        (width, height)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let (scene, trace, wedges, config, view) =
+            (self.scene, self.trace, self.wedges, self.config, self.view);
+        let (mw, mh) = view.size_px();
         let map = root
             .clone()
             .shrink((view.offset.0, view.offset.1), (mw, mh));
@@ -625,7 +599,7 @@ pub fn draw_wedges(
                 [(x0, y0), (x1, y1)],
                 cost_colour(c.cost).filled(),
             ))
-            .map_err(|e| err(e.to_string()))?;
+            .msg()?;
         }
         for s in &scene.solids {
             if s.kind == SolidKind::Lintel {
@@ -637,14 +611,14 @@ pub fn draw_wedges(
                         pts.iter().map(|p| to(*p)).collect::<Vec<_>>(),
                         SOLID.filled(),
                     ))
-                    .map_err(|e| err(e.to_string()))?,
+                    .msg()?,
                 Footprint::Circle { center, radius } => map
                     .draw(&Circle::new(
                         to(*center),
                         (radius * view.px_per_m).round() as i32,
                         SOLID.filled(),
                     ))
-                    .map_err(|e| err(e.to_string()))?,
+                    .msg()?,
             }
         }
         map.draw(&PathElement::new(
@@ -655,11 +629,11 @@ pub fn draw_wedges(
                 .collect::<Vec<_>>(),
             PATH.stroke_width(3),
         ))
-        .map_err(|e| err(e.to_string()))?;
+        .msg()?;
         if let Some(g) = trace.goal {
             let (x, y) = to(g.position());
             map.draw(&Cross::new((x, y), 8, GOAL.stroke_width(3)))
-                .map_err(|e| err(e.to_string()))?;
+                .msg()?;
         }
         let rad = WEDGE_RADIUS_M * view.px_per_m;
         for w in wedges {
@@ -676,10 +650,10 @@ pub fn draw_wedges(
                 pts.clone(),
                 WEDGE_FILL.mix(WEDGE_ALPHA).filled(),
             ))
-            .map_err(|e| err(e.to_string()))?;
+            .msg()?;
             pts.push(to(p));
             map.draw(&PathElement::new(pts, WEDGE_EDGE.stroke_width(1)))
-                .map_err(|e| err(e.to_string()))?;
+                .msg()?;
             // The heading arrow, a little longer than the wedge.
             let f = Vec2::from_angle(theta);
             let tip = p + f * (WEDGE_RADIUS_M * 1.15);
@@ -688,119 +662,158 @@ pub fn draw_wedges(
                 vec![to(p), to(tip)],
                 ARROW.stroke_width(2),
             ))
-            .map_err(|e| err(e.to_string()))?;
+            .msg()?;
             for side in [-1.0f32, 1.0] {
                 let back = tip - Vec2::from_angle(theta + side * 0.45) * head * 0.5;
                 map.draw(&PathElement::new(
                     vec![to(tip), to(back)],
                     ARROW.stroke_width(2),
                 ))
-                .map_err(|e| err(e.to_string()))?;
+                .msg()?;
             }
         }
+        // Wedge numbers on a white patch to the right of each wedge, clear of its arc.
+        let centred = figure::text(figure::NOTE_PX - 2.0, figure::INK)
+            .pos(Pos::new(HPos::Center, VPos::Center));
+        for (i, w) in wedges.iter().enumerate() {
+            let p = w.sample.pose;
+            let at = p.position() - p.left() * LABEL_SIDE_M + p.forward() * LABEL_AHEAD_M;
+            let (x, y) = to(at);
+            let s = format!("{}", i + 1);
+            let half_w = 4 * s.len() as i32 + 2;
+            map.draw(&Rectangle::new(
+                [(x - half_w, y - 8), (x + half_w, y + 8)],
+                WHITE_BG.filled(),
+            ))
+            .msg()?;
+            map.draw(&Text::new(s, (x, y), centred.clone())).msg()?;
+        }
+        // Metric axes around the map: x and y in the scene's frame, m.
+        let area = root.clone().shrink(
+            (view.offset.0 - MAP_AXIS_PX, view.offset.1),
+            (mw + MAP_AXIS_PX, mh + MAP_AXIS_PX),
+        );
+        let x_end = view.min.x + mw as f32 / view.px_per_m;
+        let y_start = view.max.y - mh as f32 / view.px_per_m;
+        let mut chart = ChartBuilder::on(&area)
+            .x_label_area_size(MAP_AXIS_PX)
+            .y_label_area_size(MAP_AXIS_PX)
+            .build_cartesian_2d(view.min.x..x_end, y_start..view.max.y)
+            .msg()?;
+        figure::axes_only(&mut chart, "x (m)", "y (m)")?;
         map.draw(&Rectangle::new(
             [(0, 0), (mw as i32 - 1, mh as i32 - 1)],
             BLACK.mix(0.5),
         ))
-        .map_err(|e| err(e.to_string()))?;
-        root.present().map_err(|e| err(e.to_string()))?;
-    }
-    // Wedge numbers on a white patch to the right of each wedge, clear of its arc.
-    for (i, w) in wedges.iter().enumerate() {
-        let p = w.sample.pose;
-        let at = p.position() - p.left() * LABEL_SIDE_M + p.forward() * LABEL_AHEAD_M;
-        let (x, y) = view.to_px(at);
-        let s = format!("{}", i + 1);
-        let (tw, th) = (text_width(&s, 1), font::GLYPH_H as u32);
-        let (x, y) = (x - tw as i32 / 2, y - th as i32 / 2);
-        if x >= 1 && y >= 1 {
-            let (x, y) = (x as u32, y as u32);
-            img.fill_rect(x - 1, y - 1, tw + 1, th + 2, [255, 255, 255]);
-            img.text(x, y, &s, 1, INK);
-        }
-    }
-    let title = format!(
-        "FIG. 4  {}  {}",
-        scene.name(),
-        if config.label.is_empty() {
-            String::new()
+        .msg()?;
+        // Title and the wedges' rule.
+        let x0 = view.offset.0 as i32;
+        let title = if config.label.is_empty() {
+            format!(
+                "Fig. 4: σ wedges along the planner's path, {}",
+                scene.name()
+            )
         } else {
-            format!("MODEL {}", config.label)
-        }
-    );
-    img.text(view.offset.0, 8, &title, 2, INK);
-    img.text(
-        view.offset.0,
-        30,
-        &format!(
-            "WEDGE HALF-ANGLES: LEFT = K SIGMA_L X {WEDGE_HORIZON_S:.0} S, RIGHT = K SIGMA_R X {WEDGE_HORIZON_S:.0} S, K = {}, CAP {MAX_HALF_ANGLE_DEG:.0} DEG",
-            config.sigma_multiplier
-        ),
-        1,
-        INK_SOFT,
-    );
-    img.text(
-        view.offset.0,
-        42,
-        &format!(
-            "PLANNER ONLY TO THE TRUE DOORWAY GOAL (GREEN X){}  PATH ORANGE  ARROW = HEADING  GREY = COSTMAP SEEN",
-            if trace.reached_goal {
-                ""
-            } else {
-                ", NOT REACHED"
-            }
-        ),
-        1,
-        INK_SOFT,
-    );
-    let tx = view.offset.0 + mw + 20;
-    let mut ty = view.offset.1;
-    img.text(tx, ty, "  N D_L  D_F  D_R  V_X  SIG_L SIG_R", 1, INK);
-    ty += 10;
-    img.text(tx, ty, "    M    M    M    M/S  RAD/S RAD/S", 1, INK_SOFT);
-    ty += 14;
-    for (i, w) in wedges.iter().enumerate() {
-        let [l, f, r, v] = w.sample.query();
-        let line = format!(
-            "{:>3} {l:.2} {f:.2} {r:.2} {v:.2} {:.3} {:.3}",
-            i + 1,
-            w.sigma[0],
-            w.sigma[1]
+            format!(
+                "Fig. 4: σ wedges along the planner's path, {}, model {}",
+                scene.name(),
+                config.label
+            )
+        };
+        figure::label(root, &title, (x0, 8), &figure::title())?;
+        figure::label(
+            root,
+            &format!(
+                "Wedge half-angles: left = k·σ_l·{WEDGE_HORIZON_S:.0} s, right = k·σ_r·{WEDGE_HORIZON_S:.0} s, k = {}, capped at {MAX_HALF_ANGLE_DEG:.0}°{}",
+                config.sigma_multiplier,
+                if trace.reached_goal {
+                    ""
+                } else {
+                    "; the goal was NOT reached"
+                }
+            ),
+            (x0, 42),
+            &figure::text(figure::NOTE_PX, figure::INK_SOFT),
+        )?;
+        // The table: one row per wedge, columns at fixed places.
+        let tx = (view.offset.0 + mw + 30) as i32;
+        let mut ty = view.offset.1 as i32;
+        const COLS: [(&str, &str, i32); 7] = [
+            ("n", "", 24),
+            ("d_l", "m", 70),
+            ("d_f", "m", 118),
+            ("d_r", "m", 166),
+            ("v_x", "m/s", 214),
+            ("σ_l", "rad/s", 272),
+            ("σ_r", "rad/s", 330),
+        ];
+        let right =
+            |size: f64, c: RGBColor| figure::text(size, c).pos(Pos::new(HPos::Right, VPos::Top));
+        let (head, unit, body) = (
+            right(figure::NOTE_PX, figure::INK),
+            right(figure::NOTE_PX - 2.0, figure::INK_SOFT),
+            right(figure::NOTE_PX - 1.0, figure::INK),
         );
-        img.text(tx, ty, &line, 1, INK);
+        for (name, u, cx) in COLS {
+            figure::label(root, name, (tx + cx, ty), &head)?;
+            figure::label(root, u, (tx + cx, ty + ROW_PX as i32), &unit)?;
+        }
+        ty += 2 * ROW_PX as i32 + 6;
+        for (i, w) in wedges.iter().enumerate() {
+            let [l, f, r, v] = w.sample.query();
+            let cells = [
+                format!("{}", i + 1),
+                format!("{l:.2}"),
+                format!("{f:.2}"),
+                format!("{r:.2}"),
+                format!("{v:.2}"),
+                format!("{:.3}", w.sigma[0]),
+                format!("{:.3}", w.sigma[1]),
+            ];
+            for (s, (_, _, cx)) in cells.iter().zip(COLS) {
+                figure::label(root, s, (tx + cx, ty), &body)?;
+            }
+            ty += ROW_PX as i32;
+        }
         ty += 12;
+        let note = figure::text(figure::NOTE_PX - 1.0, figure::INK_SOFT);
+        for line in [
+            format!(
+                "{} wedges, one per {:.2} m of path",
+                wedges.len(),
+                config.wedge_spacing_m
+            ),
+            format!(
+                "path {:.2} m in {:.1} s, {:.0} px per m",
+                trace.length(),
+                trace.samples.last().map_or(0.0, |s| s.t),
+                view.px_per_m
+            ),
+        ] {
+            figure::label(root, &line, (tx, ty), &note)?;
+            ty += ROW_PX as i32;
+        }
+        // The legend.
+        ty += 10;
+        let key =
+            |c: RGBColor, y: i32| Rectangle::new([(tx, y + 2), (tx + 22, y + 13)], c.filled());
+        let keys: [(RGBColor, &str); 5] = [
+            (WEDGE_KEY, "σ wedge (width ∝ k·σ)"),
+            (PATH, "path driven by the planner"),
+            (ARROW, "heading"),
+            (COST_HIGH, "costmap cells seen (lethal, inscribed)"),
+            (SOLID, "walls and obstacles"),
+        ];
+        for (c, name) in keys {
+            root.draw(&key(c, ty)).msg()?;
+            figure::label(root, name, (tx + 30, ty), &note)?;
+            ty += ROW_PX as i32 + 2;
+        }
+        root.draw(&Cross::new((tx + 11, ty + 8), 6, GOAL.stroke_width(3)))
+            .msg()?;
+        figure::label(root, "the true doorway goal", (tx + 30, ty), &note)?;
+        Ok(())
     }
-    ty += 10;
-    img.text(
-        tx,
-        ty,
-        &format!(
-            "{} WEDGES, ONE PER {:.2} M",
-            wedges.len(),
-            config.wedge_spacing_m
-        ),
-        1,
-        INK_SOFT,
-    );
-    img.text(
-        tx,
-        ty + 12,
-        &format!(
-            "PATH {:.2} M  {:.1} S",
-            trace.length(),
-            trace.samples.last().map_or(0.0, |s| s.t)
-        ),
-        1,
-        INK_SOFT,
-    );
-    img.text(
-        tx,
-        ty + 24,
-        &format!("SCALE {:.0} PX/M", view.px_per_m),
-        1,
-        INK_SOFT,
-    );
-    Ok((img, view))
 }
 
 /// The colour of σ on the scale `0..=max` (viridis; magenta where σ is not finite).
@@ -882,17 +895,43 @@ pub fn draw_sigma_maps(sigma: SigmaFn<'_>, config: &Fig4Config) -> Result<Image,
             .filter(|s| s.is_finite())
             .fold(0.0f32, f32::max),
     );
-    let (bar_x, _) = panel_origin(0, 2);
-    let bar_x = bar_x - PANEL_GAP + 30;
-    let width = bar_x + COLOUR_BAR_W + 80;
-    let (_, bottom) = panel_origin(1, 0);
-    let height = bottom + PANEL_PX + 70;
-    let mut img = Image::new(width, height);
-    let err = draw_err("the sigma maps");
-    {
-        let root = BitMapBackend::with_buffer(&mut img.rgb, (width, height)).into_drawing_area();
-        root.fill(&WHITE_BG).map_err(|e| err(e.to_string()))?;
-        for (row, vals) in values.iter().enumerate() {
+    figure::render(&SigmaMaps {
+        values,
+        max,
+        step,
+        config,
+    })
+    .map_err(draw_err("the sigma maps"))
+}
+
+struct SigmaMaps<'a> {
+    values: Vec<Vec<[f32; 2]>>,
+    max: f32,
+    step: f32,
+    config: &'a Fig4Config,
+}
+
+impl SigmaMaps<'_> {
+    /// The colour bar's left edge, pixels.
+    fn bar_x() -> u32 {
+        panel_origin(0, 2).0 - PANEL_GAP + 40
+    }
+}
+
+impl Figure for SigmaMaps<'_> {
+    fn size(&self) -> (u32, u32) {
+        let (_, bottom) = panel_origin(1, 0);
+        (
+            Self::bar_x() + COLOUR_BAR_W + 110,
+            bottom + PANEL_PX + MAP_AXIS_PX + 10,
+        )
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let (max, step, config) = (self.max, self.step, self.config);
+        let n = MAP_CELLS as usize;
+        let range = MAP_D_MIN..MAP_D_MAX;
+        for (row, vals) in self.values.iter().enumerate() {
             for col in 0..2u32 {
                 let (x0, y0) = panel_origin(row as u32, col);
                 for (k, s) in vals.iter().enumerate() {
@@ -904,8 +943,19 @@ pub fn draw_sigma_maps(sigma: SigmaFn<'_>, config: &Fig4Config) -> Result<Image,
                         [(x, y), (x + MAP_CELL_PX as i32, y + MAP_CELL_PX as i32)],
                         RGBColor(r, g, b).filled(),
                     ))
-                    .map_err(|e| err(e.to_string()))?;
+                    .msg()?;
                 }
+                // Axes with ticks: the panel is the chart's plotting area, pixel for pixel.
+                let area = root.clone().shrink(
+                    (x0 - MAP_AXIS_PX, y0),
+                    (PANEL_PX + MAP_AXIS_PX, PANEL_PX + MAP_AXIS_PX),
+                );
+                let mut chart = ChartBuilder::on(&area)
+                    .x_label_area_size(MAP_AXIS_PX)
+                    .y_label_area_size(MAP_AXIS_PX)
+                    .build_cartesian_2d(range.clone(), range.clone())
+                    .msg()?;
+                figure::axes_only(&mut chart, "d_l (m)", "d_r (m)")?;
                 root.draw(&Rectangle::new(
                     [
                         (x0 as i32 - 1, y0 as i32 - 1),
@@ -913,11 +963,20 @@ pub fn draw_sigma_maps(sigma: SigmaFn<'_>, config: &Fig4Config) -> Result<Image,
                     ],
                     BLACK,
                 ))
-                .map_err(|e| err(e.to_string()))?;
+                .msg()?;
+                let name = if col == 0 { "σ_l" } else { "σ_r" };
+                figure::label(
+                    root,
+                    &format!("{name} at v_x = {:.2} m/s", config.map_speeds[row]),
+                    (x0 as i32, y0 as i32 - 26),
+                    &figure::text(figure::LABEL_PX, figure::INK),
+                )?;
             }
         }
         // The colour bar, 0 at the bottom, `max` at the top, as tall as both rows.
+        let bar_x = Self::bar_x();
         let (_, top) = panel_origin(0, 0);
+        let (_, bottom) = panel_origin(1, 0);
         let bar_h = bottom + PANEL_PX - top;
         for y in 0..bar_h {
             let s = max * (bar_h - 1 - y) as f32 / (bar_h - 1) as f32;
@@ -929,7 +988,7 @@ pub fn draw_sigma_maps(sigma: SigmaFn<'_>, config: &Fig4Config) -> Result<Image,
                 ],
                 RGBColor(r, g, b).filled(),
             ))
-            .map_err(|e| err(e.to_string()))?;
+            .msg()?;
         }
         root.draw(&Rectangle::new(
             [
@@ -938,86 +997,59 @@ pub fn draw_sigma_maps(sigma: SigmaFn<'_>, config: &Fig4Config) -> Result<Image,
             ],
             BLACK,
         ))
-        .map_err(|e| err(e.to_string()))?;
-        root.present().map_err(|e| err(e.to_string()))?;
-    }
-    // Labels.
-    let label = if config.label.is_empty() {
-        String::new()
-    } else {
-        format!("  MODEL {}", config.label)
-    };
-    img.text(
-        PANEL_LEFT,
-        10,
-        &format!("FIG. 4  SIGMA OVER (D_L, D_R){label}"),
-        2,
-        INK,
-    );
-    img.text(
-        PANEL_LEFT,
-        34,
-        &format!(
-            "D_F = {:.2} M{}  ONE COLOUR SCALE FOR ALL FOUR PANELS",
-            config.map_d_front,
-            if (config.map_d_front - FeatureParams::default().max_distance).abs() < 1e-6 {
-                " (OPEN: THE FEATURES' CAP)"
-            } else {
-                ""
-            }
-        ),
-        1,
-        INK_SOFT,
-    );
-    const TICKS: [f32; 4] = [0.1, 0.5, 1.0, 1.5];
-    let tick_px =
-        |d: f32| ((d - MAP_D_MIN) / (MAP_D_MAX - MAP_D_MIN) * PANEL_PX as f32).round() as u32;
-    for (row, &v) in config.map_speeds.iter().enumerate() {
-        for col in 0..2u32 {
-            let (x0, y0) = panel_origin(row as u32, col);
-            let name = if col == 0 { "SIGMA_L" } else { "SIGMA_R" };
-            img.text(x0, y0 - 22, &format!("{name}  V_X = {v:.2} M/S"), 2, INK);
-            for d in TICKS {
-                let s = format!("{d:.1}");
-                let x = (x0 + tick_px(d).min(PANEL_PX - 1)).saturating_sub(text_width(&s, 1) / 2);
-                img.text(x, y0 + PANEL_PX + 6, &s, 1, INK);
-                let y = (y0 + PANEL_PX - tick_px(d).min(PANEL_PX)).saturating_sub(3);
-                img.text(x0 - text_width(&s, 1) - 6, y, &s, 1, INK);
-            }
-            let xl = "D_L (M)";
-            img.text(
-                x0 + PANEL_PX / 2 - text_width(xl, 1) / 2,
-                y0 + PANEL_PX + 18,
-                xl,
-                1,
-                INK,
-            );
-            img.text(x0 - 62, y0 + PANEL_PX / 2 - 3, "D_R (M)", 1, INK);
+        .msg()?;
+        let tick =
+            figure::text(figure::TICK_PX, figure::INK).pos(Pos::new(HPos::Left, VPos::Center));
+        let steps = (max / step).round() as u32;
+        for k in 0..=steps {
+            let s = step * k as f32;
+            let y = (top + bar_h - 1 - (bar_h - 1) * k / steps.max(1)) as i32;
+            let x = (bar_x + COLOUR_BAR_W) as i32;
+            root.draw(&PathElement::new(vec![(x, y), (x + 5, y)], BLACK))
+                .msg()?;
+            figure::label(root, &figure::tick(s), (x + 8, y), &tick)?;
         }
+        figure::label(
+            root,
+            "σ (rad/s)",
+            (bar_x as i32 - 6, top as i32 - 26),
+            &figure::text(figure::LABEL_PX, figure::INK),
+        )?;
+        // Title and the fixed feature.
+        let label = if config.label.is_empty() {
+            String::new()
+        } else {
+            format!(", model {}", config.label)
+        };
+        figure::label(
+            root,
+            &format!("Fig. 4: the learned σ over (d_l, d_r){label}"),
+            (PANEL_LEFT as i32, 8),
+            &figure::title(),
+        )?;
+        figure::label(
+            root,
+            &format!(
+                "d_f = {:.2} m{}; one colour scale for all four panels",
+                config.map_d_front,
+                if (config.map_d_front - FeatureParams::default().max_distance).abs() < 1e-6 {
+                    " (open: the features' cap)"
+                } else {
+                    ""
+                }
+            ),
+            (PANEL_LEFT as i32, 40),
+            &figure::text(figure::NOTE_PX, figure::INK_SOFT),
+        )?;
+        Ok(())
     }
-    let (_, top) = panel_origin(0, 0);
-    let bar_h = bottom + PANEL_PX - top;
-    let steps = (max / step).round() as u32;
-    for k in 0..=steps {
-        let s = step * k as f32;
-        let y = top + bar_h - 1 - (bar_h - 1) * k / steps.max(1);
-        img.text(
-            bar_x + COLOUR_BAR_W + 6,
-            y.saturating_sub(3),
-            &format!("{s:.2}"),
-            1,
-            INK,
-        );
-    }
-    img.text(bar_x - 4, top - 22, "SIGMA", 1, INK);
-    img.text(bar_x - 4, top - 12, "RAD/S", 1, INK);
-    Ok(img)
 }
 
 /// What [`write_fig4`] drew.
 #[derive(Debug, Clone)]
 pub struct Fig4Output {
-    /// The files written: [`WEDGES_FILE`], then [`SIGMA_MAPS_FILE`].
+    /// The files written: [`WEDGES_FILE`], [`SIGMA_MAPS_FILE`], then the SVG beside each
+    /// (same name, extension `svg`), in that order.
     pub files: Vec<PathBuf>,
     /// The path run.
     pub trace: PathTrace,
@@ -1044,13 +1076,16 @@ pub fn write_fig4(
     let encode = |img: &Image, what: &'static str| {
         img.encode_png().map_err(|e| draw_err(what)(e.to_string()))
     };
+    let wedges_png = out_dir.join(WEDGES_FILE);
+    let maps_png = out_dir.join(SIGMA_MAPS_FILE);
     let bytes = [
-        (WEDGES_FILE, encode(&wedge_img, "the wedge figure")?),
-        (SIGMA_MAPS_FILE, encode(&maps, "the sigma maps")?),
+        (wedges_png.clone(), encode(&wedge_img, "the wedge figure")?),
+        (maps_png.clone(), encode(&maps, "the sigma maps")?),
+        (figure::svg_path(&wedges_png), wedge_img.svg.into_bytes()),
+        (figure::svg_path(&maps_png), maps.svg.into_bytes()),
     ];
     let mut files = Vec::new();
-    for (name, b) in bytes {
-        let path = out_dir.join(name);
+    for (path, b) in bytes {
         write_atomically(&path, &b).map_err(|source| Fig4Error::Io {
             path: path.clone(),
             source,

@@ -13,6 +13,7 @@ pub mod detection;
 pub mod diff;
 pub mod episode;
 pub mod fig4;
+pub mod figure;
 pub mod identity;
 pub mod manifest;
 pub mod plot;

@@ -1,7 +1,8 @@
 //! The campaign's files: `metrics.csv` (one row per episode of every set) and `report.md`:
 //! the rules the claims are judged by, stated first; then C1–C5, each with n, its 95 %
 //! bootstrap interval and its verdict from unguarded runs; the equal-safety tuning and
-//! judging; the learning curve; the figures; the per scene × blender × user tables.
+//! judging; the learning curve; the per scene × blender × user tables. Each figure is linked
+//! where the claim it shows is stated ([`FigureAt`]), its PNG shown and its SVG linked.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -290,17 +291,74 @@ fn group_line(ms: &[&EpisodeMetrics], seed: u64) -> String {
     )
 }
 
-/// Renders `report.md`; `figures` are report-relative paths of images to include.
+/// Where the report links a figure: beside the claim the figure shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FigureAt {
+    /// The equal-safety comparison (C2): the frontier.
+    EqualSafety,
+    /// C3, the swing back to the planner at `wall_right`'s exit: Fig. 4 (σ narrow toward
+    /// the wall) and that scene's Fig. 5 time series.
+    C3,
+    /// C4, approach authority: the other scenes' Fig. 5 time series.
+    C4,
+    /// C5, few demonstrations suffice: the learning curve.
+    C5,
+    /// After the claims and tables.
+    End,
+}
+
+/// A figure of the report: its PNG (report-relative; the SVG beside it has the same name
+/// with extension `svg`), its caption and where it is linked.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReportFigure {
+    /// The PNG, relative to the report.
+    pub path: String,
+    /// The caption.
+    pub caption: String,
+    /// Where it is linked.
+    pub at: FigureAt,
+}
+
+impl ReportFigure {
+    /// A figure at `at`.
+    pub fn new(path: impl Into<String>, caption: impl Into<String>, at: FigureAt) -> Self {
+        Self {
+            path: path.into(),
+            caption: caption.into(),
+            at,
+        }
+    }
+
+    /// The SVG beside the PNG, relative to the report.
+    pub fn svg(&self) -> String {
+        match self.path.strip_suffix(".png") {
+            Some(stem) => format!("{stem}.svg"),
+            None => format!("{}.svg", self.path),
+        }
+    }
+}
+
+/// Writes the figures linked at `at`, each on its own line after `prefix` (e.g. "  - ").
+fn link_figures(s: &mut String, figures: &[ReportFigure], at: FigureAt, prefix: &str) {
+    for f in figures.iter().filter(|f| f.at == at) {
+        let _ = writeln!(
+            s,
+            "{prefix}Figure: {} — ![{}]({}) ([SVG]({}))",
+            f.caption,
+            f.caption,
+            f.path,
+            f.svg()
+        );
+    }
+}
+
+/// Renders `report.md` without figures.
 pub fn render(r: &CampaignResult, title: &str) -> String {
     render_with_figures(r, title, &[])
 }
 
-/// [`render`] with figures (report-relative paths and captions) at the end of the claims.
-pub fn render_with_figures(
-    r: &CampaignResult,
-    title: &str,
-    figures: &[(String, String)],
-) -> String {
+/// [`render`] with figures, each linked where its claim is stated.
+pub fn render_with_figures(r: &CampaignResult, title: &str, figures: &[ReportFigure]) -> String {
     render_with_rerun(r, title, figures, DEFAULT_RERUN)
 }
 
@@ -323,7 +381,7 @@ pub fn is_failing(m: &EpisodeMetrics) -> bool {
 pub fn render_with_rerun(
     r: &CampaignResult,
     title: &str,
-    figures: &[(String, String)],
+    figures: &[ReportFigure],
     rerun: &str,
 ) -> String {
     let mut s = String::new();
@@ -431,6 +489,7 @@ pub fn render_with_rerun(
         verdict(&c.c2()),
         show(c.c2_vs_constant)
     );
+    link_figures(&mut s, figures, FigureAt::EqualSafety, "  - ");
     let main_tag = if r.main_guard {
         "guard on"
     } else {
@@ -469,12 +528,14 @@ pub fn render_with_rerun(
         show(c.c3_diff),
         verdict(&c.c3())
     );
+    link_figures(&mut s, figures, FigureAt::C3, "  - ");
     let _ = writeln!(
         s,
         "- **C4** — approach authority distance − variance at equal safety (judging set): {} → {}.",
         show(c.c4_diff),
         verdict(&c.c4())
     );
+    link_figures(&mut s, figures, FigureAt::C4, "  - ");
     let _ = writeln!(
         s,
         "- **C5** — at {C5_PER_SCENE} demonstrations per scene: {}, success {} → {}. The whole curve is in the table below.\n",
@@ -482,6 +543,10 @@ pub fn render_with_rerun(
         c.c5_success.map_or("–".into(), |i| i.show_percent()),
         verdict(&c.c5())
     );
+    link_figures(&mut s, figures, FigureAt::C5, "");
+    if figures.iter().any(|f| f.at == FigureAt::C5) {
+        let _ = writeln!(s);
+    }
     let mut curve: BTreeMap<usize, (Vec<&EpisodeMetrics>, std::collections::BTreeSet<usize>)> =
         BTreeMap::new();
     for row in r.rows(|st| matches!(st, Set::Curve(..))) {
@@ -587,8 +652,9 @@ pub fn render_with_rerun(
         }
         let _ = writeln!(s);
     }
-    for (path, caption) in figures {
-        let _ = writeln!(s, "![{caption}]({path})\n");
+    link_figures(&mut s, figures, FigureAt::End, "");
+    if figures.iter().any(|f| f.at == FigureAt::End) {
+        let _ = writeln!(s);
     }
     write_failing(&mut s, r, rerun);
     let _ = writeln!(
@@ -720,4 +786,31 @@ pub fn frontier_series(r: &CampaignResult) -> Vec<super::plot::FrontierSeries> {
         }
     }
     out
+}
+
+/// The learning curve's figure data: per number of demonstrations per scene, the success
+/// share and mean authority with their intervals (the seeds of the report's table) and the
+/// share colliding while blending. Empty when the curve was not run.
+pub fn curve_points(r: &CampaignResult) -> Vec<super::plot::CurvePoint> {
+    let mut curve: BTreeMap<usize, Vec<&EpisodeMetrics>> = BTreeMap::new();
+    for row in r.rows(|st| matches!(st, Set::Curve(..))) {
+        if let Set::Curve(n, _) = row.set {
+            curve.entry(n).or_default().push(&row.metrics);
+        }
+    }
+    let triple = |i: Interval| (i.estimate as f32, i.lo as f32, i.hi as f32);
+    curve
+        .into_iter()
+        .map(|(demos, ms)| super::plot::CurvePoint {
+            demos,
+            success: proportion_ci(ms.iter().map(|m| m.success), REPORT_SEED + 30).map(triple),
+            authority: mean_ci(
+                authority_of(ms.iter().copied(), |m| m.authority),
+                REPORT_SEED + 31,
+            )
+            .map(triple),
+            colliding: ms.iter().filter(|m| m.collisions_assisted > 0).count() as f32
+                / ms.len().max(1) as f32,
+        })
+        .collect()
 }

@@ -12,6 +12,7 @@ mod doorway;
 mod episodes;
 mod eval;
 mod fig4;
+mod figures;
 mod fuzz;
 mod generate;
 mod learning;
