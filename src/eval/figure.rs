@@ -264,11 +264,6 @@ pub fn line_key(color: RGBColor) -> impl Fn((i32, i32)) -> PathElement<(i32, i32
     move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], color.stroke_width(3))
 }
 
-/// A legend key: a filled square in `color`.
-pub fn box_key(color: RGBColor) -> impl Fn((i32, i32)) -> Rectangle<(i32, i32)> {
-    move |(x, y)| Rectangle::new([(x, y - 6), (x + 22, y + 6)], color.filled())
-}
-
 /// A tick number: the shortest of up to three decimals that shows `v` (no "0.30000001").
 pub fn tick(v: f32) -> String {
     let v = if v.abs() < 1e-6 { 0.0 } else { v };

@@ -1,6 +1,6 @@
 //! The evaluation's plots: Fig. 5-style time series of an episode (the user's commanded and
 //! the executed angular speed, the distance blender's executed speed as a second line, the
-//! traversal phases shaded and named, β below), the equal-safety frontier and the learning
+//! traversal phases shaded and named at the foot of each band, β below), the equal-safety frontier and the learning
 //! curve. Each is drawn in the style of [`super::figure`] and written as PNG with an SVG
 //! beside it.
 
@@ -102,12 +102,14 @@ impl Figure for Fig5<'_> {
             * 1.25;
         let root = root.titled(self.title, figure::title()).msg()?;
         let (upper, lower) = root.split_vertically(PLOT_H * 3 / 5);
-        let mut top = figure::chart(&upper, "", 0f32..t_max, -w_max..w_max)?;
+        // Room above the data for the legend.
+        let w_top = w_max * 1.8;
+        let mut top = figure::chart(&upper, "", 0f32..t_max, -w_max..w_top)?;
         // The phases shaded and named.
         let spans = phase_spans(variance);
         for &(p, a, b) in &spans {
             top.draw_series(std::iter::once(Rectangle::new(
-                [(a, -w_max), (b, w_max)],
+                [(a, -w_max), (b, w_top)],
                 figure::PHASE_SHADES[p as usize].filled(),
             )))
             .msg()?;
@@ -121,7 +123,7 @@ impl Figure for Fig5<'_> {
         let name_style = figure::text(figure::NOTE_PX, figure::INK_SOFT).pos(
             plotters::style::text_anchor::Pos::new(
                 plotters::style::text_anchor::HPos::Center,
-                plotters::style::text_anchor::VPos::Top,
+                plotters::style::text_anchor::VPos::Bottom,
             ),
         );
         for &(p, a, b) in &spans {
@@ -130,7 +132,7 @@ impl Figure for Fig5<'_> {
             if xb - xa >= 40 {
                 top.draw_series(std::iter::once(Text::new(
                     p.name().to_string(),
-                    ((a + b) * 0.5, w_max * 0.97),
+                    ((a + b) * 0.5, -w_max * 0.97),
                     name_style.clone(),
                 )))
                 .msg()?;
@@ -156,14 +158,7 @@ impl Figure for Fig5<'_> {
             figure::VARIANCE,
             "ω executed, variance blender",
         )?;
-        for (i, p) in TaskPhase::ALL.into_iter().enumerate() {
-            let s = top
-                .draw_series(std::iter::empty::<Rectangle<(f32, f32)>>())
-                .msg()?;
-            s.label(format!("{} phase", p.name()))
-                .legend(figure::box_key(figure::PHASE_SHADES[i]));
-        }
-        figure::legend(&mut top, SeriesLabelPosition::LowerRight)?;
+        figure::legend(&mut top, SeriesLabelPosition::UpperRight)?;
         let mut bottom = figure::chart(&lower, "", 0f32..t_max, 0f32..1.05f32)?;
         for &(p, a, b) in &spans {
             bottom
@@ -173,14 +168,13 @@ impl Figure for Fig5<'_> {
                 )))
                 .msg()?;
         }
-        figure::axes(&mut bottom, "t (s)", "β")?;
+        figure::axes(&mut bottom, "t (s)", "β (variance blender)")?;
         draw_runs(
             &mut bottom,
             finite_runs(&variance.t, &variance.beta),
             figure::ACCENT,
-            "β, variance blender (1: the user's command)",
+            "β, variance blender",
         )?;
-        figure::legend(&mut bottom, SeriesLabelPosition::LowerRight)?;
         Ok(())
     }
 }

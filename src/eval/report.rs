@@ -343,8 +343,7 @@ fn link_figures(s: &mut String, figures: &[ReportFigure], at: FigureAt, prefix: 
     for f in figures.iter().filter(|f| f.at == at) {
         let _ = writeln!(
             s,
-            "{prefix}Figure: {} — ![{}]({}) ([SVG]({}))",
-            f.caption,
+            "{prefix}![{}]({}) ([SVG]({}))",
             f.caption,
             f.path,
             f.svg()

@@ -36,8 +36,9 @@
 //! Cargo feature `render` (on by default): the GPU parts ([`gpu`]: [`Gpu`], [`SceneRenderer`];
 //! [`offscreen`]) need wgpu and are compiled only with it. What needs no GPU is always
 //! compiled: the frame snapshot ([`frame`]), the palette, style and camera (here), the CPU
-//! triangle builder ([`draw`]), the PNG image ([`image`]) and the bitmap [`font`] that the
-//! evaluation's plots use too. Without the feature there is no `OffscreenRenderer`; the
+//! triangle builder ([`draw`]), the PNG image ([`image`]) and the HUD's bitmap [`font`] (the
+//! evaluation's figures draw their text with the TrueType font of `eval::figure`). Without the
+//! feature there is no `OffscreenRenderer`; the
 //! commands that need one exit with code 2 and say which feature to build.
 
 pub mod draw;

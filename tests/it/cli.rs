@@ -314,6 +314,32 @@ fn evaluate_writes_metrics_report_plots_and_frames() {
     );
     let png = std::fs::read(dir.path().join("plots/wall_right_cooperative.png")).unwrap();
     assert!(png.starts_with(b"\x89PNG"));
+    // Every figure has its SVG beside it, and the report links both where the claim is stated
+    // (Fig. 5 and Fig. 4 of wall_right at C3, before C4's line).
+    for f in [
+        "plots/wall_right_cooperative.svg",
+        "fig4/wall_right/fig4_wedges.svg",
+        "fig4/wall_right/fig4_sigma_maps.svg",
+    ] {
+        let svg = std::fs::read_to_string(dir.path().join(f)).unwrap();
+        assert!(
+            svg.contains("<text") && (svg.contains("(m)") || svg.contains("t (s)")),
+            "{f}"
+        );
+    }
+    let c3 = report.find("- **C3** —").expect("C3 stated");
+    let c4 = report.find("- **C4** —").expect("C4 stated");
+    for link in [
+        "(plots/wall_right_cooperative.png)",
+        "(plots/wall_right_cooperative.svg)",
+        "(fig4/wall_right/fig4_wedges.png)",
+        "(fig4/wall_right/fig4_sigma_maps.svg)",
+    ] {
+        let at = report
+            .find(link)
+            .unwrap_or_else(|| panic!("{link} not linked: {report}"));
+        assert!(c3 < at && at < c4, "{link} is not linked at C3");
+    }
     // Fig. 4 is drawn for the scene and linked from the report.
     assert!(dir.path().join("fig4/wall_right/fig4_wedges.png").is_file());
     assert!(
@@ -326,6 +352,8 @@ fn evaluate_writes_metrics_report_plots_and_frames() {
         "metrics.csv",
         "report.md",
         "plots/wall_right_cooperative.png",
+        "plots/wall_right_cooperative.svg",
+        "fig4/wall_right/fig4_sigma_maps.svg",
     ] {
         assert!(
             m.files.iter().any(|e| e.path == std::path::Path::new(f)),

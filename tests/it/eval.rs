@@ -203,6 +203,35 @@ fn a_small_campaign_writes_a_report_and_metrics_that_parse() {
     ] {
         assert!(text.contains(c), "report lacks {c}");
     }
+    // The learning curve's figure data: one point per number of demonstrations, each a share.
+    let curve = report::curve_points(&result);
+    assert!(!curve.is_empty(), "the curve ran");
+    assert!(curve.windows(2).all(|w| w[0].demos < w[1].demos));
+    for p in &curve {
+        assert!((0.0..=1.0).contains(&p.colliding), "{p:?}");
+        let (s, lo, hi) = p.success.expect("episodes ran");
+        assert!(lo <= s && s <= hi && (0.0..=1.0).contains(&s), "{p:?}");
+    }
+    // Figures linked at their claims: the learning curve after C5, the frontier at C2.
+    let figures = [
+        report::ReportFigure::new("plots/learning_curve.png", "curve", report::FigureAt::C5),
+        report::ReportFigure::new(
+            "plots/frontier.png",
+            "frontier",
+            report::FigureAt::EqualSafety,
+        ),
+    ];
+    let text = report::render_with_figures(&result, "test", &figures);
+    let at = |s: &str| {
+        text.find(s)
+            .unwrap_or_else(|| panic!("{s} missing: {text}"))
+    };
+    assert!(at("- **C5** —") < at("(plots/learning_curve.png)"));
+    assert!(at("(plots/learning_curve.png)") < at("(plots/learning_curve.svg)"));
+    assert!(
+        at("- **C2** —") < at("(plots/frontier.svg)")
+            && at("(plots/frontier.svg)") < at("- **C3** —")
+    );
 }
 
 /// The shipped product's safety requirement (not the paper's claim C1, which the report
