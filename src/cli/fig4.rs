@@ -22,7 +22,8 @@ pub struct Fig4Args {
     /// Scene file (RON) with a target doorway, e.g. scenes/wall_right.ron.
     #[arg(long)]
     pub scene: PathBuf,
-    /// Output folder (created if missing) for fig4_wedges.png and fig4_sigma_maps.png.
+    /// Output folder (created if missing) for fig4_wedges.png and fig4_sigma_maps.png, each
+    /// with its SVG beside it.
     #[arg(long, value_name = "DIR", default_value = "out/fig4")]
     pub out: PathBuf,
     /// Read the model as this learning form instead of the file's own `form` (a split file

@@ -176,7 +176,7 @@ pub struct Fig4Config {
     pub map_speeds: [f32; 2],
     /// d_f of the σ maps, m.
     pub map_d_front: f32,
-    /// A name for the titles (e.g. the model file's), upper-cased when drawn.
+    /// A name for the titles (e.g. the model file's).
     pub label: String,
 }
 
