@@ -260,7 +260,8 @@ impl Figure for Frontier<'_> {
                 }))
                 .msg()?;
         }
-        figure::legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+        // Low authority with many collisions is the corner no setting should reach.
+        figure::legend(&mut chart, SeriesLabelPosition::LowerRight)?;
         Ok(())
     }
 }
