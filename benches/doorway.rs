@@ -67,5 +67,43 @@ fn bench_accumulate(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, bench_doorway, bench_accumulate);
+/// Re-detection of a tracked doorway 3.5 m ahead (open_doorway): the full frame against the
+/// region of interest around the doorway (issue 15), capture included in both.
+fn bench_roi(c: &mut Criterion) {
+    use blendchair::doorway::roi_columns;
+    use blendchair::sensors::depth::{PointCloud, capture_columns_into};
+    let params = DetectorParams::default();
+    let cam = DepthCameraParams::default();
+    let scene = Scene::load("scenes/open_doorway.ron").unwrap();
+    let pose = Pose2::new(0.0, 3.0 - 3.5 - cam.mount_x_m, std::f32::consts::FRAC_PI_2);
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let full = capture(&scene, pose, &cam, &mut rng);
+    let mut acc = DoorwayAccumulator::new();
+    let door = acc
+        .detect(&full, pose, 0.0, &params)
+        .best()
+        .copied()
+        .unwrap();
+    let cols = roi_columns(&full.camera, pose, &door.to_world(pose), &params).unwrap();
+    let mut t = 0.5;
+    c.bench_function("doorway_redetect_full_open_doorway_3.5m", |b| {
+        b.iter(|| {
+            let cloud = capture(&scene, pose, &cam, &mut rng);
+            t += 0.5;
+            acc.detect(black_box(&cloud), pose, t, &params)
+        })
+    });
+    let mut acc = DoorwayAccumulator::new();
+    let mut cloud = PointCloud::dropout(&cam.camera_model());
+    c.bench_function("doorway_redetect_roi_open_doorway_3.5m", |b| {
+        b.iter(|| {
+            let r = capture_columns_into(&scene, pose, &cam, &mut rng, &mut cloud, cols.clone());
+            t += 0.5;
+            let r = r.start as usize..r.end as usize;
+            acc.detect_columns(black_box(&cloud), pose, t, &params, r)
+        })
+    });
+}
+
+criterion_group!(benches, bench_doorway, bench_accumulate, bench_roi);
 criterion_main!(benches);

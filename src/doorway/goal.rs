@@ -127,6 +127,8 @@ pub struct DoorwayTracker {
     last_attempt: Option<f64>,
     status: TrackStatus,
     detections: u32,
+    /// Consistent detections in a row (reset by an update without one).
+    consecutive: u32,
 }
 
 impl DoorwayTracker {
@@ -138,6 +140,7 @@ impl DoorwayTracker {
             last_attempt: None,
             status: TrackStatus::NotFound,
             detections: 0,
+            consecutive: 0,
         }
     }
 
@@ -176,6 +179,7 @@ impl DoorwayTracker {
                 });
                 self.last_seen = t;
                 self.detections = 1;
+                self.consecutive = 1;
                 self.status = TrackStatus::Tracking;
             }
             (Some(cur), Some(d)) if self.consistent(&cur, &d) => {
@@ -190,9 +194,11 @@ impl DoorwayTracker {
                 });
                 self.last_seen = t;
                 self.detections += 1;
+                self.consecutive += 1;
                 self.status = TrackStatus::Tracking;
             }
             (Some(_), _) => {
+                self.consecutive = 0;
                 let since = (t - self.last_seen) as f32;
                 if since > self.params.lost_timeout_s {
                     self.doorway = None;
@@ -232,6 +238,11 @@ impl DoorwayTracker {
     /// Consistent detections since the track started.
     pub fn detections(&self) -> u32 {
         self.detections
+    }
+
+    /// Consistent detections in a row up to the last update (0 after one without).
+    pub fn consecutive(&self) -> u32 {
+        self.consecutive
     }
 }
 

@@ -29,6 +29,6 @@ pub mod goal;
 
 pub use detector::{
     DetectionResult, DetectorParams, Doorway, DoorwayAccumulator, GapReport, GroundPlane,
-    NoDoorway, WallLine, detect,
+    NoDoorway, WallLine, detect, roi_columns,
 };
 pub use goal::{DoorwayTracker, GoalParams, TrackStatus, TrackerParams, goal_pose, goal_pose_at};

@@ -284,13 +284,18 @@ pub fn detect_doorway(
             m.step(event);
         }
         DoorwaySource::Detector => {
-            let Some(cloud) = frame.as_mut().and_then(|f| f.0.take()) else {
+            let Some((cloud, columns)) = frame
+                .as_mut()
+                .and_then(|f| Some((f.cloud.take()?, f.columns.clone())))
+            else {
                 return;
             };
             let pose = chair.0;
-            let result = track
-                .accumulator
-                .detect(&cloud, pose, t as f64, &config.detector);
+            let columns = columns.start as usize..columns.end as usize;
+            let result =
+                track
+                    .accumulator
+                    .detect_columns(&cloud, pose, t as f64, &config.detector, columns);
             let found = result.best().map(|d| d.to_world(pose));
             let t64 = t as f64;
             let track = &mut *track;

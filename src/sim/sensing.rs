@@ -7,6 +7,8 @@
 //! doorway detector will run. `Perceive` and `Detect` read these and capture nothing. The
 //! two captures draw from one noise stream, always in this order.
 
+use std::ops::Range;
+
 use bevy_ecs::prelude::*;
 
 use super::assist::{AssistConfig, AssistStatus, DoorwaySource, DoorwayTrack, detector_due};
@@ -14,6 +16,7 @@ use super::components::*;
 use super::plugin::{SimBuilder, SimPlugin};
 use super::{Physics, SimClock, SimConfig, SimError, SimSystems, every};
 use crate::blend::BlendMode;
+use crate::doorway::TrackStatus;
 use crate::geom::Pose2;
 use crate::input::UserCommand;
 use crate::sensors::depth::{self, DepthCameraParams, PointCloud};
@@ -39,7 +42,12 @@ pub struct CostmapFrame {
 /// A full-resolution depth frame for the doorway detector, present only on the ticks
 /// where the detector runs (it takes the frame).
 #[derive(Resource, Debug, Default)]
-pub struct DetectorFrame(pub Option<PointCloud>);
+pub struct DetectorFrame {
+    pub cloud: Option<PointCloud>,
+    /// The image columns rendered and to be read: all of them, or the region of interest
+    /// around a tracked doorway ([`crate::doorway::roi_columns`]).
+    pub columns: Range<u32>,
+}
 
 /// Adds the IR sensors and, with perception on, the depth camera.
 pub struct SensingPlugin;
@@ -124,7 +132,10 @@ pub fn capture_costmap_frame(
 }
 
 /// Sense (control rate): the full-resolution frame, on the ticks where the detector runs
-/// ([`detector_due`]); during a dropout, a frame of invalid pixels.
+/// ([`detector_due`]); during a dropout, a frame of invalid pixels. While a doorway is
+/// tracked ([`DetectorParams::roi_min_detections`](crate::doorway::DetectorParams)
+/// consistent detections in a row), only the columns of its region of interest are
+/// rendered; the noise stream advances by one draw either way.
 #[allow(clippy::too_many_arguments)]
 pub fn capture_detector_frame(
     cameras: Res<DepthCameras>,
@@ -140,13 +151,34 @@ pub fn capture_detector_frame(
     chair: Single<&ChairPose, With<Chair>>,
 ) {
     let t = clock.time();
-    frame.0 = None;
+    frame.cloud = None;
     if !detector_due(&cmd, &config, &status, &track, t) {
         return;
     }
-    frame.0 = Some(if SensorFaults::in_window(&faults.depth_dropout, t) {
-        PointCloud::dropout(&cameras.full.camera_model())
+    let camera = cameras.full.camera_model();
+    let full = 0..camera.width;
+    let mut cloud = PointCloud::dropout(&camera);
+    frame.columns = if SensorFaults::in_window(&faults.depth_dropout, t) {
+        full
     } else {
-        depth::capture(&scene.0, chair.0, &cameras.full, &mut rng.0)
-    });
+        let p = &config.detector;
+        let tracker = &track.tracker;
+        let roi = tracker
+            .doorway()
+            .filter(|_| {
+                p.roi_enabled
+                    && tracker.status() == TrackStatus::Tracking
+                    && tracker.consecutive() >= p.roi_min_detections
+            })
+            .and_then(|d| crate::doorway::roi_columns(&camera, chair.0, &d, p));
+        depth::capture_columns_into(
+            &scene.0,
+            chair.0,
+            &cameras.full,
+            &mut rng.0,
+            &mut cloud,
+            roi.unwrap_or(full),
+        )
+    };
+    frame.cloud = Some(cloud);
 }

@@ -576,3 +576,75 @@ fn the_confidence_is_the_weighted_sum_of_the_parameters() {
     assert_eq!(res.best().unwrap().center, d.center);
     assert_eq!(res.gaps, default.gaps);
 }
+
+#[test]
+fn a_region_of_interest_around_a_tracked_doorway_finds_it_as_the_full_frame_does() {
+    use blendchair::doorway::{DoorwayAccumulator, roi_columns};
+    use blendchair::sensors::depth::capture_columns_into;
+    let cam = DepthCameraParams::default();
+    let params = DetectorParams::default();
+    let mut engaged = 0;
+    for name in PAPER_SCENES {
+        let scene = Scene::load(format!("scenes/{name}.ron")).unwrap();
+        let truth = scene.truth.unwrap();
+        for (dist, off) in [
+            (3.5, 0.0),
+            (3.0, 15.0),
+            (3.0, -15.0),
+            (2.5, 0.0),
+            (3.2, 25.0),
+        ] {
+            let pose = pose_towards(&truth, &cam, dist, off, 0.0);
+            if !pose_is_free(&scene, pose) {
+                continue;
+            }
+            let full = capture(&scene, pose, &cam, &mut ChaCha8Rng::seed_from_u64(3));
+            let Some(found) = DoorwayAccumulator::new()
+                .detect(&full, pose, 0.0, &params)
+                .best()
+                .copied()
+            else {
+                continue;
+            };
+            let Some(cols) = roi_columns(&full.camera, pose, &found.to_world(pose), &params) else {
+                continue;
+            };
+            engaged += 1;
+            let mut roi = PointCloud::dropout(&cam.camera_model());
+            let rendered = capture_columns_into(
+                &scene,
+                pose,
+                &cam,
+                &mut ChaCha8Rng::seed_from_u64(3),
+                &mut roi,
+                cols.clone(),
+            );
+            assert!(rendered.start <= cols.start && rendered.end >= cols.end);
+            let w = cam.width as usize;
+            for (i, (p, s)) in roi.points.iter().zip(&roi.status).enumerate() {
+                if rendered.contains(&((i % w) as u32)) {
+                    assert_eq!(*s, full.status[i]);
+                    assert!(p.to_array() == full.points[i].to_array() || !p.is_finite());
+                } else {
+                    assert_eq!(*s, PixelStatus::Dropout);
+                }
+            }
+            let columns = rendered.start as usize..rendered.end as usize;
+            let result =
+                DoorwayAccumulator::new().detect_columns(&roi, pose, 0.0, &params, columns);
+            let d = result
+                .best()
+                .unwrap_or_else(|| panic!("{name} {dist} {off}: {:?}", result.reason));
+            assert!(
+                d.center.distance(found.center) < 0.02
+                    && d.normal.angle_to(found.normal).abs().to_degrees() < 1.0
+                    && (d.width - found.width).abs() < 0.02,
+                "{name} {dist} {off}: ROI {d:?}, full {found:?}"
+            );
+        }
+    }
+    assert!(
+        engaged >= 3,
+        "the region of interest was used {engaged} times"
+    );
+}

@@ -21,6 +21,7 @@
 //! reported in the current chair frame, like [`super::detect`]'s.
 
 use std::collections::VecDeque;
+use std::ops::Range;
 
 use glam::Vec2;
 
@@ -114,6 +115,22 @@ impl DoorwayAccumulator {
         t: f64,
         params: &DetectorParams,
     ) -> DetectionResult {
+        self.detect_columns(cloud, pose, t, params, 0..cloud.width as usize)
+    }
+
+    /// [`Self::detect`] on the image columns `cols` only (a region of interest around a
+    /// tracked doorway: the pixels outside are not read, so a cloud rendered only there,
+    /// [`crate::sensors::depth::capture_columns_into`], gives the same result as a full one).
+    /// Walls outside the columns are not seen in this frame; their evidence of earlier
+    /// frames stays in the window.
+    pub fn detect_columns(
+        &mut self,
+        cloud: &PointCloud,
+        pose: Pose2,
+        t: f64,
+        params: &DetectorParams,
+        cols: Range<usize>,
+    ) -> DetectionResult {
         let window = params.accumulate_window_s as f64;
         // Old evidence goes first, whatever this frame holds.
         for w in &mut self.walls {
@@ -129,7 +146,7 @@ impl DoorwayAccumulator {
             depth,
             ground,
             frame,
-        } = match prepare(cloud, params) {
+        } = match prepare(cloud, params, cols) {
             Ok(p) => p,
             Err(reason) => return DetectionResult::none(reason),
         };

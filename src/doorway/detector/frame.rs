@@ -1,6 +1,8 @@
 //! The levelled frame's per-frame ray tables, shared by the walls, gaps and volume steps,
 //! and the view of one wall from the camera.
 
+use std::ops::Range;
+
 use glam::{Mat3, Vec2, Vec3};
 
 use super::gaps::Gap;
@@ -34,11 +36,13 @@ pub(super) struct Frame {
     pub(super) max_range: f32,
     /// Steepest upward slope (rise per horizontal metre) the camera sees.
     pub(super) top_slope: f32,
+    /// The image columns the detector reads (all of them, or a region of interest).
+    pub(super) cols: Range<usize>,
 }
 
 impl Frame {
     /// The ray tables of `cloud` in the levelled frame `level`.
-    pub(super) fn new(cloud: &PointCloud, level: &Level) -> Self {
+    pub(super) fn new(cloud: &PointCloud, level: &Level, cols: Range<usize>) -> Self {
         let cam = cloud.camera;
         let (sp, cp) = cam.pitch.sin_cos();
         let r = level.rot;
@@ -66,7 +70,14 @@ impl Frame {
                 MAX_REACH_M
             },
             top_slope,
+            cols,
         }
+    }
+
+    /// The columns of [`Self::cols`] on a pixel stride of the whole image (the same pixels
+    /// a full frame's strided loops visit).
+    pub(super) fn columns(&self, stride: usize) -> std::iter::StepBy<Range<usize>> {
+        strided(&self.cols, stride)
     }
 
     /// The doorway of a gap, in the chair frame, its centre half the measured thickness
@@ -120,4 +131,10 @@ impl WallView {
             u_cam: along.dot(oh - n * wall.rho),
         }
     }
+}
+
+/// The columns of `cols` on a stride of the whole image (multiples of `stride`).
+pub(super) fn strided(cols: &Range<usize>, stride: usize) -> std::iter::StepBy<Range<usize>> {
+    let s = stride.max(1);
+    (cols.start.div_ceil(s) * s..cols.end).step_by(s)
 }

@@ -227,7 +227,7 @@ fn tally_rays(
     let sv = params.scan_stride_v.max(1) as usize;
     for v in (0..h).step_by(sv) {
         let rz = frame.row[v].z; // Column parts have no z.
-        for u in (0..w).step_by(su) {
+        for u in frame.columns(su) {
             let den = nrow[v] + ncol[u];
             if den <= MIN_RAY_NORMAL {
                 continue;

@@ -19,13 +19,14 @@ const SINGULAR_DETERMINANT: f64 = 1e-9;
 pub(super) fn fit_ground(
     cloud: &PointCloud,
     params: &DetectorParams,
+    cols: &std::ops::Range<usize>,
 ) -> Result<GroundPlane, NoDoorway> {
     let s = params.ground_stride.max(1) as usize;
     let (w, h) = (cloud.width as usize, cloud.height as usize);
     let search = params.ground_search_m;
     let mut pts: Vec<Vec3> = Vec::new();
     for v in (0..h).step_by(s) {
-        for u in (0..w).step_by(s) {
+        for u in super::frame::strided(cols, s) {
             let i = v * w + u;
             let p = cloud.points[i];
             if cloud.status[i] == PixelStatus::Valid && p.is_finite() && p.z.abs() <= search {

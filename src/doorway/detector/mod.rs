@@ -42,6 +42,8 @@ pub use accumulate::DoorwayAccumulator;
 pub use params::DetectorParams;
 pub use result::{DetectionResult, Doorway, GapReport, GroundPlane, NoDoorway, WallLine};
 
+use std::ops::Range;
+
 use crate::pointcloud::{PixelStatus, PointCloud};
 use frame::Frame;
 use gaps::Gap;
@@ -53,7 +55,7 @@ pub fn detect(cloud: &PointCloud, params: &DetectorParams) -> DetectionResult {
         depth,
         ground,
         frame,
-    } = match prepare(cloud, params) {
+    } = match prepare(cloud, params, 0..cloud.width as usize) {
         Ok(p) => p,
         Err(reason) => return DetectionResult::none(reason),
     };
@@ -124,7 +126,12 @@ struct Prepared {
 }
 
 /// Checks the cloud and finds the ground (step 1); why there is no doorway when that fails.
-fn prepare(cloud: &PointCloud, params: &DetectorParams) -> Result<Prepared, NoDoorway> {
+/// Only the columns `cols` are read (a region of interest; `0..width` for the whole frame).
+fn prepare(
+    cloud: &PointCloud,
+    params: &DetectorParams,
+    cols: Range<usize>,
+) -> Result<Prepared, NoDoorway> {
     let (w, h) = (cloud.width as usize, cloud.height as usize);
     if w == 0 || h == 0 || cloud.points.len() != w * h || cloud.status.len() != w * h {
         return Err(NoDoorway::EmptyCloud);
@@ -138,25 +145,29 @@ fn prepare(cloud: &PointCloud, params: &DetectorParams) -> Result<Prepared, NoDo
         return Err(NoDoorway::EmptyCloud);
     }
     let fwd = cam.forward();
-    let depth: Vec<f32> = cloud
-        .points
-        .iter()
-        .zip(&cloud.status)
-        .map(|(p, s)| {
+    let cols = cols.start.min(w)..cols.end.min(w);
+    let mut depth = vec![f32::NAN; w * h];
+    let mut any = false;
+    for v in 0..h {
+        let row = v * w + cols.start..v * w + cols.end;
+        for ((d, p), s) in depth[row.clone()]
+            .iter_mut()
+            .zip(&cloud.points[row.clone()])
+            .zip(&cloud.status[row])
+        {
             if *s == PixelStatus::Valid && p.is_finite() {
-                (*p - cam.origin).dot(fwd)
-            } else {
-                f32::NAN
+                *d = (*p - cam.origin).dot(fwd);
+                any = true;
             }
-        })
-        .collect();
-    if !depth.iter().any(|d| d.is_finite()) {
+        }
+    }
+    if !any {
         return Err(NoDoorway::AllInvalid { pixels: w * h });
     }
     // 1. Ground.
-    let ground = ground::fit_ground(cloud, params)?;
+    let ground = ground::fit_ground(cloud, params, &cols)?;
     let level = Level::new(&ground, cam.origin);
-    let frame = Frame::new(cloud, &level);
+    let frame = Frame::new(cloud, &level, cols);
     Ok(Prepared {
         depth,
         ground,
@@ -223,4 +234,49 @@ fn examine_gap(
     let doorway = Doorway { confidence, ..d };
     let cost = score::measure_tie_cost(&doorway, cloud.camera.origin.truncate());
     (report, Some((doorway, cost)))
+}
+
+/// The image columns of a region of interest around a tracked doorway (world frame) seen by
+/// `camera` from a chair at `pose` (world): the columns its opening, widened by
+/// [`DetectorParams::roi_margin_m`] on each side and [`DetectorParams::roi_depth_m`] in
+/// front and behind, projects to from the floor to the door height, padded by
+/// [`DetectorParams::roi_pad_px`]. `None` (read the full frame) when any of it is behind or
+/// too near the camera, when none of it is in the image, or when the region is wider than
+/// [`DetectorParams::roi_max_fraction`] of the image.
+pub fn roi_columns(
+    camera: &crate::pointcloud::CameraModel,
+    pose: crate::geom::Pose2,
+    doorway: &Doorway,
+    params: &DetectorParams,
+) -> Option<Range<u32>> {
+    use glam::{Vec2, Vec3};
+    let (n, along) = (doorway.normal.normalize_or_zero(), doorway.normal.perp());
+    if n == Vec2::ZERO || !doorway.center.is_finite() || !doorway.width.is_finite() {
+        return None;
+    }
+    let half = 0.5 * doorway.width + params.roi_margin_m;
+    let (sp, cp) = camera.pitch.sin_cos();
+    let (mut u0, mut u1) = (f32::INFINITY, f32::NEG_INFINITY);
+    for s in [-half, half] {
+        for dn in [-params.roi_depth_m, params.roi_depth_m] {
+            let q = pose.inverse_transform_point(doorway.center + along * s + n * dn);
+            for z in [0.0, params.door_height_m] {
+                let pc = Vec3::new(q.x, q.y, z) - camera.origin;
+                let zc = pc.x * cp + pc.z * sp;
+                if zc.is_nan() || zc <= params.min_projection_depth_m {
+                    return None;
+                }
+                let px = camera.cx + camera.fx * (-pc.y) / zc;
+                u0 = u0.min(px);
+                u1 = u1.max(px);
+            }
+        }
+    }
+    let pad = params.roi_pad_px as f32;
+    let w = camera.width as f32;
+    let (u0, u1) = ((u0 - pad).floor().max(0.0), (u1 + pad).ceil().min(w));
+    if u1.is_nan() || u0.is_nan() || u1 <= u0 || u1 - u0 > params.roi_max_fraction * w {
+        return None;
+    }
+    Some(u0 as u32..u1 as u32)
 }

@@ -178,6 +178,24 @@ pub struct DetectorParams {
     pub accumulate_line_smoothing: f32,
     /// Most walls the accumulator tracks.
     pub accumulate_max_walls: usize,
+    /// Re-detect a tracked doorway on a region of interest (issue 15): once the tracker has
+    /// held it through `roi_min_detections` consistent detections in a row, the simulation
+    /// renders and reads only the image columns around it ([`super::roi_columns`]); any
+    /// miss (or a doorway out of view, or too wide a region) goes back to the full frame.
+    pub roi_enabled: bool,
+    /// The region of interest reaches this far along the wall beyond each jamb of the
+    /// tracked doorway (the jambs' wall evidence, its trim and edge windows, the reveals
+    /// and a tracking error), metres.
+    pub roi_margin_m: f32,
+    /// ... and this far in front of and behind the tracked wall's centre line (its faces,
+    /// a door leaf, the door volume's face margin), metres.
+    pub roi_depth_m: f32,
+    /// ... and this many pixels beyond the columns the region projects to on each side.
+    pub roi_pad_px: u32,
+    /// Consistent detections in a row before the region of interest is used.
+    pub roi_min_detections: u32,
+    /// A region wider than this fraction of the image is read as the full frame.
+    pub roi_max_fraction: f32,
 }
 
 impl Default for DetectorParams {
@@ -263,6 +281,12 @@ impl Default for DetectorParams {
             accumulate_wall_rho_m: 0.1,
             accumulate_line_smoothing: 0.2,
             accumulate_max_walls: 16,
+            roi_enabled: true,
+            roi_margin_m: 0.35,
+            roi_depth_m: 0.3,
+            roi_pad_px: 8,
+            roi_min_detections: 2,
+            roi_max_fraction: 0.85,
         }
     }
 }
@@ -286,6 +310,8 @@ impl DetectorParams {
             ("min_wall_thickness_m", self.min_wall_thickness_m),
             ("accumulate_window_s", self.accumulate_window_s),
             ("accumulate_wall_rho_m", self.accumulate_wall_rho_m),
+            ("roi_margin_m", self.roi_margin_m),
+            ("roi_depth_m", self.roi_depth_m),
         ];
         for (field, v) in positive {
             if !(v.is_finite() && v > 0.0) {
@@ -328,6 +354,7 @@ impl DetectorParams {
             ("edge_density_fraction", self.edge_density_fraction),
             ("accumulate_wall_cos", self.accumulate_wall_cos),
             ("accumulate_line_smoothing", self.accumulate_line_smoothing),
+            ("roi_max_fraction", self.roi_max_fraction),
         ] {
             if !(0.0..=1.0).contains(&v) {
                 return err(field, format!("must be a fraction in [0, 1], got {v}"));

@@ -83,6 +83,7 @@ pub(super) fn door_volume(
             clampv(v1.ceil() + 2.0),
         )
     };
+    let (cu0, cu1) = (cu0.max(frame.cols.start), cu1.min(frame.cols.end));
     let (mut points, mut rays) = (0usize, 0usize);
     for v in cv0..cv1 {
         let rv = frame.row[v];

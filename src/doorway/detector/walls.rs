@@ -34,7 +34,7 @@ pub(super) fn find_walls(
     let mut occupied: Vec<u32> = Vec::new();
     for v in (0..h).step_by(s) {
         let rv = frame.row[v];
-        for u in (0..w).step_by(s) {
+        for u in frame.columns(s) {
             let t = depth[v * w + u];
             if !t.is_finite() {
                 continue;

@@ -47,6 +47,6 @@ mod solids;
 
 pub use noise::{AxialNoise, DisparityQuantisation};
 pub use params::{DepthCameraParams, MAX_IMAGE_SIDE};
-pub use raycast::{capture, capture_into};
+pub use raycast::{COLUMN_BLOCK, block_columns, capture, capture_columns_into, capture_into};
 
 pub use crate::pointcloud::{CameraModel, PixelStatus, PointCloud, voxel_downsample, write_ply};

@@ -1,6 +1,8 @@
 //! The ray caster: one depth frame of the 2.5-D scene, every pixel's ray exact, with the
 //! noise and quantisation of [`super::noise`] applied in one row-major pass.
 
+use std::ops::Range;
+
 use glam::{Vec2, Vec3};
 use rand::Rng;
 
@@ -49,6 +51,23 @@ pub fn capture_into(
     rng: &mut impl Rng,
     cloud: &mut PointCloud,
 ) {
+    capture_columns_into(scene, chair_pose, params, rng, cloud, 0..params.width);
+}
+
+/// [`capture_into`] for a range of image columns only (a region of interest): the columns
+/// of `columns`, widened to whole blocks of [`COLUMN_BLOCK`] columns, are rendered exactly
+/// as a full frame renders them (the same rays, the same noise, the same draw from `rng`),
+/// every other pixel is `Dropout`. Returns the columns rendered.
+pub fn capture_columns_into(
+    scene: &Scene,
+    chair_pose: Pose2,
+    params: &DepthCameraParams,
+    rng: &mut impl Rng,
+    cloud: &mut PointCloud,
+    columns: Range<u32>,
+) -> Range<u32> {
+    let rendered = block_columns(columns, params.width);
+    let (c0, c1) = (rendered.start as usize, rendered.end as usize);
     let cam = params.camera_model();
     let (w, h) = (params.width as usize, params.height as usize);
     let n = w * h;
@@ -59,7 +78,7 @@ pub fn capture_into(
     cloud.status.resize(n, PixelStatus::Dropout);
     let seed = rng.next_u64();
     if n == 0 {
-        return;
+        return rendered;
     }
     if !chair_pose.is_finite()
         || !cam.fx.is_finite()
@@ -68,7 +87,15 @@ pub fn capture_into(
     {
         cloud.points.fill(NAN_POINT);
         cloud.status.fill(PixelStatus::Dropout);
-        return;
+        return rendered;
+    }
+    if c0 > 0 || c1 < w {
+        for v in 0..h {
+            for range in [v * w..v * w + c0, v * w + c1..(v + 1) * w] {
+                cloud.points[range.clone()].fill(NAN_POINT);
+                cloud.status[range].fill(PixelStatus::Dropout);
+            }
+        }
     }
 
     let (sp, cp) = cam.pitch.sin_cos();
@@ -114,7 +141,7 @@ pub fn capture_into(
     let mut block = vec![0.0f32; COLUMN_BLOCK * h];
     let mut tz = [f32::INFINITY; COLUMN_BLOCK];
     let mut g = [0.0f32; COLUMN_BLOCK];
-    for u0 in (0..w).step_by(COLUMN_BLOCK) {
+    for u0 in (c0..c1).step_by(COLUMN_BLOCK) {
         let bw = COLUMN_BLOCK.min(w - u0);
         for j in 0..bw {
             let a = a_col[u0 + j];
@@ -225,10 +252,19 @@ pub fn capture_into(
             }
         }
     }
+    rendered
 }
 
 /// Columns rendered together before their points are written (output locality).
-const COLUMN_BLOCK: usize = 32;
+pub const COLUMN_BLOCK: usize = 32;
+
+/// `columns` widened to whole blocks of [`COLUMN_BLOCK`] columns, within `0..width`.
+pub fn block_columns(columns: Range<u32>, width: u32) -> Range<u32> {
+    let b = COLUMN_BLOCK as u32;
+    let end = columns.end.min(width);
+    let start = (columns.start.min(end) / b) * b;
+    start..end.div_ceil(b).saturating_mul(b).min(width)
+}
 
 /// Margin on a column's azimuth span, radians, so that a solid exactly at its edge stays a
 /// candidate despite rounding.
