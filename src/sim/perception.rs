@@ -154,7 +154,7 @@ pub fn update_costmap(mut perception: ResMut<Perception>, frame: Res<CostmapFram
 }
 
 /// Perceive (IR rate): fuse the IR readings into the grid. Lost samples are skipped; a
-/// "too near" reading marks an obstacle at the minimum range.
+/// "too near" reading marks an obstacle at the minimum range and clears nothing.
 pub fn integrate_ir(
     mut perception: ResMut<Perception>,
     config: Res<SimConfig>,
@@ -167,10 +167,18 @@ pub fn integrate_ir(
         .iter()
         .enumerate()
         .filter_map(|(i, r)| {
-            let (origin, direction) = p.ray(i, pose.0);
+            let (mut origin, direction) = p.ray(i, pose.0);
             let range = match r {
                 IrReading::Range(x) => Some(*x),
-                IrReading::TooNear => Some(p.min_range),
+                // Something is nearer than the minimum range, somewhere on the beam's first
+                // `min_range`: marked at the minimum range, and nothing before it is cleared
+                // (the beam starts there, with range 0). Clearing up to the minimum range
+                // erased the face of a jamb 2 cm beside the chair, which the guard and the
+                // planner then took for free space (issue 13).
+                IrReading::TooNear => {
+                    origin += direction * p.min_range;
+                    Some(0.0)
+                }
                 IrReading::NoReturn => None,
                 IrReading::Invalid => return None,
             };

@@ -344,3 +344,46 @@ fn human_users_take_the_control_period_and_chair_length_from_the_run() {
     let p = HumanParams::for_run(&long, 50.0);
     assert_eq!((p.dt, p.chair_length), (0.02, 1.3));
 }
+
+/// A wall 3 cm beside the chair's left side, nearer than the IR sensors' 0.1 m minimum
+/// range: its face must not be cleared. A "too near" reading was fused as a hit at the
+/// minimum range *and a clearing of the beam before it*, so the cells holding the wall's face
+/// read free; the planner and the safety guard then saw 6 cm more room than there was, and
+/// in a tight door a blended turn swung the chair's rear into the jamb (issue 13).
+#[test]
+fn a_wall_nearer_than_the_ir_minimum_range_is_not_cleared() {
+    let text = r#"(version: 1, name: "wall_beside",
+        walls: [
+            (from: (-3.0, 0.405), to: (3.0, 0.405), thickness: 0.1),
+            (from: (-3.0, -2.0), to: (3.0, -2.0), thickness: 0.1),
+            (from: (-3.0, -2.0), to: (-3.0, 0.405), thickness: 0.1),
+            (from: (3.0, -2.0), to: (3.0, 0.405), thickness: 0.1),
+        ],
+        start: (x: 0.0, y: 0.0, theta_deg: 0.0))"#;
+    let scene = Arc::new(Scene::parse(text, "wall_beside.ron").unwrap());
+    let user = UserSpec::parse("idle", None, None, None)
+        .unwrap()
+        .build()
+        .unwrap();
+    let mut sim = Sim::new(scene, SimConfig::default(), user).unwrap();
+    while sim.time() < 2.0 {
+        sim.step();
+    }
+    let too_near = sim
+        .ir_readings()
+        .iter()
+        .filter(|r| matches!(r, IrReading::TooNear))
+        .count();
+    assert!(too_near >= 3, "the three left IR sensors read too near");
+    let grid = &sim.perception().unwrap().grid;
+    // The wall's face is at y = 0.355; the chair's side at y = 0.325.
+    for x in [-0.4f32, -0.2, 0.0, 0.2, 0.4] {
+        for y in [0.365f32, 0.38] {
+            assert_ne!(
+                grid.state_at(glam::Vec2::new(x, y)),
+                Some(blendchair::perception::occupancy::CellState::Free),
+                "the wall at ({x}, {y}) reads free"
+            );
+        }
+    }
+}
