@@ -27,7 +27,8 @@ pub struct Fig4Args {
     #[arg(long, value_name = "DIR", default_value = "out/fig4")]
     pub out: PathBuf,
     /// Read the model as this learning form instead of the file's own `form` (a split file
-    /// as `paper` or `total-variance`, a signed one as `signed` or `signed-semi`).
+    /// as `paper` or `total-variance`, a `signed` one as `signed` or `signed-semi`; the
+    /// proximity and mirrored forms read only as themselves).
     #[arg(long, value_name = "FORM")]
     pub sigma_form: Option<learning::Form>,
     /// k: the wedges' half-angles are k·σ rad per second of turning (the blender's σᵗ = k·σ).

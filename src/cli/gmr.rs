@@ -21,7 +21,8 @@ pub struct GmrArgs {
     pub out: PathBuf,
     /// Read the model as this learning form instead of the file's own `form`: a split file
     /// as `paper` (Eq. 7) or `total-variance` (adds the spread of the component means), a
-    /// signed file as `signed` or `signed-semi`. `--covariance` is the old name.
+    /// `signed` file as `signed` or `signed-semi` (the proximity and mirrored forms read only
+    /// as themselves). `--covariance` is the old name.
     #[arg(long, alias = "covariance", value_name = "FORM")]
     pub sigma_form: Option<learning::Form>,
 }

@@ -68,8 +68,9 @@ pub struct AssistArgs {
     #[arg(long, default_value = "detector")]
     pub doorway: String,
     /// Read the model as this learning form instead of the file's own `form`: a split file
-    /// as paper, total-variance, floored-paper or floored-total, a signed file as signed or
-    /// signed-semi (see `blendchair::learning::form`).
+    /// as paper, total-variance, floored-paper or floored-total, a `signed` file as signed or
+    /// signed-semi; the proximity and mirrored forms read only as themselves (see
+    /// `blendchair::learning::form`).
     #[arg(long, value_name = "FORM")]
     pub sigma_form: Option<blendchair::learning::Form>,
     /// The variance blender's σ multiplier (the paper's 3 in β = exp(−|Δω|/3σ)); overrides

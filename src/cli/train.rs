@@ -23,7 +23,8 @@ pub struct TrainArgs {
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub seed: u64,
     /// The learning form: paper, total-variance, floored-paper, floored-total, signed,
-    /// signed-semi (default: the cross-validation winner, see `blendchair cv`).
+    /// signed-semi, proximity, mirrored, mirrored-proximity (default: the cross-validation
+    /// winner, see `blendchair cv`).
     #[arg(long, value_name = "FORM", default_value_t = Form::DEFAULT)]
     pub form: Form,
     /// Also fit demonstrations whose recording did not finish (by default they are skipped

@@ -31,7 +31,7 @@ use std::ops::RangeInclusive;
 use rayon::prelude::*;
 
 use super::demo::{self, Demo};
-use super::form::{Form, Representation};
+use super::form::{FitSpace, Form, Representation};
 use super::gmm::{self, EmParams};
 use super::gmr::{CovarianceMode, Gmr};
 use super::signed::{self, SignedMixture};
@@ -120,13 +120,17 @@ pub struct CvTable {
     pub rows: Vec<CvRow>,
 }
 
+/// The signed fits of one fold for every fixed K, and the BIC choice.
+type SignedFits = (Vec<SignedMixture>, Option<SignedMixture>);
+
 /// The fits of one fold, per fit type: one per fixed K (in the order of
 /// [`CvParams::ks`]) and the BIC choice.
 struct FoldFits {
     /// 6-D fits, without and with the floors.
     split: Option<(Vec<gmm::Gmm>, Option<gmm::Gmm>)>,
     floored: Option<(Vec<gmm::Gmm>, Option<gmm::Gmm>)>,
-    signed: Option<(Vec<SignedMixture>, Option<SignedMixture>)>,
+    /// 5-D fits, one per distinct signed fit of the forms (inputs, mirror images).
+    signed: Vec<(FitSpace, SignedFits)>,
 }
 
 impl CvParams {
@@ -170,7 +174,7 @@ fn fit_signed(
     em: &EmParams,
     fixed: &[usize],
     bic: &Option<RangeInclusive<usize>>,
-) -> Result<(Vec<SignedMixture>, Option<SignedMixture>), LearningError> {
+) -> Result<SignedFits, LearningError> {
     let with_k = |k: usize| EmParams {
         components: k,
         ..em.clone()
@@ -209,7 +213,10 @@ pub fn cross_validate(demos: &[Demo], params: &CvParams) -> Result<CvTable, Lear
     let wants = |pred: fn(Form) -> bool| params.forms.iter().any(|f| pred(*f));
     let want_split = wants(|f| f.representation() == Representation::Split && !f.floored());
     let want_floored = wants(|f| f.representation() == Representation::Split && f.floored());
-    let want_signed = wants(|f| f.representation() == Representation::Signed);
+    let mut signed_fits: Vec<FitSpace> =
+        params.forms.iter().filter_map(|f| f.signed_fit()).collect();
+    signed_fits.sort();
+    signed_fits.dedup();
 
     let per_fold: Vec<Result<(Vec<CvRow>, usize), LearningError>> = folds
         .par_iter()
@@ -244,17 +251,22 @@ pub fn cross_validate(demos: &[Demo], params: &CvParams) -> Result<CvTable, Lear
                         )
                     })
                     .transpose()?,
-                signed: want_signed
-                    .then(|| {
-                        let s5: Vec<_> = train_s.iter().map(signed::to_signed).collect();
-                        fit_signed(
-                            &s5,
-                            &form_em_params(Form::Signed, &params.em),
-                            &ks,
-                            &params.bic,
-                        )
+                signed: signed_fits
+                    .iter()
+                    .map(|&fit| {
+                        let s5 = signed::fit_samples(&train_s, fit);
+                        let form = params
+                            .forms
+                            .iter()
+                            .copied()
+                            .find(|f| f.signed_fit() == Some(fit))
+                            .expect("a form of this fit");
+                        Ok((
+                            fit,
+                            fit_signed(&s5, &form_em_params(form, &params.em), &ks, &params.bic)?,
+                        ))
                     })
-                    .transpose()?,
+                    .collect::<Result<Vec<_>, LearningError>>()?,
             };
             let rows = score_fold(&fits, &train_s, &test_s, params)?;
             Ok((rows, test_s.len()))
@@ -331,13 +343,13 @@ fn score_fold(
         rules.push(("BIC", None));
     }
     let fixed_rule = &fixed_rules[0];
-    let mut signed_done = false;
+    let mut signed_done: Vec<FitSpace> = Vec::new();
     for &form in &params.forms {
-        if form.representation() == Representation::Signed {
-            if signed_done {
+        if let Some(fit) = form.signed_fit() {
+            if signed_done.contains(&fit) {
                 continue;
             }
-            signed_done = true;
+            signed_done.push(fit);
         }
         for &(rule, fixed) in &rules {
             let (model, forms) = match form.representation() {
@@ -355,7 +367,12 @@ fn score_fold(
                     (VarianceModel::split(g, form)?, vec![form])
                 }
                 Representation::Signed => {
-                    let (a, b) = fits.signed.as_ref().expect("fitted for this form");
+                    let fit = form.signed_fit();
+                    let (_, (a, b)) = fits
+                        .signed
+                        .iter()
+                        .find(|(f, _)| Some(*f) == fit)
+                        .expect("fitted for this form");
                     let m = match fixed {
                         Some(i) => &a[i],
                         None => b.as_ref().expect("BIC fit"),
@@ -364,7 +381,7 @@ fn score_fold(
                         .forms
                         .iter()
                         .copied()
-                        .filter(|f| f.representation() == Representation::Signed)
+                        .filter(|f| f.signed_fit() == fit)
                         .collect();
                     (VarianceModel::signed(m, form)?, forms)
                 }
@@ -517,9 +534,11 @@ mod tests {
         };
         let t = cross_validate(&demos, &params).unwrap();
         assert_eq!(t.folds.len(), 3);
-        // Baseline, 5 forms (the signed ones share a row) × 3 rules (K = 3, K = 2 — the
-        // repeated 3 is dropped — and BIC), 2 diagnostics.
-        assert_eq!(t.rows.len(), 1 + 5 * 3 + 2);
+        // Baseline, 8 rows of forms (4 split; signed and signed-semi share a fit and a row;
+        // proximity, mirrored, mirrored-proximity) × 3 rules (K = 3, K = 2 — the repeated 3
+        // is dropped — and BIC), 2 diagnostics.
+        assert_eq!(t.rows.len(), 1 + 8 * 3 + 2);
+        assert!(t.rows.iter().any(|r| r.name == "mirrored-proximity, K=3"));
         assert!(t.rows.iter().any(|r| r.rule == "K=2"));
         for r in &t.rows {
             assert_eq!(r.scores.len(), 3);

@@ -17,6 +17,27 @@
 //! | [`Form::FlooredTotal`] | 6-D split, floored as floored-paper | total variance |
 //! | [`Form::Signed`] | 5-D on (d_l, d_f, d_r, v_x, ω), var(ω) ≥ [`OMEGA_RESOLUTION`]², inputs ≥ [`INPUT_RESOLUTION`]² | std of max(±ω, 0) |
 //! | [`Form::SignedSemi`] | the same 5-D GMM | semi-deviations of ω about its mean |
+//! | [`Form::Proximity`] | 5-D on (1/d_l, 1/d_f, 1/d_r, v_x, ω) ([`InputSpace::Proximity`]), floored | std of max(±ω, 0) |
+//! | [`Form::Mirrored`] | as `signed`, on the demonstrations and their mirror images | std of max(±ω, 0) |
+//! | [`Form::MirroredProximity`] | as `proximity`, on the demonstrations and their mirror images | std of max(±ω, 0) |
+//!
+//! **Proximity.** Within one component the conditional variance of ω is constant, so σ
+//! changes only where components hand over, and in distances the places where the spread
+//! changes — the last half metre before a wall — are a thin slab beside the 3 m cap where a
+//! third to a half of all samples sit. In proximity p = 1/d (a repulsive potential's
+//! coordinate, and the inverse of a time to contact at unit speed) that slab spans most of
+//! the axis (p from 2 to 20 m⁻¹ below 0.5 m, against 0.33–2 m⁻¹ for everything beyond), and a
+//! component's linear regression of ω on p_l − p_r is the turn away from the nearer wall that
+//! grows as the wall comes close. The map is one-to-one on the features' range, so the
+//! conditional density of ω is the same function of the same place: the forms stay
+//! comparable by held-out ln p(ω | x).
+//!
+//! **Mirror images.** The chair, its sensors and its task are symmetric under the reflection
+//! about the chair's heading: a demonstration mirrored (d_l ↔ d_r, ω → −ω) is a demonstration
+//! of the mirrored place, which is as likely as the original. The mirrored forms fit the
+//! demonstrations together with their mirror images, so that what is learned about a wall on
+//! one side holds for a wall on the other, and σ_l, σ_r agree (up to EM's tolerance) wherever
+//! the place is symmetric, as in a doorway's centre.
 //!
 //! The two signed readings are described in [`crate::learning::signed`]. [`Form::DEFAULT`]
 //! is the cross-validation winner on the shipped demonstrations (README, learning section).
@@ -63,6 +84,82 @@ pub const INPUT_RESOLUTION: [f64; 4] = [
     SPEED_RESOLUTION,
 ];
 
+/// The features' cap, m: an open direction reads this (`FeatureParams::max_distance`'s
+/// default, checked by a test). The smallest proximity a feature takes is its inverse.
+pub const FEATURE_CAP: f64 = 3.0;
+
+/// The resolution of a proximity feature 1/d, m⁻¹: the smallest step one occupancy cell
+/// ([`FEATURE_RESOLUTION`]) makes in 1/d anywhere on the features' range, which is at the cap
+/// (d(1/d) = δd / d²). It floors the proximities' variances as [`FEATURE_RESOLUTION`] floors
+/// the distances': no component may collapse onto the plane 1/d = 1/cap where the open
+/// directions sit.
+pub const PROXIMITY_RESOLUTION: f64 = FEATURE_RESOLUTION / (FEATURE_CAP * FEATURE_CAP);
+
+/// The floors of the inputs (1/d_l, 1/d_f, 1/d_r, v_x) of the proximity forms, as resolutions.
+pub const PROXIMITY_INPUT_RESOLUTION: [f64; 4] = [
+    PROXIMITY_RESOLUTION,
+    PROXIMITY_RESOLUTION,
+    PROXIMITY_RESOLUTION,
+    SPEED_RESOLUTION,
+];
+
+/// The coordinates a signed form's GMM sees for the distance features.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum InputSpace {
+    /// The distances d_l, d_f, d_r themselves (m).
+    Distance,
+    /// Their proximities 1/max(d, [`FEATURE_RESOLUTION`]) (m⁻¹): a distance under one cell
+    /// is one cell away (the features measure to cell centres).
+    Proximity,
+}
+
+impl InputSpace {
+    /// The GMM's inputs for the features (d_l, d_f, d_r, v_x); v_x is kept. A NaN stays NaN
+    /// (the regression then falls back to the marginal, as for any non-finite input).
+    #[inline]
+    pub fn apply(self, x: [f64; 4]) -> [f64; 4] {
+        match self {
+            InputSpace::Distance => x,
+            InputSpace::Proximity => {
+                let p = |d: f64| {
+                    if d.is_nan() {
+                        d
+                    } else {
+                        1.0 / d.max(FEATURE_RESOLUTION)
+                    }
+                };
+                [p(x[0]), p(x[1]), p(x[2]), x[3]]
+            }
+        }
+    }
+
+    /// The resolutions that floor the inputs' variances in this space.
+    pub fn resolutions(self) -> [f64; 4] {
+        match self {
+            InputSpace::Distance => INPUT_RESOLUTION,
+            InputSpace::Proximity => PROXIMITY_INPUT_RESOLUTION,
+        }
+    }
+
+    /// The names of the GMM's input dimensions in a model file.
+    pub fn names(self) -> [&'static str; 4] {
+        match self {
+            InputSpace::Distance => ["d_l", "d_f", "d_r", "v_x"],
+            InputSpace::Proximity => ["1/d_l", "1/d_f", "1/d_r", "v_x"],
+        }
+    }
+}
+
+/// One signed fit: what the GMM is fitted to. Forms of the same fit differ only in how σ is
+/// read (signed and signed-semi), so cross-validation fits each once.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct FitSpace {
+    /// The coordinates of the distance features.
+    pub inputs: InputSpace,
+    /// Whether the demonstrations' mirror images are fitted too.
+    pub mirrored: bool,
+}
+
 /// How the GMM is fitted and read (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -81,6 +178,13 @@ pub enum Form {
     /// The 5-D signed-ω GMM; σ_l, σ_r are the upper and lower semi-deviations of ω about
     /// its conditional mean.
     SignedSemi,
+    /// The 5-D signed GMM on the proximities of the distance features
+    /// ([`InputSpace::Proximity`]); σ read as in [`Form::Signed`].
+    Proximity,
+    /// [`Form::Signed`] fitted to the demonstrations and their mirror images.
+    Mirrored,
+    /// [`Form::Proximity`] fitted to the demonstrations and their mirror images.
+    MirroredProximity,
 }
 
 /// Which space a form's GMM lives in.
@@ -94,13 +198,16 @@ pub enum Representation {
 
 impl Form {
     /// Every form, in the order of the module docs' table.
-    pub const ALL: [Form; 6] = [
+    pub const ALL: [Form; 9] = [
         Form::Paper,
         Form::TotalVariance,
         Form::FlooredPaper,
         Form::FlooredTotal,
         Form::Signed,
         Form::SignedSemi,
+        Form::Proximity,
+        Form::Mirrored,
+        Form::MirroredProximity,
     ];
 
     /// The default form of `train` and of the library's [`crate::learning::train_model`]:
@@ -116,15 +223,43 @@ impl Form {
             Form::FlooredTotal => "floored-total",
             Form::Signed => "signed",
             Form::SignedSemi => "signed-semi",
+            Form::Proximity => "proximity",
+            Form::Mirrored => "mirrored",
+            Form::MirroredProximity => "mirrored-proximity",
         }
     }
 
     /// The space of the form's GMM.
     pub fn representation(self) -> Representation {
         match self {
-            Form::Signed | Form::SignedSemi => Representation::Signed,
-            _ => Representation::Split,
+            Form::Paper | Form::TotalVariance | Form::FlooredPaper | Form::FlooredTotal => {
+                Representation::Split
+            }
+            _ => Representation::Signed,
         }
+    }
+
+    /// For a signed form, what its GMM is fitted to; `None` for a split form.
+    pub fn signed_fit(self) -> Option<FitSpace> {
+        let (inputs, mirrored) = match self {
+            Form::Signed | Form::SignedSemi => (InputSpace::Distance, false),
+            Form::Proximity => (InputSpace::Proximity, false),
+            Form::Mirrored => (InputSpace::Distance, true),
+            Form::MirroredProximity => (InputSpace::Proximity, true),
+            _ => return None,
+        };
+        Some(FitSpace { inputs, mirrored })
+    }
+
+    /// The coordinates the form's GMM sees for the distance features (a split form: the
+    /// distances).
+    pub fn inputs(self) -> InputSpace {
+        self.signed_fit().map_or(InputSpace::Distance, |f| f.inputs)
+    }
+
+    /// Whether the form is fitted to the demonstrations' mirror images too.
+    pub fn mirrored(self) -> bool {
+        self.signed_fit().is_some_and(|f| f.mirrored)
     }
 
     /// Whether the fit floors the angular-speed variances at [`OMEGA_RESOLUTION`]² and the
@@ -138,7 +273,7 @@ impl Form {
         match self {
             Form::Paper | Form::FlooredPaper => Some(CovarianceMode::Paper),
             Form::TotalVariance | Form::FlooredTotal => Some(CovarianceMode::TotalVariance),
-            Form::Signed | Form::SignedSemi => None,
+            _ => None,
         }
     }
 
@@ -158,8 +293,22 @@ impl Form {
                 }
             ));
         }
+        if self.signed_fit() != reading.signed_fit() {
+            let same: Vec<&str> = Form::ALL
+                .iter()
+                .filter(|f| f.signed_fit() == self.signed_fit())
+                .map(|f| f.name())
+                .collect();
+            return Err(format!(
+                "a `{}` model cannot be read as `{}`: its GMM was fitted in another space \
+                 (inputs or mirror images); it reads as {}",
+                self.name(),
+                reading.name(),
+                same.join(" or ")
+            ));
+        }
         Ok(match (self.floored(), reading) {
-            (_, Form::Signed | Form::SignedSemi) => reading,
+            (_, r) if r.representation() == Representation::Signed => reading,
             (false, Form::Paper | Form::FlooredPaper) => Form::Paper,
             (false, _) => Form::TotalVariance,
             (true, Form::Paper | Form::FlooredPaper) => Form::FlooredPaper,
@@ -210,5 +359,43 @@ mod tests {
         );
         assert!(Form::Signed.read_as(Form::Paper).is_err());
         assert!(Form::Paper.read_as(Form::SignedSemi).is_err());
+        // A reading never moves a model into another fit space.
+        assert_eq!(
+            Form::Signed.read_as(Form::SignedSemi).unwrap(),
+            Form::SignedSemi
+        );
+        for (a, b) in [
+            (Form::Proximity, Form::Signed),
+            (Form::Signed, Form::Proximity),
+            (Form::MirroredProximity, Form::Proximity),
+            (Form::Mirrored, Form::SignedSemi),
+        ] {
+            let e = a.read_as(b).unwrap_err();
+            assert!(e.contains("another space"), "{e}");
+        }
+        for f in Form::ALL {
+            assert_eq!(
+                f.signed_fit().is_some(),
+                f.representation() == Representation::Signed
+            );
+        }
+    }
+
+    #[test]
+    fn the_proximity_space_maps_distances_one_to_one_and_keeps_nan() {
+        let p = InputSpace::Proximity.apply([0.5, 3.0, 0.01, 0.4]);
+        assert_eq!(p, [2.0, 1.0 / 3.0, 1.0 / FEATURE_RESOLUTION, 0.4]);
+        assert!(InputSpace::Proximity.apply([f64::NAN, 1.0, 1.0, 0.0])[0].is_nan());
+        assert_eq!(
+            InputSpace::Distance.apply([0.5, 3.0, 0.01, 0.4]),
+            [0.5, 3.0, 0.01, 0.4]
+        );
+        // The resolution at the cap is one cell's step of 1/d there.
+        let step = 1.0 / (FEATURE_CAP - FEATURE_RESOLUTION) - 1.0 / FEATURE_CAP;
+        assert!((PROXIMITY_RESOLUTION - step).abs() / step < 0.02);
+        assert_eq!(
+            f64::from(crate::perception::features::FeatureParams::default().max_distance),
+            FEATURE_CAP
+        );
     }
 }

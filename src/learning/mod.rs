@@ -260,7 +260,7 @@ pub fn train_model_from(
 pub fn form_em_params(form: Form, params: &gmm::EmParams) -> gmm::EmParams {
     match (form.representation(), form.floored()) {
         (form::Representation::Signed, _) => {
-            signed::signed_em_params(params, form::OMEGA_RESOLUTION, form::INPUT_RESOLUTION)
+            signed::signed_em_params(params, form::OMEGA_RESOLUTION, form.inputs().resolutions())
         }
         (form::Representation::Split, true) => {
             let mut p = params.clone();
@@ -332,7 +332,8 @@ pub fn train_form_from(
             (model, fitted, variance, bic_scores)
         }
         form::Representation::Signed => {
-            let s5: Vec<signed::SignedSample> = samples.iter().map(signed::to_signed).collect();
+            let fit = form.signed_fit().expect("a signed form has a signed fit");
+            let s5 = signed::fit_samples(&samples, fit);
             let ((mixture, fitted), bic_scores) = match components {
                 Components::Fixed(k) => {
                     let fit = signed::fit_signed(&s5, &fixed(k))?;

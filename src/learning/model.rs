@@ -57,7 +57,7 @@ use serde::{Deserialize, Serialize};
 
 use super::form::{Form, Representation};
 use super::gmm::Gmm;
-use super::signed::{SIGNED_DIM, SIGNED_FEATURE_NAMES, SIGNED_OUTPUT_INDEX, SignedMixture};
+use super::signed::{SIGNED_DIM, SIGNED_OUTPUT_INDEX, SignedMixture};
 use super::variance::VarianceModel;
 use super::{DIM, FEATURE_NAMES, INPUT_INDICES, LearningError, OUTPUT_INDICES};
 use crate::error::{InputError, write_atomically};
@@ -83,7 +83,7 @@ pub const SYMMETRY_TOLERANCE: f64 = 1e-8;
 /// How a model was trained. Informative only: nothing reads it back.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrainingInfo {
-    /// Number of 6-D samples fitted.
+    /// Number of demonstrated samples (a mirrored form fits these and as many mirror images).
     pub n_samples: usize,
     /// Number of demonstrations they came from.
     pub n_demos: usize,
@@ -125,7 +125,9 @@ pub struct ModelFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub form: Option<Form>,
     /// Names of the dimensions: [`FEATURE_NAMES`] (split forms) or
-    /// [`SIGNED_FEATURE_NAMES`] (signed forms).
+    /// [`signed::feature_names`](super::signed::feature_names) of the form's input space
+    /// (signed forms: `d_l, d_f, d_r, v_x, omega`, or `1/d_l, 1/d_f, 1/d_r, v_x, omega` for
+    /// the proximity forms).
     pub feature_names: Vec<String>,
     /// Indices of the GMR inputs: must be [`INPUT_INDICES`].
     pub input_indices: Vec<usize>,
@@ -176,7 +178,10 @@ impl ModelFile {
         Self {
             format_version: MODEL_FORMAT_VERSION,
             form: Some(form),
-            feature_names: SIGNED_FEATURE_NAMES.iter().map(|s| s.to_string()).collect(),
+            feature_names: super::signed::feature_names(form.inputs())
+                .iter()
+                .map(|s| s.to_string())
+                .collect(),
             input_indices: INPUT_INDICES.to_vec(),
             output_indices: vec![SIGNED_OUTPUT_INDEX],
             priors: m.priors().to_vec(),
@@ -320,8 +325,9 @@ impl ModelFile {
             }
         };
         let signed = form.representation() == Representation::Signed;
+        let signed_names = super::signed::feature_names(form.inputs());
         let (names, outputs, dim): (&[&str], &[usize], usize) = if signed {
-            (&SIGNED_FEATURE_NAMES, &[SIGNED_OUTPUT_INDEX], SIGNED_DIM)
+            (&signed_names, &[SIGNED_OUTPUT_INDEX], SIGNED_DIM)
         } else {
             (&FEATURE_NAMES, &OUTPUT_INDICES, DIM)
         };

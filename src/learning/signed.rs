@@ -58,7 +58,7 @@ use std::f64::consts::{FRAC_1_SQRT_2, PI};
 
 use nalgebra::{Matrix4, SMatrix};
 
-use super::form::Form;
+use super::form::{FitSpace, Form, InputSpace};
 use super::gmm::{self, EmParams, Gmm};
 use super::gmr::{GmrOutput, input_log_density, pack_input_factor};
 use super::{LearningError, demo};
@@ -81,6 +81,40 @@ pub type SignedSample = [f64; SIGNED_DIM];
 /// The signed sample of a 6-D one: ω = ω_l − ω_r (exact: one of them is 0).
 pub fn to_signed(s: &gmm::Sample) -> SignedSample {
     [s[0], s[1], s[2], s[3], s[4] - s[5]]
+}
+
+/// The names of the signed dimensions of a model whose inputs are in `inputs`.
+pub fn feature_names(inputs: InputSpace) -> [&'static str; SIGNED_DIM] {
+    let i = inputs.names();
+    [
+        i[0],
+        i[1],
+        i[2],
+        i[3],
+        SIGNED_FEATURE_NAMES[SIGNED_OUTPUT_INDEX],
+    ]
+}
+
+/// The mirror image of a 6-D sample: the reflection about the chair's heading swaps the
+/// sides (d_l ↔ d_r, ω_l ↔ ω_r, i.e. ω → −ω) and keeps d_f and v_x.
+pub fn mirror(s: &gmm::Sample) -> gmm::Sample {
+    [s[2], s[1], s[0], s[3], s[5], s[4]]
+}
+
+/// The 5-D samples a signed fit `fit` is fitted to: the demonstrated 6-D `samples` (and,
+/// when mirrored, their mirror images after them), signed, with the inputs mapped into the
+/// fit's space.
+pub fn fit_samples(samples: &[gmm::Sample], fit: FitSpace) -> Vec<SignedSample> {
+    let mirrored = fit.mirrored.then(|| samples.iter().map(mirror));
+    samples
+        .iter()
+        .copied()
+        .chain(mirrored.into_iter().flatten())
+        .map(|s| {
+            let x = fit.inputs.apply([s[0], s[1], s[2], s[3]]);
+            [x[0], x[1], x[2], x[3], s[4] - s[5]]
+        })
+        .collect()
 }
 
 /// Every 5-D sample of `demos`, in order.
@@ -358,6 +392,9 @@ struct Component {
 pub struct SignedGmr {
     components: Vec<Component>,
     reading: SignedReading,
+    /// The coordinates the mixture's inputs are in: every query's (d_l, d_f, d_r, v_x) is
+    /// mapped into them first.
+    inputs: InputSpace,
 }
 
 /// Standard normal density.
@@ -389,8 +426,19 @@ fn positive_part_moments(mu: f64, var: f64) -> (f64, f64) {
 }
 
 impl SignedGmr {
-    /// Precomputes the regression; components with a zero prior are dropped.
+    /// Precomputes the regression of a mixture over distance inputs; components with a zero
+    /// prior are dropped.
     pub fn new(mixture: &SignedMixture, reading: SignedReading) -> Result<Self, LearningError> {
+        Self::with_inputs(mixture, reading, InputSpace::Distance)
+    }
+
+    /// [`SignedGmr::new`] for a mixture whose inputs are in `inputs`: queries still take the
+    /// features (d_l, d_f, d_r, v_x) and are mapped by [`InputSpace::apply`].
+    pub fn with_inputs(
+        mixture: &SignedMixture,
+        reading: SignedReading,
+        inputs: InputSpace,
+    ) -> Result<Self, LearningError> {
         let mut components = Vec::with_capacity(mixture.k());
         for k in 0..mixture.k() {
             let prior = mixture.priors()[k];
@@ -438,7 +486,13 @@ impl SignedGmr {
         Ok(Self {
             components,
             reading,
+            inputs,
         })
+    }
+
+    /// The coordinates of the mixture's inputs.
+    pub fn inputs(&self) -> InputSpace {
+        self.inputs
     }
 
     /// Number of components used.
@@ -494,6 +548,7 @@ impl SignedGmr {
     /// variance. Allocation-free.
     #[inline]
     pub fn for_each_component(&self, x: [f64; 4], mut f: impl FnMut(f64, f64, f64)) {
+        let x = self.inputs.apply(x);
         let (max, marginal) = self.max_log_weight(&x);
         let mut sum = 0.0;
         for c in &self.components {
@@ -574,6 +629,9 @@ pub fn reading_of(form: Form) -> Option<SignedReading> {
     match form {
         Form::Signed => Some(SignedReading::Rectified),
         Form::SignedSemi => Some(SignedReading::SemiDeviation),
+        Form::Proximity | Form::Mirrored | Form::MirroredProximity => {
+            Some(SignedReading::Rectified)
+        }
         _ => None,
     }
 }
@@ -635,6 +693,58 @@ mod tests {
         let rect = one([0.0, 0.0, 0.0, 0.0, 0.4], cov, SignedReading::Rectified);
         let (m, s) = rect.predict([0.0; 4]);
         assert!(m[0] > m[1] && s[0] > s[1], "{m:?} {s:?}");
+    }
+
+    #[test]
+    fn mirrored_samples_swap_the_sides_and_proximity_maps_the_inputs() {
+        let s: gmm::Sample = [0.4, 2.0, 1.6, 0.3, 0.0, 0.2];
+        assert_eq!(mirror(&s), [1.6, 2.0, 0.4, 0.3, 0.2, 0.0]);
+        let plain = FitSpace {
+            inputs: InputSpace::Distance,
+            mirrored: false,
+        };
+        assert_eq!(fit_samples(&[s], plain), vec![[0.4, 2.0, 1.6, 0.3, -0.2]]);
+        let both = FitSpace {
+            inputs: InputSpace::Proximity,
+            mirrored: true,
+        };
+        let out = fit_samples(&[s], both);
+        assert_eq!(out.len(), 2);
+        assert_eq!(out[0], [2.5, 0.5, 0.625, 0.3, -0.2]);
+        assert_eq!(out[1], [0.625, 0.5, 2.5, 0.3, 0.2]);
+    }
+
+    #[test]
+    fn a_mirrored_fit_reads_the_same_on_both_sides_of_a_mirrored_place() {
+        let demos = crate::learning::synthetic::demos(4, 60, 3);
+        let samples = crate::learning::demo::samples(&demos);
+        let fit = FitSpace {
+            inputs: InputSpace::Proximity,
+            mirrored: true,
+        };
+        let p = signed_em_params(
+            &EmParams::default(),
+            OMEGA_RESOLUTION,
+            InputSpace::Proximity.resolutions(),
+        );
+        let (m, _) = fit_signed(&fit_samples(&samples, fit), &p).unwrap();
+        let g =
+            SignedGmr::with_inputs(&m, SignedReading::Rectified, InputSpace::Proximity).unwrap();
+        for x in [
+            [0.3, 3.0, 1.5, 0.3],
+            [0.15, 1.0, 0.6, 0.5],
+            [1.0, 2.0, 1.0, 0.4],
+        ] {
+            let (_, a) = g.predict(x);
+            let (_, b) = g.predict([x[2], x[1], x[0], x[3]]);
+            // EM on symmetric data finds a mixture symmetric up to its tolerance.
+            for (u, v) in [(a[0], b[1]), (a[1], b[0])] {
+                assert!(
+                    (u - v).abs() <= 0.02 * u.max(v) + 1e-6,
+                    "{x:?}: {a:?} vs {b:?}"
+                );
+            }
+        }
     }
 
     #[test]

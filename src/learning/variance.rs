@@ -54,7 +54,7 @@ impl VarianceModel {
             LearningError::InvalidParameter(format!("`{form}` is not a signed form"))
         })?;
         Ok(VarianceModel::Signed {
-            gmr: SignedGmr::new(mixture, reading)?,
+            gmr: SignedGmr::with_inputs(mixture, reading, form.inputs())?,
             form,
         })
     }

@@ -260,12 +260,18 @@ fn every_form_trains_saves_loads_and_answers() {
         let s = m.sigma([1.0, 2.0, 1.0, 0.3]);
         assert!(s.iter().all(|v| v.is_finite() && *v > 0.0), "{form}: {s:?}");
         assert_eq!(s, t.variance.sigma([1.0, 2.0, 1.0, 0.3]));
-        // Read as the other reading of its representation.
-        let other = match form.representation() {
-            Representation::Split => Form::TotalVariance,
-            Representation::Signed => Form::SignedSemi,
+        // Read as the other reading of its representation (a form of another fit space
+        // only as itself).
+        let other = match (form.representation(), form.signed_fit()) {
+            (Representation::Split, _) => Form::TotalVariance,
+            (Representation::Signed, f) if f == Form::Signed.signed_fit() => Form::SignedSemi,
+            (Representation::Signed, _) => form,
         };
         assert!(load_model(&path, Some(other)).is_ok());
+        if form.signed_fit().is_some() && form.signed_fit() != Form::Signed.signed_fit() {
+            let e = load_model(&path, Some(Form::Signed)).unwrap_err();
+            assert_eq!(e.place, "form", "{e}");
+        }
         // …but never as the other representation.
         let wrong = match form.representation() {
             Representation::Split => Form::Signed,
@@ -407,4 +413,43 @@ fn on_synthetic_demonstrations_every_signed_reading_narrows_where_the_spread_doe
             );
         }
     }
+}
+
+/// The `mirrored-proximity` candidate (not the default: cross-validation prefers `signed`,
+/// see README) learns what the default's K = 3 fit misses: σ on each side narrows toward a
+/// wall on that side, σ_l and σ_r agree in a doorway's centre, and retraining from other
+/// seeds leaves σ in place. (Measured on the shipped demonstrations: σ_l 0.022 at 0.1 m,
+/// 0.29 at 0.3–0.7 m, 0.385 at 1.3 m; seeds 1–5 move σ on the grid by 2.6–6.4 %.)
+#[test]
+fn the_mirrored_proximity_form_narrows_toward_either_wall_and_is_seed_stable() {
+    let fit = |seed| {
+        let params = gmm::EmParams {
+            seed,
+            ..gmm::EmParams::default()
+        };
+        train_form_from(
+            &DEMOS,
+            Form::MirroredProximity,
+            Components::Fixed(3),
+            &params,
+        )
+        .unwrap()
+        .variance
+    };
+    let m = fit(0);
+    for side in 0..2 {
+        let (d, s) = sweep(&m, side);
+        let rho = spearman(&s, &d);
+        assert!(rho >= 0.8, "side {side}: ρ = {rho:.3}, σ = {s:.4?}");
+        assert!(s[0] < 0.5 * s[14], "side {side}: σ = {s:.4?}");
+    }
+    for v in [SLOW, MODERATE] {
+        let s = m.sigma([DOOR, open(), DOOR, v]);
+        assert!(
+            (s[0] - s[1]).abs() < 0.05 * s[0].max(s[1]),
+            "{v} m/s: {s:?}"
+        );
+    }
+    let change = max_relative_change(&m, &fit(2));
+    assert!(change < 0.10, "seed 2: σ moves by {:.1} %", 100.0 * change);
 }
