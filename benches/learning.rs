@@ -67,5 +67,43 @@ fn bench_gmr(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench_em, bench_gmr);
+/// Issue 14: the live session's retrain after a kept demonstration, on 30 demonstrations
+/// (the 24 shipped ones and 6 of them again, as a clinician's re-recordings): the fit of the
+/// default form (target < 1 s), and the fit with the held-out score the HUD shows (four
+/// leave-one-scene-out fits more).
+fn bench_retrain(c: &mut Criterion) {
+    use blendchair::learning::cv::{CvParams, cross_validate};
+    use blendchair::learning::{Components, Form, train_form_from};
+    let mut demos = demo::load_demo_dir("assets/demos").unwrap();
+    let again: Vec<_> = demos.iter().take(6).cloned().collect();
+    demos.extend(again);
+    assert_eq!(demos.len(), 30);
+    let em = EmParams::default();
+    let mut group = c.benchmark_group("retrain");
+    group.sample_size(10);
+    group.bench_function("retrain_30_demonstrations_fit", |b| {
+        b.iter(|| {
+            train_form_from(black_box(&demos), Form::DEFAULT, Components::Fixed(3), &em).unwrap()
+        })
+    });
+    let cv = CvParams {
+        fixed_k: 3,
+        more_ks: vec![],
+        bic: None,
+        forms: vec![Form::DEFAULT],
+        diagnostics: false,
+        ..CvParams::default()
+    };
+    group.bench_function("retrain_30_demonstrations_fit_and_held_out", |b| {
+        b.iter(|| {
+            let t = train_form_from(black_box(&demos), Form::DEFAULT, Components::Fixed(3), &em)
+                .unwrap();
+            let score = cross_validate(&demos, &cv).unwrap();
+            (t.n_samples, score.rows.len())
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_em, bench_gmr, bench_retrain);
 criterion_main!(benches);

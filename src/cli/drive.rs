@@ -32,6 +32,20 @@ pub struct DriveArgs {
     /// Directory for demonstrations recorded with R / Triangle.
     #[arg(long)]
     pub record: Option<PathBuf>,
+    /// With `--record`: keep the model as it started (by default each kept demonstration
+    /// retrains it in the background and swaps it in; delete with nothing to decide undoes
+    /// the last kept one).
+    #[arg(long)]
+    pub no_retrain: bool,
+    /// The demonstrations every retrain fits besides the session's.
+    #[arg(long, value_name = "DIR", default_value = "assets/demos")]
+    pub base_demos: PathBuf,
+    /// Retrain on the session's demonstrations alone (no `--base-demos`).
+    #[arg(long)]
+    pub no_base_demos: bool,
+    /// Where each retrained model is written (atomically) [default: RECORD_DIR/model.json].
+    #[arg(long, value_name = "FILE.json")]
+    pub model_out: Option<PathBuf>,
     /// Replay the user commands of a `run --log` CSV instead of live input.
     #[arg(long)]
     pub replay: Option<PathBuf>,
@@ -91,6 +105,36 @@ mod window {
 
     use super::DriveArgs;
 
+    /// How the session retrains: the running model's form and K, fitted to the base and the
+    /// kept demonstrations; `None` without `--record`, with `--no-retrain` or without a model.
+    fn retrain_options(
+        args: &DriveArgs,
+        config: &SimConfig,
+    ) -> anyhow::Result<Option<blendchair::live::RetrainOptions>> {
+        let (Some(dir), false, Some(model)) = (&args.record, args.no_retrain, &config.assist.model)
+        else {
+            return Ok(None);
+        };
+        let base = if args.no_base_demos {
+            Vec::new()
+        } else {
+            blendchair::learning::demo::load_demo_dir(&args.base_demos)?
+        };
+        let initial_file = blendchair::learning::model::ModelFile::load(&args.assist.model).ok();
+        Ok(Some(blendchair::live::RetrainOptions {
+            base,
+            form: model.form(),
+            components: model.k(),
+            model_out: Some(
+                args.model_out
+                    .clone()
+                    .unwrap_or_else(|| dir.join("model.json")),
+            ),
+            initial_file,
+            ..Default::default()
+        }))
+    }
+
     /// The frame-rate cap of the live loop, Hz.
     pub const FRAME_RATE_CAP_HZ: f64 = 60.0;
 
@@ -123,11 +167,13 @@ mod window {
         let event_loop = EventLoop::new().map_err(|e| {
             anyhow!("cannot open a window ({e}); `drive` needs a display (or `xvfb-run`)")
         })?;
+        let retrain = retrain_options(args, &config)?;
         let options = SessionOptions {
             live: params.live.input,
             keyboard: params.live.keyboard,
             replay,
             record_dir: args.record.clone(),
+            retrain,
             ..SessionOptions::default()
         };
         let session = LiveSession::new(scene, config, options).map_err(session_error)?;
@@ -195,6 +241,9 @@ mod window {
         started: Option<Instant>,
         adapter: String,
         error: Option<anyhow::Error>,
+        /// The status line last printed to stderr (each new one is printed once: a log of
+        /// the session beside the HUD, and what the window test reads).
+        printed: String,
     }
 
     impl App {
@@ -241,6 +290,7 @@ mod window {
                 started: None,
                 adapter: String::new(),
                 error: None,
+                printed: String::new(),
             }
         }
 
@@ -327,6 +377,10 @@ mod window {
             #[cfg(feature = "gamepad")]
             self.read_pad(event_loop);
             self.session.advance(elapsed);
+            if self.session.message() != self.printed {
+                self.printed = self.session.message().to_string();
+                eprintln!("{}", self.printed);
+            }
             if let Err(e) = self.draw() {
                 self.fail(event_loop, e);
                 return;

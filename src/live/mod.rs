@@ -10,13 +10,19 @@
 //!
 //! The window toolkit's side lives in `window` (cargo feature `live`, winit): the conversion
 //! of winit's key codes to the crate's [`Key`](crate::input::keyboard::Key).
+//!
+//! With retraining on ([`SessionOptions::retrain`]), keeping a demonstration refits the
+//! variance model on a worker thread and swaps it in when done ([`retrain`]); the HUD shows
+//! the model's version, the demonstrations per scene and whether the held-out score rose.
 
 pub mod fixed_step;
 pub mod recorder;
+pub mod retrain;
 pub mod session;
 #[cfg(feature = "live")]
 pub mod window;
 
 pub use fixed_step::FixedStep;
 pub use recorder::{Recorder, RecorderState};
+pub use retrain::{ModelVersion, RetrainEvent, RetrainOptions, Retrainer};
 pub use session::{Flow, LiveError, LiveSession, SessionOptions};

@@ -49,6 +49,14 @@ impl Recorder {
         }
     }
 
+    /// The demonstration awaiting keep or discard, if one does.
+    pub fn pending_path(&self) -> Option<&Path> {
+        match &self.recording {
+            Recording::Pending(w) => Some(w.path()),
+            _ => None,
+        }
+    }
+
     /// The recording directory, if recording is on.
     pub fn dir(&self) -> Option<&Path> {
         self.dir.as_deref()

@@ -8,7 +8,7 @@
 //! time, into the [`LiveCell`] that the simulation's [`LiveInput`] reads at its 20 Hz control
 //! rate, and runs as many fixed physics steps as the [`FixedStep`] accumulator yields.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -16,10 +16,12 @@ use thiserror::Error;
 
 use super::fixed_step::{DEFAULT_MAX_DELTA, FixedStep};
 use super::recorder::{Recorder, RecorderState};
+use super::retrain::{RetrainEvent, RetrainOptions, Retrainer, model_line};
 use crate::InputError;
 use crate::input::keyboard::{self, HeldKeys, Key, KeyboardParams};
 use crate::input::live::{Action, InputMux, LiveCell, LiveInput, LiveParams, Source};
 use crate::input::{UserModel, UserSpec};
+use crate::learning::demo::sidecar_path;
 use crate::scene::Scene;
 use crate::sim::{Sim, SimConfig, SimError};
 
@@ -60,6 +62,9 @@ pub struct SessionOptions {
     pub keyboard: KeyboardParams,
     /// The most wall time one frame may catch up (a stalled window never fast-forwards).
     pub max_catch_up: Duration,
+    /// Retrain the variance model from each kept demonstration (needs `record_dir` and a
+    /// model in the configuration); `None`: the model stays as it started.
+    pub retrain: Option<RetrainOptions>,
 }
 
 impl Default for SessionOptions {
@@ -71,6 +76,7 @@ impl Default for SessionOptions {
             live: LiveParams::default(),
             keyboard: KeyboardParams::default(),
             max_catch_up: DEFAULT_MAX_DELTA,
+            retrain: None,
         }
     }
 }
@@ -91,6 +97,7 @@ pub struct LiveSession {
     /// The assistance request (toggled by Space / Cross).
     assist: bool,
     recorder: Recorder,
+    retrainer: Option<Retrainer>,
     clock: FixedStep,
     message: String,
 }
@@ -115,7 +122,20 @@ impl LiveSession {
             .ok()
             .filter(|d| !d.is_zero())
             .ok_or_else(|| SimError::Config(format!("physics rate {hz} Hz: expected > 0")))?;
+        let mut message = KEYBOARD_HELP.to_string();
+        let retrainer = match (options.retrain, &config.assist.model) {
+            (Some(r), Some(model)) if options.record_dir.is_some() => {
+                let initial_file = r.initial_file.clone();
+                Some(Retrainer::new(model.clone(), initial_file, r))
+            }
+            (Some(_), None) => {
+                message = "retraining needs a learned model (--model); recording only".into();
+                None
+            }
+            _ => None,
+        };
         Ok(Self {
+            retrainer,
             clock: FixedStep::new(timestep, options.max_catch_up),
             scene,
             config,
@@ -129,7 +149,7 @@ impl LiveSession {
             pad: (0.0, 0.0),
             assist: false,
             recorder: Recorder::new(options.record_dir),
-            message: KEYBOARD_HELP.to_string(),
+            message,
         })
     }
 
@@ -218,10 +238,82 @@ impl LiveSession {
         Ok(Flow::Continue)
     }
 
-    /// Keeps or discards the demonstration awaiting a decision.
+    /// Keeps or discards the demonstration awaiting a decision; keeping retrains (when the
+    /// session retrains). A discard with nothing awaiting a decision undoes the last kept
+    /// demonstration: its files move to `discarded/` in the recording directory (nothing is
+    /// deleted) and the model goes back to the version before it.
     fn decide(&mut self, keep: bool) {
-        if let Some(m) = self.recorder.decide(keep) {
-            self.message = m;
+        let pending = self.recorder.pending_path().map(Path::to_path_buf);
+        match self.recorder.decide(keep) {
+            Some(m) => {
+                self.message = m;
+                if keep && let (Some(r), Some(path)) = (self.retrainer.as_mut(), pending) {
+                    let news = r.kept(&path);
+                    self.message = format!("{}; {news}", self.message);
+                }
+            }
+            None if !keep => self.undo_last_kept(),
+            None => {}
+        }
+    }
+
+    /// Takes the last kept demonstration out (see [`LiveSession::decide`]).
+    fn undo_last_kept(&mut self) {
+        let Some(r) = self.retrainer.as_mut() else {
+            return;
+        };
+        let Some((demo, version)) = r.revert() else {
+            self.message = "nothing kept to undo".into();
+            return;
+        };
+        let moved = match self.recorder.dir() {
+            Some(dir) => move_aside(&demo.path, &dir.join("discarded")),
+            None => Ok(()),
+        };
+        self.swap_model(version.model.clone());
+        self.message = match moved {
+            Ok(()) => format!(
+                "undid {}: moved to discarded/, model back to v{}",
+                demo.name, version.version
+            ),
+            Err(e) => format!(
+                "undid {} (model back to v{}), but cannot move it aside: {e}",
+                demo.name, version.version
+            ),
+        };
+    }
+
+    /// Swaps `model` into the running simulation and the configuration a reset rebuilds.
+    fn swap_model(&mut self, model: Arc<crate::learning::VarianceModel>) {
+        self.config.assist.model = Some(model.clone());
+        self.sim.set_variance_model(model);
+    }
+
+    /// The background retrainer, if the session retrains.
+    pub fn retrainer(&self) -> Option<&Retrainer> {
+        self.retrainer.as_ref()
+    }
+
+    /// Waits up to `timeout` for a running retrain and swaps its model in, as
+    /// [`LiveSession::advance`] does when it finds one finished (tests and scripts). Returns
+    /// whether a new model was swapped in.
+    pub fn wait_for_retrain(&mut self, timeout: Duration) -> bool {
+        let event = self.retrainer.as_mut().and_then(|r| r.wait(timeout));
+        self.apply_retrain(event)
+    }
+
+    fn apply_retrain(&mut self, event: Option<RetrainEvent>) -> bool {
+        match event {
+            Some(RetrainEvent::Ready { version, .. }) => {
+                self.swap_model(version.model.clone());
+                self.message = format!("model v{} in use", version.version);
+                true
+            }
+            Some(RetrainEvent::Failed(e)) => {
+                self.message = e;
+                false
+            }
+            None => false,
         }
     }
 
@@ -252,6 +344,8 @@ impl LiveSession {
     /// Writes this frame's input sample and runs the fixed steps that `wall` (the wall time
     /// since the last frame) completes. Returns how many ran.
     pub fn advance(&mut self, wall: Duration) -> u32 {
+        let event = self.retrainer.as_mut().and_then(Retrainer::poll);
+        self.apply_retrain(event);
         self.clock.accumulate(wall);
         let kb = keyboard::keyboard_command(&self.keys, &self.keyboard);
         let sample = self.mux.sample(kb, self.pad, self.assist, self.sim.time());
@@ -276,6 +370,9 @@ impl LiveSession {
             "INPUT {source}  ASSIST REQUEST {}",
             if self.assist { "on" } else { "off" }
         )];
+        if let Some(r) = &self.retrainer {
+            lines.push(model_line(r.current(), r.previous_held_out(), r.busy()));
+        }
         if !self.message.is_empty() {
             lines.push(self.message.clone());
         }
@@ -287,6 +384,28 @@ impl LiveSession {
     pub fn finish(&mut self) -> Option<String> {
         self.recorder.finish_on_exit(&mut self.sim)
     }
+}
+
+/// Moves a demonstration's CSV and sidecar into `dir` (created if needed), under the same
+/// names (a number appended if taken).
+fn move_aside(csv: &Path, dir: &Path) -> std::io::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    let stem = csv
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let target = (0..)
+        .map(|i| {
+            if i == 0 {
+                dir.join(format!("{stem}.csv"))
+            } else {
+                dir.join(format!("{stem}-{i}.csv"))
+            }
+        })
+        .find(|p| !p.exists() && !sidecar_path(p).exists())
+        .expect("some name is free");
+    std::fs::rename(sidecar_path(csv), sidecar_path(&target))?;
+    std::fs::rename(csv, target)
 }
 
 /// A simulation with live input (or the replay), from the scene's start; the cell starts

@@ -426,6 +426,29 @@ impl Sim {
     pub fn faults_mut(&mut self) -> Mut<'_, SensorFaults> {
         self.world.resource_mut::<SensorFaults>()
     }
+
+    /// Replaces the learned variance model from the next control tick on: the one part of
+    /// the configuration a running simulation takes a new value of (a live session swaps in
+    /// the model it retrained; see [`crate::live::retrain`]). Returns whether the run has
+    /// assistance to use it (with the `user` blender alone it has none).
+    pub fn set_variance_model(&mut self, model: Arc<crate::learning::VarianceModel>) -> bool {
+        self.world.resource_mut::<SimConfig>().assist.model = Some(model.clone());
+        match self.world.get_resource_mut::<assist::AssistConfig>() {
+            Some(mut a) => {
+                a.model = Some(model);
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// The learned variance model the blender uses, if any.
+    pub fn variance_model(&self) -> Option<&Arc<crate::learning::VarianceModel>> {
+        match self.world.get_resource::<assist::AssistConfig>() {
+            Some(a) => a.model.as_ref(),
+            None => self.world.resource::<SimConfig>().assist.model.as_ref(),
+        }
+    }
 }
 
 impl Sim {

@@ -4,6 +4,7 @@ mod assist;
 mod blend;
 mod boundaries;
 mod cli;
+mod clinician;
 mod config;
 mod depth;
 mod detect_generated;

@@ -509,3 +509,106 @@ fn assert_trains_from_one_demo(dir: &std::path::Path, rows: usize) {
     assert_eq!(trained.n_demos, 1);
     assert_eq!(trained.n_samples, rows);
 }
+
+/// Issue 14, end to end in the real window (CI: under `xvfb-run`, with xdotool typing):
+/// record a demonstration, keep it, wait for the background retrain, check the model file,
+/// the status the HUD shows and σ at a fixed query changed; then undo reverts them.
+#[cfg(feature = "live")]
+#[test]
+#[ignore = "needs a display and xdotool: run under xvfb-run"]
+fn window_clinicians_loop_records_keeps_retrains_and_undoes() {
+    use std::io::{BufRead, BufReader};
+    use std::process::{Command, Stdio};
+    use std::sync::Mutex;
+    use std::time::Instant;
+
+    let tmp = tempfile::tempdir().unwrap();
+    let (rec, base) = (tmp.path().join("rec"), tmp.path().join("base"));
+    std::fs::create_dir_all(&base).unwrap();
+    for n in ["hallway_00", "wall_left_00", "wall_left_01"] {
+        for ext in ["csv", "json"] {
+            std::fs::copy(
+                format!("assets/demos/{n}.{ext}"),
+                base.join(format!("{n}.{ext}")),
+            )
+            .unwrap();
+        }
+    }
+    let mut child = Command::new(env!("CARGO_BIN_EXE_blendchair"))
+        .args([
+            "drive",
+            "--scene",
+            "scenes/wall_left.ron",
+            "--width",
+            "640",
+            "--height",
+            "360",
+        ])
+        .arg("--record")
+        .arg(&rec)
+        .arg("--base-demos")
+        .arg(&base)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let log = Arc::new(Mutex::new(Vec::<String>::new()));
+    let reader = {
+        let log = log.clone();
+        let err = child.stderr.take().unwrap();
+        std::thread::spawn(move || {
+            for line in BufReader::new(err).lines().map_while(Result::ok) {
+                log.lock().unwrap().push(line);
+            }
+        })
+    };
+    let xdo = |args: &[&str]| {
+        let out = Command::new("xdotool")
+            .args(args)
+            .output()
+            .expect("xdotool");
+        assert!(
+            out.status.success(),
+            "xdotool {args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8_lossy(&out.stdout).trim().to_string()
+    };
+    let wait_for = |what: &str, secs: u64| {
+        let t = Instant::now();
+        while t.elapsed() < Duration::from_secs(secs) {
+            if log.lock().unwrap().iter().any(|l| l.contains(what)) {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        panic!("no `{what}` in {:?}", log.lock().unwrap());
+    };
+    let window = xdo(&["search", "--sync", "--name", "^blendchair"]);
+    let window = window.lines().next().unwrap().to_string();
+    xdo(&["windowfocus", "--sync", &window]);
+    std::thread::sleep(Duration::from_millis(500));
+    xdo(&["keydown", "Up"]);
+    xdo(&["key", "r"]);
+    wait_for("recording human_wall_left_001.csv", 30);
+    std::thread::sleep(Duration::from_secs(2));
+    xdo(&["key", "r"]);
+    xdo(&["keyup", "Up"]);
+    wait_for("rows: enter/K/square keeps", 30);
+    xdo(&["key", "Return"]);
+    wait_for("retraining on 4 demonstrations", 30);
+    wait_for("model v2 in use", 240);
+    let shipped = blendchair::learning::load_model("assets/model.json", None).unwrap();
+    let retrained = blendchair::learning::load_model(rec.join("model.json"), None).unwrap();
+    let q = [0.4, 1.5, 1.2, 0.3];
+    assert_ne!(retrained.sigma(q), shipped.sigma(q));
+    xdo(&["key", "Delete"]);
+    wait_for("undid human_wall_left_001", 30);
+    let reverted = blendchair::learning::load_model(rec.join("model.json"), None).unwrap();
+    assert_eq!(reverted.sigma(q), shipped.sigma(q));
+    assert!(rec.join("discarded/human_wall_left_001.csv").exists());
+    xdo(&["key", "Escape"]);
+    let status = child.wait().unwrap();
+    reader.join().unwrap();
+    assert!(status.success(), "{:?}", log.lock().unwrap());
+}
