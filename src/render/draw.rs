@@ -348,7 +348,8 @@ pub fn build_vertices(
         let theta = arrow_dir(u.v, u.omega);
         let len = arrow_len(u.v);
         if let Some((sl, sr)) = frame.sigma {
-            let clamp = |s: f32| (s.max(0.0) * style.wedge_s).min(style.wedge_max_half_angle);
+            let m = frame.sigma_multiplier.max(0.0);
+            let clamp = |s: f32| (s.max(0.0) * m * style.wedge_s).min(style.wedge_max_half_angle);
             c.wedge(
                 pose.position(),
                 len,
@@ -364,6 +365,15 @@ pub fn build_vertices(
             style.line_px * 1.5,
             14.0,
             pal.user_arrow,
+        );
+    }
+    if let Some(p) = frame.planner {
+        let theta = arrow_dir(p.v, p.omega);
+        c.line(
+            pose.position(),
+            pose.position() + Vec2::from_angle(theta) * arrow_len(p.v),
+            style.line_px,
+            pal.planner_ray,
         );
     }
     if let Some(d) = frame.drive.filter(|d| d.v != 0.0 || d.omega != 0.0) {
@@ -408,14 +418,32 @@ fn draw_hud(c: &mut Canvas, frame: &FrameInput, style: &Style) {
         * font::ADVANCE as f32
         * s;
     let pad = 4.0 * s;
+    let panel_h = lines.len() as f32 * line_h + 2.0 * pad - 3.0 * s;
     c.rect_px(
         Vec2::ZERO,
-        Vec2::new(
-            width + 2.0 * pad,
-            lines.len() as f32 * line_h + 2.0 * pad - 3.0 * s,
-        ),
+        Vec2::new(width + 2.0 * pad, panel_h),
         pal.hud_panel,
     );
+    // β as a bar under the panel: the user's share of control.
+    let (bar_w, bar_h) = (width.max(60.0 * s), font::GLYPH_H as f32 * s);
+    let top = panel_h + pad;
+    c.rect_px(
+        Vec2::new(0.0, top - pad),
+        Vec2::new(bar_w + 2.0 * pad, top + bar_h + pad),
+        pal.hud_panel,
+    );
+    let beta = if h.beta.is_finite() {
+        h.beta.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    if beta > 0.0 {
+        c.rect_px(
+            Vec2::new(pad, top),
+            Vec2::new(pad + beta * bar_w, top + bar_h),
+            pal.beta_bar,
+        );
+    }
     for (i, line) in lines.iter().enumerate() {
         c.text_px(
             Vec2::new(pad, pad + i as f32 * line_h),
@@ -446,6 +474,8 @@ fn draw_hud(c: &mut Canvas, frame: &FrameInput, style: &Style) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::chair::Twist;
+    use crate::geom::Pose2;
 
     #[test]
     fn world_and_pixel_transforms_agree() {
@@ -493,5 +523,80 @@ mod tests {
             c.text_px(Vec2::ZERO, 1.0, "AB", [1.0; 4]),
             2.0 * font::ADVANCE as f32
         );
+    }
+
+    /// A frame of the shipped open doorway with the chair at the origin, the user turning
+    /// slightly and the variance blender's σ shown.
+    fn blending_frame(multiplier: f32, beta: f32, planner: Option<Twist>) -> FrameInput {
+        let scene =
+            std::sync::Arc::new(crate::scene::Scene::load("scenes/open_doorway.ron").unwrap());
+        let mut f = FrameInput::from_scene(
+            scene,
+            crate::chair::ChairParams::default(),
+            Pose2::new(0.0, 0.0, 0.0),
+        );
+        f.user = Some(crate::input::UserCommand::drive(0.4, 0.1));
+        f.sigma = Some((0.1, 0.05));
+        f.sigma_multiplier = multiplier;
+        f.planner = planner;
+        f.hud.beta = beta;
+        f
+    }
+
+    fn with_color(v: &[Vertex], color: Rgba) -> Vec<&Vertex> {
+        v.iter().filter(|v| v.color == color).collect()
+    }
+
+    #[test]
+    fn the_wedge_is_the_blenders_spread_and_the_planner_and_beta_are_drawn() {
+        let cam = Camera {
+            center: Vec2::ZERO,
+            meters_per_pixel: 0.01,
+        };
+        let size = UVec2::new(400, 400);
+        let style = Style::default();
+        let pal = &style.palette;
+        let spread = |m: f32| {
+            let v = build_vertices(&blending_frame(m, 1.0, None), &cam, size, &style);
+            let w = with_color(&v, pal.sigma_wedge);
+            assert!(!w.is_empty());
+            let angles: Vec<f32> = w
+                .iter()
+                .filter(|v| v.position != [0.0, 0.0])
+                .map(|v| v.position[1].atan2(v.position[0]))
+                .collect();
+            let (lo, hi) = angles
+                .iter()
+                .fold((f32::MAX, f32::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+            hi - lo
+        };
+        // k·σ·(σ_l + σ_r): three times as wide at the paper's 3 as at 1.
+        let (one, three) = (spread(1.0), spread(3.0));
+        assert!((three / one - 3.0).abs() < 0.05, "{one} {three}");
+        assert!((one - style.wedge_s * 0.15).abs() < 1e-3, "{one}");
+        // The planner's ray only while there is a plan.
+        let none = build_vertices(&blending_frame(3.0, 1.0, None), &cam, size, &style);
+        assert!(with_color(&none, pal.planner_ray).is_empty());
+        let some = build_vertices(
+            &blending_frame(3.0, 1.0, Some(Twist::new(0.3, -0.2))),
+            &cam,
+            size,
+            &style,
+        );
+        assert!(!with_color(&some, pal.planner_ray).is_empty());
+        // The β bar's fill grows with β, and is absent at 0.
+        let bar = |beta: f32| {
+            let v = build_vertices(&blending_frame(3.0, beta, None), &cam, size, &style);
+            let xs: Vec<f32> = with_color(&v, pal.beta_bar)
+                .iter()
+                .map(|v| v.position[0])
+                .collect();
+            xs.iter().cloned().fold(f32::MIN, f32::max)
+                - xs.iter().cloned().fold(f32::MAX, f32::min)
+        };
+        let (quarter, full) = (bar(0.25), bar(1.0));
+        assert!((full / quarter - 4.0).abs() < 1e-3, "{quarter} {full}");
+        let v = build_vertices(&blending_frame(3.0, 0.0, None), &cam, size, &style);
+        assert!(with_color(&v, pal.beta_bar).is_empty());
     }
 }

@@ -93,6 +93,10 @@ pub struct FrameInput {
     pub drive: Option<Twist>,
     /// (σ_l, σ_r) while the variance blender runs; `None` hides the wedge.
     pub sigma: Option<(f32, f32)>,
+    /// The blender's σ multiplier (the paper's 3): the wedge is m·σ wide.
+    pub sigma_multiplier: f32,
+    /// The planner's command while assistance runs; `None` hides its ray.
+    pub planner: Option<Twist>,
     /// The HUD's values.
     pub hud: Hud,
 }
@@ -112,6 +116,8 @@ impl FrameInput {
             user: None,
             drive: None,
             sigma: None,
+            sigma_multiplier: 1.0,
+            planner: None,
             hud: Hud {
                 mode: "none".into(),
                 assist: "off".into(),
@@ -162,6 +168,11 @@ impl FrameInput {
             crate::blend::BlendMode::Variance | crate::blend::BlendMode::Constant
         );
         f.sigma = (variance && a.state == AssistState::Active).then_some(a.sigma);
+        f.sigma_multiplier = a.config.blend.sigma_multiplier;
+        f.planner = a
+            .plan
+            .filter(|_| a.state == AssistState::Active)
+            .map(|p| Twist::new(p.v, p.omega));
         let rec = sim.recording();
         f.hud = Hud {
             mode: a.config.mode.name().into(),

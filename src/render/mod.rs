@@ -20,13 +20,15 @@
 //! - the depth points of the last decimated frame projected to the floor (blue dots);
 //! - the IR rays (red to the hit, faint to the maximum range when nothing returned);
 //! - the chair footprint with a mark at its front;
-//! - the user-command arrow (blue) inside a wedge whose half-angles are σ_l and σ_r times
-//!   [`Style::wedge_s`] (Fig. 4: "the value of the angular speed variance is
-//!   directly proportional to the width of the blue triangle, which is centred on the
-//!   user-commanded velocity vector"), and the blended drive command (dark green);
+//! - the user-command arrow (blue) inside a wedge whose half-angles are the blender's k·σ_l
+//!   and k·σ_r (k the σ multiplier, the paper's 3) times [`Style::wedge_s`] (Fig. 4: "the
+//!   value of the angular speed variance is directly proportional to the width of the blue
+//!   triangle, which is centred on the user-commanded velocity vector"), the planner's
+//!   command as an orange ray (where the wedge and the ray part, the user loses authority:
+//!   β = exp(−|Δω|/kσ)), and the blended drive command (dark green);
 //! - a HUD in a built-in 5×7 bitmap font (upper-case letters, digits, a few signs; no
-//!   font crate): mode, assistance state, β, σ_t, σ_l/σ_r, speeds, time and a red REC
-//!   block while recording.
+//!   font crate): mode, assistance state, β (also as a bar: the user's share of control),
+//!   σ_t, σ_l/σ_r, speeds, time and a red REC block while recording.
 //!
 //! Architecture invariant: nothing here writes to the world; a frame is a pure function
 //! of its [`FrameInput`], its [`Camera`] and its [`Style`].
@@ -134,6 +136,10 @@ pub struct Palette {
     pub sigma_wedge: Rgba,
     /// The blended drive command arrow.
     pub drive_arrow: Rgba,
+    /// The planner's command ray.
+    pub planner_ray: Rgba,
+    /// The β bar's fill (its track is the HUD panel's colour).
+    pub beta_bar: Rgba,
     /// The HUD panel.
     pub hud_panel: Rgba,
     /// HUD text.
@@ -164,6 +170,8 @@ impl Default for Palette {
             user_arrow: [0.10, 0.25, 0.90, 1.0],
             sigma_wedge: [0.30, 0.50, 1.0, 0.35],
             drive_arrow: [0.0, 0.35, 0.10, 1.0],
+            planner_ray: [0.95, 0.45, 0.0, 1.0],
+            beta_bar: [0.20, 0.80, 1.0, 1.0],
             hud_panel: [0.0, 0.0, 0.0, 0.65],
             hud_text: [1.0, 1.0, 1.0, 1.0],
             rec: [0.90, 0.0, 0.0, 1.0],
@@ -191,10 +199,11 @@ pub struct Style {
     /// Preview time of the command arrows, s: an arrow points along the heading turned by
     /// ω·τ (where the chair would face after τ at that angular speed).
     pub preview_s: f32,
-    /// Wedge half-angle per unit of σ, rad per (rad/s): the half-angles are σ_l·k (left)
-    /// and σ_r·k (right), i.e. the heading spread the angular-speed spread reaches in k
-    /// seconds. Fig. 4 only says "directly proportional"; k = 1.5 s makes typical σ
-    /// (0.1–0.5 rad/s) visible.
+    /// Wedge half-angle per unit of the blender's spread, rad per (rad/s): the half-angles are
+    /// m·σ_l·k (left) and m·σ_r·k (right) with m the σ multiplier, i.e. the heading spread
+    /// the blender's angular-speed spread reaches in k seconds. Fig. 4 only says "directly
+    /// proportional"; k = 0.5 s (the arrows' preview time) draws the wedge in the arrows'
+    /// own angle scale, so the user's arrow leaves the wedge where |Δω| passes m·σ.
     pub wedge_s: f32,
     /// Arrow length per unit of translational speed, m per (m/s).
     pub arrow_m_per_mps: f32,
@@ -219,7 +228,7 @@ impl Default for Style {
             line_px: 2.0,
             point_px: 3.0,
             preview_s: 0.5,
-            wedge_s: 1.5,
+            wedge_s: 0.5,
             arrow_m_per_mps: 2.0,
             arrow_min_m: 0.6,
             wedge_max_half_angle: 80f32.to_radians(),
