@@ -135,6 +135,33 @@ mod window {
         }))
     }
 
+    /// The scenes next/previous cycle through: every `*.ron` beside `scene`, sorted by file
+    /// name; one that does not load is left out with a warning.
+    fn scene_set(scene: &std::path::Path) -> Vec<Arc<Scene>> {
+        let dir = scene
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(std::path::Path::new("."));
+        let mut paths: Vec<_> = std::fs::read_dir(dir)
+            .into_iter()
+            .flatten()
+            .flatten()
+            .map(|e| e.path())
+            .filter(|p| p.extension().is_some_and(|e| e == "ron"))
+            .collect();
+        paths.sort();
+        paths
+            .iter()
+            .filter_map(|p| match Scene::load(p) {
+                Ok(s) => Some(Arc::new(s)),
+                Err(e) => {
+                    eprintln!("warning: left out of the scene set: {e}");
+                    None
+                }
+            })
+            .collect()
+    }
+
     /// The frame-rate cap of the live loop, Hz.
     pub const FRAME_RATE_CAP_HZ: f64 = 60.0;
 
@@ -168,12 +195,14 @@ mod window {
             anyhow!("cannot open a window ({e}); `drive` needs a display (or `xvfb-run`)")
         })?;
         let retrain = retrain_options(args, &config)?;
+        let scenes = scene_set(&args.scene);
         let options = SessionOptions {
             live: params.live.input,
             keyboard: params.live.keyboard,
             replay,
             record_dir: args.record.clone(),
             retrain,
+            scenes,
             ..SessionOptions::default()
         };
         let session = LiveSession::new(scene, config, options).map_err(session_error)?;

@@ -12,6 +12,8 @@
 //! | Circle / B (East) | discard it |
 //! | Start | reset the scene |
 //! | Select / Back | quit |
+//! | D-pad right / left | next / previous scene of the set |
+//! | D-pad down | pause / resume |
 //!
 //! Building with `--features gamepad` needs `apt-get install pkg-config libudev-dev`.
 
@@ -99,6 +101,12 @@ pub enum PadButton {
     Start,
     /// Select / Back.
     Select,
+    /// D-pad left.
+    DPadLeft,
+    /// D-pad right.
+    DPadRight,
+    /// D-pad down.
+    DPadDown,
     /// Any other button (no action).
     Other,
 }
@@ -112,6 +120,9 @@ pub fn button_action(b: PadButton) -> Option<Action> {
         PadButton::East => Some(Action::Discard),
         PadButton::Start => Some(Action::Reset),
         PadButton::Select => Some(Action::Quit),
+        PadButton::DPadRight => Some(Action::NextScene),
+        PadButton::DPadLeft => Some(Action::PreviousScene),
+        PadButton::DPadDown => Some(Action::TogglePause),
         PadButton::Other => None,
     }
 }
@@ -181,6 +192,9 @@ pub mod pad {
             Button::West => PadButton::West,
             Button::Start => PadButton::Start,
             Button::Select => PadButton::Select,
+            Button::DPadLeft => PadButton::DPadLeft,
+            Button::DPadRight => PadButton::DPadRight,
+            Button::DPadDown => PadButton::DPadDown,
             _ => PadButton::Other,
         }
     }
@@ -328,6 +342,17 @@ mod tests {
         assert_eq!(button_action(PadButton::North), Some(Action::ToggleRecord));
         assert_eq!(button_action(PadButton::Start), Some(Action::Reset));
         assert_eq!(button_action(PadButton::Other), None);
+        assert_eq!(button_action(PadButton::West), Some(Action::Keep));
+        assert_eq!(button_action(PadButton::East), Some(Action::Discard));
+        assert_eq!(button_action(PadButton::DPadRight), Some(Action::NextScene));
+        assert_eq!(
+            button_action(PadButton::DPadLeft),
+            Some(Action::PreviousScene)
+        );
+        assert_eq!(
+            button_action(PadButton::DPadDown),
+            Some(Action::TogglePause)
+        );
         let mut s = PadState::default();
         s.apply(PadEvent::Connected);
         s.apply(PadEvent::StickY(1.0));

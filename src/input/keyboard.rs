@@ -55,6 +55,12 @@ pub enum Key {
     Backspace,
     /// Esc
     Escape,
+    /// P
+    P,
+    /// Page Up
+    PageUp,
+    /// Page Down
+    PageDown,
 }
 
 /// Keyboard driving speeds. Each is a named parameter.
@@ -114,6 +120,9 @@ pub fn action_key(key: Key) -> Option<Action> {
         Key::Delete | Key::X => Some(Action::Discard),
         Key::Backspace => Some(Action::Reset),
         Key::Escape => Some(Action::Quit),
+        Key::P => Some(Action::TogglePause),
+        Key::PageDown => Some(Action::NextScene),
+        Key::PageUp => Some(Action::PreviousScene),
         _ => None,
     }
 }

@@ -32,6 +32,13 @@ pub enum Action {
     Discard,
     /// Put the chair back at the scene's start.
     Reset,
+    /// Stop the simulation's clock, or start it again (P; pad: D-pad down).
+    TogglePause,
+    /// Drive the next scene of the session's set, from its start (Page Down; pad: D-pad
+    /// right).
+    NextScene,
+    /// Drive the previous scene of the set (Page Up; pad: D-pad left).
+    PreviousScene,
     /// Leave the window.
     Quit,
 }

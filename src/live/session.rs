@@ -26,8 +26,7 @@ use crate::scene::Scene;
 use crate::sim::{Sim, SimConfig, SimError};
 
 /// The status line a keyboard-only session starts with.
-pub const KEYBOARD_HELP: &str =
-    "keyboard: arrows/WASD drive, space assist, R record, backspace reset, esc quit";
+pub const KEYBOARD_HELP: &str = "keyboard: arrows/WASD drive, space assist, R record, backspace reset, P pause, page up/down scene, esc quit";
 
 /// A session that cannot (re)start its simulation.
 #[derive(Debug, Error)]
@@ -65,6 +64,9 @@ pub struct SessionOptions {
     /// Retrain the variance model from each kept demonstration (needs `record_dir` and a
     /// model in the configuration); `None`: the model stays as it started.
     pub retrain: Option<RetrainOptions>,
+    /// The scene set next/previous scene cycle through (the session's own scene is added if
+    /// missing); empty: the session's scene alone.
+    pub scenes: Vec<Arc<Scene>>,
 }
 
 impl Default for SessionOptions {
@@ -77,6 +79,7 @@ impl Default for SessionOptions {
             keyboard: KeyboardParams::default(),
             max_catch_up: DEFAULT_MAX_DELTA,
             retrain: None,
+            scenes: Vec::new(),
         }
     }
 }
@@ -98,6 +101,11 @@ pub struct LiveSession {
     assist: bool,
     recorder: Recorder,
     retrainer: Option<Retrainer>,
+    /// The scene set and the index of the scene being driven.
+    scenes: Vec<Arc<Scene>>,
+    scene_index: usize,
+    /// The simulation's clock is stopped.
+    paused: bool,
     clock: FixedStep,
     message: String,
 }
@@ -134,8 +142,19 @@ impl LiveSession {
             }
             _ => None,
         };
+        let mut scenes = options.scenes;
+        let scene_index = match scenes.iter().position(|s| s.name() == scene.name()) {
+            Some(i) => i,
+            None => {
+                scenes.insert(0, scene.clone());
+                0
+            }
+        };
         Ok(Self {
             retrainer,
+            scenes,
+            scene_index,
+            paused: false,
             clock: FixedStep::new(timestep, options.max_catch_up),
             scene,
             config,
@@ -234,6 +253,12 @@ impl LiveSession {
             Action::Keep => self.decide(true),
             Action::Discard => self.decide(false),
             Action::Reset => self.reset()?,
+            Action::TogglePause => {
+                self.paused = !self.paused;
+                self.message = if self.paused { "paused" } else { "resumed" }.into();
+            }
+            Action::NextScene => self.step_scene(1)?,
+            Action::PreviousScene => self.step_scene(self.scenes.len() - 1)?,
         }
         Ok(Flow::Continue)
     }
@@ -317,6 +342,43 @@ impl LiveSession {
         }
     }
 
+    /// Whether the simulation's clock is stopped.
+    pub fn paused(&self) -> bool {
+        self.paused
+    }
+
+    /// The scene set and the index of the scene being driven.
+    pub fn scene_set(&self) -> (&[Arc<Scene>], usize) {
+        (&self.scenes, self.scene_index)
+    }
+
+    /// Moves `by` scenes on in the set (modulo its size) and starts there, as a reset does.
+    fn step_scene(&mut self, by: usize) -> Result<(), LiveError> {
+        if self.scenes.len() < 2 {
+            self.message = "one scene only (drive --scene in a folder of scenes to cycle)".into();
+            return Ok(());
+        }
+        let next = (self.scene_index + by) % self.scenes.len();
+        let previous = std::mem::replace(&mut self.scene, self.scenes[next].clone());
+        if let Err(e) = self.reset() {
+            self.scene = previous;
+            return Err(e);
+        }
+        self.scene_index = next;
+        let news = format!(
+            "scene {} ({}/{})",
+            self.scene.name(),
+            next + 1,
+            self.scenes.len()
+        );
+        self.message = if self.recorder.state() == RecorderState::AwaitingDecision {
+            format!("{news}; {}", self.message)
+        } else {
+            news
+        };
+        Ok(())
+    }
+
     /// Puts the chair back at the scene's start in a fresh simulation; a recording in
     /// progress ends and awaits keep/discard.
     pub fn reset(&mut self) -> Result<(), LiveError> {
@@ -346,6 +408,9 @@ impl LiveSession {
     pub fn advance(&mut self, wall: Duration) -> u32 {
         let event = self.retrainer.as_mut().and_then(Retrainer::poll);
         self.apply_retrain(event);
+        if self.paused {
+            return 0;
+        }
         self.clock.accumulate(wall);
         let kb = keyboard::keyboard_command(&self.keys, &self.keyboard);
         let sample = self.mux.sample(kb, self.pad, self.assist, self.sim.time());
@@ -367,8 +432,9 @@ impl LiveSession {
             Source::Lost => "gamepad lost: stopped",
         };
         let mut lines = vec![format!(
-            "INPUT {source}  ASSIST REQUEST {}",
-            if self.assist { "on" } else { "off" }
+            "INPUT {source}  ASSIST REQUEST {}{}",
+            if self.assist { "on" } else { "off" },
+            if self.paused { "  PAUSED" } else { "" }
         )];
         if let Some(r) = &self.retrainer {
             lines.push(model_line(r.current(), r.previous_held_out(), r.busy()));

@@ -25,6 +25,9 @@ pub fn key_from_code(code: KeyCode) -> Option<Key> {
         KeyCode::KeyX => Key::X,
         KeyCode::Backspace => Key::Backspace,
         KeyCode::Escape => Key::Escape,
+        KeyCode::KeyP => Key::P,
+        KeyCode::PageUp => Key::PageUp,
+        KeyCode::PageDown => Key::PageDown,
         _ => return None,
     })
 }
@@ -58,6 +61,9 @@ mod tests {
         assert_eq!(act(KeyCode::KeyX), Some(Action::Discard));
         assert_eq!(act(KeyCode::Backspace), Some(Action::Reset));
         assert_eq!(act(KeyCode::Escape), Some(Action::Quit));
+        assert_eq!(act(KeyCode::KeyP), Some(Action::TogglePause));
+        assert_eq!(act(KeyCode::PageDown), Some(Action::NextScene));
+        assert_eq!(act(KeyCode::PageUp), Some(Action::PreviousScene));
         assert_eq!(key_from_code(KeyCode::KeyQ), None);
         assert_eq!(
             key_from_physical(PhysicalKey::Code(KeyCode::KeyK)),

@@ -181,3 +181,52 @@ fn a_retrain_that_cannot_be_saved_keeps_the_model_and_says_why() {
     assert_eq!(s.retrainer().unwrap().current().version, 1);
     assert_eq!(sigma(&s), before);
 }
+
+#[test]
+fn pause_stops_the_clock_and_next_previous_cycle_the_scene_set() {
+    let load = |n: &str| Arc::new(Scene::load(format!("scenes/{n}.ron")).unwrap());
+    let set = vec![load("hallway"), load("open_doorway"), load("wall_left")];
+    let dir = tempfile::tempdir().unwrap();
+    let mut s = LiveSession::new(
+        load("open_doorway"),
+        SimConfig::default(),
+        SessionOptions {
+            record_dir: Some(dir.path().to_path_buf()),
+            scenes: set,
+            ..SessionOptions::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(s.scene_set().1, 1);
+    frames_for(&mut s, 0.5);
+    let t = s.sim().time();
+    s.key(Key::P, true, false).unwrap();
+    assert!(s.paused() && s.hud_lines()[0].contains("PAUSED"));
+    frames_for(&mut s, 0.5);
+    assert_eq!(s.sim().time(), t, "no step while paused");
+    s.handle(Action::TogglePause).unwrap();
+    frames_for(&mut s, 0.5);
+    assert!(s.sim().time() > t);
+    // A recording in progress ends and awaits its decision when the scene changes.
+    s.handle(Action::ToggleRecord).unwrap();
+    frames_for(&mut s, 0.3);
+    s.key(Key::PageDown, true, false).unwrap();
+    assert_eq!(s.scene().name(), "wall_left");
+    assert_eq!(s.sim().scene().name(), "wall_left");
+    assert_eq!(s.sim().time(), 0.0, "from the new scene's start");
+    assert_eq!(s.recorder_state(), RecorderState::AwaitingDecision);
+    assert!(
+        s.message().starts_with("scene wall_left (3/3)"),
+        "{}",
+        s.message()
+    );
+    s.handle(Action::Keep).unwrap();
+    // Next wraps to the first, previous goes back.
+    s.handle(Action::NextScene).unwrap();
+    assert_eq!(s.scene().name(), "hallway");
+    s.key(Key::PageUp, true, false).unwrap();
+    assert_eq!(s.scene().name(), "wall_left");
+    // The kept demonstration is of the scene it was recorded in.
+    let demos = demo::load_demo_dir(dir.path()).unwrap();
+    assert_eq!(demos[0].meta.scene, "open_doorway");
+}
