@@ -46,6 +46,10 @@ enum Command {
     Scenes(cli::scenes::ScenesArgs),
     /// Compare the learning forms by leave-one-scene-out cross-validation.
     Cv(cli::cv::CvArgs),
+    /// The BARN benchmark: each world from its start to its goal, planner only; results.csv, summary.md.
+    Barn(cli::barn::BarnArgs),
+    /// Import a world from another simulator: `import gazebo WORLD --out SCENE.ron`.
+    Import(cli::import::ImportArgs),
     /// The parameters file: `config defaults` writes every field, `config check` validates one.
     Config(cli::config::ConfigArgs),
 }
@@ -72,6 +76,8 @@ fn main() -> ExitCode {
         Command::Scenes(a) => cli::scenes::run(a),
         Command::Cv(a) => cli::cv::run(a),
         Command::Config(a) => cli::config::run(a),
+        Command::Import(a) => cli::import::run(a),
+        Command::Barn(a) => cli::barn::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -4,6 +4,7 @@
 //! `evaluate --frames` exit with code 2 and a [`MissingFeature`] message, and so does `drive`
 //! without `live`.
 
+pub mod barn;
 pub mod config;
 pub mod cv;
 pub mod detect;
@@ -11,6 +12,7 @@ pub mod drive;
 pub mod evaluate;
 pub mod fig4;
 pub mod gmr;
+pub mod import;
 pub mod inspect;
 pub mod render;
 pub mod run;
@@ -42,14 +44,30 @@ pub struct ConfigArg {
     /// documentation). Every field is optional; a flag given explicitly overrides the file.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
+    /// Robot preset: `chair` (the default) or `jackal` (BARN's robot, 0.508 × 0.430 m,
+    /// 2 m/s): footprint, limits, planner speeds, inflation and sensor mounts together
+    /// (`blendchair::config::robot`); `--config` is laid over it.
+    #[arg(long, value_name = "ROBOT")]
+    pub robot: Option<String>,
 }
 
 impl ConfigArg {
-    /// The file's configuration (validated), or the built-in one without `--config`.
+    /// The preset's configuration with the file (validated) laid over it, or the preset
+    /// alone without `--config`.
     pub fn load(&self) -> Result<blendchair::config::Config, InputError> {
+        let base = self.robot()?.config();
         match &self.config {
-            Some(path) => blendchair::config::Config::load(path),
-            None => Ok(blendchair::config::Config::default()),
+            Some(path) => blendchair::config::Config::load_over(path, &base),
+            None => Ok(base),
+        }
+    }
+
+    /// The `--robot` preset.
+    pub fn robot(&self) -> Result<blendchair::config::robot::Robot, InputError> {
+        match &self.robot {
+            None => Ok(blendchair::config::robot::Robot::Chair),
+            Some(r) => blendchair::config::robot::Robot::parse(r)
+                .map_err(|m| InputError::value("--robot", m)),
         }
     }
 }

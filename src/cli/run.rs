@@ -90,6 +90,9 @@ pub fn assist_config(
 
 pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     let scene = Arc::new(Scene::load(&args.scene)?);
+    for w in &scene.import_warnings {
+        eprintln!("warning: {}: {w}", args.scene.display());
+    }
     let spec = UserSpec::parse(
         &args.user,
         AssistAt::parse(args.assist_at.as_deref())?.as_override(),

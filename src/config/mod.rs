@@ -24,6 +24,7 @@
 
 mod annotate;
 pub mod provenance;
+pub mod robot;
 
 use std::path::Path;
 
@@ -237,9 +238,15 @@ impl Config {
 
     /// Reads, parses and validates a configuration file.
     pub fn load(path: impl AsRef<Path>) -> Result<Self, InputError> {
+        Self::load_over(path, &Config::default())
+    }
+
+    /// Reads a configuration file laid over `base` (a robot preset, [`robot::Robot`])
+    /// instead of the defaults.
+    pub fn load_over(path: impl AsRef<Path>, base: &Config) -> Result<Self, InputError> {
         let path = path.as_ref();
         let text = crate::error::read_text(path, "configuration")?;
-        Self::parse(&text, path)
+        Self::parse_over(&text, path, base)
     }
 
     /// Parses and validates configuration text; `path` is used in error messages.
@@ -252,6 +259,15 @@ impl Config {
     /// the simulation overrides one (the tracker's loss timeout, the world's occupancy
     /// decay).
     pub fn parse(text: &str, path: impl AsRef<Path>) -> Result<Self, InputError> {
+        Self::parse_over(text, path, &Config::default())
+    }
+
+    /// [`Config::parse`] with the file laid over `base` instead of the defaults.
+    pub fn parse_over(
+        text: &str,
+        path: impl AsRef<Path>,
+        base: &Config,
+    ) -> Result<Self, InputError> {
         let path = path.as_ref();
         let located = |e: ron::error::SpannedError| {
             InputError::at(
@@ -265,7 +281,7 @@ impl Config {
         };
         ron::from_str::<Config>(text).map_err(located)?;
         let given: ron::Value = ron::from_str(text).map_err(located)?;
-        let mut tree = serde_json::to_value(Config::default()).map_err(|e| {
+        let mut tree = serde_json::to_value(base).map_err(|e| {
             InputError::new(path, format!("cannot lay the file over the defaults: {e}"))
         })?;
         let patch = serde_json::to_value(&given)

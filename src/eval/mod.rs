@@ -8,6 +8,7 @@
 //! fair (the distance blender's gain, the variance blender's σ multiplier) and a learning
 //! curve over the number of demonstrations.
 
+pub mod barn;
 pub mod campaign;
 pub mod detection;
 pub mod diff;

@@ -12,6 +12,7 @@
 //! ```
 
 pub mod format;
+pub mod gazebo;
 pub mod generate;
 pub mod solids;
 
@@ -89,12 +90,28 @@ pub struct Scene {
     pub truth: Option<DoorwayTruth>,
     /// Every doorway opening in the scene (open or closed), in wall order.
     pub doorways: Vec<DoorwayTruth>,
+    /// What importing it left out or changed (a Gazebo world, [`gazebo`]); empty for RON.
+    pub import_warnings: Vec<String>,
 }
 
 impl Scene {
-    /// Reads, parses and validates a scene file.
+    /// Reads, parses and validates a scene file: RON, or a Gazebo world (`.world`, `.sdf`,
+    /// imported by [`gazebo::load_world`] with the start at the origin facing +x; the import's
+    /// warnings are in [`Scene::import_warnings`]).
     pub fn load(path: impl AsRef<Path>) -> Result<Self, InputError> {
         let path = path.as_ref();
+        if gazebo::is_gazebo_world(path) {
+            let start = StartPose {
+                x: 0.0,
+                y: 0.0,
+                theta_deg: 0.0,
+            };
+            return Self::from_import(
+                gazebo::load_world(path, start)?,
+                path,
+                &ChairParams::default(),
+            );
+        }
         let text = crate::error::read_text(path, "scene")?;
         Self::parse(&text, path)
     }
@@ -112,6 +129,19 @@ impl Scene {
         let mut scene = Self::from_file(file, &ChairParams::default())
             .map_err(|(place, msg)| InputError::at(path, place, msg))?;
         scene.path = path.to_path_buf();
+        Ok(scene)
+    }
+
+    /// Validates an imported Gazebo world against a chair (`path` names it in errors).
+    pub fn from_import(
+        import: gazebo::GazeboImport,
+        path: &Path,
+        chair: &ChairParams,
+    ) -> Result<Self, InputError> {
+        let mut scene = Self::from_file(import.file, chair)
+            .map_err(|(place, msg)| InputError::at(path, format!("imported {place}"), msg))?;
+        scene.path = path.to_path_buf();
+        scene.import_warnings = import.report.warnings();
         Ok(scene)
     }
 
@@ -413,6 +443,7 @@ impl Scene {
             start,
             truth,
             doorways,
+            import_warnings: Vec::new(),
         })
     }
 

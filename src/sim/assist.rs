@@ -40,12 +40,15 @@ use crate::planner::{LocalPlanner, PlanOutput, PlannerParams, PlannerStatus};
 use crate::sensors::depth::DepthCameraParams;
 
 /// Where the assistance goal comes from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum DoorwaySource {
     /// The depth-cloud doorway detector (the product).
     Detector,
     /// The scene's ground-truth doorway (an oracle, for ablations and planner tests).
     GroundTruth,
+    /// A goal given in the world frame, no doorway at all (a benchmark's goal, e.g. BARN's:
+    /// `blendchair barn`). Taken once, at the request, like the ground truth.
+    Goal(Pose2),
 }
 
 /// Assistance configuration.
@@ -282,6 +285,13 @@ pub fn detect_doorway(
                 None => AssistEvent::NoGoal(AssistReason::NoTruthDoorway),
             };
             m.step(event);
+        }
+        DoorwaySource::Goal(goal) => {
+            if track.taken_at.is_some() {
+                return;
+            }
+            track.taken_at = Some(t);
+            m.step(AssistEvent::GoalFound(goal));
         }
         DoorwaySource::Detector => {
             let Some((cloud, columns)) = frame

@@ -1,6 +1,7 @@
 //! The one integration-test binary (one link, one binary: see DESIGN.md). One module per concern.
 
 mod assist;
+mod barn;
 mod blend;
 mod boundaries;
 mod cli;
