@@ -294,6 +294,8 @@ pub struct BarnRun {
     pub distance_m: f32,
     /// The robot's positions, every 0.1 s.
     pub trajectory: Vec<Vec2>,
+    /// The robot's footprint corners at the end, world frame.
+    pub final_footprint: [Vec2; 4],
 }
 
 /// Finds `world_N.world` in `worlds` and `path_N.npy` in `paths`, sorted by N; at most
@@ -420,6 +422,11 @@ pub fn run_world(
         }
     };
     trajectory.push(sim.pose().position());
+    let end = sim.pose();
+    let final_footprint = config
+        .chair
+        .footprint_corners()
+        .map(|c| end.transform_point(c));
     let time_s = f64::from(sim.time());
     let optimal = w.path_length_m / f64::from(protocol.optimal_speed);
     let ok = outcome == Outcome::Succeeded;
@@ -437,6 +444,7 @@ pub fn run_world(
         goal_distance_m: sim.pose().position().distance(goal),
         distance_m: sim.odometry().distance,
         trajectory,
+        final_footprint,
     })
 }
 
@@ -668,15 +676,21 @@ impl super::figure::Figure for FailureFigure<'_> {
             .msg()?
             .label("goal (1 m)")
             .legend(figure::line_key(figure::USER));
-        if let Some(end) = self.run.trajectory.last() {
-            chart
-                .draw_series(std::iter::once(Cross::new(
-                    (end.x, end.y),
-                    8,
-                    figure::INK.stroke_width(3),
-                )))
-                .msg()?;
-        }
+        let mut outline: Vec<(f32, f32)> = self
+            .run
+            .final_footprint
+            .iter()
+            .map(|p| (p.x, p.y))
+            .collect();
+        outline.push(outline[0]);
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                outline,
+                figure::INK.stroke_width(2),
+            )))
+            .msg()?
+            .label("footprint at the end")
+            .legend(figure::line_key(figure::INK));
         figure::legend(&mut chart, SeriesLabelPosition::UpperRight)
     }
 }
