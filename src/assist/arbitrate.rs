@@ -16,6 +16,32 @@ use crate::learning::VarianceModel;
 use crate::perception::features::Features;
 use crate::planner::{PlanOutput, PlannerStatus};
 
+/// Who drives the chair at a control tick (what a collision is attributed to).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Driver {
+    /// The user's command alone (assistance off, no doorway, goal reached, the `user`
+    /// blender), or a stop for an unusable device.
+    #[default]
+    User,
+    /// The planner's command alone (the `planner` blender, no usable user command, a
+    /// stopped planner, the guard's override, a stuck stop).
+    Planner,
+    /// A blend of the two.
+    Blend,
+}
+
+impl Driver {
+    /// The name in logs and metrics (`user`, `planner`, `blend`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Driver::User => "user",
+            Driver::Planner => "planner",
+            Driver::Blend => "blend",
+        }
+    }
+}
+
 /// Everything arbitration reads.
 #[derive(Debug, Clone, Copy)]
 pub struct ArbiterInputs<'a> {
@@ -42,6 +68,8 @@ pub struct Arbitration {
     pub blend: BlendOutput,
     pub sigma: Option<(f32, f32)>,
     pub planner: Option<Twist>,
+    /// Who drives.
+    pub driver: Driver,
 }
 
 /// Decides the drive command (see the module docs for the rules).
@@ -57,6 +85,7 @@ pub fn arbitrate(x: &ArbiterInputs) -> Arbitration {
             },
             sigma: None,
             planner: None,
+            driver: Driver::User,
         };
     };
     if plan.status != PlannerStatus::Driving {
@@ -69,6 +98,7 @@ pub fn arbitrate(x: &ArbiterInputs) -> Arbitration {
             },
             sigma: None,
             planner: None,
+            driver: Driver::Planner,
         };
     }
     let planner = Twist::new(plan.v, plan.omega);
@@ -82,6 +112,7 @@ pub fn arbitrate(x: &ArbiterInputs) -> Arbitration {
             },
             sigma: None,
             planner: None,
+            driver: Driver::Planner,
         };
     };
     let f = x.features;
@@ -106,6 +137,11 @@ pub fn arbitrate(x: &ArbiterInputs) -> Arbitration {
         blend: blend(x.mode, &inputs, x.params),
         sigma: Some(sigma),
         planner: Some(planner),
+        driver: match x.mode {
+            BlendMode::Planner => Driver::Planner,
+            BlendMode::User => Driver::User,
+            _ => Driver::Blend,
+        },
     }
 }
 

@@ -1,8 +1,10 @@
 //! Assistance as plain types: the state machine that decides whether the chair is being
 //! assisted ([`state`]), the typed reasons it reports when it is not, the safety guard that
 //! vets a blended command before it is executed ([`guard`]), the bounded look-around when no
-//! doorway is in view at the request ([`look`]), and the arbitration that turns
-//! the user's and the planner's commands into the drive command ([`arbitrate`]).
+//! doorway is in view at the request ([`look`]), the arbitration that turns the user's and
+//! the planner's commands into the drive command ([`arbitrate`]), the collision monitor
+//! every executed command passes while assistance is requested ([`monitor`]) and the
+//! progress watch that declares the chair stuck ([`progress`]).
 //!
 //! Nothing here knows about the ECS: the simulation's assistance systems (`sim::assist`)
 //! feed these types from resources and write their results back, and every rule lives
@@ -23,9 +25,13 @@
 pub mod arbitrate;
 pub mod guard;
 pub mod look;
+pub mod monitor;
+pub mod progress;
 pub mod state;
 
-pub use arbitrate::{ArbiterInputs, arbitrate};
+pub use arbitrate::{ArbiterInputs, Driver, arbitrate};
 pub use guard::{GuardParams, GuardVerdict, SafetyGuard};
 pub use look::{LookAround, LookOutcome, LookParams, LookStep, sweep_is_known_free};
+pub use monitor::{CollisionMonitor, MonitorAction, MonitorInputs, MonitorParams, StopCause};
+pub use progress::{ProgressWatch, StuckParams};
 pub use state::{AssistEvent, AssistMachine, AssistReason, AssistState, Transition};

@@ -9,7 +9,9 @@
 //! | `Off`, `NoDoorway`, `Looking` | [`AssistEvent::Look`] | `Looking` (no goal yet: turning in place to find one) |
 //! | `Off`, `NoDoorway`, `Looking`, `Active` | [`AssistEvent::NoGoal`] | `NoDoorway` (goal cleared, reason set) |
 //! | `Active` | [`AssistEvent::GoalReached`] | `Reached` (time kept) |
+//! | `Active` | [`AssistEvent::Stuck`] | `Stuck` (goal kept, reason [`AssistReason::Stuck`]): the chair is stopped |
 //! | `Reached` | anything but `Released` | `Reached`: assistance has ended; the user drives |
+//! | `Stuck` | anything but `Released` | `Stuck`: the chair stays stopped until the button is released |
 //!
 //! [`AssistEvent::Note`] records why the latest detection failed without changing state (a
 //! tracked goal survives a frame in which the door was not seen).
@@ -35,11 +37,14 @@ pub enum AssistState {
     Active,
     /// The goal was reached: assistance ended; the user drives again.
     Reached,
+    /// No progress toward the goal for the named time: the chair is stopped until the
+    /// button is released (never pushing on).
+    Stuck,
 }
 
 impl AssistState {
     /// The state's name in logs and on the HUD (`off`, `no-doorway`, `looking`, `active`,
-    /// `reached`).
+    /// `reached`, `stuck`).
     pub fn name(self) -> &'static str {
         match self {
             AssistState::Off => "off",
@@ -47,6 +52,7 @@ impl AssistState {
             AssistState::Looking => "looking",
             AssistState::Active => "active",
             AssistState::Reached => "reached",
+            AssistState::Stuck => "stuck",
         }
     }
 }
@@ -107,6 +113,14 @@ pub enum AssistReason {
         /// How far past the door the adapted goal lies, m.
         past_door_m: f32,
     },
+    /// No progress toward the goal for `after_s`: stopped.
+    #[error("stuck: no progress toward the goal for {after_s:.0} s (planner: {planner}); stopped")]
+    Stuck {
+        /// The progress watch's time, s.
+        after_s: f32,
+        /// The planner's status then (`Driving`, `NoPath`, …).
+        planner: String,
+    },
 }
 
 fn as_message<S: serde::Serializer>(e: &NoDoorway, s: S) -> Result<S::Ok, S::Error> {
@@ -130,6 +144,8 @@ pub enum AssistEvent {
     Note(AssistReason),
     /// The planner reports the goal reached at this time, s.
     GoalReached { t: f32 },
+    /// The progress watch reports no progress (the reason says for how long).
+    Stuck(AssistReason),
 }
 
 /// A change of state.
@@ -158,7 +174,7 @@ impl AssistMachine {
                     *self = Self::default();
                 }
             }
-            _ if from == AssistState::Reached => {}
+            _ if matches!(from, AssistState::Reached | AssistState::Stuck) => {}
             AssistEvent::GoalFound(goal) => {
                 self.goal = Some(goal);
                 self.reason = None;
@@ -188,6 +204,12 @@ impl AssistMachine {
                     self.reached_at = Some(t);
                 }
             }
+            AssistEvent::Stuck(reason) => {
+                if from == AssistState::Active {
+                    self.state = AssistState::Stuck;
+                    self.reason = Some(reason);
+                }
+            }
         }
         let to = self.state;
         (to, (to != from).then_some(Transition { from, to }))
@@ -213,9 +235,10 @@ impl AssistMachine {
         self.reached_at
     }
 
-    /// Whether goal finding should run while the button is held: not once the goal is reached.
+    /// Whether goal finding should run while the button is held: not once the goal is
+    /// reached or the chair is stuck.
     pub fn wants_goal(&self) -> bool {
-        self.state != AssistState::Reached
+        !matches!(self.state, AssistState::Reached | AssistState::Stuck)
     }
 }
 
@@ -358,6 +381,40 @@ mod tests {
                  swept cells not known free): no wall (vertical plane) found"
             )
         );
+    }
+
+    #[test]
+    fn stuck_comes_only_from_active_keeps_the_goal_and_lasts_until_released() {
+        let stuck = AssistReason::Stuck {
+            after_s: 3.0,
+            planner: "NoPath".into(),
+        };
+        let mut m = AssistMachine::default();
+        assert_eq!(
+            m.step(AssistEvent::Stuck(stuck.clone())),
+            (AssistState::Off, None)
+        );
+        m.step(AssistEvent::GoalFound(goal()));
+        let (s, t) = m.step(AssistEvent::Stuck(stuck.clone()));
+        assert_eq!(
+            (s, t.map(|t| t.to)),
+            (AssistState::Stuck, Some(AssistState::Stuck))
+        );
+        assert_eq!((m.goal(), m.reason()), (Some(goal()), Some(&stuck)));
+        assert!(!m.wants_goal());
+        assert_eq!(
+            m.reason().map(|r| r.to_string()).as_deref(),
+            Some("stuck: no progress toward the goal for 3 s (planner: NoPath); stopped")
+        );
+        for e in [
+            AssistEvent::GoalFound(goal()),
+            AssistEvent::GoalReached { t: 4.0 },
+            AssistEvent::NoGoal(AssistReason::NoTruthDoorway),
+        ] {
+            assert_eq!(m.step(e), (AssistState::Stuck, None));
+        }
+        assert_eq!(m.step(AssistEvent::Released).0, AssistState::Off);
+        assert_eq!(AssistState::Stuck.name(), "stuck");
     }
 
     #[test]

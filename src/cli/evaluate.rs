@@ -36,6 +36,10 @@ pub struct EvaluateArgs {
     /// claims are always judged guard-off).
     #[arg(long)]
     pub guard: bool,
+    /// Run the main matrix with the collision monitor on (default: off, the paper's method;
+    /// the claims are always judged without it, and the guarded product line always has it).
+    #[arg(long)]
+    pub monitor: bool,
     /// Start poses per scene × stress test in the tuning set of the equal-safety comparison
     /// (0: run the main matrix only — no C1, equal-safety or learning-curve studies).
     #[arg(long, default_value_t = 1)]
@@ -290,6 +294,7 @@ fn campaign(args: &EvaluateArgs) -> anyhow::Result<Campaign> {
         users,
         starts: args.starts,
         main_guard: args.guard,
+        main_monitor: args.monitor,
         seed: args.seed,
         model,
         assist,
@@ -548,8 +553,14 @@ pub fn run(args: &EvaluateArgs) -> anyhow::Result<()> {
     .with_context(|| format!("writing the manifest in {}", args.out.display()))?;
     let c = report::claims(&result);
     println!(
-        "{} episodes in {:.1} s; C1 (guard off): {} of {} episodes of `variance` under stress collided while blending",
-        result.episodes, result.wall_seconds, c.c1_colliding, c.c1_episodes
+        "{} episodes in {:.1} s; main matrix: {}",
+        result.episodes,
+        result.wall_seconds,
+        report::WholeEpisode::of(&result.main).line()
+    );
+    println!(
+        "C1 (guard off): {} of {} episodes of `variance` under stress collided while blending",
+        c.c1_colliding, c.c1_episodes
     );
     println!(
         "report: {}\nmetrics: {}\nplots: {n_plots} in {}",

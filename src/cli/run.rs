@@ -171,6 +171,17 @@ fn print_summary(args: &RunArgs, scene: &Scene, summary: &RunSummary, wall: f64)
         collisions.len(),
         summary.min_clearance_m
     );
+    let a = &summary.assistance;
+    if a.state != blendchair::sim::AssistState::Off {
+        println!(
+            "  assistance: {}{}",
+            a.state.name(),
+            a.doorway_reason
+                .as_ref()
+                .map(|r| format!(" ({r})"))
+                .unwrap_or_default()
+        );
+    }
     for c in collisions.iter().take(5) {
         println!(
             "    t = {:.2} s at ({:.2}, {:.2}) with solid #{} ({:?})",

@@ -31,6 +31,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::assist::guard::GuardParams;
 use crate::assist::look::LookParams;
+use crate::assist::monitor::MonitorParams;
+use crate::assist::progress::StuckParams;
 use crate::blend::BlendParams;
 use crate::chair::ChairParams;
 use crate::doorway::detector::DetectorParams;
@@ -126,6 +128,13 @@ pub struct AssistParams {
     pub guard_params: GuardParams,
     /// The bounded look-around when no doorway is in view at the request.
     pub look: LookParams,
+    /// Whether the collision monitor (not in the paper) checks every executed command while
+    /// assistance is requested.
+    pub monitor: bool,
+    /// The monitor's projection.
+    pub monitor_params: MonitorParams,
+    /// When active assistance without progress is stuck (the chair stops).
+    pub stuck: StuckParams,
 }
 
 impl Default for AssistParams {
@@ -145,6 +154,9 @@ impl AssistParams {
             guard: a.guard,
             guard_params: a.guard_params,
             look: a.look,
+            monitor: a.monitor,
+            monitor_params: a.monitor_params,
+            stuck: a.stuck,
         }
     }
 
@@ -158,6 +170,9 @@ impl AssistParams {
         a.guard = self.guard;
         a.guard_params = self.guard_params;
         a.look = self.look;
+        a.monitor = self.monitor;
+        a.monitor_params = self.monitor_params;
+        a.stuck = self.stuck;
     }
 }
 
@@ -456,6 +471,7 @@ impl Config {
             ));
         }
         validate_look(&a.look)?;
+        validate_monitor(&a.monitor_params, &a.stuck)?;
         self.users
             .validate()
             .map_err(|(f, m)| (format!("users.{f}"), m))?;
@@ -591,6 +607,49 @@ fn field_of(place: &str) -> &str {
 /// The highest physics rate a configuration may set, Hz (ten times the default 100 Hz; above
 /// it an episode's ticks outgrow any campaign).
 pub const MAX_PHYSICS_HZ: f32 = 1000.0;
+
+fn validate_monitor(m: &MonitorParams, s: &StuckParams) -> Result<(), (String, String)> {
+    let positive = [
+        ("monitor_params.horizon_s", m.horizon_s),
+        ("monitor_params.step_s", m.step_s),
+        ("stuck.after_s", s.after_s),
+    ];
+    for (name, v) in positive {
+        if !(v.is_finite() && v > 0.0) {
+            return Err((
+                format!("assist.{name}"),
+                format!("must be a positive number, got {v}"),
+            ));
+        }
+    }
+    if m.step_s > m.horizon_s || m.stop_within_s > m.horizon_s {
+        return Err((
+            "assist.monitor_params".into(),
+            format!(
+                "needs step_s and stop_within_s at most horizon_s ({} s), got {} and {}",
+                m.horizon_s, m.step_s, m.stop_within_s
+            ),
+        ));
+    }
+    let non_negative = [
+        ("monitor_params.stop_within_s", m.stop_within_s),
+        ("monitor_params.ir_padding_m", m.ir_padding_m),
+        ("monitor_params.ir_wall_half_m", m.ir_wall_half_m),
+        ("stuck.min_progress_m", s.min_progress_m),
+        ("stuck.forward_point_m", s.forward_point_m),
+        ("stuck.final_approach_m", s.final_approach_m),
+        ("stuck.heading_weight_m", s.heading_weight_m),
+    ];
+    for (name, v) in non_negative {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err((
+                format!("assist.{name}"),
+                format!("must be zero or a positive number, got {v}"),
+            ));
+        }
+    }
+    Ok(())
+}
 
 fn validate_look(l: &LookParams) -> Result<(), (String, String)> {
     if !(l.max_angle_deg.is_finite() && (0.0..=180.0).contains(&l.max_angle_deg)) {

@@ -6,13 +6,14 @@
 //! campaign seed — never from list positions ([`super::identity`]): a scene's episodes are the
 //! same whatever else the campaign holds, and `evaluate --only ID` re-runs any one of them.
 //!
-//! - **main** — scenes × blenders × users × starts, with the guard as configured
-//!   ([`Campaign::main_guard`]; off by default: the paper's method). The per-scene tables,
+//! - **main** — scenes × blenders × users × starts, with the guard and the collision
+//!   monitor as configured ([`Campaign::main_guard`], [`Campaign::main_monitor`]; off by
+//!   default: the paper's method). The per-scene tables,
 //!   C2 and C4 for the non-stress users, and the Fig. 5 traces.
 //! - **C1** ([`C1Study`]) — the variance blender alone (guard off) under all six timed stress
 //!   tests × scenes × starts × seeds: the safety claim. Also the data of C3.
-//! - **product** — the same stress tests with the safety guard on (the shipped product): a
-//!   separate line of the report, never a verdict.
+//! - **product** — the same stress tests with the safety guard and the collision monitor on
+//!   (the shipped product): a separate line of the report, never a verdict.
 //! - **tuning** and **judging** ([`EqualSafety`]) — each blender's parameter (variance and
 //!   constant-σ: the σ multiplier; distance: the gain) swept under stress on tuning starts;
 //!   the setting chosen by the rule of [`choose_setting`]; the chosen settings then run on
@@ -100,6 +101,9 @@ pub struct Campaign {
     pub starts: usize,
     /// Whether the main matrix runs with the safety guard.
     pub main_guard: bool,
+    /// Whether the main matrix runs with the collision monitor (the studies that judge the
+    /// paper's claims never do; the guarded product line always does).
+    pub main_monitor: bool,
     /// The campaign's seed (start poses, episode seeds and ids derive from it).
     pub seed: u64,
     /// The variance blender's model.
@@ -345,6 +349,7 @@ impl Campaign {
         let stress = self.stress();
         let unguarded = AssistConfig {
             guard: false,
+            monitor: false,
             ..self.assist.clone()
         };
         let families = self.start_families();
@@ -416,6 +421,7 @@ impl Campaign {
             if chosen.is_none() {
                 let main = AssistConfig {
                     guard: self.main_guard,
+                    monitor: self.main_monitor,
                     ..self.assist.clone()
                 };
                 for &blend in &self.blends {
@@ -511,12 +517,13 @@ impl Campaign {
 
     /// A sweep of the configuration field `path` over `values` (text, as on the command
     /// line), each applied to the main matrix's effective configuration: the campaign's
-    /// configuration with its assistance parameters (the guard as the main matrix runs). The
+    /// configuration with its assistance parameters (the guard and monitor as the main matrix runs). The
     /// error is (what, expected) for the caller to place; a value listed twice is refused.
     pub fn sweep_of(&self, path: &str, values: &[String]) -> Result<Sweep, (String, String)> {
         let mut base = (*self.config).clone();
         base.assist = crate::config::AssistParams::of(&AssistConfig {
             guard: self.main_guard,
+            monitor: self.main_monitor,
             ..self.assist.clone()
         });
         let mut out = Vec::new();

@@ -1,11 +1,15 @@
 //! One evaluation episode: a scene, a start pose, a blender and a user model, run headless
-//! until the goal is reached, the chair is stuck, or time runs out; then its metrics.
+//! until the goal is reached, the chair is stuck (assistance's `Stuck` state), or time runs
+//! out; then its metrics. Collisions are counted over the whole episode, each attributed
+//! to the assistance state and the driver (user, planner, blend) at the tick it began;
+//! an episode that fails is classified ([`Failure`]).
 
 use std::sync::Arc;
 
 use serde::Serialize;
 
 use super::summary::{RunSummary, goal_reached};
+use crate::assist::Driver;
 use crate::blend::BlendMode;
 use crate::chair::ChairParams;
 use crate::geom::{Pose2, sampled_clearance};
@@ -36,6 +40,60 @@ impl Default for EpisodeParams {
     }
 }
 
+/// Why an episode did not succeed (the `failure` column; empty on success).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Failure {
+    /// Assistance never had a doorway goal (none in the scene, or not detected).
+    NoDoorway,
+    /// Stuck while the planner found no path or no feasible goal (`NoPath`, `InvalidGoal`).
+    NoPath,
+    /// Stuck otherwise: no progress toward the goal (no feasible trajectory, or blocked).
+    Stuck,
+    /// The goal was reached, with a collision on the way.
+    Collision,
+    /// Time ran out (or the run could not start).
+    Timeout,
+}
+
+impl Failure {
+    /// The class's name in reports (`no-doorway`, `no-path`, `stuck`, `collision`, `timeout`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Failure::NoDoorway => "no-doorway",
+            Failure::NoPath => "no-path",
+            Failure::Stuck => "stuck",
+            Failure::Collision => "collision",
+            Failure::Timeout => "timeout",
+        }
+    }
+
+    /// The class of an episode's outcome; `None` on success.
+    pub fn classify(
+        success: bool,
+        reached: bool,
+        doorway_found: bool,
+        state: AssistState,
+        planner: Option<crate::planner::PlannerStatus>,
+    ) -> Option<Self> {
+        use crate::planner::PlannerStatus as P;
+        Some(if success {
+            return None;
+        } else if reached {
+            Failure::Collision
+        } else if !doorway_found {
+            Failure::NoDoorway
+        } else if state == AssistState::Stuck {
+            match planner {
+                Some(P::NoPath | P::InvalidGoal) => Failure::NoPath,
+                _ => Failure::Stuck,
+            }
+        } else {
+            Failure::Timeout
+        })
+    }
+}
+
 /// One row of `metrics.csv`.
 #[derive(Debug, Clone, Serialize)]
 pub struct EpisodeMetrics {
@@ -50,6 +108,8 @@ pub struct EpisodeMetrics {
     pub param: Option<f32>,
     /// Whether the safety guard was on.
     pub guard: bool,
+    /// Whether the collision monitor was on.
+    pub monitor: bool,
     /// The scene's name.
     pub scene: String,
     /// The blender's name.
@@ -74,10 +134,24 @@ pub struct EpisodeMetrics {
     /// Whether assistance ever had a doorway goal (false: the detector never found the door,
     /// and the user drove alone).
     pub doorway_found: bool,
-    /// Collisions (starts of contact).
+    /// Why the episode failed (empty on success).
+    pub failure: Option<Failure>,
+    /// Collisions (starts of contact) over the whole episode.
     pub collisions: usize,
     /// Collisions that began while assistance was active (blending running).
     pub collisions_assisted: usize,
+    /// Collisions that began while the user drove alone (assistance off, no doorway,
+    /// reached).
+    pub collisions_user: usize,
+    /// … while the planner drove alone (the `planner` blender, the guard's override).
+    pub collisions_planner: usize,
+    /// … while a blend of the two drove.
+    pub collisions_blend: usize,
+    /// Every collision as `t state driver` (s, assistance state, driver), `;`-separated.
+    pub collision_detail: String,
+    /// Control ticks on which the collision monitor slowed / stopped the chair.
+    pub monitor_slowed: u32,
+    pub monitor_stopped: u32,
     /// The smallest clearance on the way, m.
     pub min_clearance_m: f32,
     /// Time to the goal, or the time the episode ran.
@@ -109,6 +183,7 @@ impl EpisodeMetrics {
             set: String::new(),
             param: None,
             guard: false,
+            monitor: false,
             scene: String::new(),
             blend: String::new(),
             user: String::new(),
@@ -120,8 +195,15 @@ impl EpisodeMetrics {
             success: false,
             reached_goal: false,
             doorway_found: false,
+            failure: None,
             collisions: 0,
             collisions_assisted: 0,
+            collisions_user: 0,
+            collisions_planner: 0,
+            collisions_blend: 0,
+            collision_detail: String::new(),
+            monitor_slowed: 0,
+            monitor_stopped: 0,
             min_clearance_m: 0.0,
             time_s: 0.0,
             path_length_m: 0.0,
@@ -211,6 +293,7 @@ fn run(
 ) -> (EpisodeMetrics, Trace, Option<RunLog>) {
     let mut m = EpisodeMetrics {
         guard: spec.assist.guard,
+        monitor: spec.assist.monitor,
         scene: spec.scene.name().to_string(),
         blend: spec.blend.name().to_string(),
         user: spec.user.name(),
@@ -249,8 +332,12 @@ fn run(
             return (m, Trace::default(), None);
         }
     };
-    // The episode ends the tick the goal is reached (assistance then hands back to the user).
-    while sim.time() < p.timeout && !goal_reached(&sim) {
+    // The episode ends the tick the goal is reached (assistance then hands back to the user)
+    // or the chair is stuck (it stays stopped until the button is released).
+    while sim.time() < p.timeout
+        && !goal_reached(&sim)
+        && sim.assistance().state != AssistState::Stuck
+    {
         sim.step();
         observe(&sim);
     }
@@ -270,13 +357,42 @@ fn run(
     let mut last: Option<(f32, f32, f32)> = None; // (t, ω, dω/dt)
     let mut jerk_sq = Vec::new();
     let mut last_collisions = 0;
+    let mut detail = Vec::new();
     for r in &log.rows {
-        if r.collisions > last_collisions && r.assist_state == AssistState::Active {
-            m.collisions_assisted += (r.collisions - last_collisions) as usize;
+        if r.collisions > last_collisions {
+            let n = (r.collisions - last_collisions) as usize;
+            if r.assist_state == AssistState::Active {
+                m.collisions_assisted += n;
+            }
+            match r.driver {
+                Driver::User => m.collisions_user += n,
+                Driver::Planner => m.collisions_planner += n,
+                Driver::Blend => m.collisions_blend += n,
+            }
+            detail.push(format!(
+                "{:.2} {} {}",
+                r.t,
+                r.assist_state.name(),
+                r.driver.name()
+            ));
         }
         last_collisions = r.collisions;
-        m.doorway_found |= matches!(r.assist_state, AssistState::Active | AssistState::Reached);
+        m.doorway_found |= matches!(
+            r.assist_state,
+            AssistState::Active | AssistState::Reached | AssistState::Stuck
+        );
     }
+    m.collision_detail = detail.join("; ");
+    let view = sim.assistance();
+    m.monitor_slowed = view.monitor_slowed;
+    m.monitor_stopped = view.monitor_stopped;
+    m.failure = Failure::classify(
+        m.success,
+        m.reached_goal,
+        m.doorway_found,
+        summary.assistance.state,
+        summary.assistance.planner_status,
+    );
     for r in log
         .rows
         .iter()

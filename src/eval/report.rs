@@ -8,7 +8,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use super::campaign::{CampaignResult, STRESS_USERS, Set};
-use super::episode::EpisodeMetrics;
+use super::episode::{EpisodeMetrics, Failure};
 use super::stats::{Interval, diff_ci, mean_ci, proportion_ci};
 use crate::blend::BlendMode;
 
@@ -290,6 +290,119 @@ fn group_line(ms: &[&EpisodeMetrics], seed: u64) -> String {
     )
 }
 
+/// Whole-episode safety over a set of rows (issue 13, item 5): every collision counts,
+/// whoever drove.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct WholeEpisode {
+    pub episodes: usize,
+    /// Episodes with at least one collision anywhere in them.
+    pub colliding: usize,
+    pub collisions: usize,
+    /// Collisions while blending (assistance active), the paper's count.
+    pub while_blending: usize,
+    /// Collisions by driver.
+    pub by_user: usize,
+    pub by_planner: usize,
+    pub by_blend: usize,
+    pub successes: usize,
+    /// Control ticks the collision monitor slowed / stopped the chair.
+    pub monitor_slowed: u64,
+    pub monitor_stopped: u64,
+}
+
+impl WholeEpisode {
+    /// The counts over `rows` (rows that failed to run are left out).
+    pub fn of<'a>(rows: impl IntoIterator<Item = &'a EpisodeMetrics>) -> Self {
+        let mut w = Self::default();
+        for m in rows.into_iter().filter(|m| m.error.is_empty()) {
+            w.episodes += 1;
+            w.colliding += usize::from(m.collisions > 0);
+            w.collisions += m.collisions;
+            w.while_blending += m.collisions_assisted;
+            w.by_user += m.collisions_user;
+            w.by_planner += m.collisions_planner;
+            w.by_blend += m.collisions_blend;
+            w.successes += usize::from(m.success);
+            w.monitor_slowed += u64::from(m.monitor_slowed);
+            w.monitor_stopped += u64::from(m.monitor_stopped);
+        }
+        w
+    }
+
+    /// One line: colliding episodes and collisions over whole episodes, with "while
+    /// blending" and the drivers beside them.
+    pub fn line(&self) -> String {
+        format!(
+            "{} of {} episodes collided ({} collisions over whole episodes: user {}, planner {}, blend {}; {} while blending); {} succeeded",
+            self.colliding,
+            self.episodes,
+            self.collisions,
+            self.by_user,
+            self.by_planner,
+            self.by_blend,
+            self.while_blending,
+            self.successes
+        )
+    }
+}
+
+/// The scene family of a generated scene's name (`corridor-2024-0003` → `corridor`); a
+/// shipped scene is its own family.
+pub fn scene_family(name: &str) -> &str {
+    let mut parts = name.rsplitn(3, '-');
+    match (parts.next(), parts.next(), parts.next()) {
+        (Some(i), Some(seed), Some(family))
+            if i.chars().all(|c| c.is_ascii_digit())
+                && seed.chars().all(|c| c.is_ascii_digit()) =>
+        {
+            family
+        }
+        _ => name,
+    }
+}
+
+/// The main matrix's outcomes per scene family and blender: episodes, successes,
+/// whole-episode colliding episodes and collisions, and every failure by class.
+fn failure_table(main: &[EpisodeMetrics]) -> String {
+    const CLASSES: [Failure; 5] = [
+        Failure::NoDoorway,
+        Failure::NoPath,
+        Failure::Stuck,
+        Failure::Timeout,
+        Failure::Collision,
+    ];
+    let mut groups: BTreeMap<(&str, &str), Vec<&EpisodeMetrics>> = BTreeMap::new();
+    for m in main.iter().filter(|m| m.error.is_empty()) {
+        groups
+            .entry((scene_family(&m.scene), m.blend.as_str()))
+            .or_default()
+            .push(m);
+    }
+    let mut s = String::from(
+        "| family | blend | n | success | colliding episodes | collisions | no doorway | no path | stuck | timeout | reached with a collision | monitor slowed / stopped (ticks) |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for ((family, blend), ms) in &groups {
+        let w = WholeEpisode::of(ms.iter().copied());
+        let count = |f: Failure| ms.iter().filter(|m| m.failure == Some(f)).count();
+        let _ = writeln!(
+            s,
+            "| {family} | {blend} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} / {} |",
+            w.episodes,
+            w.successes,
+            w.colliding,
+            w.collisions,
+            count(CLASSES[0]),
+            count(CLASSES[1]),
+            count(CLASSES[2]),
+            count(CLASSES[3]),
+            count(CLASSES[4]),
+            w.monitor_slowed,
+            w.monitor_stopped,
+        );
+    }
+    s
+}
+
 /// Renders `report.md`; `figures` are report-relative paths of images to include.
 pub fn render(r: &CampaignResult, title: &str) -> String {
     render_with_figures(r, title, &[])
@@ -357,6 +470,33 @@ pub fn render_with_rerun(
         }
         let _ = writeln!(s);
     }
+    let main_monitor = r.main.iter().any(|m| m.monitor);
+    let _ = writeln!(
+        s,
+        "## Safety over whole episodes\n\nEvery collision counts, whoever drove (the user alone when assistance has no doorway, the planner, or the blend); \"while blending\" (the paper's count) is beside it.\n\n- Main matrix ({}, {}): {}.\n- All sets: {}.\n",
+        if r.main_guard {
+            "guard on"
+        } else {
+            "guard off"
+        },
+        if main_monitor {
+            "collision monitor on"
+        } else {
+            "collision monitor off"
+        },
+        WholeEpisode::of(&r.main).line(),
+        WholeEpisode::of(
+            r.main
+                .iter()
+                .chain(r.studies.iter().map(|row| &row.metrics))
+        )
+        .line(),
+    );
+    let _ = writeln!(
+        s,
+        "### Outcomes and failures per scene family (main matrix)\n\n{}",
+        failure_table(&r.main)
+    );
     let _ = writeln!(
         s,
         "## How the claims are judged (stated before the numbers)\n"

@@ -18,7 +18,8 @@ pub struct AssistSummary {
     pub reached_at: Option<f32>,
     /// The planner's latest status (serialized by name: `Driving`, `GoalReached`, …).
     pub planner_status: Option<crate::planner::PlannerStatus>,
-    /// Why there is no doorway, when assistance has no goal and says why.
+    /// Why there is no doorway, when assistance has no goal and says why; or why it is
+    /// stuck.
     pub doorway_reason: Option<String>,
 }
 
@@ -31,7 +32,10 @@ pub fn read_assistance(sim: &Sim) -> AssistSummary {
         goal: a.goal,
         reached_at: a.reached_at,
         planner_status: a.plan.map(|p| p.status),
-        doorway_reason: a.reason.filter(|_| a.goal.is_none()).map(|r| r.to_string()),
+        doorway_reason: a
+            .reason
+            .filter(|_| a.goal.is_none() || a.state == AssistState::Stuck)
+            .map(|r| r.to_string()),
     }
 }
 

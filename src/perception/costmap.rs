@@ -21,7 +21,9 @@
 //! penalty (`PlannerParams::unknown_penalty`) — as move_base's local costmap does with
 //! `track_unknown_space: false`. Behind the chair, where the camera has never looked, and
 //! beyond the window, everything is unknown; refusing to cross it would leave the chair
-//! unable to plan toward a goal seen through a doorway.
+//! unable to plan toward a goal seen through a doorway. A *rollout* whose swept footprint
+//! enters unknown cells, though, is admitted only at creep speed while the side IR confirm
+//! it (`PlannerParams::unknown_sweep`, issue 13).
 
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};

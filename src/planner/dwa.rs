@@ -10,6 +10,12 @@
 //! in that range in O(1). Poses farther from every lethal cell than the rectangle's
 //! circumscribed radius (by the costmap's distance transform), or whose three covering
 //! circles are each clear of lethal cells, skip the exact test.
+//!
+//! **Unknown cells.** The same row-by-row test against a "next unknown cell" table
+//! ([`FootprintChecker::enters_unknown_at`]) says whether the footprint overlaps a cell
+//! never observed (cost [`NO_INFORMATION`], or off the window): a rollout that does is
+//! *blind* ([`Rollout::blind`]), and the planner admits it only at creep speed while the
+//! side IR confirm the space beside the chair ([`super::params::UnknownSweepParams`]).
 
 use glam::Vec2;
 
@@ -24,10 +30,12 @@ pub struct FootprintChecker {
     /// For each cell, the column of the first lethal cell at or right of it in its row
     /// (`size.x` when none).
     next_lethal: Vec<u16>,
+    /// The same for unknown (`NO_INFORMATION`) cells.
+    next_unknown: Vec<u16>,
     /// Squared distance from each cell centre to the nearest lethal cell centre, cells².
     dist2: Vec<f32>,
     /// Half extents of the padded footprint.
-    half: Vec2,
+    pub(crate) half: Vec2,
     /// Half the spacing of the three covering circles.
     cover_half_step: f32,
     /// Squared distances (cells²) a cell's nearest lethal cell must exceed for the whole
@@ -44,13 +52,17 @@ impl FootprintChecker {
         let (w, h) = (geom.size.x as usize, geom.size.y as usize);
         let costs = costmap.costs();
         let mut next_lethal = vec![0u16; w * h];
+        let mut next_unknown = vec![0u16; w * h];
         for y in 0..h {
-            let mut next = w as u16;
+            let (mut next, mut next_u) = (w as u16, w as u16);
             for x in (0..w).rev() {
-                if costs[y * w + x] == LETHAL {
-                    next = x as u16;
+                match costs[y * w + x] {
+                    LETHAL => next = x as u16,
+                    NO_INFORMATION => next_u = x as u16,
+                    _ => {}
                 }
                 next_lethal[y * w + x] = next;
+                next_unknown[y * w + x] = next_u;
             }
         }
         let slack = std::f32::consts::SQRT_2;
@@ -60,6 +72,7 @@ impl FootprintChecker {
         Self {
             geom,
             next_lethal,
+            next_unknown,
             dist2: costmap.distances_squared().to_vec(),
             half: half_extents,
             cover_half_step: half_extents.x / 3.0,
@@ -102,6 +115,25 @@ impl FootprintChecker {
         if clear(u) && clear(u + step) && clear(u - step) {
             return false;
         }
+        self.overlaps(&self.next_lethal, u, heading)
+            .unwrap_or(false)
+    }
+
+    /// Whether the footprint at a position and unit heading overlaps a cell never observed
+    /// (cost `NO_INFORMATION`) or reaches off the window.
+    pub fn enters_unknown_at(&self, p: Vec2, heading: Vec2) -> bool {
+        let u = self.geom.to_cell_units(p);
+        self.overlaps(&self.next_unknown, u, heading)
+            .unwrap_or(true)
+    }
+
+    /// Whether the footprint centred at `u` (cell units) overlaps a cell flagged in `table`
+    /// (a "next flagged cell to the right" table); `None` when the footprint reaches off the
+    /// window (the parts on it are checked first: a hit there is `Some(true)`).
+    fn overlaps(&self, table: &[u16], u: Vec2, heading: Vec2) -> Option<bool> {
+        let g = &self.geom;
+        let (w, h) = (g.size.x as i32, g.size.y as i32);
+        let mut off_window = false;
         let inv = 1.0 / g.resolution;
         let fwd = heading * (self.half.x * inv);
         let left = heading.perp() * (self.half.y * inv);
@@ -124,8 +156,9 @@ impl FootprintChecker {
         let rgt = corners[(b + 1) % 4];
         let top = corners[(b + 2) % 4];
         let lft = corners[(b + 3) % 4];
-        let row0 = floor_i32(bot.y).max(0);
-        let row1 = floor_i32(top.y).min(h - 1);
+        let (row0, row1) = (floor_i32(bot.y), floor_i32(top.y));
+        off_window |= row0 < 0 || row1 > h - 1;
+        let (row0, row1) = (row0.max(0), row1.min(h - 1));
         let slope = |a: Vec2, c: Vec2| {
             let dy = c.y - a.y;
             if dy.abs() < 1e-6 {
@@ -165,13 +198,14 @@ impl FootprintChecker {
             if rgt.y >= ya && rgt.y <= yb {
                 xmax = xmax.max(rgt.x);
             }
-            let c0 = floor_i32(xmin).max(0);
-            let c1 = floor_i32(xmax).min(w - 1);
-            if c0 <= c1 && (self.next_lethal[(row * w + c0) as usize] as i32) <= c1 {
-                return true;
+            let (c0, c1) = (floor_i32(xmin), floor_i32(xmax));
+            off_window |= c0 < 0 || c1 > w - 1;
+            let (c0, c1) = (c0.max(0), c1.min(w - 1));
+            if c0 <= c1 && (table[(row * w + c0) as usize] as i32) <= c1 {
+                return Some(true);
             }
         }
-        false
+        (!off_window).then_some(false)
     }
 }
 
@@ -219,6 +253,13 @@ pub struct Rollout {
     pub unknown_fraction: f32,
     /// Whether the footprint hit a lethal cell somewhere along the horizon.
     pub collided: bool,
+    /// Whether the footprint overlapped a cell never observed (or off the window)
+    /// somewhere along the horizon; only checked with [`RolloutLimits::check_unknown`].
+    pub blind: bool,
+    /// Whether every padded footprint corner along the horizon stayed inside the walls
+    /// the side IR beams saw at the start ([`RolloutLimits::side`]; only checked with
+    /// `check_unknown`, else true).
+    pub ir_confirmed: bool,
 }
 
 /// Limits for a rollout.
@@ -235,6 +276,13 @@ pub struct RolloutLimits {
     pub max_displacement: f32,
     /// Circumscribed radius of the footprint, metres (for the displacement bound).
     pub circumscribed: f32,
+    /// Whether to check the footprint against unknown cells ([`Rollout::blind`]).
+    pub check_unknown: bool,
+    /// What the side IR beams see, the chair's half width and the margin the swept corners
+    /// keep from those walls ([`Rollout::ir_confirmed`]).
+    pub side: super::params::SideClearance,
+    pub side_half_width: f32,
+    pub side_margin: f32,
 }
 
 /// Simulates a target (v, ω) from the current state, ramping under the acceleration
@@ -269,6 +317,9 @@ pub fn rollout(
     let costs = costmap.costs();
     let (gw, gh) = (geom.size.x as i32, geom.size.y as i32);
     let mut collided = false;
+    let mut blind = false;
+    let mut ir_confirmed = true;
+    let (frame, half) = (Vec2::from_angle(start.theta), checker.half);
     for k in 0..steps {
         let wt = if (k as f32 + 0.5) * dt < turn_time {
             target.1
@@ -298,6 +349,17 @@ pub fn rollout(
             collided = true;
             break;
         }
+        if lim.check_unknown {
+            if !blind && checker.enters_unknown_at(pos, heading) {
+                blind = true;
+            }
+            for (sx, sy) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+                let q = pos + heading * (sx * half.x) + heading.perp() * (sy * half.y)
+                    - start.position();
+                let (x, y) = (frame.dot(q), frame.perp().dot(q));
+                ir_confirmed &= lim.side.admits(x, y, lim.side_half_width, lim.side_margin);
+            }
+        }
     }
     let pose = Pose2::new(pos.x, pos.y, crate::geom::wrap_angle(theta));
     Rollout {
@@ -306,6 +368,8 @@ pub fn rollout(
         max_cost,
         unknown_fraction: unknown as f32 / steps as f32,
         collided,
+        blind,
+        ir_confirmed,
     }
 }
 
@@ -415,6 +479,10 @@ mod tests {
             max_step: 0.1,
             max_displacement: 0.075,
             circumscribed: 0.62,
+            check_unknown: true,
+            side: crate::planner::SideClearance::NONE,
+            side_half_width: 0.325,
+            side_margin: 0.05,
         };
         // From rest, target 0.5 m/s straight: 0.5 s ramp (0.125 m) then 1 s at 0.5 m/s.
         let start = Pose2::new(-0.2, -0.3, 0.0);

@@ -28,6 +28,12 @@
 //!    after one control period, which lies inside the dynamic window. No admissible
 //!    rollout is [`PlannerStatus::NoFeasibleTrajectory`].
 //!
+//! **Unknown space** ([`UnknownSweepParams`]): a rollout whose footprint enters cells never
+//! observed is *blind*; it is admitted only with targets within the creep speeds and, when
+//! it turns, only while the side IR beams confirm the space beside the chair
+//! ([`LocalPlanner::set_side_clearance`]). The creep targets are sampled besides the grid.
+//! The turn in place at the goal follows the same rule.
+//!
 //! A goal beyond the rolling window (the doorway goal is 1 m past a door seen up to 4 m
 //! away; the window reaches 3 m) is planned to through the window's edge, as if the
 //! space beyond were unknown; the window catches up with it as the chair drives.
@@ -54,7 +60,7 @@ pub mod dwa;
 pub mod params;
 pub mod path;
 
-pub use params::PlannerParams;
+pub use params::{PlannerParams, SideClearance, SideLine, UnknownSweepParams};
 
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
@@ -129,6 +135,7 @@ pub struct LocalPlanner {
     path: Vec<Vec2>,
     latched_goal: Option<Pose2>,
     field_builds: u64,
+    side: SideClearance,
 }
 
 impl LocalPlanner {
@@ -142,6 +149,7 @@ impl LocalPlanner {
             path: Vec::new(),
             latched_goal: None,
             field_builds: 0,
+            side: SideClearance::NONE,
         }
     }
 
@@ -158,6 +166,30 @@ impl LocalPlanner {
     /// How many times the Dijkstra field was (re)built, for tests of the cache.
     pub fn field_builds(&self) -> u64 {
         self.field_builds
+    }
+
+    /// What the side IR beams see, for the next cycles' blind rollouts
+    /// ([`UnknownSweepParams`]); [`SideClearance::NONE`] (the default) confirms nothing.
+    pub fn set_side_clearance(&mut self, side: SideClearance) {
+        self.side = side;
+    }
+
+    /// The cost-to-go (cost-weighted metres along the Dijkstra field) from a point to the
+    /// goal of the latest cycle, on that cycle's field; `None` without a field, infinite
+    /// where the field does not reach.
+    pub fn cost_to_go(&self, p: Vec2) -> Option<f32> {
+        match &self.cache.as_ref()?.field {
+            Ok(f) => Some(f.value_at(p)),
+            Err(_) => None,
+        }
+    }
+
+    /// Whether a blind rollout with targets (v, ω), confirmed or not by the side IR, may
+    /// be executed now.
+    fn blind_admitted(&self, v: f32, omega: f32, ir_confirmed: bool) -> bool {
+        let u = &self.params.unknown_sweep;
+        let slow = v.abs() <= u.creep_speed + 1e-4 && omega.abs() <= u.creep_angular_speed + 1e-4;
+        slow && ir_confirmed
     }
 
     /// Forgets the cached field and the goal latch.
@@ -285,6 +317,10 @@ impl LocalPlanner {
             max_step: p.sim_step,
             max_displacement: 1.5 * geom.resolution,
             circumscribed: self.padded_half_extents().length(),
+            check_unknown: p.unknown_sweep.enabled,
+            side: self.side,
+            side_half_width: self.chair.width * 0.5,
+            side_margin: p.unknown_sweep.ir_margin_m,
         };
         let arrival_cap = (p.arrival_gain * dist).max(p.arrival_min_speed);
         let v_hi = p
@@ -304,6 +340,13 @@ impl LocalPlanner {
             .map(|i| -w_hi + 2.0 * w_hi * i as f32 / (p.w_samples - 1) as f32)
             .collect();
         w_targets.push(velocity.1.clamp(-w_hi, w_hi));
+        if p.unknown_sweep.enabled {
+            // The creep targets, for blind rollouts.
+            let u = &p.unknown_sweep;
+            v_targets.push(u.creep_speed.min(v_hi));
+            let w_creep = u.creep_angular_speed.min(w_hi);
+            w_targets.extend([-w_creep, w_creep]);
+        }
         let mut best: Option<(f32, (f32, f32))> = None;
         for &vt in &v_targets {
             for &wt in &w_targets {
@@ -321,7 +364,7 @@ impl LocalPlanner {
                         turn,
                         &lim,
                     );
-                    if r.collided {
+                    if r.collided || (r.blind && !self.blind_admitted(vt, wt, r.ir_confirmed)) {
                         continue;
                     }
                     let allowed = p.max_speed
@@ -385,18 +428,46 @@ impl LocalPlanner {
         let p = &self.params;
         // Check the sweep to the goal heading in steps of at most 2°.
         let steps = ((yaw_err.abs() / 2f32.to_radians()).ceil() as usize).max(1);
-        let sweep_ok = (1..=steps).all(|k| {
-            !checker.collides(Pose2::new(
+        let at = |k: usize| {
+            Pose2::new(
                 pose.x,
                 pose.y,
                 pose.theta + yaw_err * k as f32 / steps as f32,
-            ))
-        });
-        if !sweep_ok {
+            )
+        };
+        if (1..=steps).any(|k| checker.collides(at(k))) {
             return PlanOutput::stop(PlannerStatus::NoFeasibleTrajectory);
         }
         let alpha = self.chair.max_angular_accel;
-        let w_hi = p.max_angular_speed.min(self.chair.max_angular_speed);
+        let mut w_hi = p.max_angular_speed.min(self.chair.max_angular_speed);
+        let u = &p.unknown_sweep;
+        if u.enabled
+            && (1..=steps).any(|k| {
+                let q = at(k);
+                checker.enters_unknown_at(q.position(), Vec2::from_angle(q.theta))
+            })
+        {
+            // A blind sweep: slowly, and only while the side IR confirm it.
+            let half = self.padded_half_extents();
+            let confirmed = (1..=steps).all(|k| {
+                let (s, c) = (yaw_err * k as f32 / steps as f32).sin_cos();
+                [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)]
+                    .iter()
+                    .all(|(sx, sy)| {
+                        let (x0, y0) = (sx * half.x, sy * half.y);
+                        self.side.admits(
+                            x0 * c - y0 * s,
+                            x0 * s + y0 * c,
+                            self.chair.width * 0.5,
+                            u.ir_margin_m,
+                        )
+                    })
+            });
+            if !confirmed {
+                return PlanOutput::stop(PlannerStatus::NoFeasibleTrajectory);
+            }
+            w_hi = w_hi.min(u.creep_angular_speed);
+        }
         // Fast enough to get there, slow enough to stop at the goal heading.
         let w_des = yaw_err.signum()
             * w_hi

@@ -87,6 +87,147 @@ pub struct PlannerParams {
     /// planner works within its window and a short horizon beyond (a doorway seen at the
     /// Kinect's 4 m range plus the 1 m to the goal, with margin).
     pub max_goal_distance: f32,
+    /// How a swept footprint that enters unknown cells is treated (issue 13, item 2).
+    pub unknown_sweep: UnknownSweepParams,
+}
+
+/// The rule for rollouts whose swept footprint enters cells never observed (not in the
+/// paper; Nav2's `track_unknown_space` with a creep allowance). The depth camera sees
+/// nothing nearer than 0.8 m nor outside its 57° view, so the space beside and behind the
+/// chair is mostly unknown: turning in place there into an unseen wall is what the
+/// planner did before this rule. A *blind* rollout (its padded footprint overlaps an
+/// unknown cell, or the window's edge, somewhere along the horizon) is admitted only when
+/// its targets are within the creep speeds and the side IR beams confirm it
+/// ([`SideClearance`]): each side is taken as walls at its beams' ranges (the beam nearest
+/// along the chair, and beyond the outermost beams the line through the two outermost hits
+/// where an oblique wall closes in), and every swept corner must
+/// stay `ir_margin_m` inside those walls ([`crate::planner::dwa::Rollout::ir_confirmed`]).
+/// Ahead of the chair, where no side beam looks, the creep speed and the collision
+/// monitor are the protection. Cells under the chair's own footprint are known free (the
+/// perception clears them, as Nav2's footprint clearing does).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(default, deny_unknown_fields)]
+pub struct UnknownSweepParams {
+    /// Apply the rule (false: unknown cells are only penalised by `unknown_weight`, the
+    /// behaviour before issue 13).
+    pub enabled: bool,
+    /// Highest linear target speed of a blind rollout, m/s (0.15 m/s: the chair stops
+    /// from it within 1 cm at its 2 m/s² braking limit).
+    pub creep_speed: f32,
+    /// Highest angular target speed of a blind rollout, rad/s (0.35 rad/s: the front
+    /// corners, 0.62 m from the centre, move at 0.22 m/s).
+    pub creep_angular_speed: f32,
+    /// How far inside the walls the side beams see a blind rollout's swept corners must
+    /// stay, m (5 cm: one costmap cell, and the IR noise at 1 m, 2 cm, twice).
+    pub ir_margin_m: f32,
+}
+
+impl Default for UnknownSweepParams {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            creep_speed: 0.15,
+            creep_angular_speed: 0.35,
+            ir_margin_m: 0.05,
+        }
+    }
+}
+
+/// What the side IR beams see on one side of the chair: per beam, its position along the
+/// chair's axis and its range beyond the side (infinite for no return), chair frame, m.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SideLine {
+    beams: [(f32, f32); 4],
+    n: usize,
+    /// A reading on this side was lost: nothing on it is confirmed.
+    lost: bool,
+}
+
+impl SideLine {
+    /// Adds one beam's reading: `Some(range)` for a return, `None` for no return within
+    /// its range; a lost reading is [`SideLine::lose`].
+    pub fn add(&mut self, x: f32, range: Option<f32>) {
+        if self.n < self.beams.len() {
+            self.beams[self.n] = (x, range.map_or(f32::INFINITY, |r| r.max(0.0)));
+            self.n += 1;
+        }
+    }
+
+    /// Marks a lost reading.
+    pub fn lose(&mut self) {
+        self.lost = true;
+    }
+
+    /// How far beyond the side the seen wall lies at `x` along the chair's axis, m: the
+    /// range of the beam nearest in x; ahead of the front beam (behind the rear one), when
+    /// that beam has a hit, also no farther than the line through it and the next hit,
+    /// where an oblique wall closes in. Infinite with no beam, 0 when a reading is lost.
+    pub fn at(&self, x: f32) -> f32 {
+        if self.lost {
+            return 0.0;
+        }
+        let beams = &self.beams[..self.n];
+        let Some(&(_, near)) = beams
+            .iter()
+            .min_by(|a, b| (a.0 - x).abs().total_cmp(&(b.0 - x).abs()))
+        else {
+            return f32::INFINITY;
+        };
+        let hits: Vec<(f32, f32)> = beams.iter().copied().filter(|b| b.1.is_finite()).collect();
+        let (lo, hi) = beams
+            .iter()
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(l, h), b| {
+                (l.min(b.0), h.max(b.0))
+            });
+        // A beam with no return there says nothing closes in ahead of it.
+        if hits.len() < 2 || (x >= lo && x <= hi) || !near.is_finite() {
+            return near;
+        }
+        // The two hits nearest the end x lies beyond.
+        let mut hits = hits;
+        hits.sort_by(|a, b| (a.0 - x).abs().total_cmp(&(b.0 - x).abs()));
+        let ((x0, r0), (x1, r1)) = (hits[0], hits[1]);
+        if (x0 - x1).abs() < 1e-4 {
+            return near;
+        }
+        let line = r0 + (r1 - r0) * (x - x0) / (x1 - x0);
+        near.min(line).max(0.0)
+    }
+}
+
+/// What the side IR beams see beside the chair, each side taken as a wall through its
+/// hits ([`SideLine`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SideClearance {
+    pub left: SideLine,
+    pub right: SideLine,
+}
+
+impl SideClearance {
+    /// Nothing confirmed (no IR, or lost readings).
+    pub const NONE: Self = Self {
+        left: SideLine {
+            beams: [(0.0, 0.0); 4],
+            n: 0,
+            lost: true,
+        },
+        right: SideLine {
+            beams: [(0.0, 0.0); 4],
+            n: 0,
+            lost: true,
+        },
+    };
+
+    /// Whether a point (x, y) of the swept footprint, in the chair frame where the beams
+    /// were read, stays `margin` inside the walls seen beyond the sides (half width
+    /// `half_width`), m.
+    pub fn admits(&self, x: f32, y: f32, half_width: f32, margin: f32) -> bool {
+        if y >= 0.0 {
+            y <= self.left.at(x) + half_width - margin
+        } else {
+            -y <= self.right.at(x) + half_width - margin
+        }
+    }
 }
 
 impl Default for PlannerParams {
@@ -121,6 +262,7 @@ impl Default for PlannerParams {
             approach_length: 2.0,
             approach_rate: 1.0,
             max_goal_distance: 6.0,
+            unknown_sweep: UnknownSweepParams::default(),
         }
     }
 }
@@ -164,6 +306,12 @@ impl PlannerParams {
             ("unknown_penalty", self.unknown_penalty),
             ("approach_length", self.approach_length),
             ("approach_rate", self.approach_rate),
+            ("unknown_sweep.creep_speed", self.unknown_sweep.creep_speed),
+            (
+                "unknown_sweep.creep_angular_speed",
+                self.unknown_sweep.creep_angular_speed,
+            ),
+            ("unknown_sweep.ir_margin_m", self.unknown_sweep.ir_margin_m),
         ];
         for (name, v) in non_negative {
             if !(v.is_finite() && v >= 0.0) {
@@ -206,5 +354,59 @@ impl PlannerParams {
     /// The control period, seconds.
     pub fn control_period(&self) -> f32 {
         1.0 / self.control_rate
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_side_is_the_nearest_beams_wall_and_an_oblique_wall_closes_in_ahead() {
+        // A wall 0.5 m beside the chair, parallel: the same everywhere.
+        let mut parallel = SideLine::default();
+        for x in [0.4, 0.0, -0.4] {
+            parallel.add(x, Some(0.5));
+        }
+        assert!((parallel.at(0.55) - 0.5).abs() < 1e-6);
+        assert!((parallel.at(-0.55) - 0.5).abs() < 1e-6);
+        // A wall closing in ahead (0.3 at the front beam, 0.5 mid, 0.7 rear): 0.225 at the
+        // front corner, 0.125 m ahead of the front beam.
+        let mut oblique = SideLine::default();
+        for (x, r) in [(0.4, 0.3), (0.0, 0.5), (-0.4, 0.7)] {
+            oblique.add(x, Some(r));
+        }
+        assert!(
+            (oblique.at(0.525) - 0.2375).abs() < 1e-4,
+            "{}",
+            oblique.at(0.525)
+        );
+        assert!(
+            (oblique.at(0.1) - 0.5).abs() < 1e-6,
+            "the mid beam is nearest"
+        );
+        assert!(
+            (oblique.at(-0.6) - 0.7).abs() < 1e-6,
+            "opening behind: the rear range"
+        );
+        // No return at the front: nothing closes in there.
+        let mut open_front = SideLine::default();
+        open_front.add(0.4, None);
+        open_front.add(0.0, Some(0.4));
+        open_front.add(-0.4, Some(0.8));
+        assert_eq!(open_front.at(0.55), f32::INFINITY);
+        // A lost reading confirms nothing; no beam at all sees nothing.
+        let mut lost = parallel;
+        lost.lose();
+        assert_eq!(lost.at(0.0), 0.0);
+        assert_eq!(SideLine::default().at(0.0), f32::INFINITY);
+        let side = SideClearance {
+            left: oblique,
+            right: parallel,
+        };
+        assert!(side.admits(0.525, 0.325 + 0.18, 0.325, 0.05));
+        assert!(!side.admits(0.525, 0.325 + 0.2, 0.325, 0.05));
+        assert!(side.admits(0.0, -(0.325 + 0.44), 0.325, 0.05));
+        assert!(!SideClearance::NONE.admits(0.0, 0.33, 0.325, 0.05));
     }
 }

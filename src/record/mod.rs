@@ -7,8 +7,9 @@
 //! of range or lost); the features `d_l`, `d_f`, `d_r` (m); assistance: `assist_state`
 //! (off, no-doorway, active, reached), the planner's `planner_v`, `planner_omega`,
 //! `planner_status`, the blender's `beta`, GMR's `sigma_l`, `sigma_r`, the `sigma_t` used in
-//! Eq. 2 and `delta_omega`; `clearance` (m, exact footprint-to-scene distance) and the
-//! running `collisions` count.
+//! Eq. 2 and `delta_omega`; who drove (`driver`: user, planner, blend) and what the
+//! collision monitor did (`monitor`: pass, slow, stop) at the latest control tick;
+//! `clearance` (m, exact footprint-to-scene distance) and the running `collisions` count.
 
 use std::path::Path;
 
@@ -49,6 +50,8 @@ pub struct LogRow {
     pub sigma_r: f32,
     pub sigma_t: f32,
     pub delta_omega: f32,
+    pub driver: crate::assist::Driver,
+    pub monitor: &'static str,
     pub clearance: f32,
     pub collisions: u32,
 }

@@ -186,5 +186,6 @@ pub fn assist_name(s: AssistState) -> &'static str {
         AssistState::Looking => "looking around",
         AssistState::Active => "active",
         AssistState::Reached => "reached",
+        AssistState::Stuck => "stuck",
     }
 }

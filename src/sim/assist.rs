@@ -4,9 +4,17 @@
 //! Phases, at the control rate: `Detect` ([`detect_doorway`]: feeds the state machine from
 //! the detector's frame or the scene's ground truth; the goal is held in the world frame by
 //! the tracker), `Plan` ([`plan_to_goal`]) and `Blend` ([`blend_commands`]: arbitration, then
-//! the safety guard). Each concern keeps its own resource: [`AssistStatus`] (the state
-//! machine and its goal), [`DoorwayTrack`], [`PlannerState`], [`BlendTelemetry`] and
-//! [`Guard`]. With the `user` blender only `Blend` runs (the user drives).
+//! the safety guard, then the collision monitor). Each concern keeps its own resource:
+//! [`AssistStatus`] (the state machine and its goal), [`DoorwayTrack`], [`PlannerState`]
+//! (with the progress watch), [`BlendTelemetry`], [`Guard`] and [`Monitor`]. With the
+//! `user` blender only `Blend` runs (the user drives).
+//!
+//! The collision monitor ([`crate::assist::monitor`], `AssistConfig::monitor`) checks
+//! every executed command while assistance is requested (the button held) — the user's
+//! alone when there is no doorway or it was lost, the planner's, the blend — so asking for
+//! assistance is safe even when nobody assists. With the button released the user drives
+//! as on a plain chair. The progress watch ([`crate::assist::progress`]) turns an active
+//! assistance that makes no progress into `Stuck`, which stops the chair.
 //!
 //! Safety, by construction: a planner that stops (no path, no feasible trajectory, bad
 //! goal or pose) stops the chair; a user device that disconnects during assistance leaves
@@ -23,8 +31,9 @@ use super::plugin::{SimBuilder, SimPlugin};
 use super::sensing::DetectorFrame;
 use super::{Sim, SimClock, SimConfig, SimError, SimSystems, every};
 use crate::assist::{
-    ArbiterInputs, AssistEvent, AssistMachine, AssistReason, AssistState, GuardParams,
-    GuardVerdict, LookAround, LookOutcome, LookParams, LookStep, SafetyGuard, arbitrate,
+    ArbiterInputs, AssistEvent, AssistMachine, AssistReason, AssistState, CollisionMonitor, Driver,
+    GuardParams, GuardVerdict, LookAround, LookOutcome, LookParams, LookStep, MonitorAction,
+    MonitorInputs, MonitorParams, ProgressWatch, SafetyGuard, StuckParams, arbitrate,
     sweep_is_known_free,
 };
 use crate::blend::{BlendMode, BlendOutput, BlendParams};
@@ -36,7 +45,7 @@ use crate::doorway::{
 use crate::geom::Pose2;
 use crate::input::UserCommand;
 use crate::learning::VarianceModel;
-use crate::planner::{LocalPlanner, PlanOutput, PlannerParams, PlannerStatus};
+use crate::planner::{LocalPlanner, PlanOutput, PlannerParams, PlannerStatus, SideClearance};
 use crate::sensors::depth::DepthCameraParams;
 
 /// Where the assistance goal comes from.
@@ -72,6 +81,16 @@ pub struct AssistConfig {
     pub guard_params: GuardParams,
     /// The bounded look-around when no doorway is in view at the request (issue 13).
     pub look: LookParams,
+    /// Collision monitor (not in the paper; issue 13, items 2 and 5): while assistance is
+    /// requested, every executed command is projected ahead on the costmap and the latest
+    /// IR hits and slowed or stopped before contact, and stopped on contact
+    /// ([`crate::assist::monitor`]). On by default (the product); the evaluation's
+    /// paper-method runs leave it off unless `evaluate --monitor`.
+    pub monitor: bool,
+    /// The monitor's projection.
+    pub monitor_params: MonitorParams,
+    /// When active assistance without progress is stuck ([`crate::assist::progress`]).
+    pub stuck: StuckParams,
 }
 
 impl Default for AssistConfig {
@@ -92,6 +111,9 @@ impl Default for AssistConfig {
             guard: true,
             guard_params: GuardParams::default(),
             look: LookParams::default(),
+            monitor: true,
+            monitor_params: MonitorParams::default(),
+            stuck: StuckParams::default(),
         }
     }
 }
@@ -159,6 +181,8 @@ pub struct PlannerState {
     /// (the tracked goal, the feasible goal planned to instead) while the tracked one is
     /// infeasible ([`crate::doorway::GoalParams::fallbacks`]).
     pub adapted: Option<(Pose2, Pose2)>,
+    /// No progress toward the goal for long is stuck.
+    pub progress: ProgressWatch,
 }
 
 /// What the blender did at the latest control tick.
@@ -171,7 +195,19 @@ pub struct BlendTelemetry {
     pub guarded: bool,
     /// Control ticks on which the guard overrode the blend.
     pub guard_count: u32,
+    /// Who drove at the latest control tick.
+    pub driver: Driver,
+    /// What the collision monitor did at the latest control tick (`Pass` when off).
+    pub monitor: MonitorAction,
+    /// Control ticks on which the monitor slowed the command.
+    pub monitor_slowed: u32,
+    /// Control ticks on which the monitor stopped the chair.
+    pub monitor_stopped: u32,
 }
+
+/// The collision monitor.
+#[derive(Resource, Debug)]
+pub struct Monitor(pub CollisionMonitor);
 
 /// The safety guard.
 #[derive(Resource, Debug)]
@@ -198,14 +234,20 @@ impl SimPlugin for AssistancePlugin {
                 planner: LocalPlanner::new(assist.planner, chair),
                 plan: None,
                 adapted: None,
+                progress: ProgressWatch::default(),
             })
             .insert_resource(BlendTelemetry {
                 blend: BlendOutput::default(),
                 sigma: (0.0, 0.0),
                 guarded: false,
                 guard_count: 0,
+                driver: Driver::User,
+                monitor: MonitorAction::Pass,
+                monitor_slowed: 0,
+                monitor_stopped: 0,
             })
-            .insert_resource(Guard(SafetyGuard::new(assist.guard_params)));
+            .insert_resource(Guard(SafetyGuard::new(assist.guard_params)))
+            .insert_resource(Monitor(CollisionMonitor::new(assist.monitor_params)));
         if assist.mode != BlendMode::User {
             sim.add_systems(SimSystems::Detect, detect_doorway.run_if(every(control_hz)))
                 .add_systems(SimSystems::Plan, plan_to_goal.run_if(every(control_hz)));
@@ -256,6 +298,7 @@ pub fn detect_doorway(
             planner.plan = None;
             planner.adapted = None;
             planner.planner.reset();
+            planner.progress.reset();
             track.reset();
         }
         *look = LookState::default();
@@ -371,8 +414,35 @@ fn in_camera_view(cam: &DepthCameraParams, pose: Pose2, p: Vec2) -> bool {
         && bearing < (cam.hfov_deg * 0.5).to_radians()
 }
 
+/// Above this forward speed the chair counts as moving for the progress watch, m/s.
+pub const MOVING_SPEED: f32 = 0.02;
+/// …or above this turn rate, rad/s.
+pub const MOVING_TURN_RATE: f32 = 0.05;
+
+/// What the side IR beams see, per side ([`SideClearance`]; a lost reading confirms
+/// nothing on its side).
+pub fn side_clearance(ir: &crate::sensors::ir::IrParams, readings: &IrReadings) -> SideClearance {
+    use crate::sensors::ir::IrReading;
+    let mut side = SideClearance::default();
+    for (mount, r) in ir.mounts.iter().zip(&readings.0) {
+        let s = if mount.yaw > 0.0 {
+            &mut side.left
+        } else {
+            &mut side.right
+        };
+        match r {
+            IrReading::Range(x) => s.add(mount.x, Some(*x)),
+            IrReading::TooNear => s.add(mount.x, Some(ir.min_range)),
+            IrReading::NoReturn => s.add(mount.x, None),
+            IrReading::Invalid => s.lose(),
+        }
+    }
+    side
+}
+
 /// Plan (control rate): the local planner's command toward the goal; a reached goal ends
-/// assistance. While looking around, the command is the look-around's turn in place.
+/// assistance; no progress for the named time is stuck (the chair stops). While looking
+/// around, the command is the look-around's turn in place.
 #[allow(clippy::too_many_arguments)]
 pub fn plan_to_goal(
     config: Res<AssistConfig>,
@@ -382,10 +452,11 @@ pub fn plan_to_goal(
     mut look: ResMut<LookState>,
     perception: Res<Perception>,
     clock: Res<SimClock>,
-    chair: Single<(&ChairPose, &ChairVelocity), With<Chair>>,
+    telemetry: Res<BlendTelemetry>,
+    chair: Single<(&ChairPose, &ChairVelocity, &IrReadings), With<Chair>>,
 ) {
     let m = &mut status.0;
-    let (pose, vel) = *chair;
+    let (pose, vel, ir) = *chair;
     if m.state() == AssistState::Looking {
         // The planner's command while looking is the turn.
         let half = sim_config.chair.half_extents();
@@ -433,6 +504,8 @@ pub fn plan_to_goal(
     }
     let Some(goal) = m.goal() else { return };
     let p = &mut *planner;
+    p.planner
+        .set_side_clearance(side_clearance(&sim_config.ir, ir));
     let velocity = (vel.0.v, vel.0.omega);
     let target = match p.adapted {
         Some((tracked, adapted)) if tracked == goal => adapted,
@@ -461,15 +534,47 @@ pub fn plan_to_goal(
     }
     if out.status == PlannerStatus::GoalReached {
         m.step(AssistEvent::GoalReached { t: clock.time() });
+        p.progress.reset();
+    } else {
+        let planned = match p.adapted {
+            Some((tracked, adapted)) if tracked == goal => adapted,
+            _ => goal,
+        };
+        let planner_ref = &p.planner;
+        // The user's authority moving the chair in a blend is not being stuck.
+        let moving = vel.0.v.abs() > MOVING_SPEED || vel.0.omega.abs() > MOVING_TURN_RATE;
+        if telemetry.driver != Driver::Planner && moving {
+            p.progress.hold(clock.time(), pose.0);
+        } else if p.progress.update(
+            clock.time(),
+            pose.0,
+            planned,
+            |x| planner_ref.cost_to_go(x),
+            &config.stuck,
+        ) {
+            m.step(AssistEvent::Stuck(AssistReason::Stuck {
+                after_s: config.stuck.after_s,
+                planner: format!("{:?}", out.status),
+            }));
+            out = PlanOutput {
+                v: 0.0,
+                omega: 0.0,
+                status: out.status,
+            };
+        }
     }
     p.plan = Some(out);
 }
 
-/// Blend (control rate): the drive command by [`arbitrate`], then the safety guard.
+/// Blend (control rate): the drive command by [`arbitrate`], then the safety guard, then
+/// (while assistance is requested) the collision monitor; a stuck assistance stops the
+/// chair.
 #[allow(clippy::too_many_arguments)]
 pub fn blend_commands(
     mut telemetry: ResMut<BlendTelemetry>,
     mut guard: ResMut<Guard>,
+    mut monitor: ResMut<Monitor>,
+    collisions: Option<Res<Collisions>>,
     status: Res<AssistStatus>,
     planner: Res<PlannerState>,
     config: Res<AssistConfig>,
@@ -477,9 +582,9 @@ pub fn blend_commands(
     features: Res<SensedFeatures>,
     cmd: Res<UserCommand>,
     perception: Option<Res<Perception>>,
-    chair: Single<(&ChairPose, &ChairVelocity, &mut DriveCommand), With<Chair>>,
+    chair: Single<(&ChairPose, &ChairVelocity, &IrReadings, &mut DriveCommand), With<Chair>>,
 ) {
-    let (pose, vel, mut drive) = chair.into_inner();
+    let (pose, vel, ir, mut drive) = chair.into_inner();
     let chair_params: &ChairParams = &sim_config.chair;
     let arb = arbitrate(&ArbiterInputs {
         user: cmd.is_usable().then(|| Twist::new(cmd.v, cmd.omega)),
@@ -495,6 +600,7 @@ pub fn blend_commands(
     });
     let t = &mut *telemetry;
     t.blend = arb.blend;
+    t.driver = arb.driver;
     if let Some(sigma) = arb.sigma {
         t.sigma = sigma;
     }
@@ -513,6 +619,7 @@ pub fn blend_commands(
             if !verdict.is_safe() {
                 t.guarded = true;
                 t.guard_count += 1;
+                t.driver = Driver::Planner;
                 t.blend = BlendOutput {
                     command: planner_cmd,
                     beta: 0.0,
@@ -520,6 +627,48 @@ pub fn blend_commands(
                 };
             }
         }
+    }
+    if status.0.state() == AssistState::Stuck && cmd.assist {
+        // Stuck: stopped until the button is released, never pushing on.
+        t.driver = Driver::Planner;
+        t.blend = BlendOutput {
+            command: Twist::ZERO,
+            beta: 0.0,
+            ..t.blend
+        };
+    }
+    t.monitor = MonitorAction::Pass;
+    if config.monitor && cmd.assist {
+        let ir_points: Vec<Vec2> =
+            ir.0.iter()
+                .enumerate()
+                .filter_map(|(i, r)| {
+                    let range = match r {
+                        crate::sensors::ir::IrReading::Range(x) => *x,
+                        crate::sensors::ir::IrReading::TooNear => sim_config.ir.min_range,
+                        _ => return None,
+                    };
+                    let (origin, dir) = sim_config.ir.ray(i, pose.0);
+                    Some(origin + dir * range)
+                })
+                .collect();
+        let action = monitor.0.check(
+            &MonitorInputs {
+                costmap: perception.as_ref().map(|p| &p.costmap),
+                ir_points: &ir_points,
+                half_extents: chair_params.half_extents(),
+                pose: pose.0,
+                touching: collisions.is_some_and(|c| !c.touching.is_empty()),
+            },
+            t.blend.command,
+        );
+        match action {
+            MonitorAction::Pass => {}
+            MonitorAction::Slow { .. } => t.monitor_slowed += 1,
+            MonitorAction::Stop { .. } => t.monitor_stopped += 1,
+        }
+        t.monitor = action;
+        t.blend.command = action.apply(t.blend.command);
     }
     drive.0 = t.blend.command;
 }
@@ -545,6 +694,13 @@ pub struct AssistanceView<'a> {
     pub guarded: bool,
     /// Control ticks on which the guard overrode the blend.
     pub guard_count: u32,
+    /// Who drove at the latest control tick.
+    pub driver: Driver,
+    /// What the collision monitor did at the latest control tick.
+    pub monitor: MonitorAction,
+    /// Control ticks on which the monitor slowed / stopped the chair.
+    pub monitor_slowed: u32,
+    pub monitor_stopped: u32,
     /// The tracked doorway (world frame).
     pub tracker: &'a DoorwayTracker,
     /// The latest detection attempt's result (chair frame).
@@ -572,6 +728,10 @@ impl Sim {
             reason: m.reason(),
             guarded: tel.guarded,
             guard_count: tel.guard_count,
+            driver: tel.driver,
+            monitor: tel.monitor,
+            monitor_slowed: tel.monitor_slowed,
+            monitor_stopped: tel.monitor_stopped,
             tracker: &track.tracker,
             last_detection_result: track.last_result.as_ref(),
             last_doorway: track.last_doorway,

@@ -2,8 +2,8 @@
 //! features d_l, d_f, d_r, fed by the sensing plugin's frames.
 //!
 //! Phase `Perceive`: [`integrate_ir`] (IR rate) → [`update_costmap`] (costmap rate: the
-//! voxel-filtered [`CostmapFrame`] is fused, old evidence decays, the costmap is
-//! re-inflated, like move_base's local costmap at 5 Hz) → [`compute_features`] (control
+//! voxel-filtered [`CostmapFrame`] is fused, old evidence decays, the cells under the
+//! chair's footprint are cleared, the costmap is re-inflated, like move_base's local costmap at 5 Hz) → [`compute_features`] (control
 //! rate). Left out entirely when [`PerceptionConfig::enabled`] is false.
 
 use bevy_ecs::prelude::*;
@@ -129,7 +129,11 @@ impl SimPlugin for PerceptionPlugin {
 
 /// Perceive (costmap rate): voxel-filter the sensing plugin's decimated frame, fuse it
 /// into the rolling grid, let old evidence decay, and re-inflate the costmap.
-pub fn update_costmap(mut perception: ResMut<Perception>, frame: Res<CostmapFrame>) {
+pub fn update_costmap(
+    mut perception: ResMut<Perception>,
+    frame: Res<CostmapFrame>,
+    config: Res<SimConfig>,
+) {
     let pose = frame.pose;
     let p = &mut *perception;
     p.grid.recenter(pose.position());
@@ -150,6 +154,7 @@ pub fn update_costmap(mut perception: ResMut<Perception>, frame: Res<CostmapFram
         p.grid.integrate_depth(origin, &cloud);
         p.cloud = cloud;
     }
+    p.grid.clear_footprint(pose, config.chair.half_extents());
     p.costmap.update(&p.grid);
 }
 

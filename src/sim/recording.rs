@@ -106,6 +106,8 @@ pub fn record_log(
         sigma_r: telemetry.sigma.1,
         sigma_t: telemetry.blend.sigma_t,
         delta_omega: telemetry.blend.delta_omega,
+        driver: telemetry.driver,
+        monitor: telemetry.monitor.name(),
         clearance: odo.clearance,
         collisions: collisions.events.len() as u32,
     });

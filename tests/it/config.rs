@@ -60,7 +60,10 @@ const NOT_IN_THE_FILE: &[(&str, &str)] = &[
     ),
     ("Fig4Config", "the fig4 command's flags"),
     ("CvParams", "the cv command's flags"),
-    ("SurveyParams", "the detect --scenes survey's flags and acceptance scope"),
+    (
+        "SurveyParams",
+        "the detect --scenes survey's flags and acceptance scope",
+    ),
     ("EmParams", "the train command's flags (K, restarts, seed)"),
 ];
 

@@ -80,6 +80,7 @@ fn small_campaign() -> Campaign {
             .collect(),
         starts: 2,
         main_guard: true,
+        main_monitor: false,
         seed: 5,
         model: model.clone(),
         assist: AssistConfig {

@@ -36,6 +36,7 @@ fn campaign(scenes: &[&str], user_names: &[&str], starts: usize, studies: bool) 
         users: users(user_names),
         starts,
         main_guard: false,
+        main_monitor: false,
         seed: 7,
         model: model.clone(),
         assist: AssistConfig {

@@ -29,7 +29,12 @@ fn episode(scene: &Arc<Scene>, blend: BlendMode, user: &str) -> blendchair::eval
         blend,
         user: UserSpec::parse(user, Some(Some(0.0)), None, None).unwrap(),
         seed: 1,
-        assist: assist(),
+        // The paper's method: the collision monitor off, so that the user alone meets the
+        // stress unprotected (with it on, the user-only runs stop before the walls).
+        assist: AssistConfig {
+            monitor: false,
+            ..assist()
+        },
         config: Default::default(),
     };
     run_episode(
@@ -111,6 +116,7 @@ fn a_small_campaign_writes_a_report_and_metrics_that_parse() {
         ],
         starts: 1,
         main_guard: false,
+        main_monitor: false,
         seed: 0,
         model: a.model.clone().unwrap(),
         learning_curve: vec![CurveModel {
@@ -228,6 +234,7 @@ fn the_guarded_product_never_collides_while_blending_under_stress() {
             .collect(),
         starts: 8,
         main_guard: true,
+        main_monitor: false,
         seed: 0,
         model,
         assist,

@@ -15,6 +15,7 @@ mod fig4;
 mod fuzz;
 mod generate;
 mod learning;
+mod monitor;
 mod outputs;
 mod perception;
 mod planner;

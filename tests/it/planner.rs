@@ -19,7 +19,7 @@ use blendchair::perception::costmap::{Costmap, CostmapParams};
 use blendchair::perception::occupancy::{OccupancyGrid, OccupancyParams};
 use blendchair::perception::synthetic::{SyntheticCamera, SyntheticIr};
 use blendchair::planner::dwa::{approach, integrate};
-use blendchair::planner::{LocalPlanner, PlannerParams, PlannerStatus};
+use blendchair::planner::{LocalPlanner, PlannerParams, PlannerStatus, SideClearance};
 use blendchair::scene::{Obstacle, Scene};
 use glam::Vec2;
 use rapier2d::parry::query::distance;
@@ -105,9 +105,25 @@ fn simulate(scene: &Scene, start: Pose2, goal: Pose2, max_time: f32, kind: Grid)
         ..Default::default()
     };
     let ir = SyntheticIr::default();
+    // As the simulation's perception does: depth, IR, and the cells under the chair
+    // cleared (footprint clearing).
     let sense = |grid: &mut OccupancyGrid, pose: Pose2| {
         grid.integrate_depth(camera.origin(pose), &camera.points(scene, pose));
         grid.integrate_ir(&ir.rays(scene, pose, &chair));
+        grid.clear_footprint(pose, chair.half_extents());
+    };
+    // What the side IR beams see, for the planner's blind rollouts.
+    let side = |pose: Pose2| {
+        let mut s = SideClearance::default();
+        for r in ir.rays(scene, pose, &chair) {
+            let x = pose.inverse_transform_point(r.origin).x;
+            if pose.forward().perp_dot(r.direction) > 0.0 {
+                s.left.add(x, r.range);
+            } else {
+                s.right.add(x, r.range);
+            }
+        }
+        s
     };
     let mut grid = match kind {
         Grid::Truth => {
@@ -151,6 +167,7 @@ fn simulate(scene: &Scene, start: Pose2, goal: Pose2, max_time: f32, kind: Grid)
             costmap.update(&grid);
         }
         if tick % plan_every == 0 {
+            planner.set_side_clearance(side(pose));
             let o = planner.plan(&costmap, pose, vel, goal);
             cmd = (o.v, o.omega);
             out.status = o.status;

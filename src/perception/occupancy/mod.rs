@@ -369,6 +369,51 @@ impl OccupancyGrid {
         stats
     }
 
+    /// Footprint clearing (Nav2's obstacle layer, `footprint_clearing_enabled`): every cell
+    /// whose centre lies inside the chair's rectangle (`half_extents` about `pose`, world)
+    /// gets one miss — the chair stands there, so nothing else does. Without it the cells
+    /// under the chair, which the camera (0.8 m minimum range) never sees, would stay
+    /// unknown and every move would count as entering unseen space. A non-finite pose
+    /// does nothing.
+    pub fn clear_footprint(&mut self, pose: crate::geom::Pose2, half_extents: Vec2) -> ScanStats {
+        let mut stats = ScanStats::default();
+        if !(pose.is_finite() && half_extents.is_finite()) {
+            stats.rejected += 1;
+            return stats;
+        }
+        let scan = self.next_scan();
+        let r = half_extents.length();
+        let g = self.geom;
+        let (lo, hi) = (
+            g.to_cell_units(pose.position() - Vec2::splat(r)),
+            g.to_cell_units(pose.position() + Vec2::splat(r)),
+        );
+        let (x0, y0) = (lo.x.floor().max(0.0) as u32, lo.y.floor().max(0.0) as u32);
+        let (x1, y1) = (
+            (hi.x.ceil().max(0.0) as u32).min(g.size.x),
+            (hi.y.ceil().max(0.0) as u32).min(g.size.y),
+        );
+        let (miss, min) = (self.params.miss_log_odds, self.params.min_log_odds);
+        for y in y0..y1 {
+            for x in x0..x1 {
+                let c = UVec2::new(x, y);
+                let local = pose.inverse_transform_point(g.cell_center(c));
+                if local.x.abs() <= half_extents.x && local.y.abs() <= half_extents.y {
+                    let i = g.index(c);
+                    if self.clear_stamp[i] != scan {
+                        self.clear_stamp[i] = scan;
+                        let l = if self.known[i] { self.log_odds[i] } else { 0.0 };
+                        self.log_odds[i] = (l + miss).max(min);
+                        self.known[i] = true;
+                        stats.cleared_cells += 1;
+                    }
+                }
+            }
+        }
+        self.revision += 1;
+        stats
+    }
+
     /// Lets `dt` seconds of time pull unobserved evidence toward unknown (see the module
     /// documentation). Non-positive or non-finite `dt` does nothing.
     pub fn decay(&mut self, dt: f32) {

@@ -1,0 +1,318 @@
+//! The collision monitor (not in the paper; Nav2's `collision_monitor` idea, in its
+//! "approach" mode): the last check every executed drive command passes while it is on —
+//! the user's alone (assistance asked for but no doorway, or the doorway lost), the
+//! planner's, or the blend. The command is projected ahead for
+//! [`MonitorParams::horizon_s`] at constant (v, ω) with the chair's footprint, against the
+//! costmap's lethal cells and the latest IR hit points:
+//! - the physics reports contact now → [`MonitorAction::Stop`] (`Contact`): never push on;
+//! - a predicted contact within [`MonitorParams::stop_within_s`] → `Stop` (`Predicted`);
+//! - a predicted contact at `t` within the horizon → [`MonitorAction::Slow`]: (v, ω) scaled
+//!   by `t / horizon_s`, so that at the slower command the contact is a whole horizon away
+//!   (the speed falls in proportion to the distance left);
+//! - otherwise [`MonitorAction::Pass`].
+//!
+//! Where the footprint already overlaps a lethal cell at the current pose (the 5 cm grid
+//! is coarser than the chair's clearance in a tight doorway), the costmap cannot tell a
+//! closing command from an opening one, so lethal cells count only from the first pose
+//! that is clear of them; IR points and actual contact still count.
+//!
+//! When it is on is the caller's rule (`AssistConfig::monitor` in the simulation: while
+//! assistance is requested).
+
+use glam::Vec2;
+use serde::Serialize;
+
+use crate::chair::Twist;
+use crate::geom::Pose2;
+use crate::perception::costmap::Costmap;
+use crate::planner::dwa::{FootprintChecker, integrate};
+
+/// The monitor's projection. Each is a named parameter.
+#[derive(
+    Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
+#[serde(default, deny_unknown_fields)]
+pub struct MonitorParams {
+    /// How far ahead a command is projected, s (Nav2's `time_before_collision`, 1.2 s: at
+    /// the chair's 1.0 m/s top speed, 1.2 m — past the 0.8 m the camera cannot see).
+    pub horizon_s: f32,
+    /// The projection's step, s (at 1 m/s, 5 cm: one costmap cell).
+    pub step_s: f32,
+    /// A predicted contact sooner than this stops the chair, s (0.3 s: braking from
+    /// 0.6 m/s at the chair's 2 m/s² takes 0.3 s).
+    pub stop_within_s: f32,
+    /// Margin around the footprint for the IR hit points, m (the IR noise at 0.5 m,
+    /// 1.25 cm, twice).
+    pub ir_padding_m: f32,
+    /// Each IR hit is taken as a wall stretch this far either way along the chair's axis,
+    /// m (0.2 m: half the 0.4 m spacing of the side beams, so a wall beside the chair is
+    /// covered end to end).
+    pub ir_wall_half_m: f32,
+}
+
+impl Default for MonitorParams {
+    fn default() -> Self {
+        Self {
+            horizon_s: 1.2,
+            step_s: 0.05,
+            stop_within_s: 0.3,
+            ir_padding_m: 0.025,
+            ir_wall_half_m: 0.2,
+        }
+    }
+}
+
+/// Why the monitor stopped the chair.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum StopCause {
+    /// The chair touches a solid (reported by the physics).
+    Contact,
+    /// A contact was predicted this soon, s.
+    Predicted { after_s: f32 },
+    /// There is no costmap to project on (perception off).
+    NoCostmap,
+}
+
+/// What the monitor does to a command.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+#[serde(tag = "action", rename_all = "kebab-case")]
+pub enum MonitorAction {
+    /// The command is executed as it is.
+    #[default]
+    Pass,
+    /// The command is scaled by `scale` (in (0, 1)); the contact was predicted after
+    /// `after_s` seconds.
+    Slow { scale: f32, after_s: f32 },
+    /// The chair stops.
+    Stop { cause: StopCause },
+}
+
+impl MonitorAction {
+    /// The command after the action.
+    pub fn apply(self, command: Twist) -> Twist {
+        match self {
+            MonitorAction::Pass => command,
+            MonitorAction::Slow { scale, .. } => {
+                Twist::new(command.v * scale, command.omega * scale)
+            }
+            MonitorAction::Stop { .. } => Twist::ZERO,
+        }
+    }
+
+    /// The action's name in logs (`pass`, `slow`, `stop`).
+    pub fn name(self) -> &'static str {
+        match self {
+            MonitorAction::Pass => "pass",
+            MonitorAction::Slow { .. } => "slow",
+            MonitorAction::Stop { .. } => "stop",
+        }
+    }
+}
+
+/// What the monitor checks a command against.
+#[derive(Debug, Clone, Copy)]
+pub struct MonitorInputs<'a> {
+    /// The costmap (`None`: perception off, and the chair is stopped).
+    pub costmap: Option<&'a Costmap>,
+    /// The latest IR hit points, world frame.
+    pub ir_points: &'a [Vec2],
+    /// Half the chair's footprint, m.
+    pub half_extents: Vec2,
+    pub pose: Pose2,
+    /// Whether the physics reports contact now.
+    pub touching: bool,
+}
+
+/// The monitor, with its footprint checker cached per costmap revision.
+#[derive(Debug, Default)]
+pub struct CollisionMonitor {
+    params: MonitorParams,
+    checker: Option<(u64, FootprintChecker)>,
+}
+
+impl CollisionMonitor {
+    /// A monitor with these parameters.
+    pub fn new(params: MonitorParams) -> Self {
+        Self {
+            params,
+            checker: None,
+        }
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> MonitorParams {
+        self.params
+    }
+
+    /// The action for `command` (see the module documentation).
+    pub fn check(&mut self, x: &MonitorInputs, command: Twist) -> MonitorAction {
+        if x.touching {
+            return MonitorAction::Stop {
+                cause: StopCause::Contact,
+            };
+        }
+        let Some(costmap) = x.costmap else {
+            return MonitorAction::Stop {
+                cause: StopCause::NoCostmap,
+            };
+        };
+        if command.v == 0.0 && command.omega == 0.0 {
+            return MonitorAction::Pass;
+        }
+        let rev = costmap.revision();
+        if self.checker.as_ref().is_none_or(|(r, _)| *r != rev) {
+            self.checker = Some((rev, FootprintChecker::new(costmap, x.half_extents)));
+        }
+        let Some((_, checker)) = self.checker.as_ref() else {
+            return MonitorAction::Stop {
+                cause: StopCause::NoCostmap,
+            };
+        };
+        let p = &self.params;
+        let ir_half = x.half_extents + Vec2::splat(p.ir_padding_m);
+        // Each side beam's hit stands for a short stretch of wall along the chair's side
+        // (a single point would let a corner sweep past it into the wall beside it).
+        let along = x.pose.forward() * p.ir_wall_half_m;
+        let ir_hit = |q: Pose2| {
+            x.ir_points.iter().any(|&pt| {
+                (-2..=2).any(|j| {
+                    let l = q.inverse_transform_point(pt + along * (j as f32 * 0.5));
+                    l.x.abs() <= ir_half.x && l.y.abs() <= ir_half.y
+                })
+            })
+        };
+        let mut lethal_counts = !checker.collides(x.pose);
+        let steps = (p.horizon_s / p.step_s).ceil().max(1.0) as usize;
+        let mut q = x.pose;
+        let mut contact = None;
+        for k in 1..=steps {
+            q = integrate(q, command.v, command.omega, p.step_s);
+            let on_lethal = checker.collides(q);
+            if (lethal_counts && on_lethal) || ir_hit(q) {
+                contact = Some(k as f32 * p.step_s);
+                break;
+            }
+            lethal_counts |= !on_lethal;
+        }
+        match contact {
+            None => MonitorAction::Pass,
+            Some(t) if t <= p.stop_within_s => MonitorAction::Stop {
+                cause: StopCause::Predicted { after_s: t },
+            },
+            Some(t) => MonitorAction::Slow {
+                scale: (t / p.horizon_s).min(1.0),
+                after_s: t,
+            },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::chair::ChairParams;
+    use crate::perception::occupancy::{OccupancyGrid, OccupancyParams};
+    use crate::scene::Scene;
+
+    /// An empty room with a wall across x = 1.5 m; the chair at the origin faces it.
+    fn costmap() -> Costmap {
+        let text = "(version: 1, name: \"monitor\", walls: [
+            (from: (-6.0, -6.0), to: (6.0, -6.0)), (from: (6.0, -6.0), to: (6.0, 6.0)),
+            (from: (6.0, 6.0), to: (-6.0, 6.0)), (from: (-6.0, 6.0), to: (-6.0, -6.0)),
+            (from: (1.5, -3.0), to: (1.5, 3.0), thickness: 0.1),
+        ], start: (x: 0.0, y: 0.0, theta_deg: 0.0))";
+        let scene = Scene::parse(text, "monitor.ron").unwrap();
+        let grid =
+            OccupancyGrid::from_scene(&scene, Vec2::ZERO, OccupancyParams::default()).unwrap();
+        let mut costmap = Costmap::new(Default::default(), &ChairParams::default()).unwrap();
+        costmap.update(&grid);
+        costmap
+    }
+
+    fn inputs<'a>(costmap: &'a Costmap, pose: Pose2, ir: &'a [Vec2]) -> MonitorInputs<'a> {
+        MonitorInputs {
+            costmap: Some(costmap),
+            ir_points: ir,
+            half_extents: ChairParams::default().half_extents(),
+            pose,
+            touching: false,
+        }
+    }
+
+    #[test]
+    fn toward_a_wall_it_passes_then_slows_in_proportion_then_stops() {
+        let c = costmap();
+        let mut m = CollisionMonitor::new(MonitorParams::default());
+        // The wall's face at x = 1.45, the chair's front at x + 0.525.
+        let far = m.check(
+            &inputs(&c, Pose2::new(-1.0, 0.0, 0.0), &[]),
+            Twist::new(0.5, 0.0),
+        );
+        assert_eq!(far, MonitorAction::Pass, "1.9 m away at 0.5 m/s: 3.8 s");
+        let mid = m.check(
+            &inputs(&c, Pose2::new(0.5, 0.0, 0.0), &[]),
+            Twist::new(0.5, 0.0),
+        );
+        let MonitorAction::Slow { scale, after_s } = mid else {
+            panic!("0.4 m away at 0.5 m/s must slow, got {mid:?}")
+        };
+        assert!((0.7..0.95).contains(&after_s), "{after_s}");
+        assert!((scale - after_s / 1.2).abs() < 1e-6);
+        let slowed = mid.apply(Twist::new(0.5, 0.2));
+        assert!((slowed.v - 0.5 * scale).abs() < 1e-6 && (slowed.omega - 0.2 * scale).abs() < 1e-6);
+        let near = m.check(
+            &inputs(&c, Pose2::new(0.8, 0.0, 0.0), &[]),
+            Twist::new(0.5, 0.0),
+        );
+        assert!(
+            matches!(
+                near,
+                MonitorAction::Stop {
+                    cause: StopCause::Predicted { .. }
+                }
+            ),
+            "{near:?}"
+        );
+        assert_eq!(near.apply(Twist::new(0.5, 0.3)), Twist::ZERO);
+        // Away from the wall, or standing still, passes.
+        let away = m.check(
+            &inputs(&c, Pose2::new(0.8, 0.0, 0.0), &[]),
+            Twist::new(-0.3, 0.0),
+        );
+        assert_eq!(away, MonitorAction::Pass);
+    }
+
+    #[test]
+    fn an_ir_point_the_costmap_lacks_stops_a_turn_into_it_and_contact_always_stops() {
+        let c = costmap();
+        let mut m = CollisionMonitor::new(MonitorParams::default());
+        let pose = Pose2::new(-2.0, 0.0, 0.0);
+        // Something the camera never saw, beside the front-left corner (0.525, 0.325).
+        let ir = [Vec2::new(-2.0 + 0.45, 0.5)];
+        let turn = m.check(&inputs(&c, pose, &ir), Twist::new(0.0, 0.8));
+        assert!(!matches!(turn, MonitorAction::Pass), "{turn:?}");
+        let other = m.check(&inputs(&c, pose, &ir), Twist::new(0.0, -0.8));
+        assert_eq!(
+            other,
+            MonitorAction::Pass,
+            "turning right swings that corner away"
+        );
+        let mut touching = inputs(&c, pose, &[]);
+        touching.touching = true;
+        assert_eq!(
+            m.check(&touching, Twist::new(-0.2, 0.0)),
+            MonitorAction::Stop {
+                cause: StopCause::Contact
+            }
+        );
+        let mut none = inputs(&c, pose, &[]);
+        none.costmap = None;
+        assert!(matches!(
+            m.check(&none, Twist::new(0.2, 0.0)),
+            MonitorAction::Stop {
+                cause: StopCause::NoCostmap
+            }
+        ));
+    }
+}

@@ -1,0 +1,164 @@
+//! The progress watch (not in the paper; issue 13, item 2): while assistance drives to a
+//! goal, no progress toward it for [`StuckParams::after_s`] means "stuck" — the state
+//! machine stops the chair ([`super::AssistEvent::Stuck`]) instead of pushing on.
+//!
+//! Progress is measured on the planner's own cost-to-go field, so a detour around an
+//! obstacle counts as progress and pushing against a wall does not:
+//! `m(pose) = c(centre) + c(centre + forward · forward_point_m)` plus, within
+//! `final_approach_m` of the goal, `heading_weight_m · |heading error|` (the forward point
+//! makes turning to face the path count; the heading term the final turn at the goal).
+//! Each cycle the watch compares `m` of the chair with `m` of the *mark* — the pose of the
+//! last progress, re-evaluated on the current field, since the field is rebuilt as the
+//! costmap changes. A drop of at least `min_progress_m` moves the mark and restarts the
+//! clock. A field that does not reach the chair (no path) is no progress. While the user's
+//! command moves the chair in a blend, the caller holds the mark ([`ProgressWatch::hold`]):
+//! only the planner driving, or a chair that does not move, can be stuck.
+
+use glam::Vec2;
+
+use crate::geom::{Pose2, wrap_angle};
+
+/// When the chair counts as stuck. Each is a named parameter.
+#[derive(
+    Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
+#[serde(default, deny_unknown_fields)]
+pub struct StuckParams {
+    /// No progress for this long is stuck, s (issue 13: "a named time", 3 s: at the
+    /// 0.35 rad/s creep turn the chair turns 60° in that time, which moves its forward
+    /// point by ~0.4 m).
+    pub after_s: f32,
+    /// The least drop of the progress measure that counts, cost-weighted m.
+    pub min_progress_m: f32,
+    /// Distance ahead of the centre of the second point measured, m (the planner's
+    /// `forward_point_distance`).
+    pub forward_point_m: f32,
+    /// Within this distance of the goal the heading error is measured too, m.
+    pub final_approach_m: f32,
+    /// Weight of the heading error there, m per radian.
+    pub heading_weight_m: f32,
+}
+
+impl Default for StuckParams {
+    fn default() -> Self {
+        Self {
+            after_s: 3.0,
+            min_progress_m: 0.05,
+            forward_point_m: 0.4,
+            final_approach_m: 0.3,
+            heading_weight_m: 0.5,
+        }
+    }
+}
+
+/// The watch: the mark (pose and time of the last progress).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ProgressWatch {
+    mark: Option<(Pose2, f32)>,
+}
+
+impl ProgressWatch {
+    /// Moves the mark here without judging (the chair moves by the user's authority in a
+    /// blend: going elsewhere than the planner would is not being stuck).
+    pub fn hold(&mut self, t: f32, pose: Pose2) {
+        self.mark = Some((pose, t));
+    }
+
+    /// Forgets the mark (a new goal, or assistance ended).
+    pub fn reset(&mut self) {
+        self.mark = None;
+    }
+
+    /// One cycle at time `t`, s: whether the chair has made no progress for
+    /// `p.after_s`. `cost_to_go` is the planner's field (infinite or `None` where it does
+    /// not reach).
+    pub fn update(
+        &mut self,
+        t: f32,
+        pose: Pose2,
+        goal: Pose2,
+        cost_to_go: impl Fn(Vec2) -> Option<f32>,
+        p: &StuckParams,
+    ) -> bool {
+        let measure = |q: Pose2| -> f32 {
+            let c = |x: Vec2| cost_to_go(x).unwrap_or(f32::INFINITY);
+            let mut m = c(q.position()) + c(q.position() + q.forward() * p.forward_point_m);
+            if q.position().distance(goal.position()) < p.final_approach_m {
+                m += p.heading_weight_m * wrap_angle(goal.theta - q.theta).abs();
+            }
+            m
+        };
+        let Some((mark, since)) = self.mark else {
+            self.mark = Some((pose, t));
+            return false;
+        };
+        let (now, then) = (measure(pose), measure(mark));
+        let progressed = now.is_finite() && (!then.is_finite() || now <= then - p.min_progress_m);
+        if progressed {
+            self.mark = Some((pose, t));
+            return false;
+        }
+        t - since >= p.after_s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A field that is the straight-line distance to the goal at (3, 0).
+    fn field(p: Vec2) -> Option<f32> {
+        Some(p.distance(Vec2::new(3.0, 0.0)))
+    }
+
+    #[test]
+    fn driving_on_is_progress_and_pushing_against_a_wall_is_stuck_after_the_named_time() {
+        let p = StuckParams::default();
+        let goal = Pose2::new(3.0, 0.0, 0.0);
+        let mut w = ProgressWatch::default();
+        // Driving toward the goal at 0.3 m/s for 5 s: never stuck.
+        for k in 0..100 {
+            let t = k as f32 * 0.05;
+            assert!(!w.update(t, Pose2::new(0.3 * t - 1.0, 0.0, 0.0), goal, field, &p));
+        }
+        // Then standing still (pushing against something): stuck once 3 s have passed.
+        let here = Pose2::new(0.5, 0.0, 0.0);
+        let t0 = 5.0;
+        let mut stuck_at = None;
+        for k in 0..100 {
+            let t = t0 + k as f32 * 0.05;
+            if w.update(t, here, goal, field, &p) && stuck_at.is_none() {
+                stuck_at = Some(t);
+            }
+        }
+        let at = stuck_at.expect("standing still must become stuck");
+        assert!((at - t0 - p.after_s).abs() < 0.2, "stuck at {at}");
+    }
+
+    #[test]
+    fn turning_to_face_the_path_is_progress_and_no_field_is_none() {
+        let p = StuckParams::default();
+        let goal = Pose2::new(3.0, 0.0, 0.0);
+        let mut w = ProgressWatch::default();
+        // Turning in place from facing away (180°) to facing the goal at 0.35 rad/s: 9 s.
+        for k in 0..180 {
+            let t = k as f32 * 0.05;
+            let theta = std::f32::consts::PI - 0.35 * t;
+            assert!(
+                !w.update(t, Pose2::new(0.0, 0.0, theta.max(0.0)), goal, field, &p),
+                "stuck while turning at t = {t}"
+            );
+        }
+        let mut none = ProgressWatch::default();
+        let stuck = (0..80).any(|k| {
+            none.update(
+                k as f32 * 0.05,
+                Pose2::new(0.05 * k as f32, 0.0, 0.0),
+                goal,
+                |_| None,
+                &p,
+            )
+        });
+        assert!(stuck, "no field reaching the chair is no progress");
+    }
+}

@@ -1,0 +1,196 @@
+//! Issue 13, items 2 and 5: a chair that never drives into what it has not seen, and is
+//! safe when nobody assists — the unknown-sweep rule of the planner, the collision monitor,
+//! the stuck state, and whole-episode collisions in the metrics.
+
+use std::sync::Arc;
+
+use blendchair::blend::BlendMode;
+use blendchair::eval::{EpisodeParams, EpisodeSpec, run_episode};
+use blendchair::geom::Pose2;
+use blendchair::input::UserSpec;
+use blendchair::scene::Scene;
+use blendchair::sim::{AssistConfig, AssistState, DoorwaySource, Sim, SimConfig};
+
+/// A 1.6 m corridor along x (walls' faces at y = ±0.8), a 0.9 m door in its left (north)
+/// wall 1.8 m ahead, a room beyond it; the chair 0.2 m right of the axis, turned 10° toward
+/// the door. The issue's first failure: before issue 13 the planner-only chair hit the wall
+/// (30 contacts in 60 s).
+const CORRIDOR_SIDE_DOOR: &str = r#"(version: 1, name: "corridor_side_door",
+    walls: [
+        (from: (-2.0, 0.85), to: (6.0, 0.85), thickness: 0.1,
+            doorways: [(id: "door", offset: 3.8, width: 0.9, lintel: 2.03, closed: false)]),
+        (from: (-2.0, -0.85), to: (6.0, -0.85), thickness: 0.1),
+        (from: (-2.0, -0.85), to: (-2.0, 0.85), thickness: 0.1),
+        (from: (6.0, -0.85), to: (6.0, 0.85), thickness: 0.1),
+        (from: (-2.0, 0.85), to: (-2.0, 4.5), thickness: 0.1),
+        (from: (6.0, 0.85), to: (6.0, 4.5), thickness: 0.1),
+        (from: (-2.0, 4.5), to: (6.0, 4.5), thickness: 0.1),
+    ],
+    start: (x: 0.0, y: -0.2, theta_deg: 10.0),
+    target_doorway: Some("door"))"#;
+
+/// A closed room, 4 m × 4 m inside; the chair 1.6 m from its east wall, facing it.
+const CLOSED_ROOM: &str = r#"(version: 1, name: "closed_room",
+    walls: [
+        (from: (-2.0, -2.0), to: (2.0, -2.0), thickness: 0.1),
+        (from: (2.0, -2.0), to: (2.0, 2.0), thickness: 0.1),
+        (from: (2.0, 2.0), to: (-2.0, 2.0), thickness: 0.1),
+        (from: (-2.0, 2.0), to: (-2.0, -2.0), thickness: 0.1),
+    ],
+    start: (x: 0.4, y: 0.0, theta_deg: 0.0))"#;
+
+fn scene(text: &str, name: &str) -> Arc<Scene> {
+    Arc::new(Scene::parse(text, name).unwrap())
+}
+
+fn config(monitor: bool) -> SimConfig {
+    SimConfig {
+        assist: AssistConfig {
+            mode: BlendMode::Planner,
+            doorway_source: DoorwaySource::GroundTruth,
+            monitor,
+            ..AssistConfig::default()
+        },
+        ..SimConfig::default()
+    }
+}
+
+fn user(name: &str) -> Box<dyn blendchair::input::UserModel> {
+    UserSpec::parse(name, Some(Some(0.0)), None, None)
+        .unwrap()
+        .build()
+        .unwrap()
+}
+
+/// Runs until the goal is reached, the chair is stuck, or `seconds` pass.
+fn run(sim: &mut Sim, seconds: f32) {
+    while sim.time() < seconds
+        && !matches!(
+            sim.assistance().state,
+            AssistState::Reached | AssistState::Stuck
+        )
+    {
+        sim.step();
+    }
+}
+
+fn corridor_outcome(monitor: bool) {
+    let mut sim = Sim::new(
+        scene(CORRIDOR_SIDE_DOOR, "corridor_side_door.ron"),
+        config(monitor),
+        user("idle"),
+    )
+    .unwrap();
+    run(&mut sim, 60.0);
+    let a = sim.assistance();
+    assert!(
+        sim.collisions().is_empty(),
+        "monitor {monitor}: the chair touched a wall: {:?} (state {:?}, plan {:?})",
+        sim.collisions(),
+        a.state,
+        a.plan
+    );
+    match a.state {
+        AssistState::Reached => {}
+        AssistState::Stuck => {
+            // A clean stop: the chair stands still a second later.
+            let reason = a.reason.map(|r| r.to_string()).unwrap_or_default();
+            for _ in 0..100 {
+                sim.step();
+            }
+            let v = sim.velocity();
+            assert!(
+                v.v.abs() < 1e-3 && v.omega.abs() < 1e-3,
+                "stuck ({reason}) but moving: {v:?}"
+            );
+            assert!(sim.collisions().is_empty());
+        }
+        s => panic!(
+            "monitor {monitor}: neither reached nor a clean stop after 60 s: {s:?}, {:?}, at {:?}",
+            a.plan,
+            sim.pose()
+        ),
+    }
+}
+
+/// The issue's first failure: before issue 13 the planner turned in place into the unseen
+/// corridor wall within 0.7 s and pushed against it for the rest of the minute.
+#[test]
+fn a_side_door_in_a_corridor_is_reached_or_a_clean_stop_without_touching_a_wall() {
+    corridor_outcome(true);
+}
+
+/// The same with the collision monitor off: the planner's own unknown-sweep rule and the
+/// stuck stop are enough.
+#[test]
+fn the_corridor_side_door_is_safe_by_the_planner_alone() {
+    corridor_outcome(false);
+}
+
+/// Item 5: assistance asked for, no doorway (the closed room), the user drives straight
+/// at the wall: the collision monitor slows and stops the chair before contact.
+#[test]
+fn asking_for_assistance_with_no_doorway_stops_a_user_driving_into_a_wall() {
+    let mut sim = Sim::new(
+        scene(CLOSED_ROOM, "closed_room.ron"),
+        config(true),
+        user("straight"),
+    )
+    .unwrap();
+    sim.run_for(12.0);
+    let a = sim.assistance();
+    assert_eq!(a.state, AssistState::NoDoorway, "{:?}", a.reason);
+    assert!(sim.collisions().is_empty(), "{:?}", sim.collisions());
+    assert!(a.monitor_stopped > 0 && a.monitor_slowed > 0, "{a:?}");
+    assert!(sim.velocity().v.abs() < 1e-3, "{:?}", sim.velocity());
+    // It stopped near the wall, not far from it: the monitor slows, it does not forbid.
+    let front = sim.pose().x + 0.525;
+    assert!(front > 1.5 && front < 1.95, "front at x = {front}");
+    // Without the monitor (the paper's method) the same user hits the wall.
+    let mut bare = Sim::new(
+        scene(CLOSED_ROOM, "closed_room.ron"),
+        config(false),
+        user("straight"),
+    )
+    .unwrap();
+    bare.run_for(12.0);
+    assert!(!bare.collisions().is_empty());
+}
+
+/// Whole-episode collisions in the metrics, with who drove and the failure class.
+#[test]
+fn episode_metrics_count_whole_episode_collisions_by_driver_and_classify_the_failure() {
+    let spec = |monitor: bool| EpisodeSpec {
+        scene: scene(CLOSED_ROOM, "closed_room.ron"),
+        start_index: 0,
+        start: Pose2::new(0.4, 0.0, 0.0),
+        blend: BlendMode::Planner,
+        user: UserSpec::parse("straight", Some(Some(0.0)), None, None).unwrap(),
+        seed: 3,
+        assist: AssistConfig {
+            doorway_source: DoorwaySource::GroundTruth,
+            monitor,
+            ..AssistConfig::default()
+        },
+        config: Default::default(),
+    };
+    let params = EpisodeParams {
+        timeout: 10.0,
+        ..EpisodeParams::default()
+    };
+    let (bare, _) = run_episode(&spec(false), &params);
+    assert!(bare.collisions > 0);
+    assert_eq!(bare.collisions_assisted, 0, "nobody assisted");
+    assert_eq!(bare.collisions_user, bare.collisions);
+    assert_eq!(bare.collisions_planner + bare.collisions_blend, 0);
+    assert!(
+        bare.collision_detail.contains("no-doorway user"),
+        "{}",
+        bare.collision_detail
+    );
+    assert_eq!(bare.failure.map(|f| f.name()), Some("no-doorway"));
+    assert!(!bare.monitor);
+    let (safe, _) = run_episode(&spec(true), &params);
+    assert_eq!(safe.collisions, 0, "{}", safe.collision_detail);
+    assert!(safe.monitor && safe.monitor_stopped > 0);
+}
