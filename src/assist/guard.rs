@@ -1,7 +1,8 @@
 //! The safety guard (not in the paper; on by default, off in the evaluation's paper-method
 //! runs): before a blended command is executed it is rolled out for
-//! [`GuardParams::horizon_s`] in steps of [`GuardParams::step_s`] with the chair's footprint
-//! on the costmap; if any step touches a lethal cell, the verdict is
+//! [`GuardParams::horizon_s`] in steps of [`GuardParams::step_s`] with the chair's footprint,
+//! grown by [`GuardParams::padding_m`], on the costmap; if any step touches a lethal cell, the
+//! verdict is
 //! [`GuardVerdict::Unsafe`] and the caller executes the planner's command instead.
 
 use glam::Vec2;
@@ -23,6 +24,12 @@ pub struct GuardParams {
     /// The rollout's integration step, s (the 20 Hz controller's period times two: fine
     /// enough that a 0.6 m/s chair moves 6 cm a step, less than the costmap's inflation).
     pub step_s: f32,
+    /// How much the rolled-out footprint is grown on every side, m (0.02: the local
+    /// planner's own `footprint_padding`, so the guard refuses a blend that comes nearer an
+    /// obstacle than the planner would itself). Without it the test is exact only to the
+    /// costmap's cell: a jamb 1 cm beside the chair can lie in a cell the unpadded footprint
+    /// does not reach, and a blended turn swings the rear into it (issue 13).
+    pub padding_m: f32,
 }
 
 impl Default for GuardParams {
@@ -30,6 +37,7 @@ impl Default for GuardParams {
         Self {
             horizon_s: 1.0,
             step_s: 0.1,
+            padding_m: 0.02,
         }
     }
 }
@@ -71,7 +79,8 @@ impl SafetyGuard {
         self.params
     }
 
-    /// Rolls `command` out from `pose` with a footprint of `half_extents` on `costmap`.
+    /// Rolls `command` out from `pose` with a footprint of `half_extents` (grown by
+    /// [`GuardParams::padding_m`]) on `costmap`.
     pub fn check(
         &mut self,
         costmap: &Costmap,
@@ -79,6 +88,7 @@ impl SafetyGuard {
         pose: Pose2,
         command: Twist,
     ) -> GuardVerdict {
+        let half_extents = half_extents + Vec2::splat(self.params.padding_m);
         let rev = costmap.revision();
         if self.checker.as_ref().is_none_or(|(r, _)| *r != rev) {
             self.checker = Some((rev, FootprintChecker::new(costmap, half_extents)));
