@@ -194,3 +194,47 @@ fn episode_metrics_count_whole_episode_collisions_by_driver_and_classify_the_fai
     assert_eq!(safe.collisions, 0, "{}", safe.collision_detail);
     assert!(safe.monitor && safe.monitor_stopped > 0);
 }
+
+/// A wall 3 cm beside the chair's left side (nearer than the IR sensors' 0.1 m minimum
+/// range): its face must not be cleared. Before the fix a "too near" reading was fused as a
+/// hit at the minimum range *and a clearing of the beam before it*, so the cells holding the
+/// wall's face read free; the guard and the planner then saw 6 cm more room than there was,
+/// and a blended turn in a tight door swung the chair's rear into the jamb (campaign episode
+/// 4e5d79c1bea7 of the guarded-product test).
+#[test]
+fn a_wall_nearer_than_the_ir_minimum_range_is_not_cleared() {
+    let text = r#"(version: 1, name: "wall_beside",
+        walls: [
+            (from: (-3.0, 0.405), to: (3.0, 0.405), thickness: 0.1),
+            (from: (-3.0, -2.0), to: (3.0, -2.0), thickness: 0.1),
+            (from: (-3.0, -2.0), to: (-3.0, 0.405), thickness: 0.1),
+            (from: (3.0, -2.0), to: (3.0, 0.405), thickness: 0.1),
+        ],
+        start: (x: 0.0, y: 0.0, theta_deg: 0.0))"#;
+    let scene = scene(text, "wall_beside.ron");
+    let mut sim = Sim::builder(scene, config(false), user("idle"))
+        .unwrap()
+        .build()
+        .unwrap();
+    while sim.time() < 2.0 {
+        sim.step();
+    }
+    let left_ir = sim
+        .ir_readings()
+        .iter()
+        .filter(|r| matches!(r, blendchair::sensors::ir::IrReading::TooNear))
+        .count();
+    assert!(left_ir >= 3, "the three left IR sensors read too near");
+    let grid = &sim.perception().unwrap().grid;
+    // The wall's face is at y = 0.355; the chair's side at y = 0.325.
+    for x in [-0.4f32, -0.2, 0.0, 0.2, 0.4] {
+        for y in [0.365f32, 0.38] {
+            let state = grid.state_at(glam::Vec2::new(x, y));
+            assert_ne!(
+                state,
+                Some(blendchair::perception::occupancy::CellState::Free),
+                "the wall at ({x}, {y}) reads free"
+            );
+        }
+    }
+}
