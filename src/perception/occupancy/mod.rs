@@ -370,8 +370,8 @@ impl OccupancyGrid {
     }
 
     /// Footprint clearing (Nav2's obstacle layer, `footprint_clearing_enabled`): every cell
-    /// wholly inside the chair's rectangle (`half_extents` about `pose`, world; tested as the
-    /// cell centre inside the rectangle shrunk by half a cell diagonal) gets one miss — the chair stands there, so nothing else does. Without it the cells
+    /// whose centre lies inside the chair's rectangle (`half_extents` about `pose`, world)
+    /// gets one miss — the chair stands there, so nothing else does. Without it the cells
     /// under the chair, which the camera (0.8 m minimum range) never sees, would stay
     /// unknown and every move would count as entering unseen space. A non-finite pose
     /// does nothing.
@@ -382,11 +382,6 @@ impl OccupancyGrid {
             return stats;
         }
         let scan = self.next_scan();
-        // Only cells wholly under the chair: a cell whose centre is inside the footprint but
-        // one of whose corners is not may hold the face of a jamb the chair stands beside
-        // (1 cm away in a tight door), and clearing it would erase the jamb (issue 13).
-        let inner =
-            half_extents - Vec2::splat(self.geom.resolution * std::f32::consts::FRAC_1_SQRT_2);
         let r = half_extents.length();
         let g = self.geom;
         let (lo, hi) = (
@@ -403,7 +398,7 @@ impl OccupancyGrid {
             for x in x0..x1 {
                 let c = UVec2::new(x, y);
                 let local = pose.inverse_transform_point(g.cell_center(c));
-                if local.x.abs() <= inner.x && local.y.abs() <= inner.y {
+                if local.x.abs() <= half_extents.x && local.y.abs() <= half_extents.y {
                     let i = g.index(c);
                     if self.clear_stamp[i] != scan {
                         self.clear_stamp[i] = scan;
