@@ -6,7 +6,7 @@
 
 use std::sync::Arc;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::summary::{RunSummary, goal_reached};
 use crate::assist::Driver;
@@ -26,7 +26,7 @@ const START_CLEARANCE: f32 = 0.15;
 pub use crate::config::EpisodeParams;
 
 /// Why an episode did not succeed (the `failure` column; empty on success).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Failure {
     /// Assistance never had a doorway goal (none in the scene, or not detected).
@@ -79,8 +79,8 @@ impl Failure {
     }
 }
 
-/// One row of `metrics.csv`.
-#[derive(Debug, Clone, Serialize)]
+/// One row of `metrics.csv` (read back by `evaluate merge` from the shards' files).
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct EpisodeMetrics {
     /// The episode's id (12 hex digits, `eval::identity`): `evaluate --only ID` with the
     /// campaign's flags re-runs it and prints this row. Empty outside a campaign.

@@ -13,10 +13,12 @@ pub mod detection;
 pub mod diff;
 pub mod episode;
 pub mod fig4;
+pub mod figure;
 pub mod identity;
 pub mod manifest;
 pub mod plot;
 pub mod report;
+pub mod shard;
 pub mod stats;
 pub mod summary;
 
