@@ -16,6 +16,22 @@
 //! never observed (cost [`NO_INFORMATION`], or off the window): a rollout that does is
 //! *blind* ([`Rollout::blind`]), and the planner admits it only at creep speed while the
 //! side IR confirm the space beside the chair ([`super::params::UnknownSweepParams`]).
+//!
+//! **Obstacle cost of the swept footprint** ([`FootprintClearance`]). The costmap's inflated
+//! cost of a cell is the cost of the chair's *inscribed circle* centred there: a function
+//! of that circle's clearance, the distance to the nearest lethal cell less the inscribed
+//! radius. For the 1.05 × 0.65 m rectangle that misses everything the corners and the
+//! ends reach beyond the circle: turning in a doorway swings the rear corners toward the
+//! jambs while the centre's cost hardly changes (wall_left, start 3 of the twelve-start
+//! test, came within 0.048 m of the right jamb). So a rollout's obstacle cost is the same
+//! inflation formula applied to the clearance of the chair's rectangle itself: the least
+//! distance, along the rollout, from points on the rectangle's outline (its corners and
+//! points at most one cell apart along each edge) to the nearest lethal cell centre, by
+//! bilinear interpolation of the costmap's exact distance transform (the same centre-to-
+//! centre metric the costmap's cost uses; sub-cell, so a turn of a degree or two that
+//! moves a corner by a centimetre changes it). For a circular chair the two agree; for the
+//! rectangle it is never below the centre's cost where a side is nearest, and higher where
+//! a corner or an end is.
 
 use glam::Vec2;
 
@@ -209,6 +225,94 @@ impl FootprintChecker {
     }
 }
 
+/// The clearance of the chair's rectangle (not padded) from lethal cells, for the rollout's
+/// obstacle cost (see the module documentation).
+#[derive(Debug, Clone)]
+pub struct FootprintClearance {
+    /// Points of the rectangle's outline in the body frame, metres: the four corners, then
+    /// points at most one cell apart along each edge.
+    outline: Vec<Vec2>,
+    /// The rectangle's circumscribed radius, metres.
+    circumscribed: f32,
+}
+
+impl FootprintClearance {
+    /// The outline samples of a rectangle of `half_extents`, for a grid of `resolution`.
+    pub fn new(half_extents: Vec2, resolution: f32) -> Self {
+        let h = half_extents.max(Vec2::ZERO);
+        let corners = [
+            Vec2::new(h.x, h.y),
+            Vec2::new(-h.x, h.y),
+            Vec2::new(-h.x, -h.y),
+            Vec2::new(h.x, -h.y),
+        ];
+        let mut outline = corners.to_vec();
+        for k in 0..4 {
+            let (a, b) = (corners[k], corners[(k + 1) % 4]);
+            let n = (a.distance(b) / resolution.max(1e-6)).ceil() as usize;
+            outline.extend((1..n).map(|i| a.lerp(b, i as f32 / n as f32)));
+        }
+        Self {
+            outline,
+            circumscribed: h.length(),
+        }
+    }
+
+    /// The number of outline samples.
+    pub fn samples(&self) -> usize {
+        self.outline.len()
+    }
+
+    /// Least distance from the rectangle at `p` with unit heading `heading` to the nearest
+    /// lethal cell centre, metres (interpolated distance transform; off-window samples are
+    /// not counted). Poses whose rectangle is provably at least `cap` from every lethal
+    /// cell return `cap` without sampling.
+    pub fn clearance_at(&self, costmap: &Costmap, p: Vec2, heading: Vec2, cap: f32) -> f32 {
+        let g = costmap.geometry();
+        let d2 = costmap.distances_squared();
+        let (w, h) = (g.size.x as i32, g.size.y as i32);
+        let res = g.resolution;
+        let u = g.to_cell_units(p);
+        let (cx, cy) = (floor_i32(u.x), floor_i32(u.y));
+        if cx >= 0 && cy >= 0 && cx < w && cy < h {
+            // Every point of the rectangle is within the circumscribed radius of the centre,
+            // and the centre within a half cell diagonal of its cell's centre.
+            let lower = d2[(cy * w + cx) as usize].sqrt() * res
+                - self.circumscribed
+                - std::f32::consts::FRAC_1_SQRT_2 * res;
+            if lower >= cap {
+                return cap;
+            }
+        }
+        let dist = |x: i32, y: i32| -> f32 {
+            let (x, y) = (x.clamp(0, w - 1), y.clamp(0, h - 1));
+            d2[(y * w + x) as usize].sqrt()
+        };
+        let inv = 1.0 / res;
+        let (fwd, left) = (heading * inv, heading.perp() * inv);
+        let mut least = f32::INFINITY;
+        for o in &self.outline {
+            let q = u + fwd * o.x + left * o.y;
+            // Bilinear interpolation between the four nearest cell centres.
+            let (qx, qy) = (q.x - 0.5, q.y - 0.5);
+            let (x0, y0) = (floor_i32(qx), floor_i32(qy));
+            if x0 < -1 || y0 < -1 || x0 >= w || y0 >= h {
+                continue;
+            }
+            let (fx, fy) = (qx - x0 as f32, qy - y0 as f32);
+            let (a, b) = (dist(x0, y0), dist(x0 + 1, y0));
+            let (c, d) = (dist(x0, y0 + 1), dist(x0 + 1, y0 + 1));
+            let v = (a + (b - a) * fx) * (1.0 - fy) + (c + (d - c) * fx) * fy;
+            least = least.min(v);
+        }
+        if least.is_finite() {
+            (least * res).min(cap)
+        } else {
+            cap
+        }
+    }
+}
+
 /// Rotates a unit vector by a small angle `a` (|a| ≲ 0.1 rad) with a Taylor series, which
 /// is exact to float precision there and much cheaper than `sin_cos`.
 #[inline]
@@ -245,9 +349,13 @@ pub struct Rollout {
     pub target: (f32, f32),
     /// The pose at the end of the horizon.
     pub end: Pose2,
-    /// The highest known costmap cost under the centre along the way (unknown cells are
-    /// counted in `unknown_fraction` instead).
+    /// The highest obstacle cost of the footprint along the way: the costmap's inflation
+    /// formula at the chair rectangle's clearance plus the inscribed radius (see the module
+    /// documentation; unknown cells under the centre are counted in `unknown_fraction`).
     pub max_cost: u8,
+    /// The least clearance of the chair's rectangle from lethal cells along the way, metres
+    /// (capped at the inflation radius less the inscribed radius, where the cost is 0).
+    pub min_clearance: f32,
     /// Fraction of the checked poses whose centre was on an unknown cell (or off the
     /// window).
     pub unknown_fraction: f32,
@@ -291,6 +399,7 @@ pub struct RolloutLimits {
 /// rollout can express a heading correction followed by driving along the new heading.
 pub fn rollout(
     checker: &FootprintChecker,
+    clearance: &FootprintClearance,
     costmap: &Costmap,
     start: Pose2,
     vel: (f32, f32),
@@ -311,8 +420,10 @@ pub fn rollout(
     let mut pos = start.position();
     let mut theta = start.theta;
     let mut heading = Vec2::from_angle(theta);
-    let mut max_cost = 0u8;
     let mut unknown = 0usize;
+    let inscribed = costmap.inscribed_radius();
+    let cap = (costmap.params().inflation_radius - inscribed).max(0.0);
+    let mut min_clearance = cap;
     let geom = costmap.geometry();
     let costs = costmap.costs();
     let (gw, gh) = (geom.size.x as i32, geom.size.y as i32);
@@ -337,18 +448,16 @@ pub fn rollout(
         theta += turn;
         let u = geom.to_cell_units(pos);
         let (cx, cy) = (floor_i32(u.x), floor_i32(u.y));
-        if cx >= 0 && cy >= 0 && cx < gw && cy < gh {
-            match costs[(cy * gw + cx) as usize] {
-                NO_INFORMATION => unknown += 1,
-                c => max_cost = max_cost.max(c),
-            }
-        } else {
+        if !(cx >= 0 && cy >= 0 && cx < gw && cy < gh)
+            || costs[(cy * gw + cx) as usize] == NO_INFORMATION
+        {
             unknown += 1;
         }
         if checker.collides_at(pos, heading) {
             collided = true;
             break;
         }
+        min_clearance = min_clearance.min(clearance.clearance_at(costmap, pos, heading, cap));
         if lim.check_unknown {
             if !blind && checker.enters_unknown_at(pos, heading) {
                 blind = true;
@@ -365,7 +474,14 @@ pub fn rollout(
     Rollout {
         target,
         end: pose,
-        max_cost,
+        // The costmap's own cost of a circle this far from the lethal cells; none beyond
+        // the inflation radius.
+        max_cost: if min_clearance >= cap {
+            0
+        } else {
+            costmap.inflation_cost(min_clearance + inscribed)
+        },
+        min_clearance,
         unknown_fraction: unknown as f32 / steps as f32,
         collided,
         blind,
@@ -463,6 +579,131 @@ mod tests {
         assert!(hits > 300 && misses > 300, "{hits} hits, {misses} misses");
     }
 
+    /// Distance from `q` to the rectangle's outline (centre `p`, unit heading `h`).
+    fn outline_distance(q: Vec2, p: Vec2, h: Vec2, half: Vec2) -> f32 {
+        let l = q - p;
+        let (x, y) = (h.dot(l).abs(), h.perp().dot(l).abs());
+        let (dx, dy) = (x - half.x, y - half.y);
+        if dx > 0.0 || dy > 0.0 {
+            Vec2::new(dx.max(0.0), dy.max(0.0)).length()
+        } else {
+            -dx.max(dy)
+        }
+    }
+
+    #[test]
+    fn footprint_clearance_matches_the_distance_from_the_outline_to_lethal_cells() {
+        let scene = Scene::parse(SCENE, "test.ron").unwrap();
+        let grid =
+            OccupancyGrid::from_scene(&scene, Vec2::ZERO, OccupancyParams::default()).unwrap();
+        let costmap =
+            Costmap::from_grid(&grid, CostmapParams::default(), &ChairParams::default()).unwrap();
+        let half = ChairParams::default().half_extents();
+        let g = *costmap.geometry();
+        let clear = FootprintClearance::new(half, g.resolution);
+        // Corners plus ≤ one cell along the 1.05 m and 0.65 m edges.
+        assert_eq!(clear.samples(), 4 + 2 * (20 + 12));
+        let lethal: Vec<Vec2> = (0..g.len())
+            .filter(|&i| costmap.costs()[i] == LETHAL)
+            .map(|i| g.cell_center(g.cell(i)))
+            .collect();
+        let inside = |p: Vec2, h: Vec2, c: Vec2| {
+            let l = c - p;
+            h.dot(l).abs() <= half.x && h.perp().dot(l).abs() <= half.y
+        };
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let (mut n, mut err_sum, mut near) = (0, 0.0f32, 0);
+        let cap = 0.675;
+        while n < 2000 {
+            let p = Vec2::new(rng.random_range(-1.6..1.6), rng.random_range(-1.6..1.6));
+            let h = Vec2::from_angle(rng.random_range(-3.2f32..3.2));
+            if lethal.iter().any(|c| inside(p, h, *c)) {
+                continue;
+            }
+            let brute = lethal
+                .iter()
+                .map(|c| outline_distance(*c, p, h, half))
+                .fold(f32::INFINITY, f32::min)
+                .min(cap);
+            let fast = clear.clearance_at(&costmap, p, h, cap);
+            // Bilinear interpolation of the distance transform, and the outline sampled a
+            // cell apart, are within a fraction of a cell of the exact distance.
+            assert!(
+                (fast - brute).abs() <= 0.5 * g.resolution,
+                "pose ({p}, {h}): exact {brute}, sampled {fast}"
+            );
+            err_sum += (fast - brute).abs();
+            near += usize::from(brute < 0.15);
+            n += 1;
+        }
+        assert!(near > 200, "{near}");
+        assert!(
+            err_sum / n as f32 <= 0.005,
+            "mean error {}",
+            err_sum / n as f32
+        );
+    }
+
+    #[test]
+    fn a_turn_that_swings_a_corner_toward_an_obstacle_costs_more_than_its_centre_says() {
+        // A wall along x = 0.6 beside a chair at the origin heading north: turning left
+        // swings the rear corner (−0.325, −0.525 in the body frame) toward +x, i.e. the wall.
+        let scene = Scene::parse(
+            r#"(version: 1, name: "t", walls: [(from: (0.6, -2.0), to: (0.6, 2.0), thickness: 0.05)],
+                start: (x: 0.0, y: 0.0, theta_deg: 90.0))"#,
+            "test.ron",
+        )
+        .unwrap();
+        let grid =
+            OccupancyGrid::from_scene(&scene, Vec2::ZERO, OccupancyParams::default()).unwrap();
+        let chair = ChairParams::default();
+        let costmap = Costmap::from_grid(&grid, CostmapParams::default(), &chair).unwrap();
+        let checker = FootprintChecker::new(&costmap, chair.half_extents() + Vec2::splat(0.02));
+        let clear = FootprintClearance::new(chair.half_extents(), 0.05);
+        let lim = RolloutLimits {
+            linear_accel: 1.0,
+            linear_decel: 2.0,
+            angular_accel: 3.0,
+            horizon: 1.5,
+            max_step: 0.1,
+            max_displacement: 0.075,
+            circumscribed: 0.64,
+            check_unknown: false,
+            side: crate::planner::SideClearance::NONE,
+            side_half_width: 0.325,
+            side_margin: 0.05,
+        };
+        let start = Pose2::new(0.0, 0.0, std::f32::consts::FRAC_PI_2);
+        let straight = rollout(
+            &checker,
+            &clear,
+            &costmap,
+            start,
+            (0.0, 0.0),
+            (0.0, 0.0),
+            1.5,
+            &lim,
+        );
+        let left = rollout(
+            &checker,
+            &clear,
+            &costmap,
+            start,
+            (0.0, 0.0),
+            (0.0, 0.2),
+            1.5,
+            &lim,
+        );
+        assert!(!straight.collided && !left.collided);
+        // The centre stays where it is: its cell's cost is the same for both.
+        assert_eq!(straight.end.position(), left.end.position());
+        assert!(
+            left.min_clearance < straight.min_clearance - 0.02,
+            "{straight:?} {left:?}"
+        );
+        assert!(left.max_cost > straight.max_cost, "{straight:?} {left:?}");
+    }
+
     #[test]
     fn rollout_respects_the_acceleration_limits_and_turns_then_goes_straight() {
         let scene = Scene::parse(SCENE, "test.ron").unwrap();
@@ -471,6 +712,7 @@ mod tests {
         let costmap =
             Costmap::from_grid(&grid, CostmapParams::default(), &ChairParams::default()).unwrap();
         let checker = FootprintChecker::new(&costmap, ChairParams::default().half_extents());
+        let clear = FootprintClearance::new(ChairParams::default().half_extents(), 0.05);
         let lim = RolloutLimits {
             linear_accel: 1.0,
             linear_decel: 2.0,
@@ -486,17 +728,44 @@ mod tests {
         };
         // From rest, target 0.5 m/s straight: 0.5 s ramp (0.125 m) then 1 s at 0.5 m/s.
         let start = Pose2::new(-0.2, -0.3, 0.0);
-        let r = rollout(&checker, &costmap, start, (0.0, 0.0), (0.5, 0.0), 1.5, &lim);
+        let r = rollout(
+            &checker,
+            &clear,
+            &costmap,
+            start,
+            (0.0, 0.0),
+            (0.5, 0.0),
+            1.5,
+            &lim,
+        );
         assert!(!r.collided);
         assert!((r.end.x - (start.x + 0.625)).abs() < 0.005, "{:?}", r.end);
         // Turning in place at 0.6 rad/s for 0.5 s, then stopping the turn: ≈ 0.3 rad less
         // the ramps (0.2 s up, 0.2 s down at 3 rad/s²: −0.06 + 0.06 = 0 net).
-        let r = rollout(&checker, &costmap, start, (0.0, 0.0), (0.0, 0.6), 0.5, &lim);
+        let r = rollout(
+            &checker,
+            &clear,
+            &costmap,
+            start,
+            (0.0, 0.0),
+            (0.0, 0.6),
+            0.5,
+            &lim,
+        );
         assert!((r.end.theta - 0.3).abs() < 0.03, "{:?}", r.end);
         // Driving south into the long box (its north face at y = −0.94) collides once the
         // padded front reaches it, not before.
         let south = Pose2::new(0.1, -0.1, -std::f32::consts::FRAC_PI_2);
-        let r = rollout(&checker, &costmap, south, (0.0, 0.0), (0.8, 0.0), 1.5, &lim);
+        let r = rollout(
+            &checker,
+            &clear,
+            &costmap,
+            south,
+            (0.0, 0.0),
+            (0.8, 0.0),
+            1.5,
+            &lim,
+        );
         assert!(r.collided, "{r:?}");
         assert!(
             r.end.y - 0.525 < -0.9 + 0.01 && r.end.y - 0.525 > -0.95 - 0.08,

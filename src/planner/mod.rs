@@ -23,8 +23,10 @@
 //!    lethal cell (so it never commands into lethal cost) or whose target speed is above
 //!    what the cost along it allows (slow near obstacles), and scores the rest:
 //!    cost-to-go at the end (progress along the grid path), distance of the end and of a
-//!    point ahead of it from the path (stay on it, aligned), the highest inflated cost met,
-//!    and near the goal the heading error. The command is the best rollout's velocity
+//!    point ahead of it from the path (stay on it, aligned), the highest obstacle cost of
+//!    the swept footprint (the costmap's inflation formula at the chair rectangle's
+//!    clearance, not the centre cell's cost: [`dwa::FootprintClearance`]; it also sets the
+//!    speed limit), and near the goal the heading error. The command is the best rollout's velocity
 //!    after one control period, which lies inside the dynamic window. No admissible
 //!    rollout is [`PlannerStatus::NoFeasibleTrajectory`].
 //!
@@ -65,7 +67,7 @@ pub use params::{PlannerParams, SideClearance, SideLine, UnknownSweepParams};
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
 
-use self::dwa::{FootprintChecker, RolloutLimits, approach, rollout};
+use self::dwa::{FootprintChecker, FootprintClearance, RolloutLimits, approach, rollout};
 use self::path::{FieldError, FieldParams, NavField, polyline_distance};
 use crate::chair::ChairParams;
 use crate::geom::{Pose2, wrap_angle};
@@ -347,6 +349,7 @@ impl LocalPlanner {
             let w_creep = u.creep_angular_speed.min(w_hi);
             w_targets.extend([-w_creep, w_creep]);
         }
+        let clearance = FootprintClearance::new(self.chair.half_extents(), geom.resolution);
         let mut best: Option<(f32, (f32, f32))> = None;
         for &vt in &v_targets {
             for &wt in &w_targets {
@@ -357,6 +360,7 @@ impl LocalPlanner {
                     }
                     let r = rollout(
                         &cache.checker,
+                        &clearance,
                         costmap,
                         pose,
                         velocity,

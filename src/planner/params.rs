@@ -59,7 +59,8 @@ pub struct PlannerParams {
     pub path_weight: f32,
     /// Weight of the forward point's distance from the path (per metre).
     pub align_weight: f32,
-    /// Weight of the highest inflated cost along a rollout (per 252).
+    /// Weight of the highest obstacle cost of the swept footprint along a rollout (per 252;
+    /// [`super::dwa::FootprintClearance`]).
     pub obstacle_weight: f32,
     /// Weight of the fraction of a rollout spent on unknown cells.
     pub unknown_weight: f32,
