@@ -397,6 +397,7 @@ pub struct RolloutLimits {
 /// limits, checking the footprint at every step; stops at the first collision. After
 /// `turn_time` seconds the angular target becomes 0 ("turn, then go straight"), so a
 /// rollout can express a heading correction followed by driving along the new heading.
+#[allow(clippy::too_many_arguments)]
 pub fn rollout(
     checker: &FootprintChecker,
     clearance: &FootprintClearance,
