@@ -429,4 +429,50 @@ mod tests {
         assert_eq!(bits(&u.beta), bits(&t.beta));
         assert_eq!(u.phase, t.phase);
     }
+
+    /// The monitor branch's columns (failure class, collisions by driver, their detail,
+    /// the monitor's ticks) survive being written and read back: the merge re-writes
+    /// `metrics.csv` byte for byte.
+    #[test]
+    fn metrics_rows_with_failures_and_collision_detail_round_trip() {
+        use crate::eval::episode::Failure;
+        let mut rows = Vec::new();
+        for (k, f) in [
+            None,
+            Some(Failure::NoDoorway),
+            Some(Failure::NoPath),
+            Some(Failure::Stuck),
+            Some(Failure::Collision),
+            Some(Failure::Timeout),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let mut m = EpisodeMetrics::empty();
+            m.episode = format!("{k:012x}");
+            m.monitor = k % 2 == 0;
+            m.failure = f;
+            m.collisions = k;
+            m.collisions_user = k / 2;
+            m.collisions_blend = k - k / 2;
+            m.collision_detail = if k == 0 {
+                String::new()
+            } else {
+                "1.25 active blend; 3.50 off user, \"quoted\"".into()
+            };
+            m.monitor_slowed = 7 * k as u32;
+            m.monitor_stopped = 3;
+            m.min_clearance_m = 0.1 + k as f32 * 1e-7;
+            rows.push(m);
+        }
+        let csv = crate::eval::report::metrics_csv(&rows).unwrap();
+        let back: Vec<EpisodeMetrics> = csv::Reader::from_reader(csv.as_slice())
+            .deserialize()
+            .collect::<Result<_, _>>()
+            .unwrap();
+        assert_eq!(back.len(), rows.len());
+        assert_eq!(back[3].failure, Some(Failure::Stuck));
+        assert_eq!(back[0].failure, None);
+        assert_eq!(crate::eval::report::metrics_csv(&back).unwrap(), csv);
+    }
 }

@@ -18,6 +18,7 @@ mod figures;
 mod fuzz;
 mod generate;
 mod learning;
+mod monitor;
 mod outputs;
 mod perception;
 mod planner;
