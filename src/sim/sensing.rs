@@ -21,6 +21,7 @@ use crate::geom::Pose2;
 use crate::input::UserCommand;
 use crate::sensors::depth::{self, DepthCameraParams, PointCloud};
 use crate::sensors::ir::{self, IrReading};
+use rand::RngCore;
 
 /// The depth camera at its two resolutions.
 #[derive(Resource, Debug, Clone)]
@@ -135,7 +136,9 @@ pub fn capture_costmap_frame(
 /// ([`detector_due`]); during a dropout, a frame of invalid pixels. While a doorway is
 /// tracked ([`DetectorParams::roi_min_detections`](crate::doorway::DetectorParams)
 /// consistent detections in a row), only the columns of its region of interest are
-/// rendered; the noise stream advances by one draw either way.
+/// rendered, and while it is out of the camera's view none is
+/// ([`DetectorParams::skip_out_of_view`](crate::doorway::DetectorParams)); the noise stream
+/// advances by one draw either way.
 #[allow(clippy::too_many_arguments)]
 pub fn capture_detector_frame(
     cameras: Res<DepthCameras>,
@@ -158,11 +161,21 @@ pub fn capture_detector_frame(
     let camera = cameras.full.camera_model();
     let full = 0..camera.width;
     let mut cloud = PointCloud::dropout(&camera);
+    let p = &config.detector;
+    let tracker = &track.tracker;
     frame.columns = if SensorFaults::in_window(&faults.depth_dropout, t) {
         full
+    } else if p.skip_out_of_view
+        && tracker
+            .doorway()
+            .is_some_and(|d| !in_camera_view(&cameras.full, chair.0, d.center))
+    {
+        // Nothing of the tracked doorway can be seen from here: no column is rendered or
+        // read (the detector reports `NoColumnsRead`, the tracker a miss). The noise
+        // stream takes its draw as a rendered frame would.
+        rng.0.next_u64();
+        0..0
     } else {
-        let p = &config.detector;
-        let tracker = &track.tracker;
         let roi = tracker
             .doorway()
             .filter(|_| {
@@ -181,4 +194,16 @@ pub fn capture_detector_frame(
         )
     };
     frame.cloud = Some(cloud);
+}
+
+/// Whether a world point is inside the depth camera's horizontal field of view and range
+/// from a chair pose: the test by which the assistance holds a tracked doorway's goal while
+/// it is out of view (`sim::assist`'s `in_camera_view`, the same arithmetic).
+fn in_camera_view(cam: &DepthCameraParams, pose: Pose2, p: glam::Vec2) -> bool {
+    let origin = pose.transform_point(glam::Vec2::new(cam.mount_x_m, cam.mount_y_m));
+    let local = Pose2::new(origin.x, origin.y, pose.theta).inverse_transform_point(p);
+    let bearing = local.y.atan2(local.x).abs();
+    local.x > cam.min_range_m
+        && local.length() < cam.max_range_m
+        && bearing < (cam.hfov_deg * 0.5).to_radians()
 }

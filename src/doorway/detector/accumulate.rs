@@ -122,7 +122,8 @@ impl DoorwayAccumulator {
     /// tracked doorway: the pixels outside are not read, so a cloud rendered only there,
     /// [`crate::sensors::depth::capture_columns_into`], gives the same result as a full one).
     /// Walls outside the columns are not seen in this frame; their evidence of earlier
-    /// frames stays in the window.
+    /// frames stays in the window. An empty `cols` reads nothing and reports
+    /// [`super::NoDoorway::NoColumnsRead`] (the window's old evidence is still dropped).
     pub fn detect_columns(
         &mut self,
         cloud: &PointCloud,
@@ -141,6 +142,9 @@ impl DoorwayAccumulator {
         self.walls.retain(|w| t - w.last_seen <= window);
         if !pose.is_finite() {
             return DetectionResult::none(super::NoDoorway::EmptyCloud);
+        }
+        if cols.start >= cols.end.min(cloud.width as usize) && !cloud.points.is_empty() {
+            return DetectionResult::none(super::NoDoorway::NoColumnsRead);
         }
         let Prepared {
             depth,

@@ -196,6 +196,12 @@ pub struct DetectorParams {
     pub roi_min_detections: u32,
     /// A region wider than this fraction of the image is read as the full frame.
     pub roi_max_fraction: f32,
+    /// Skip the frame while the tracked doorway is out of the camera's view (issue 15): its
+    /// centre outside the horizontal field of view or the range, as when the chair is in or
+    /// past it. No column is rendered or read ([`NoDoorway::NoColumnsRead`](super::NoDoorway)),
+    /// so the tracker sees a miss and holds the goal, as it did after the full frame's
+    /// detection, which cannot see the doorway from there.
+    pub skip_out_of_view: bool,
 }
 
 impl Default for DetectorParams {
@@ -287,6 +293,7 @@ impl Default for DetectorParams {
             roi_pad_px: 8,
             roi_min_detections: 2,
             roi_max_fraction: 0.85,
+            skip_out_of_view: true,
         }
     }
 }

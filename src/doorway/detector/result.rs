@@ -70,6 +70,11 @@ pub enum NoDoorway {
     /// The cloud has no pixels (or its buffers and camera disagree).
     #[error("the point cloud is empty")]
     EmptyCloud,
+    /// No image column was read: the frame's region of interest is empty (the simulation
+    /// reads none while the tracked doorway is out of the camera's view,
+    /// [`DetectorParams::skip_out_of_view`](super::DetectorParams)).
+    #[error("no image column was read (the tracked doorway is out of the camera's view)")]
+    NoColumnsRead,
     /// No pixel holds a usable point.
     #[error("the point cloud has no valid point (all {pixels} pixels are invalid or not finite)")]
     AllInvalid {
