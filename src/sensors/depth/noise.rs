@@ -89,7 +89,9 @@ impl DisparityQuantisation {
 /// (exact quantiles at the cell edges, so the distribution is the normal one truncated at
 /// about ±3.9σ). Four times faster than a Ziggurat draw and order-independent.
 pub(super) struct GaussianTable {
-    q: Vec<f32>,
+    /// The quantiles at the cell edges (a fixed-size array: a 12-bit cell index and the
+    /// next one are always in bounds, so the lookups carry no checks).
+    q: Box<[f32; GAUSS_CELLS + 1]>,
 }
 
 /// Cells of the tabulated inverse normal CDF.
@@ -105,6 +107,10 @@ pub(super) fn gaussian_table() -> &'static GaussianTable {
         // The two open tail cells end at the quantiles of a quarter cell.
         q[0] = inverse_normal_cdf(0.25 / n as f64) as f32;
         q[n] = -q[0];
+        let q = q
+            .into_boxed_slice()
+            .try_into()
+            .expect("GAUSS_CELLS + 1 quantiles");
         GaussianTable { q }
     })
 }

@@ -191,6 +191,8 @@ pub fn capture_columns_into(
                 }
             }
         }
+        let cols = &block[..bw * h];
+        let ac = &a_col[u0..u0 + bw];
         for v in 0..h {
             let (rx, rz) = (dx[v], dz[v]);
             let row = v * w + u0;
@@ -198,19 +200,29 @@ pub fn capture_columns_into(
             let st = &mut cloud.status[row..row + bw];
             // Depths of this row's run, noise and quantisation as straight-line loops over
             // a fixed-size block (which the compiler vectorises), then status and points.
-            for (j, t) in tz.iter_mut().enumerate().take(bw) {
-                *t = block[j * h + v];
+            for (t, c) in tz.iter_mut().zip(cols.chunks_exact(h)) {
+                *t = c[v];
             }
             let mut zz = tz;
             if noise.enabled {
-                // One hash gives the noise of two neighbouring pixels.
-                let mut pair = (0.0f32, 0.0f32);
-                for (j, gj) in g.iter_mut().enumerate().take(bw) {
-                    let k = row + j;
-                    if j == 0 || k % 2 == 0 {
-                        pair = table.sample2(seed, (k / 2) as u64);
+                // One hash gives the noise of two neighbouring pixels (k and k + 1, k
+                // even): with the run starting on an even pixel, pair by pair.
+                if row % 2 == 0 {
+                    let first = (row / 2) as u64;
+                    for (p, gp) in g.chunks_exact_mut(2).take(bw.div_ceil(2)).enumerate() {
+                        let (g0, g1) = table.sample2(seed, first + p as u64);
+                        gp[0] = g0;
+                        gp[1] = g1;
                     }
-                    *gj = if k % 2 == 0 { pair.0 } else { pair.1 };
+                } else {
+                    let mut pair = (0.0f32, 0.0f32);
+                    for (j, gj) in g.iter_mut().enumerate().take(bw) {
+                        let k = row + j;
+                        if j == 0 || k % 2 == 0 {
+                            pair = table.sample2(seed, (k / 2) as u64);
+                        }
+                        *gj = if k % 2 == 0 { pair.0 } else { pair.1 };
+                    }
                 }
                 for j in 0..COLUMN_BLOCK {
                     zz[j] = tz[j] + noise.sigma(tz[j]) * g[j];
@@ -232,8 +244,9 @@ pub fn capture_columns_into(
                     *z = qks / steps;
                 }
             }
-            for (j, (p, s)) in pts.iter_mut().zip(st.iter_mut()).enumerate() {
-                let (t, z) = (tz[j], zz[j]);
+            for ((((p, s), &a), &t), &z) in
+                pts.iter_mut().zip(st.iter_mut()).zip(ac).zip(&tz).zip(&zz)
+            {
                 let status = if t == f32::INFINITY {
                     PixelStatus::NoReturn
                 } else if z < min_r {
@@ -245,7 +258,7 @@ pub fn capture_columns_into(
                 };
                 *s = status;
                 *p = if status == PixelStatus::Valid {
-                    origin + Vec3::new(rx, -a_col[u0 + j], rz) * z
+                    origin + Vec3::new(rx, -a, rz) * z
                 } else {
                     NAN_POINT
                 };
