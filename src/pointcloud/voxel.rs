@@ -65,14 +65,79 @@ pub fn voxel_downsample(cloud: &PointCloud, voxel_m: f32) -> Vec<Vec3> {
     if run_n > 0 {
         map.add(run_key, run_sum, run_n);
     }
-    let mut cells: Vec<(u64, Vec3)> = map
-        .keys
-        .iter()
-        .zip(&map.sums)
-        .map(|(k, (s, c))| (*k, *s / *c as f32))
+    let centroid = |k: usize| {
+        let (s, c) = map.sums[k];
+        s / c as f32
+    };
+    match key_order(&map.keys) {
+        Some(order) => order.iter().map(|&k| centroid(k as usize)).collect(),
+        None => {
+            let mut cells: Vec<(u64, Vec3)> = (0..map.keys.len())
+                .map(|k| (map.keys[k], centroid(k)))
+                .collect();
+            cells.sort_unstable_by_key(|c| c.0);
+            cells.into_iter().map(|c| c.1).collect()
+        }
+    }
+}
+
+/// The indices of `keys` (distinct packed voxel keys) in increasing key order, by a radix
+/// sort of compact keys: each 21-bit coordinate less its minimum, packed in as few bits as
+/// the cloud's extent needs (the order of the packed keys is that of the keys, so the
+/// result is the sort's). `None` when the extent needs more than 32 bits or there are
+/// too few keys for the radix passes to pay.
+fn key_order(keys: &[u64]) -> Option<Vec<u32>> {
+    const FIELD: u64 = 0x1F_FFFF;
+    const DIGIT: u32 = 11;
+    if keys.len() < 256 || keys.len() > u32::MAX as usize {
+        return None;
+    }
+    let parts = |k: u64| [k >> 42, (k >> 21) & FIELD, k & FIELD];
+    let (mut lo, mut hi) = ([FIELD; 3], [0u64; 3]);
+    for &k in keys {
+        for (i, c) in parts(k).into_iter().enumerate() {
+            lo[i] = lo[i].min(c);
+            hi[i] = hi[i].max(c);
+        }
+    }
+    let bits: Vec<u32> = (0..3)
+        .map(|i| 64 - (hi[i] - lo[i]).leading_zeros())
         .collect();
-    cells.sort_unstable_by_key(|c| c.0);
-    cells.into_iter().map(|c| c.1).collect()
+    let total = bits.iter().sum::<u32>();
+    if total > 32 {
+        return None;
+    }
+    let (sy, sx) = (bits[2], bits[1] + bits[2]);
+    let mut cur: Vec<(u32, u32)> = keys
+        .iter()
+        .enumerate()
+        .map(|(i, &k)| {
+            let [x, y, z] = parts(k);
+            let c = ((x - lo[0]) << sx) | ((y - lo[1]) << sy) | (z - lo[2]);
+            (c as u32, i as u32)
+        })
+        .collect();
+    let mut next = vec![(0u32, 0u32); cur.len()];
+    let mut shift = 0;
+    while shift < total {
+        let mut count = [0u32; 1 << DIGIT];
+        let digit = |c: u32| ((c >> shift) & ((1 << DIGIT) - 1)) as usize;
+        for e in &cur {
+            count[digit(e.0)] += 1;
+        }
+        let mut at = 0u32;
+        for c in count.iter_mut() {
+            (*c, at) = (at, at + *c);
+        }
+        for &e in &cur {
+            let d = digit(e.0);
+            next[count[d] as usize] = e;
+            count[d] += 1;
+        }
+        std::mem::swap(&mut cur, &mut next);
+        shift += DIGIT;
+    }
+    Some(cur.into_iter().map(|e| e.1).collect())
 }
 
 /// An open-addressing (linear probing) table from packed voxel keys to running sums: a
@@ -135,5 +200,56 @@ impl VoxelTable {
             }
             self.slots[i] = k as u32 + 1;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The radix order is the sort's, for clouds around the origin (negative coordinates
+    /// included) and for extents that need the fallback.
+    #[test]
+    fn key_order_is_the_sorted_order() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(15);
+        let pack = |x: i32, y: i32, z: i32| {
+            let f = |c: i32| ((c + (1 << 20)) as u64) & 0x1F_FFFF;
+            (f(x) << 42) | (f(y) << 21) | f(z)
+        };
+        // (keys, coordinates in -extent..=extent, whether the packed keys fit 32 bits)
+        for (n, extent, fits) in [
+            (300, 8, true),
+            (5000, 100, true),
+            (20000, 500, true),
+            (3000, 1000, false),
+            (3000, 400_000, false),
+        ] {
+            let mut keys: Vec<u64> = (0..n)
+                .map(|_| {
+                    let mut c = || rng.random_range(-extent..=extent);
+                    pack(c(), c(), c())
+                })
+                .collect();
+            keys.sort_unstable();
+            keys.dedup();
+            // A shuffled order, as the table's insertion order is.
+            for i in (1..keys.len()).rev() {
+                keys.swap(i, rng.random_range(0..=i));
+            }
+            let mut sorted: Vec<u32> = (0..keys.len() as u32).collect();
+            sorted.sort_unstable_by_key(|&i| keys[i as usize]);
+            match key_order(&keys) {
+                Some(order) => {
+                    assert!(fits, "extent {extent}");
+                    assert_eq!(order, sorted, "extent {extent}");
+                }
+                None => assert!(!fits, "extent {extent} fell back"),
+            }
+        }
+        assert!(
+            key_order(&[3, 1, 2]).is_none(),
+            "too few keys for the radix passes"
+        );
     }
 }
