@@ -85,31 +85,37 @@ pub(super) fn door_volume(
     };
     let (cu0, cu1) = (cu0.max(frame.cols.start), cu1.min(frame.cols.end));
     let (mut points, mut rays) = (0usize, 0usize);
+    if cu0 >= cu1 {
+        return (0, 0);
+    }
+    let cols = &frame.col[cu0..cu1];
     for v in cv0..cv1 {
         let rv = frame.row[v];
-        for u in cu0..cu1 {
-            let r = rv + frame.col[u];
+        let depths = &depth[v * w + cu0..v * w + cu1];
+        for (c, &t) in cols.iter().zip(depths) {
+            let r = rv + *c;
             let den = n.dot(r.truncate());
             if den <= MIN_RAY_NORMAL {
                 continue;
             }
+            // The tests in order of cost, each computed only when the ones before pass
+            // (the same arithmetic as all at once).
             let tw = gap0 / den;
-            let uc = u_cam + tw * along.dot(r.truncate());
             let hc = o.z + tw * r.z;
-            let crosses = uc >= ul && uc <= ur && hc >= zl && hc <= zh && tw < frame.max_range;
-            let t = depth[v * w + u];
+            if tw < frame.max_range && hc >= zl && hc <= zh {
+                let uc = u_cam + tw * along.dot(r.truncate());
+                rays += (uc >= ul && uc <= ur) as usize;
+            }
             if t.is_finite() {
                 let p = o + r * t;
-                let dn = n.dot(p.truncate()) - wall.rho;
-                let up = along.dot(p.truncate() - n * wall.rho);
-                let tol = tolerance(params, t);
-                if up >= ul && up <= ur && p.z >= zl && p.z <= zh && dn >= -tol && dn <= back + tol
-                {
-                    points += 1;
+                if p.z >= zl && p.z <= zh {
+                    let dn = n.dot(p.truncate()) - wall.rho;
+                    let tol = tolerance(params, t);
+                    if dn >= -tol && dn <= back + tol {
+                        let up = along.dot(p.truncate() - n * wall.rho);
+                        points += (up >= ul && up <= ur) as usize;
+                    }
                 }
-            }
-            if crosses {
-                rays += 1;
             }
         }
     }
