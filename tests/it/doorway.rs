@@ -648,3 +648,43 @@ fn a_region_of_interest_around_a_tracked_doorway_finds_it_as_the_full_frame_does
         "the region of interest was used {engaged} times"
     );
 }
+
+#[test]
+fn an_empty_region_of_interest_reads_nothing_and_keeps_the_window() {
+    // What the simulation hands the accumulator while the tracked doorway is out of view
+    // (`DetectorParams::skip_out_of_view`): no column. Nothing is read, the reason says
+    // so, and the walls' evidence of earlier frames stays until the window drops it.
+    use blendchair::doorway::DoorwayAccumulator;
+    let cam = DepthCameraParams::default();
+    let params = DetectorParams::default();
+    let scene = Scene::load("scenes/open_doorway.ron").unwrap();
+    let truth = scene.truth.unwrap();
+    let pose = pose_towards(&truth, &cam, 3.0, 0.0, 0.0);
+    let full = capture(&scene, pose, &cam, &mut ChaCha8Rng::seed_from_u64(5));
+    let mut acc = DoorwayAccumulator::new();
+    assert!(acc.detect(&full, pose, 0.0, &params).best().is_some());
+    let walls = acc.tracked_walls();
+    assert!(walls > 0);
+    let empty = PointCloud::dropout(&cam.camera_model());
+    let r = acc.detect_columns(&empty, pose, 0.5, &params, 0..0);
+    assert_eq!(r.reason, Some(NoDoorway::NoColumnsRead));
+    assert!(r.doorways.is_empty() && r.walls.is_empty() && r.ground.is_none());
+    assert_eq!(
+        acc.tracked_walls(),
+        walls,
+        "evidence within the window stays"
+    );
+    // Even an empty region of a full frame reads nothing.
+    let r = acc.detect_columns(&full, pose, 1.0, &params, 320..320);
+    assert_eq!(r.reason, Some(NoDoorway::NoColumnsRead));
+    let late = params.accumulate_window_s as f64 + 0.5;
+    acc.detect_columns(&empty, pose, late, &params, 0..0);
+    assert_eq!(
+        acc.tracked_walls(),
+        0,
+        "evidence older than the window is dropped"
+    );
+    // An empty cloud is still an empty cloud.
+    let r = acc.detect_columns(&PointCloud::invalid(0, 0), pose, late, &params, 0..0);
+    assert_eq!(r.reason, Some(NoDoorway::EmptyCloud));
+}
