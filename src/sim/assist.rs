@@ -29,6 +29,7 @@ use super::components::*;
 use super::perception::Perception;
 use super::plugin::{SimBuilder, SimPlugin};
 use super::sensing::DetectorFrame;
+use super::sensing::in_camera_view;
 use super::{Sim, SimClock, SimConfig, SimError, SimSystems, every};
 use crate::assist::{
     ArbiterInputs, AssistEvent, AssistMachine, AssistReason, AssistState, CollisionMonitor, Driver,
@@ -46,7 +47,6 @@ use crate::geom::Pose2;
 use crate::input::UserCommand;
 use crate::learning::VarianceModel;
 use crate::planner::{LocalPlanner, PlanOutput, PlannerParams, PlannerStatus, SideClearance};
-use crate::sensors::depth::DepthCameraParams;
 
 /// Where the assistance goal comes from.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -416,17 +416,6 @@ pub fn detect_doorway(
             }
         }
     }
-}
-
-/// Whether a world point is inside the depth camera's horizontal field of view and range
-/// from a chair pose.
-fn in_camera_view(cam: &DepthCameraParams, pose: Pose2, p: Vec2) -> bool {
-    let origin = pose.transform_point(Vec2::new(cam.mount_x_m, cam.mount_y_m));
-    let local = Pose2::new(origin.x, origin.y, pose.theta).inverse_transform_point(p);
-    let bearing = local.y.atan2(local.x).abs();
-    local.x > cam.min_range_m
-        && local.length() < cam.max_range_m
-        && bearing < (cam.hfov_deg * 0.5).to_radians()
 }
 
 /// Above this forward speed the chair counts as moving for the progress watch, m/s.

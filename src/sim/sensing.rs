@@ -198,8 +198,8 @@ pub fn capture_detector_frame(
 
 /// Whether a world point is inside the depth camera's horizontal field of view and range
 /// from a chair pose: the test by which the assistance holds a tracked doorway's goal while
-/// it is out of view (`sim::assist`'s `in_camera_view`, the same arithmetic).
-fn in_camera_view(cam: &DepthCameraParams, pose: Pose2, p: glam::Vec2) -> bool {
+/// it is out of view, and by which the detector's frame is skipped then (one test for both).
+pub(crate) fn in_camera_view(cam: &DepthCameraParams, pose: Pose2, p: glam::Vec2) -> bool {
     let origin = pose.transform_point(glam::Vec2::new(cam.mount_x_m, cam.mount_y_m));
     let local = Pose2::new(origin.x, origin.y, pose.theta).inverse_transform_point(p);
     let bearing = local.y.atan2(local.x).abs();

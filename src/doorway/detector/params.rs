@@ -200,7 +200,10 @@ pub struct DetectorParams {
     /// centre outside the horizontal field of view or the range, as when the chair is in or
     /// past it. No column is rendered or read ([`NoDoorway::NoColumnsRead`](super::NoDoorway)),
     /// so the tracker sees a miss and holds the goal, as it did after the full frame's
-    /// detection, which cannot see the doorway from there.
+    /// detection, which cannot see the doorway from there. Off by default: with the collision
+    /// monitor and the footprint-clearance planner it took the guarded stress test from 0 to
+    /// 3 episodes colliding while blending (the accumulator also loses those frames' wall
+    /// evidence); on, it saves about a fifth of an assisted second.
     pub skip_out_of_view: bool,
 }
 
@@ -293,7 +296,7 @@ impl Default for DetectorParams {
             roi_pad_px: 8,
             roi_min_detections: 2,
             roi_max_fraction: 0.85,
-            skip_out_of_view: true,
+            skip_out_of_view: false,
         }
     }
 }
