@@ -10,12 +10,19 @@
 //! sample outside the footprint the chair stood on at the request must lie in a cell whose
 //! costmap cell is not lethal and that was observed free (not occupied, and not unknown
 //! unless it lies within [`LookParams::blind_margin_m`] of that footprint, where no sensor
-//! on the chair can look). Where it is not, that side's turn ends there (reported as
+//! on the chair can look), or — farther out — unknown but confirmed by the side IR beams,
+//! as the planner admits a blind turn ([`Sweep::IrConfirmed`]; the turn is then made at the
+//! planner's creep rate). Where it is not, that side's turn ends there (reported as
 //! refused) and the sweep goes on to the other side.
 //!
+//! Without the IR rule the sweep ended about 20° either side at most requests: beside the
+//! chair nothing is observed before it turns (the camera sees nothing nearer than 0.8 m or
+//! outside its 57°), and the 0.15 m blind margin is used up by then. That left doors 25–45°
+//! off the heading undetected (the detection survey's 85 %).
+//!
 //! Plain logic: [`LookAround::step`] takes the heading and a predicate saying whether a
-//! turn between two headings is known free ([`sweep_is_known_free`] for the real check),
-//! and gives the command.
+//! turn between two headings may be made ([`sweep_check`] for the real check), and gives
+//! the command.
 
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
@@ -23,6 +30,7 @@ use serde::{Deserialize, Serialize};
 use crate::geom::{Pose2, wrap_angle};
 use crate::perception::costmap::{Costmap, LETHAL};
 use crate::perception::occupancy::{CellState, OccupancyGrid};
+use crate::planner::params::SideClearance;
 
 /// Parameters of the look-around. Each is a named, documented choice.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -193,13 +201,47 @@ impl LookAround {
     }
 }
 
+/// How a swept check came out ([`sweep_check`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Sweep {
+    /// Every sample lies in the footprint at the request, in a cell observed free, or in an
+    /// unknown cell within [`LookParams::blind_margin_m`] of that footprint.
+    KnownFree,
+    /// Some samples lie in unknown cells farther out, and the side IR beams confirm each of
+    /// them (the planner's rule for a blind turn, [`SideClearance::admits`]): the turn may
+    /// be made, slowly ([`UnknownSweepParams::creep_angular_speed`]).
+    ///
+    /// [`UnknownSweepParams::creep_angular_speed`]: crate::planner::params::UnknownSweepParams
+    IrConfirmed,
+    /// A sample lies in a lethal or occupied cell, off the window, or in an unknown cell the
+    /// IR do not confirm.
+    Refused,
+}
+
+/// What the side IR beams say about unknown cells during a swept check: the beams' view
+/// ([`SideClearance`], in the frame of the chair's current pose `pose`), the chair's half
+/// width and the margin every confirmed point keeps inside the walls the beams see.
+#[derive(Debug, Clone, Copy)]
+pub struct IrView<'a> {
+    /// The side beams' readings.
+    pub side: &'a SideClearance,
+    /// The chair's pose the readings were taken at.
+    pub pose: Pose2,
+    /// Half the chair's width, m.
+    pub half_width: f32,
+    /// [`crate::planner::params::UnknownSweepParams::ir_margin_m`], m.
+    pub margin: f32,
+}
+
 /// Whether turning in place at `position` from heading `from` to `to` (radians) sweeps only
 /// known-free cells: every sample of the footprint (half extents `half`) at headings
 /// `sweep_sample_deg` apart lies inside the footprint at `stood` (where the chair stood at
 /// the request), or in a cell that is not lethal on the costmap and was observed free on
-/// the grid (or is unknown within [`LookParams::blind_margin_m`] of that footprint).
+/// the grid (or is unknown within [`LookParams::blind_margin_m`] of that footprint); with
+/// `ir`, an unknown sample farther out is admitted where the side beams confirm it
+/// ([`Sweep::IrConfirmed`]).
 #[allow(clippy::too_many_arguments)]
-pub fn sweep_is_known_free(
+pub fn sweep_check(
     grid: &OccupancyGrid,
     costmap: &Costmap,
     half: Vec2,
@@ -208,7 +250,8 @@ pub fn sweep_is_known_free(
     to: f32,
     stood: Pose2,
     params: &LookParams,
-) -> bool {
+    ir: Option<IrView<'_>>,
+) -> Sweep {
     let span = wrap_angle(to - from);
     let steps = (span.abs() / params.sweep_sample_deg.max(0.1).to_radians()).ceil() as usize;
     let ds = params.footprint_sample_m.max(1e-3);
@@ -216,6 +259,7 @@ pub fn sweep_is_known_free(
         (2.0 * half.x / ds).ceil() as usize,
         (2.0 * half.y / ds).ceil() as usize,
     );
+    let mut confirmed = false;
     for k in 0..=steps.max(1) {
         let theta = from + span * (k as f32 / steps.max(1) as f32);
         let pose = Pose2::new(position.x, position.y, theta);
@@ -232,17 +276,46 @@ pub fn sweep_is_known_free(
                     continue;
                 }
                 if costmap.cost_at(p).is_none_or(|c| c == LETHAL) {
-                    return false;
+                    return Sweep::Refused;
                 }
                 match grid.state_at(p) {
                     Some(CellState::Free) => {}
                     Some(CellState::Unknown) if outside <= params.blind_margin_m => {}
-                    _ => return false,
+                    Some(CellState::Unknown) => {
+                        let admitted = ir.is_some_and(|v| {
+                            let q = v.pose.inverse_transform_point(p);
+                            v.side.admits(q.x, q.y, v.half_width, v.margin)
+                        });
+                        if !admitted {
+                            return Sweep::Refused;
+                        }
+                        confirmed = true;
+                    }
+                    _ => return Sweep::Refused,
                 }
             }
         }
     }
-    true
+    if confirmed {
+        Sweep::IrConfirmed
+    } else {
+        Sweep::KnownFree
+    }
+}
+
+/// [`sweep_check`] without the IR: whether the sweep is [`Sweep::KnownFree`].
+#[allow(clippy::too_many_arguments)]
+pub fn sweep_is_known_free(
+    grid: &OccupancyGrid,
+    costmap: &Costmap,
+    half: Vec2,
+    position: Vec2,
+    from: f32,
+    to: f32,
+    stood: Pose2,
+    params: &LookParams,
+) -> bool {
+    sweep_check(grid, costmap, half, position, from, to, stood, params, None) == Sweep::KnownFree
 }
 
 #[cfg(test)]

@@ -31,7 +31,9 @@ pub mod state;
 
 pub use arbitrate::{ArbiterInputs, Driver, arbitrate};
 pub use guard::{GuardParams, GuardVerdict, SafetyGuard};
-pub use look::{LookAround, LookOutcome, LookParams, LookStep, sweep_is_known_free};
+pub use look::{
+    IrView, LookAround, LookOutcome, LookParams, LookStep, Sweep, sweep_check, sweep_is_known_free,
+};
 pub use monitor::{CollisionMonitor, MonitorAction, MonitorInputs, MonitorParams, StopCause};
 pub use progress::{ProgressWatch, StuckParams};
 pub use state::{AssistEvent, AssistMachine, AssistReason, AssistState, Transition};

@@ -467,6 +467,14 @@ pub fn rollout(
                 let q = pos + heading * (sx * half.x) + heading.perp() * (sy * half.y)
                     - start.position();
                 let (x, y) = (frame.dot(q), frame.perp().dot(q));
+                // A corner within the footprint the chair stands on now sweeps nothing new
+                // and needs no confirmation. Checking it too left a chair in a doorway
+                // unable to creep on: with the rear beam on the jamb and the middle one on
+                // the far room, the line through their hits closes in behind the chair,
+                // through its own rear corners.
+                if x.abs() <= half.x + 1e-4 && y.abs() <= half.y + 1e-4 {
+                    continue;
+                }
                 ir_confirmed &= lim.side.admits(x, y, lim.side_half_width, lim.side_margin);
             }
         }
@@ -703,6 +711,68 @@ mod tests {
             "{straight:?} {left:?}"
         );
         assert!(left.max_cost > straight.max_cost, "{straight:?} {left:?}");
+    }
+
+    /// A chair in a doorway, seen from nowhere before (every cell unknown): the right rear
+    /// beam on the jamb (0.23 m), the right front and middle beams on the far room (1.2 m),
+    /// nothing on the left.
+    fn doorway_creep(target: (f32, f32)) -> Rollout {
+        let chair = ChairParams::default();
+        let grid = OccupancyGrid::new(OccupancyParams::default(), Vec2::ZERO).unwrap();
+        let costmap = Costmap::from_grid(&grid, CostmapParams::default(), &chair).unwrap();
+        let checker = FootprintChecker::new(&costmap, chair.half_extents() + Vec2::splat(0.02));
+        let clear = FootprintClearance::new(chair.half_extents(), 0.05);
+        let mut side = crate::planner::SideClearance::default();
+        for x in [0.4, 0.0, -0.4] {
+            side.left.add(x, None);
+        }
+        side.right.add(0.4, Some(1.2));
+        side.right.add(0.0, Some(1.18));
+        side.right.add(-0.4, Some(0.23));
+        let lim = RolloutLimits {
+            linear_accel: 1.0,
+            linear_decel: 2.0,
+            angular_accel: 3.0,
+            horizon: 1.5,
+            max_step: 0.1,
+            max_displacement: 0.075,
+            circumscribed: 0.64,
+            check_unknown: true,
+            side,
+            side_half_width: 0.325,
+            side_margin: 0.05,
+        };
+        let start = Pose2::new(0.0, 0.0, 1.4);
+        rollout(
+            &checker,
+            &clear,
+            &costmap,
+            start,
+            (0.0, 0.0),
+            target,
+            1.5,
+            &lim,
+        )
+    }
+
+    #[test]
+    fn a_straight_creep_out_of_a_doorway_is_confirmed_though_the_rear_beam_is_on_the_jamb() {
+        // The line through the rear and middle hits closes in behind the chair, through its
+        // own rear corners; they sweep nothing new going straight, so only the front
+        // corners need the beams, and the front beams see the far room. Before, every
+        // corner was checked and the chair stood stuck in the doorway.
+        let r = doorway_creep((0.15, 0.0));
+        assert!(!r.collided && r.blind, "{r:?}");
+        assert!(r.ir_confirmed, "{r:?}");
+    }
+
+    #[test]
+    fn a_creep_turn_that_swings_the_rear_toward_the_closing_line_is_not_confirmed() {
+        // Turning left swings the rear corners out to the right, behind the rear beam,
+        // where the beams' line says a wall closes in: still refused.
+        let r = doorway_creep((0.15, 0.35));
+        assert!(!r.collided && r.blind, "{r:?}");
+        assert!(!r.ir_confirmed, "{r:?}");
     }
 
     #[test]

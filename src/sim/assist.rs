@@ -33,9 +33,9 @@ use super::sensing::in_camera_view;
 use super::{Sim, SimClock, SimConfig, SimError, SimSystems, every};
 use crate::assist::{
     ArbiterInputs, AssistEvent, AssistMachine, AssistReason, AssistState, CollisionMonitor, Driver,
-    GuardParams, GuardVerdict, LookAround, LookOutcome, LookParams, LookStep, MonitorAction,
-    MonitorInputs, MonitorParams, ProgressWatch, SafetyGuard, StuckParams, arbitrate,
-    sweep_is_known_free,
+    GuardParams, GuardVerdict, IrView, LookAround, LookOutcome, LookParams, LookStep,
+    MonitorAction, MonitorInputs, MonitorParams, ProgressWatch, SafetyGuard, StuckParams, Sweep,
+    arbitrate, sweep_check,
 };
 use crate::blend::{BlendMode, BlendOutput, BlendParams};
 use crate::chair::{ChairParams, Twist};
@@ -468,10 +468,20 @@ pub fn plan_to_goal(
         let step = match look.look.as_mut() {
             Some(l) => {
                 let stood = l.start();
-                l.step(
+                let side = side_clearance(&sim_config.ir, ir);
+                let unknown = &config.planner.unknown_sweep;
+                let view = IrView {
+                    side: &side,
+                    pose: pose.0,
+                    half_width: sim_config.chair.width * 0.5,
+                    margin: unknown.ir_margin_m,
+                };
+                // A sweep the side IR must confirm is made at the planner's creep rate.
+                let creep = std::cell::Cell::new(false);
+                let step = l.step(
                     pose.0.theta,
                     |from, to| {
-                        sweep_is_known_free(
+                        let check = sweep_check(
                             grid,
                             costmap,
                             half,
@@ -480,10 +490,19 @@ pub fn plan_to_goal(
                             to,
                             stood,
                             &config.look,
-                        )
+                            unknown.enabled.then_some(view),
+                        );
+                        creep.set(check == Sweep::IrConfirmed);
+                        check != Sweep::Refused
                     },
                     &config.look,
-                )
+                );
+                match step {
+                    LookStep::Turn(w) if creep.get() => LookStep::Turn(
+                        w.clamp(-unknown.creep_angular_speed, unknown.creep_angular_speed),
+                    ),
+                    other => other,
+                }
             }
             // Over (its outcome kept): stopped until Detect reports "no doorway".
             None => LookStep::Turn(0.0),

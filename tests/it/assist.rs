@@ -79,7 +79,18 @@ fn a_closed_door_gives_no_goal_and_the_chair_stays() {
         DoorwaySource::Detector,
         idle(),
     );
-    s.run_for(5.0);
+    // The look-around first (up to ±60°, at the creep rate where only the side IR confirm
+    // the swept space: about 13 s), then "no doorway"; the chair turns but never moves.
+    for _ in 0..40 {
+        s.run_for(0.5);
+        assert!(
+            s.pose().position().distance(scene.start.position()) < 0.01,
+            "driven while looking"
+        );
+        if s.assistance().state == AssistState::NoDoorway {
+            break;
+        }
+    }
     let a = s.assistance();
     assert_eq!(a.state, AssistState::NoDoorway);
     assert!(

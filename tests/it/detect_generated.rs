@@ -340,9 +340,6 @@ fn generated_negatives_give_no_goal() {
 }
 
 #[test]
-#[ignore = "does not hold yet (issue 13): 36 of 39 in scope found here (92 %), 157 of 187 (84 %) \
-            on 304 scenes of seed 2024; the look-around is refused at about ±20° (its swept cells \
-            were never observed free)"]
 fn generated_doors_in_scope_are_found() {
     // Issue 13's acceptance: doors within 4 m and 45° of the heading at the request found
     // (≥ 95 %), the right door each time.
