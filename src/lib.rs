@@ -23,6 +23,7 @@ pub mod planner;
 pub mod pointcloud;
 pub mod record;
 pub mod render;
+pub mod ros2;
 pub mod scene;
 pub mod sensors;
 pub mod sim;

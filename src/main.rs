@@ -1,7 +1,7 @@
 //! The `blendchair` command: a thin front end over the library.
 //!
 //! Every subcommand is listed whatever the build; one whose cargo feature is missing
-//! (`render`, `evaluate --frames`: `render`; `drive`: `live`) exits with code 2 and says so.
+//! (`render`, `evaluate --frames`: `render`; `drive`: `live`; `ros2`: `ros2`) exits with code 2 and says so.
 
 mod cli;
 
@@ -52,6 +52,8 @@ enum Command {
     Import(cli::import::ImportArgs),
     /// The parameters file: `config defaults` writes every field, `config check` validates one.
     Config(cli::config::ConfigArgs),
+    /// ROS 2 (feature `ros2`): `ros2 bridge` blends on a real chair's topics, `ros2 sim` runs the simulator as a ROS 2 robot.
+    Ros2(cli::ros2::Ros2Args),
 }
 
 fn main() -> ExitCode {
@@ -78,6 +80,7 @@ fn main() -> ExitCode {
         Command::Config(a) => cli::config::run(a),
         Command::Import(a) => cli::import::run(a),
         Command::Barn(a) => cli::barn::run(a),
+        Command::Ros2(a) => cli::ros2::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -15,6 +15,7 @@ pub mod gmr;
 pub mod import;
 pub mod inspect;
 pub mod render;
+pub mod ros2;
 pub mod run;
 pub mod scenes;
 pub mod teach;

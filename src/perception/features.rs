@@ -116,16 +116,50 @@ pub fn compute(
             // Into the chair frame.
             let x = c * p.x + s * p.y;
             let y = -s * p.x + c * p.y;
-            if x > h.x && y.abs() <= h.y {
-                f.d_f = f.d_f.min(x - h.x);
-            } else if x.abs() <= h.x {
-                if y > h.y {
-                    f.d_l = f.d_l.min(y - h.y);
-                } else if y < -h.y {
-                    f.d_r = f.d_r.min(-y - h.y);
-                }
-            }
+            add_point(&mut f, glam::Vec2::new(x, y), h);
         }
     }
     f
+}
+
+/// The features from obstacle points already in the chair frame (x forward, y left), with
+/// the same regions and distances as [`compute`] but no grid: a real chair's laser scan or
+/// height-filtered depth cloud (the `ros2 bridge`). Non-finite points are skipped.
+pub fn compute_from_points(
+    points: impl IntoIterator<Item = glam::Vec2>,
+    chair: &ChairParams,
+    params: &FeatureParams,
+) -> Features {
+    let cap = if params.max_distance.is_finite() && params.max_distance > 0.0 {
+        params.max_distance
+    } else {
+        0.0
+    };
+    let mut f = Features {
+        d_l: cap,
+        d_f: cap,
+        d_r: cap,
+    };
+    let h = chair.half_extents();
+    for p in points {
+        if p.is_finite() {
+            add_point(&mut f, p, h);
+        }
+    }
+    f
+}
+
+/// One occupied point `p` (chair frame) into the region it lies in, if any.
+#[inline]
+fn add_point(f: &mut Features, p: glam::Vec2, h: glam::Vec2) {
+    let (x, y) = (p.x, p.y);
+    if x > h.x && y.abs() <= h.y {
+        f.d_f = f.d_f.min(x - h.x);
+    } else if x.abs() <= h.x {
+        if y > h.y {
+            f.d_l = f.d_l.min(y - h.y);
+        } else if y < -h.y {
+            f.d_r = f.d_r.min(-y - h.y);
+        }
+    }
 }

@@ -1,0 +1,336 @@
+//! The bridge's control law, without DDS: the latest `/joy`, `/cmd_vel_nav`, sensing and
+//! odometry in, one blended command and its diagnostics out per control period.
+//!
+//! Each period ([`Bridge::step`]):
+//! 1. No `/joy` for more than [`BridgeParams::joy_timeout`] (0.5 s), or none yet → zero
+//!    Twist (`stop-joy`); no sensing message (scan or cloud) for more than
+//!    [`BridgeParams::sensing_timeout`] → zero Twist (`stop-sensing`). Both are checked on
+//!    every period, so the stop comes within one control period of the input going stale.
+//! 2. Assistance off (the button toggles it, as in `drive`) → the user's stick (`user`).
+//! 3. Assistance on but no fresh `/cmd_vel_nav` → the user's stick (`no-plan`, the
+//!    simulator's arbitration: no plan → the user).
+//! 4. Otherwise [`crate::blend::blend`] with the chosen blender (`blend`): σ_l, σ_r from the
+//!    learned model at (d_l, d_f, d_r, v_x), the nearest obstacle min(d_l, d_f, d_r), v_x
+//!    from a fresh `/odom` or else the last command sent.
+//!
+//! The inputs the blender saw are in the diagnostics ([`Diagnostics`]), so anyone can redo
+//! the blend and check it.
+
+use std::sync::Arc;
+
+use serde::Serialize;
+
+use crate::blend::{BlendInputs, BlendMode, BlendOutput, BlendParams, blend};
+use crate::chair::{ChairParams, Twist};
+use crate::input::gamepad::StickParams;
+use crate::learning::VarianceModel;
+use crate::perception::features::{FeatureParams, Features, compute_from_points};
+
+use super::joy::{AssistToggle, JoyMap, assist_pressed, joy_command};
+use super::msg::{Joy, LaserScan, Odometry, PointCloud2};
+use super::sensing::{HeightBand, SensingError, cloud_points, scan_points};
+
+/// The bridge's parameters (each a `ros2 bridge` flag).
+#[derive(Debug, Clone)]
+pub struct BridgeParams {
+    /// The blender while assistance runs.
+    pub mode: BlendMode,
+    pub blend: BlendParams,
+    pub chair: ChairParams,
+    pub stick: StickParams,
+    pub joy_map: JoyMap,
+    pub features: FeatureParams,
+    pub band: HeightBand,
+    /// The chair's frame; sensing in another frame is refused.
+    pub base_frame: String,
+    /// `/joy` older than this stops the chair, s.
+    pub joy_timeout: f64,
+    /// Sensing older than this stops the chair, s.
+    pub sensing_timeout: f64,
+    /// `/cmd_vel_nav` older than this is no plan, s.
+    pub nav_timeout: f64,
+    /// `/odom` older than this is not used for v_x, s.
+    pub odom_timeout: f64,
+    /// The control rate, Hz (the simulator's: 20).
+    pub control_hz: f64,
+}
+
+impl Default for BridgeParams {
+    fn default() -> Self {
+        let chair = ChairParams::default();
+        Self {
+            mode: BlendMode::Variance,
+            blend: BlendParams::default(),
+            stick: StickParams::for_chair(&chair),
+            chair,
+            joy_map: JoyMap::default(),
+            features: FeatureParams::default(),
+            band: HeightBand::default(),
+            base_frame: "base_link".into(),
+            joy_timeout: 0.5,
+            sensing_timeout: 0.5,
+            nav_timeout: 0.5,
+            odom_timeout: 0.5,
+            control_hz: 20.0,
+        }
+    }
+}
+
+/// What the bridge did this period and why.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BridgeMode {
+    /// No fresh `/joy`: stopped.
+    StopJoy,
+    /// No fresh sensing: stopped.
+    StopSensing,
+    /// Assistance off: the user drives.
+    User,
+    /// Assistance on, no fresh plan: the user drives.
+    NoPlan,
+    /// Blending the user with the plan.
+    Blend,
+}
+
+/// One period's diagnostics (published as JSON on the diagnostics topic).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Diagnostics {
+    /// The bridge's clock, s.
+    pub t: f64,
+    pub mode: BridgeMode,
+    /// The blender's name (`variance`, …).
+    pub blender: &'static str,
+    pub assist: bool,
+    pub beta: f32,
+    pub sigma_l: f32,
+    pub sigma_r: f32,
+    pub sigma_t: f32,
+    pub delta_omega: f32,
+    pub d_l: f32,
+    pub d_f: f32,
+    pub d_r: f32,
+    /// v_x given to the model and the distance blender, m/s.
+    pub speed: f32,
+    /// The user's (v, ω).
+    pub user: [f32; 2],
+    /// The plan's (v, ω), when fresh.
+    pub planner: Option<[f32; 2]>,
+    /// The command sent.
+    pub command: [f32; 2],
+}
+
+/// The bridge's state: the latest of each input, stamped with the bridge's clock.
+pub struct Bridge {
+    params: BridgeParams,
+    model: Option<Arc<VarianceModel>>,
+    joy: Option<(f64, Twist)>,
+    toggle: AssistToggle,
+    nav: Option<(f64, Twist)>,
+    features: Option<(f64, Features)>,
+    odom_speed: Option<(f64, f32)>,
+    last: Twist,
+}
+
+impl Bridge {
+    /// A bridge; the variance blender needs `model`.
+    pub fn new(params: BridgeParams, model: Option<Arc<VarianceModel>>) -> Self {
+        Self {
+            params,
+            model,
+            joy: None,
+            toggle: AssistToggle::default(),
+            nav: None,
+            features: None,
+            odom_speed: None,
+            last: Twist::ZERO,
+        }
+    }
+
+    pub fn params(&self) -> &BridgeParams {
+        &self.params
+    }
+
+    /// A `/joy` message received at `now`.
+    pub fn on_joy(&mut self, now: f64, joy: &Joy) {
+        let (v, w) = joy_command(joy, &self.params.joy_map, &self.params.stick);
+        self.toggle
+            .update(assist_pressed(joy, &self.params.joy_map));
+        self.joy = Some((now, Twist::new(v, w)));
+    }
+
+    /// A `/cmd_vel_nav` message.
+    pub fn on_nav(&mut self, now: f64, twist: &super::msg::Twist) {
+        self.nav = Some((
+            now,
+            Twist::new(twist.linear.x as f32, twist.angular.z as f32),
+        ));
+    }
+
+    /// A `/scan` message: new features, or why it was refused (sensing then ages).
+    pub fn on_scan(&mut self, now: f64, scan: &LaserScan) -> Result<Features, SensingError> {
+        let pts = scan_points(scan, &self.params.base_frame)?;
+        Ok(self.set_features(now, pts))
+    }
+
+    /// A `/points` message.
+    pub fn on_cloud(&mut self, now: f64, cloud: &PointCloud2) -> Result<Features, SensingError> {
+        let pts = cloud_points(cloud, &self.params.base_frame, self.params.band)?;
+        Ok(self.set_features(now, pts))
+    }
+
+    fn set_features(&mut self, now: f64, pts: Vec<glam::Vec2>) -> Features {
+        let f = compute_from_points(pts, &self.params.chair, &self.params.features);
+        self.features = Some((now, f));
+        f
+    }
+
+    /// An `/odom` message (its forward speed is v_x).
+    pub fn on_odom(&mut self, now: f64, odom: &Odometry) {
+        self.odom_speed = Some((now, odom.twist.twist.linear.x as f32));
+    }
+
+    fn fresh<T: Copy>(x: Option<(f64, T)>, now: f64, timeout: f64) -> Option<T> {
+        x.and_then(|(t, v)| (now - t <= timeout).then_some(v))
+    }
+
+    /// The command for the period at `now` and its diagnostics.
+    pub fn step(&mut self, now: f64) -> (Twist, Diagnostics) {
+        let p = &self.params;
+        let joy = Self::fresh(self.joy, now, p.joy_timeout);
+        let features = Self::fresh(self.features, now, p.sensing_timeout);
+        let nav = Self::fresh(self.nav, now, p.nav_timeout);
+        let speed = Self::fresh(self.odom_speed, now, p.odom_timeout).unwrap_or(self.last.v);
+        let f = features.unwrap_or(Features {
+            d_l: 0.0,
+            d_f: 0.0,
+            d_r: 0.0,
+        });
+        let user = joy.unwrap_or(Twist::ZERO);
+        let assist = self.toggle.on;
+        let alone = |c: Twist, beta| BlendOutput {
+            command: c,
+            beta,
+            sigma_t: 0.0,
+            delta_omega: 0.0,
+        };
+        let (mode, out, sigma) = match (joy, features, nav) {
+            (None, _, _) => (BridgeMode::StopJoy, alone(Twist::ZERO, 0.0), (0.0, 0.0)),
+            (_, None, _) => (BridgeMode::StopSensing, alone(Twist::ZERO, 0.0), (0.0, 0.0)),
+            (Some(u), _, _) if !assist => (BridgeMode::User, alone(u, 1.0), (0.0, 0.0)),
+            (Some(u), _, None) => (BridgeMode::NoPlan, alone(u, 1.0), (0.0, 0.0)),
+            (Some(u), Some(f), Some(plan)) => {
+                let sigma = match (&self.model, p.mode) {
+                    (Some(m), BlendMode::Variance) => {
+                        let [l, r] = m.sigma([f.d_l, f.d_f, f.d_r, speed]);
+                        (l, r)
+                    }
+                    (_, BlendMode::Constant) => (p.blend.constant_sigma, p.blend.constant_sigma),
+                    _ => (0.0, 0.0),
+                };
+                let inputs = BlendInputs {
+                    user: u,
+                    planner: plan,
+                    sigma_l: sigma.0,
+                    sigma_r: sigma.1,
+                    nearest_obstacle: f.d_l.min(f.d_f).min(f.d_r),
+                    speed,
+                    max_speed: p.chair.max_forward_speed,
+                };
+                (BridgeMode::Blend, blend(p.mode, &inputs, &p.blend), sigma)
+            }
+        };
+        self.last = out.command;
+        let d = Diagnostics {
+            t: now,
+            mode,
+            blender: p.mode.name(),
+            assist,
+            beta: out.beta,
+            sigma_l: sigma.0,
+            sigma_r: sigma.1,
+            sigma_t: out.sigma_t,
+            delta_omega: out.delta_omega,
+            d_l: f.d_l,
+            d_f: f.d_f,
+            d_r: f.d_r,
+            speed,
+            user: [user.v, user.omega],
+            planner: nav.map(|n| [n.v, n.omega]),
+            command: [out.command.v, out.command.omega],
+        };
+        (out.command, d)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ros2::msg;
+
+    fn joy(x: f32, y: f32, button: bool) -> Joy {
+        Joy {
+            axes: vec![x, y],
+            buttons: vec![button as i32],
+            ..Joy::default()
+        }
+    }
+
+    fn empty_scan() -> LaserScan {
+        LaserScan {
+            angle_increment: 0.1,
+            range_max: 10.0,
+            ranges: vec![f32::INFINITY; 10],
+            ..LaserScan::default()
+        }
+    }
+
+    #[test]
+    fn blends_like_blend_and_stops_on_stale_joy_or_sensing() {
+        let model = Arc::new(crate::learning::load_model("assets/model.json", None).unwrap());
+        let mut b = Bridge::new(BridgeParams::default(), Some(model.clone()));
+        assert_eq!(b.step(0.0).1.mode, BridgeMode::StopJoy);
+        b.on_joy(0.0, &joy(0.5, 0.8, true));
+        assert_eq!(b.step(0.0).1.mode, BridgeMode::StopSensing);
+        b.on_scan(0.0, &empty_scan()).unwrap();
+        assert_eq!(b.step(0.0).1.mode, BridgeMode::NoPlan);
+        b.on_nav(0.0, &msg::Twist::planar(0.6, -0.2));
+        let (cmd, d) = b.step(0.05);
+        assert_eq!(d.mode, BridgeMode::Blend);
+        let [l, r] = model.sigma([3.0, 3.0, 3.0, 0.0]);
+        let (uv, uw) = joy_command(
+            &joy(0.5, 0.8, true),
+            &JoyMap::default(),
+            &StickParams::default(),
+        );
+        let want = blend(
+            BlendMode::Variance,
+            &BlendInputs {
+                user: Twist::new(uv, uw),
+                planner: Twist::new(0.6, -0.2),
+                sigma_l: l,
+                sigma_r: r,
+                nearest_obstacle: 3.0,
+                speed: 0.0,
+                max_speed: ChairParams::default().max_forward_speed,
+            },
+            &BlendParams::default(),
+        );
+        assert_eq!(cmd, want.command);
+        assert_eq!(d.beta, want.beta);
+        // The next period uses the command just sent as v_x (no /odom).
+        assert_eq!(b.step(0.1).1.speed, cmd.v);
+        // Joy silent past 0.5 s: stop.
+        assert_eq!(b.step(0.5).1.mode, BridgeMode::Blend);
+        let (cmd, d) = b.step(0.51);
+        assert_eq!((cmd, d.mode), (Twist::ZERO, BridgeMode::StopJoy));
+        // Joy back, sensing stale.
+        b.on_joy(0.6, &joy(0.0, 0.0, false));
+        assert_eq!(b.step(0.6).1.mode, BridgeMode::StopSensing);
+        // A second press turns assistance off.
+        b.on_scan(0.6, &empty_scan()).unwrap();
+        b.on_joy(0.6, &joy(0.0, 1.0, true));
+        let (cmd, d) = b.step(0.6);
+        assert_eq!(d.mode, BridgeMode::User);
+        assert!(!d.assist && cmd.v > 0.0);
+    }
+}

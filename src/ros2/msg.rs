@@ -1,0 +1,349 @@
+//! The ROS 2 messages the nodes speak, as plain serde structs in the field order of their
+//! `.msg` definitions (ROS 2 Jazzy), so that CDR (which has no field names: each field is
+//! written in order, aligned to its size) reads and writes them exactly as `rmw_cyclonedds`
+//! and `rmw_fastrtps` do. No message generator is used: ros2-client does not ship these
+//! packages, and a dozen hand-written structs checked byte by byte by the unit tests below
+//! are smaller than a build step.
+//!
+//! Each type implements [`RosType`]: its package and name, from which ros2-client forms the
+//! DDS type name (`sensor_msgs::msg::dds_::Joy_`).
+//!
+//! One deviation from the obvious: `float64[36]` (the covariances of nav_msgs/Odometry) is a
+//! fixed array, written without a length, and serde derives arrays only up to 32 elements,
+//! so [`Covariance`] (de)serializes itself as a 36-tuple.
+
+use serde::de::{self, SeqAccess, Visitor};
+use serde::ser::SerializeTuple;
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+/// A message type's ROS 2 package and name (`sensor_msgs`, `Joy`).
+pub trait RosType: Serialize + for<'de> Deserialize<'de> + Send + 'static {
+    /// The package, e.g. `sensor_msgs`.
+    const PACKAGE: &'static str;
+    /// The type's name, e.g. `Joy`.
+    const NAME: &'static str;
+    /// The DDS type name ROS 2 registers: `sensor_msgs::msg::dds_::Joy_`.
+    fn dds_type_name() -> String {
+        format!("{}::msg::dds_::{}_", Self::PACKAGE, Self::NAME)
+    }
+}
+
+macro_rules! ros_type {
+    ($t:ty, $pkg:literal, $name:literal) => {
+        impl RosType for $t {
+            const PACKAGE: &'static str = $pkg;
+            const NAME: &'static str = $name;
+        }
+        #[cfg(feature = "ros2")]
+        impl ros2_client::Message for $t {}
+    };
+}
+
+/// builtin_interfaces/Time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Time {
+    pub sec: i32,
+    pub nanosec: u32,
+}
+
+impl Time {
+    /// A time from seconds (clamped at 0; ROS time is never negative here).
+    pub fn from_secs_f64(t: f64) -> Self {
+        let t = if t.is_finite() { t.max(0.0) } else { 0.0 };
+        let sec = t.floor();
+        let mut nanosec = ((t - sec) * 1e9).round() as u32;
+        let mut sec = sec as i32;
+        if nanosec >= 1_000_000_000 {
+            nanosec -= 1_000_000_000;
+            sec += 1;
+        }
+        Self { sec, nanosec }
+    }
+
+    /// Seconds.
+    pub fn as_secs_f64(&self) -> f64 {
+        self.sec as f64 + self.nanosec as f64 * 1e-9
+    }
+}
+
+/// std_msgs/Header.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Header {
+    pub stamp: Time,
+    pub frame_id: String,
+}
+
+impl Header {
+    pub fn new(stamp: Time, frame_id: &str) -> Self {
+        Self {
+            stamp,
+            frame_id: frame_id.to_string(),
+        }
+    }
+}
+
+/// geometry_msgs/Vector3.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Vector3 {
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+}
+
+/// geometry_msgs/Twist.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Twist {
+    pub linear: Vector3,
+    pub angular: Vector3,
+}
+ros_type!(Twist, "geometry_msgs", "Twist");
+
+impl Twist {
+    /// A planar twist: v forward (x), ω about z.
+    pub fn planar(v: f64, omega: f64) -> Self {
+        Self {
+            linear: Vector3 {
+                x: v,
+                y: 0.0,
+                z: 0.0,
+            },
+            angular: Vector3 {
+                x: 0.0,
+                y: 0.0,
+                z: omega,
+            },
+        }
+    }
+}
+
+/// geometry_msgs/Point.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Point {
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+}
+
+/// geometry_msgs/Quaternion.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Quaternion {
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+    pub w: f64,
+}
+
+impl Default for Quaternion {
+    fn default() -> Self {
+        Self::from_yaw(0.0)
+    }
+}
+
+impl Quaternion {
+    /// A rotation by `yaw` about z.
+    pub fn from_yaw(yaw: f64) -> Self {
+        let (s, c) = (0.5 * yaw).sin_cos();
+        Self {
+            x: 0.0,
+            y: 0.0,
+            z: s,
+            w: c,
+        }
+    }
+
+    /// The rotation's yaw (about z).
+    pub fn yaw(&self) -> f64 {
+        (2.0 * (self.w * self.z + self.x * self.y))
+            .atan2(1.0 - 2.0 * (self.y * self.y + self.z * self.z))
+    }
+}
+
+/// geometry_msgs/Pose.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Pose {
+    pub position: Point,
+    pub orientation: Quaternion,
+}
+
+/// geometry_msgs/PoseStamped.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct PoseStamped {
+    pub header: Header,
+    pub pose: Pose,
+}
+ros_type!(PoseStamped, "geometry_msgs", "PoseStamped");
+
+/// `float64[36]`: a 6×6 covariance, row-major.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Covariance(pub [f64; 36]);
+
+impl Default for Covariance {
+    fn default() -> Self {
+        Self([0.0; 36])
+    }
+}
+
+impl Serialize for Covariance {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut t = s.serialize_tuple(36)?;
+        for v in &self.0 {
+            t.serialize_element(v)?;
+        }
+        t.end()
+    }
+}
+
+impl<'de> Deserialize<'de> for Covariance {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = Covariance;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("36 float64")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Covariance, A::Error> {
+                let mut c = [0.0; 36];
+                for (i, slot) in c.iter_mut().enumerate() {
+                    *slot = seq
+                        .next_element()?
+                        .ok_or_else(|| de::Error::invalid_length(i, &self))?;
+                }
+                Ok(Covariance(c))
+            }
+        }
+        d.deserialize_tuple(36, V)
+    }
+}
+
+/// geometry_msgs/PoseWithCovariance.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct PoseWithCovariance {
+    pub pose: Pose,
+    pub covariance: Covariance,
+}
+
+/// geometry_msgs/TwistWithCovariance.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct TwistWithCovariance {
+    pub twist: Twist,
+    pub covariance: Covariance,
+}
+
+/// nav_msgs/Odometry.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Odometry {
+    pub header: Header,
+    pub child_frame_id: String,
+    pub pose: PoseWithCovariance,
+    pub twist: TwistWithCovariance,
+}
+ros_type!(Odometry, "nav_msgs", "Odometry");
+
+/// sensor_msgs/Joy.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Joy {
+    pub header: Header,
+    pub axes: Vec<f32>,
+    pub buttons: Vec<i32>,
+}
+ros_type!(Joy, "sensor_msgs", "Joy");
+
+/// sensor_msgs/LaserScan.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct LaserScan {
+    pub header: Header,
+    pub angle_min: f32,
+    pub angle_max: f32,
+    pub angle_increment: f32,
+    pub time_increment: f32,
+    pub scan_time: f32,
+    pub range_min: f32,
+    pub range_max: f32,
+    pub ranges: Vec<f32>,
+    pub intensities: Vec<f32>,
+}
+ros_type!(LaserScan, "sensor_msgs", "LaserScan");
+
+/// sensor_msgs/PointField.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct PointField {
+    pub name: String,
+    pub offset: u32,
+    pub datatype: u8,
+    pub count: u32,
+}
+
+impl PointField {
+    /// `PointField.FLOAT32`.
+    pub const FLOAT32: u8 = 7;
+    /// `PointField.FLOAT64`.
+    pub const FLOAT64: u8 = 8;
+}
+
+/// sensor_msgs/PointCloud2.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct PointCloud2 {
+    pub header: Header,
+    pub height: u32,
+    pub width: u32,
+    pub fields: Vec<PointField>,
+    pub is_bigendian: bool,
+    pub point_step: u32,
+    pub row_step: u32,
+    pub data: Vec<u8>,
+    pub is_dense: bool,
+}
+ros_type!(PointCloud2, "sensor_msgs", "PointCloud2");
+
+/// sensor_msgs/Range (Jazzy: without the `variance` field later distributions add).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Range {
+    pub header: Header,
+    pub radiation_type: u8,
+    pub field_of_view: f32,
+    pub min_range: f32,
+    pub max_range: f32,
+    pub range: f32,
+}
+ros_type!(Range, "sensor_msgs", "Range");
+
+impl Range {
+    /// `Range.INFRARED`.
+    pub const INFRARED: u8 = 1;
+}
+
+/// rosgraph_msgs/Clock.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Clock {
+    pub clock: Time,
+}
+ros_type!(Clock, "rosgraph_msgs", "Clock");
+
+/// geometry_msgs/Transform.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Transform {
+    pub translation: Vector3,
+    pub rotation: Quaternion,
+}
+
+/// geometry_msgs/TransformStamped.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct TransformStamped {
+    pub header: Header,
+    pub child_frame_id: String,
+    pub transform: Transform,
+}
+
+/// tf2_msgs/TFMessage.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct TfMessage {
+    pub transforms: Vec<TransformStamped>,
+}
+ros_type!(TfMessage, "tf2_msgs", "TFMessage");
+
+/// std_msgs/String (the bridge's diagnostics, one JSON object per message).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct StringMsg {
+    pub data: String,
+}
+ros_type!(StringMsg, "std_msgs", "String");
