@@ -296,12 +296,14 @@ mod tests {
         b.on_nav(0.0, &msg::Twist::planar(0.6, -0.2));
         let (cmd, d) = b.step(0.05);
         assert_eq!(d.mode, BridgeMode::Blend);
-        let [l, r] = model.sigma([3.0, 3.0, 3.0, 0.0]);
         let (uv, uw) = joy_command(
             &joy(0.5, 0.8, true),
             &JoyMap::default(),
             &StickParams::default(),
         );
+        // v_x: the command of the period before (no-plan: the user's), as no /odom came.
+        assert_eq!(d.speed, uv);
+        let [l, r] = model.sigma([3.0, 3.0, 3.0, uv]);
         let want = blend(
             BlendMode::Variance,
             &BlendInputs {
@@ -310,7 +312,7 @@ mod tests {
                 sigma_l: l,
                 sigma_r: r,
                 nearest_obstacle: 3.0,
-                speed: 0.0,
+                speed: uv,
                 max_speed: ChairParams::default().max_forward_speed,
             },
             &BlendParams::default(),

@@ -347,3 +347,90 @@ pub struct StringMsg {
     pub data: String,
 }
 ros_type!(StringMsg, "std_msgs", "String");
+
+#[cfg(all(test, feature = "ros2"))]
+mod tests {
+    //! The wire format, byte by byte where it matters (CDR little-endian, as ROS 2 sends it).
+    use super::*;
+    use byteorder::LittleEndian;
+    use ros2_client::dds::rustdds::cdr_encoding;
+
+    fn cdr<T: Serialize>(m: &T) -> Vec<u8> {
+        cdr_encoding::to_vec::<T, LittleEndian>(m).unwrap()
+    }
+
+    fn back<T: for<'de> Deserialize<'de>>(b: &[u8]) -> T {
+        cdr_encoding::from_bytes::<T, LittleEndian>(b).unwrap().0
+    }
+
+    #[test]
+    fn type_names_are_ros2s() {
+        assert_eq!(Joy::dds_type_name(), "sensor_msgs::msg::dds_::Joy_");
+        assert_eq!(
+            TfMessage::dds_type_name(),
+            "tf2_msgs::msg::dds_::TFMessage_"
+        );
+        assert_eq!(StringMsg::dds_type_name(), "std_msgs::msg::dds_::String_");
+    }
+
+    #[test]
+    fn joy_is_header_then_two_sequences() {
+        let j = Joy {
+            header: Header::new(Time { sec: 1, nanosec: 2 }, "j"),
+            axes: vec![0.5],
+            buttons: vec![1],
+        };
+        let b = cdr(&j);
+        #[rustfmt::skip]
+        let want: Vec<u8> = vec![
+            1, 0, 0, 0, 2, 0, 0, 0,         // stamp
+            2, 0, 0, 0, b'j', 0, 0, 0,      // "j" with its NUL, padded to 4
+            1, 0, 0, 0, 0, 0, 0, 0x3f,      // axes: [0.5]
+            1, 0, 0, 0, 1, 0, 0, 0,         // buttons: [1]
+        ];
+        assert_eq!(b, want);
+        assert_eq!(back::<Joy>(&b), j);
+    }
+
+    #[test]
+    fn twist_is_six_doubles() {
+        let t = Twist::planar(1.0, -2.0);
+        let b = cdr(&t);
+        assert_eq!(b.len(), 48);
+        assert_eq!(&b[0..8], &1.0f64.to_le_bytes());
+        assert_eq!(&b[40..48], &(-2.0f64).to_le_bytes());
+        assert_eq!(back::<Twist>(&b), t);
+    }
+
+    #[test]
+    fn odometry_has_two_fixed_36_covariances_aligned_to_8() {
+        let mut o = Odometry {
+            header: Header::new(Time { sec: 3, nanosec: 4 }, "odom"),
+            child_frame_id: "base_link".into(),
+            ..Odometry::default()
+        };
+        o.pose.covariance.0[35] = 7.0;
+        o.twist.twist = Twist::planar(0.4, 0.3);
+        let b = cdr(&o);
+        // Header 17 bytes → 20; child frame 4 + 10 → 34, aligned to 40 for the doubles; pose
+        // 56 and its covariance 288 → 384; twist 48 and its covariance 288 → 720.
+        assert_eq!(b.len(), 720);
+        assert_eq!(&b[376..384], &7.0f64.to_le_bytes());
+        assert_eq!(back::<Odometry>(&b), o);
+    }
+
+    #[test]
+    fn quaternion_yaw_round_trips() {
+        for yaw in [-3.0, -1.0, 0.0, 0.5, 3.1] {
+            assert!((Quaternion::from_yaw(yaw).yaw() - yaw).abs() < 1e-12);
+        }
+        assert_eq!(
+            Time::from_secs_f64(1.5),
+            Time {
+                sec: 1,
+                nanosec: 500_000_000
+            }
+        );
+        assert_eq!(Time::from_secs_f64(-1.0), Time::default());
+    }
+}

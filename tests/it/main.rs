@@ -23,6 +23,8 @@ mod outputs;
 mod perception;
 mod planner;
 mod render;
+#[cfg(feature = "ros2")]
+mod ros2;
 mod scene_limits;
 mod scenes;
 mod shard;

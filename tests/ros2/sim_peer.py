@@ -5,6 +5,7 @@
 """
 import argparse
 import json
+import math
 import sys
 import time
 
@@ -55,7 +56,8 @@ def collect(phase):
                               "step": c.point_step, "bytes": len(c.data)})
     for i, r in enumerate(ranges):
         for s in r.take(N=1000):
-            out["ranges"][i].append(s.range)
+            # JSON has no inf/NaN: REP 117's ±inf (and a lost sample's NaN) as strings.
+            out["ranges"][i].append(s.range if math.isfinite(s.range) else str(s.range))
     out["tf"] += len(tf.take(N=1000))
 
 
