@@ -8,6 +8,8 @@
 //!    names `wgpu`, `winit` or `gilrs`.
 //! 3. The graph of top-level modules (`crate::X` paths, and `super::` paths resolved to
 //!    their top-level module) has no cycle.
+//! 4. Only `src/ros2/` names `ros2_client` or `rustdds`, and no library module depends on
+//!    `crate::ros2` (issue 20: the core knows nothing of ROS).
 //!
 //! What counts as naming: an identifier token in code. Comments (doc comments included) and
 //! string and character literals are skipped, so prose that explains what a module does
@@ -501,4 +503,33 @@ fn top_level_modules_have_no_cycle() {
         })
         .collect();
     assert!(found.is_empty(), "module cycles:\n{}", report.join("\n"));
+}
+
+#[test]
+fn only_src_ros2_names_ros2_client_and_the_core_knows_nothing_of_ros() {
+    // Issue 20: the ROS 2 front end is `src/ros2/` (and its command in `src/cli/`); the
+    // simulation core and the algorithms do not depend on it.
+    let mut found = Vec::new();
+    let files = rust_files(&src_dir());
+    for f in &files {
+        let rel = relative(f);
+        if !rel.starts_with("ros2/") {
+            found.extend(mentions(f, &["ros2_client", "rustdds"]));
+        }
+    }
+    assert_no_mentions(found, "only src/ros2/ may name ros2_client or rustdds");
+    let users: Vec<String> = module_graph()
+        .into_iter()
+        .filter(|((_, to), _)| to == "ros2")
+        .flat_map(|(_, places)| places)
+        .collect();
+    assert!(
+        users.is_empty(),
+        "no library module may depend on crate::ros2 (only the binary's cli):\n{}",
+        users.join("\n")
+    );
+    assert!(
+        top_level_modules().contains("ros2"),
+        "src/ros2/ was not found"
+    );
 }
