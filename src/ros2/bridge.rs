@@ -10,7 +10,8 @@
 //! 3. Assistance on but no fresh `/cmd_vel_nav` → the user's stick (`no-plan`, the
 //!    simulator's arbitration: no plan → the user).
 //! 4. Otherwise [`crate::blend::blend`] with the chosen blender (`blend`): σ_l, σ_r from the
-//!    learned model at (d_l, d_f, d_r, v_x), the nearest obstacle min(d_l, d_f, d_r), v_x
+//!    learned model at (d_l, d_f, d_r, v_x) — the features over the points of every fresh
+//!    sensing source, scan and cloud together — the nearest obstacle min(d_l, d_f, d_r), v_x
 //!    from a fresh `/odom` or else the last command sent.
 //!
 //! The inputs the blender saw are in the diagnostics ([`Diagnostics`]), so anyone can redo
@@ -126,7 +127,9 @@ pub struct Bridge {
     joy: Option<(f64, Twist)>,
     toggle: AssistToggle,
     nav: Option<(f64, Twist)>,
-    features: Option<(f64, Features)>,
+    /// The latest scan's and cloud's obstacle points (chair frame), stamped.
+    scan_points: Option<(f64, Vec<glam::Vec2>)>,
+    cloud_points: Option<(f64, Vec<glam::Vec2>)>,
     odom_speed: Option<(f64, f32)>,
     last: Twist,
 }
@@ -140,7 +143,8 @@ impl Bridge {
             joy: None,
             toggle: AssistToggle::default(),
             nav: None,
-            features: None,
+            scan_points: None,
+            cloud_points: None,
             odom_speed: None,
             last: Twist::ZERO,
         }
@@ -166,22 +170,48 @@ impl Bridge {
         ));
     }
 
-    /// A `/scan` message: new features, or why it was refused (sensing then ages).
+    /// A `/scan` message: its points replace the last scan's; returns the features of this
+    /// scan alone, or why it was refused (sensing then ages).
     pub fn on_scan(&mut self, now: f64, scan: &LaserScan) -> Result<Features, SensingError> {
         let pts = scan_points(scan, &self.params.base_frame)?;
-        Ok(self.set_features(now, pts))
+        let f = self.features_of(&pts);
+        self.scan_points = Some((now, pts));
+        Ok(f)
     }
 
-    /// A `/points` message.
+    /// A `/points` message: the same for the cloud.
     pub fn on_cloud(&mut self, now: f64, cloud: &PointCloud2) -> Result<Features, SensingError> {
         let pts = cloud_points(cloud, &self.params.base_frame, self.params.band)?;
-        Ok(self.set_features(now, pts))
+        let f = self.features_of(&pts);
+        self.cloud_points = Some((now, pts));
+        Ok(f)
     }
 
-    fn set_features(&mut self, now: f64, pts: Vec<glam::Vec2>) -> Features {
-        let f = compute_from_points(pts, &self.params.chair, &self.params.features);
-        self.features = Some((now, f));
-        f
+    fn features_of(&self, pts: &[glam::Vec2]) -> Features {
+        compute_from_points(
+            pts.iter().copied(),
+            &self.params.chair,
+            &self.params.features,
+        )
+    }
+
+    /// The features over the points of every fresh source (scan and cloud together), or
+    /// `None` when neither is fresh.
+    fn sensed(&self, now: f64) -> Option<Features> {
+        let timeout = self.params.sensing_timeout;
+        let fresh: Vec<&Vec<glam::Vec2>> = [&self.scan_points, &self.cloud_points]
+            .into_iter()
+            .filter_map(|s| s.as_ref())
+            .filter(|(t, _)| now - t <= timeout)
+            .map(|(_, p)| p)
+            .collect();
+        (!fresh.is_empty()).then(|| {
+            compute_from_points(
+                fresh.into_iter().flatten().copied(),
+                &self.params.chair,
+                &self.params.features,
+            )
+        })
     }
 
     /// An `/odom` message (its forward speed is v_x).
@@ -197,7 +227,7 @@ impl Bridge {
     pub fn step(&mut self, now: f64) -> (Twist, Diagnostics) {
         let p = &self.params;
         let joy = Self::fresh(self.joy, now, p.joy_timeout);
-        let features = Self::fresh(self.features, now, p.sensing_timeout);
+        let features = self.sensed(now);
         let nav = Self::fresh(self.nav, now, p.nav_timeout);
         let speed = Self::fresh(self.odom_speed, now, p.odom_timeout).unwrap_or(self.last.v);
         let f = features.unwrap_or(Features {
@@ -334,5 +364,57 @@ mod tests {
         let (cmd, d) = b.step(0.6);
         assert_eq!(d.mode, BridgeMode::User);
         assert!(!d.assist && cmd.v > 0.0);
+    }
+
+    #[test]
+    fn scan_and_cloud_are_merged_while_each_is_fresh() {
+        let chair = ChairParams::default();
+        let h = chair.half_extents();
+        let mut b = Bridge::new(
+            BridgeParams {
+                mode: BlendMode::User,
+                ..BridgeParams::default()
+            },
+            None,
+        );
+        // The scan: one return 1 m to the left of the centre; the cloud: a point 2 m ahead
+        // at 0.5 m height and one on the floor (not an obstacle).
+        let scan = LaserScan {
+            angle_min: std::f32::consts::FRAC_PI_2,
+            angle_increment: 0.1,
+            range_max: 10.0,
+            ranges: vec![1.0],
+            ..LaserScan::default()
+        };
+        let cloud = crate::ros2::sensing::cloud_message(
+            &[
+                glam::Vec3::new(2.0, 0.0, 0.5),
+                glam::Vec3::new(1.0, 0.0, 0.0),
+            ],
+            msg::Time::default(),
+            "base_link",
+        );
+        b.on_joy(0.0, &joy(0.0, 0.0, false));
+        let only_scan = b.on_scan(0.0, &scan).unwrap();
+        assert_eq!(only_scan.d_f, 3.0);
+        b.on_cloud(0.3, &cloud).unwrap();
+        let d = b.step(0.4).1;
+        assert!((d.d_l - (1.0 - h.y)).abs() < 1e-5 && (d.d_f - (2.0 - h.x)).abs() < 1e-5);
+        assert_eq!(d.d_r, 3.0);
+        // The scan stale (0.6 s), the cloud not: the cloud alone.
+        let d = b.step(0.6).1;
+        assert_eq!(d.mode, BridgeMode::StopJoy);
+        b.on_joy(0.6, &joy(0.0, 0.0, false));
+        let d = b.step(0.6).1;
+        assert_eq!((d.mode, d.d_l), (BridgeMode::User, 3.0));
+        assert!((d.d_f - (2.0 - h.x)).abs() < 1e-5);
+        // Both stale: stop.
+        assert_eq!(b.step(0.81).1.mode, BridgeMode::StopSensing);
+        // A cloud in another frame is refused and sensing stays lost.
+        let mut other = cloud.clone();
+        other.header.frame_id = "camera".into();
+        assert!(b.on_cloud(0.9, &other).is_err());
+        b.on_joy(0.9, &joy(0.0, 0.0, false));
+        assert_eq!(b.step(0.9).1.mode, BridgeMode::StopSensing);
     }
 }
