@@ -14,12 +14,18 @@ import time
 
 from cyclonedds.core import Policy, Qos
 from cyclonedds.domain import DomainParticipant
+from cyclonedds.internal import InvalidSample
 from cyclonedds.pub import DataWriter
 from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
 from cyclonedds.util import duration
 
 import ros2_msgs as m
+
+
+def valid(samples):
+    # A writer that leaves (unregisters) is reported as an InvalidSample, not data.
+    return [x for x in samples if not isinstance(x, InvalidSample)]
 
 ap = argparse.ArgumentParser()
 ap.add_argument("--wall-left", type=float, default=1.0, help="y of a wall on the left, m")
@@ -86,9 +92,9 @@ def reader():
     while not state["stop"]:
         now = time.monotonic()
         with lock:
-            for c in cmd_r.take(N=100):
+            for c in valid(cmd_r.take(N=100)):
                 log["cmd"].append({"t": now, "v": c.linear.x, "omega": c.angular.z})
-            for d in diag_r.take(N=100):
+            for d in valid(diag_r.take(N=100)):
                 log["diag"].append({"t": now, "d": json.loads(d.data)})
         time.sleep(0.002)
 

@@ -11,12 +11,18 @@ import time
 
 from cyclonedds.core import Qos, Policy
 from cyclonedds.domain import DomainParticipant
+from cyclonedds.internal import InvalidSample
 from cyclonedds.pub import DataWriter
 from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
 from cyclonedds.util import duration
 
 import ros2_msgs as m
+
+
+def valid(samples):
+    # A writer that leaves (unregisters) is reported as an InvalidSample, not data.
+    return [x for x in samples if not isinstance(x, InvalidSample)]
 
 ap = argparse.ArgumentParser()
 ap.add_argument("--v", type=float, required=True)
@@ -39,7 +45,7 @@ out = {"odom": [], "clock": [], "clouds": [], "ranges": [[] for _ in range(6)], 
 
 
 def collect(phase):
-    for o in odom.take(N=1000):
+    for o in valid(odom.take(N=1000)):
         p, tw = o.pose.pose, o.twist.twist
         out["odom"].append({
             "phase": phase, "wall": time.monotonic(),
@@ -49,16 +55,16 @@ def collect(phase):
             "qz": p.orientation.z, "qw": p.orientation.w,
             "v": tw.linear.x, "omega": tw.angular.z,
         })
-    for c in clock.take(N=1000):
+    for c in valid(clock.take(N=1000)):
         out["clock"].append(c.clock.sec + c.clock.nanosec * 1e-9)
-    for c in points.take(N=100):
+    for c in valid(points.take(N=100)):
         out["clouds"].append({"width": c.width, "frame": c.header.frame_id,
                               "step": c.point_step, "bytes": len(c.data)})
     for i, r in enumerate(ranges):
-        for s in r.take(N=1000):
+        for s in valid(r.take(N=1000)):
             # JSON has no inf/NaN: REP 117's ±inf (and a lost sample's NaN) as strings.
             out["ranges"][i].append(s.range if math.isfinite(s.range) else str(s.range))
-    out["tf"] += len(tf.take(N=1000))
+    out["tf"] += len(valid(tf.take(N=1000)))
 
 
 # Wait until the sim is there (its /clock arrives).
