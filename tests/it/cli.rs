@@ -542,3 +542,25 @@ fn impossible_poses_and_empty_waypoints_exit_2() {
         assert!(err.contains("--waypoints"), "{err}");
     }
 }
+
+/// Without the `ros2` feature both ROS 2 commands are listed and refuse with exit code 2,
+/// naming the feature (and start no DDS participant).
+#[cfg(not(feature = "ros2"))]
+#[test]
+fn ros2_commands_without_the_feature_exit_2_naming_it() {
+    for args in [
+        &["ros2", "bridge", "--duration", "1"][..],
+        &[
+            "ros2",
+            "sim",
+            "--scene",
+            "scenes/hallway.ron",
+            "--seconds",
+            "1",
+        ],
+    ] {
+        let (code, _, err) = blendchair(args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains("`ros2` feature"), "{err}");
+    }
+}
