@@ -39,12 +39,24 @@ fn python() -> PathBuf {
 /// Runs `node` (a blendchair command line) in the background and the peer script in front,
 /// both in one fresh network namespace; returns the peer's JSON and the node's stdout.
 fn in_netns(node: &str, peer: &str) -> (Value, String) {
+    in_netns_with(node, None, peer)
+}
+
+/// [`in_netns`] with a second blendchair node beside the first.
+fn in_netns_with(node: &str, second: Option<&str>, peer: &str) -> (Value, String) {
     let dir = tempfile::tempdir().unwrap();
     let node_out = dir.path().join("node.out");
     let node_err = dir.path().join("node.err");
     let script = format!(
-        "set -e\n{bin} {node} > {out} 2> {err} &\nNODE=$!\ncd {peers}\n{py} {peer}\nwait $NODE\n",
+        "set -e\n{bin} {node} > {out} 2> {err} &\nNODE=$!\n{second}cd {peers}\n{py} {peer}\nwait\n",
         bin = env!("CARGO_BIN_EXE_blendchair"),
+        second = second
+            .map(|s| format!(
+                "{} {s} >> {} 2>&1 &\n",
+                env!("CARGO_BIN_EXE_blendchair"),
+                node_err.display()
+            ))
+            .unwrap_or_default(),
         out = node_out.display(),
         err = node_err.display(),
         peers = root().join("tests/ros2").display(),
@@ -351,4 +363,28 @@ fn bad_topic_names_and_flags_exit_2() {
             String::from_utf8_lossy(&out.stderr)
         );
     }
+}
+
+#[test]
+fn sim_and_bridge_close_the_loop_through_points_odom_and_cmd_vel() {
+    // The README's simulation recipe: `ros2 sim` publishes /points and /odom, the bridge
+    // blends on them and its /cmd_vel drives the sim; the Cyclone peer is the user and the
+    // autonomy.
+    let (log, node_stdout) = in_netns_with(
+        "ros2 sim --scene scenes/hallway.ron --seconds 9",
+        Some("ros2 bridge --scan-topic none --duration 8"),
+        "chain_peer.py",
+    );
+    let modes = &log["modes"];
+    assert!(f(&modes["blend"]) >= 40.0, "{modes}");
+    let last = &log["last"];
+    assert_eq!(last["mode"], "blend");
+    // Features from the sim's depth cloud: the hallway's far wall ahead, under the 3 m cap.
+    assert!(f(&last["d_f"]) < 3.0, "{last}");
+    // v_x from the sim's /odom (not the command): what the chair drives.
+    assert!(
+        (f(&last["speed"]) - f(&log["odom_v"])).abs() < 0.05,
+        "{log}"
+    );
+    assert!(node_stdout.contains("9.00 s simulated"), "{node_stdout}");
 }
