@@ -2,7 +2,8 @@
 //! a Cyclone DDS peer (Python `cyclonedds`, another DDS implementation than RustDDS) with
 //! ROS 2's topic and type names, each run inside a network namespace of its own
 //! (`tests/ros2/netns.sh`: only its loopback, multicast routed on it), so nothing is sent on
-//! the machine's interfaces.
+//! the machine's interfaces. Three DDS tests: the bridge against `blend()` and its stale
+//! stops; `ros2 sim` driven through `/cmd_vel`; and the two together in a loop.
 //!
 //! The peer's Python is `$BLENDCHAIR_ROS2_PYTHON`, by default `.venv-ros2/bin/python` (which
 //! `.ci/run` creates: `python3 -m venv .venv-ros2 && .venv-ros2/bin/pip install
