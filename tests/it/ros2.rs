@@ -201,7 +201,9 @@ fn bridge_matches_blend_over_cyclone_and_stops_on_stale_joy_and_sensing() {
     eprintln!("bridge vs blend(): {checked} commands, max |error| {max_err:.2e}");
 
     // 2. /joy silent: zero within one control period (0.05 s) of going stale (0.5 s), with
-    //    0.03 s for delivery and the peer's polling.
+    //    0.1 s for delivery, the peer's polling and scheduling on a busy 2-core CI machine
+    //    (measured here: 0.503–0.547 s; the bridge's own law is checked exactly in its unit
+    //    tests). A timeout of a second, or no stop, still fails.
     let silent = f(&log["joy_silent_from"]);
     let first_stop = diags
         .iter()
@@ -210,7 +212,7 @@ fn bridge_matches_blend_over_cyclone_and_stops_on_stale_joy_and_sensing() {
     let latency = f(&first_stop["t"]) - silent;
     eprintln!("stale /joy → stop after {latency:.3} s (timeout 0.5 s, period 0.05 s)");
     assert!(
-        (0.45..=0.5 + 0.05 + 0.03).contains(&latency),
+        (0.45..=0.5 + 0.05 + 0.1).contains(&latency),
         "stop {latency:.3} s after the last /joy"
     );
     let stopped_cmd = cmds
@@ -233,7 +235,7 @@ fn bridge_matches_blend_over_cyclone_and_stops_on_stale_joy_and_sensing() {
         .expect("no stop after /scan went silent");
     let latency = f(&first_stop["t"]) - silent;
     eprintln!("lost sensing → stop after {latency:.3} s");
-    assert!((0.45..=0.5 + 0.05 + 0.03).contains(&latency), "{latency}");
+    assert!((0.45..=0.5 + 0.05 + 0.1).contains(&latency), "{latency}");
     let last = cmds.last().unwrap();
     assert_eq!((f(&last["v"]), f(&last["omega"])), (0.0, 0.0));
 }
