@@ -70,6 +70,21 @@ impl Features {
     }
 }
 
+/// The distance cap (0 for a non-finite or non-positive one) and every feature at it.
+fn at_cap(params: &FeatureParams) -> (f32, Features) {
+    let cap = if params.max_distance.is_finite() && params.max_distance > 0.0 {
+        params.max_distance
+    } else {
+        0.0
+    };
+    let f = Features {
+        d_l: cap,
+        d_f: cap,
+        d_r: cap,
+    };
+    (cap, f)
+}
+
 /// Computes the features for a chair at `pose` on the grid. A non-finite pose, or a
 /// non-finite or negative cap, gives every feature at the cap (or 0 for a bad cap).
 pub fn compute(
@@ -78,16 +93,7 @@ pub fn compute(
     chair: &ChairParams,
     params: &FeatureParams,
 ) -> Features {
-    let cap = if params.max_distance.is_finite() && params.max_distance > 0.0 {
-        params.max_distance
-    } else {
-        0.0
-    };
-    let mut f = Features {
-        d_l: cap,
-        d_f: cap,
-        d_r: cap,
-    };
+    let (cap, mut f) = at_cap(params);
     if !pose.is_finite() {
         return f;
     }
@@ -130,16 +136,7 @@ pub fn compute_from_points(
     chair: &ChairParams,
     params: &FeatureParams,
 ) -> Features {
-    let cap = if params.max_distance.is_finite() && params.max_distance > 0.0 {
-        params.max_distance
-    } else {
-        0.0
-    };
-    let mut f = Features {
-        d_l: cap,
-        d_f: cap,
-        d_r: cap,
-    };
+    let (_, mut f) = at_cap(params);
     let h = chair.half_extents();
     for p in points {
         if p.is_finite() {
