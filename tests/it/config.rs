@@ -61,6 +61,10 @@ const NOT_IN_THE_FILE: &[(&str, &str)] = &[
         "the detect --scenes survey's flags and acceptance scope",
     ),
     ("EmParams", "the train command's flags (K, restarts, seed)"),
+    (
+        "BridgeParams",
+        "the ros2 bridge command's flags (topics, timeouts, rate, blender)",
+    ),
 ];
 
 fn rust_files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
