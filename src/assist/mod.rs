@@ -4,7 +4,7 @@
 //! doorway is in view at the request ([`look`]), the arbitration that turns the user's and
 //! the planner's commands into the drive command ([`arbitrate`]), the collision monitor
 //! every executed command passes while assistance is requested ([`monitor`]) and the
-//! progress watch that declares the chair stuck ([`progress`]).
+//! progress watch that backs the chair up and then declares it stuck ([`progress`]).
 //!
 //! Nothing here knows about the ECS: the simulation's assistance systems (`sim::assist`)
 //! feed these types from resources and write their results back, and every rule lives
@@ -35,5 +35,5 @@ pub use look::{
     IrView, LookAround, LookOutcome, LookParams, LookStep, Sweep, sweep_check, sweep_is_known_free,
 };
 pub use monitor::{CollisionMonitor, MonitorAction, MonitorInputs, MonitorParams, StopCause};
-pub use progress::{ProgressWatch, StuckParams};
+pub use progress::{BackUps, ProgressWatch, StuckParams};
 pub use state::{AssistEvent, AssistMachine, AssistReason, AssistState, Transition};

@@ -13,6 +13,15 @@
 //! clock. A field that does not reach the chair (no path) is no progress. While the user's
 //! command moves the chair in a blend, the caller holds the mark ([`ProgressWatch::hold`]):
 //! only the planner driving, or a chair that does not move, can be stuck.
+//!
+//! **Back-up before giving up** ([`BackUps`], Nav2's BackUp recovery behaviour): a chair that
+//! stands without progress for [`StuckParams::backup_after_s`] — typically its footprint
+//! wedged at a jamb it met at an angle, every forward rollout refused — first reverses
+//! straight back [`StuckParams::backup_distance_m`] at [`StuckParams::backup_speed`], where
+//! the planner finds the reverse clear (no lethal cell, and the strip behind the chair
+//! observed: no sensor looks there), and the planner tries again from there. At most
+//! [`StuckParams::max_backups`] per request (until the goal is reached or the button released); after those, or where backing up is not clear, the
+//! watch's "stuck" stands as before. While a back-up runs the caller holds the mark.
 
 use glam::Vec2;
 
@@ -37,6 +46,16 @@ pub struct StuckParams {
     pub final_approach_m: f32,
     /// Weight of the heading error there, m per radian.
     pub heading_weight_m: f32,
+    /// Standing without progress this long backs the chair up first, s (before
+    /// `after_s`, so the back-up comes before "stuck").
+    pub backup_after_s: f32,
+    /// How far one back-up reverses, m (about a third of the chair's length: room to
+    /// realign for a doorway met at an angle).
+    pub backup_distance_m: f32,
+    /// The back-up's speed, m/s (the planner's slow creep).
+    pub backup_speed: f32,
+    /// Back-ups per assistance request before "stuck" stands (0: never back up).
+    pub max_backups: u32,
 }
 
 impl Default for StuckParams {
@@ -47,6 +66,10 @@ impl Default for StuckParams {
             forward_point_m: 0.4,
             final_approach_m: 0.3,
             heading_weight_m: 0.5,
+            backup_after_s: 1.5,
+            backup_distance_m: 0.3,
+            backup_speed: 0.1,
+            max_backups: 2,
         }
     }
 }
@@ -67,6 +90,11 @@ impl ProgressWatch {
     /// Forgets the mark (a new goal, or assistance ended).
     pub fn reset(&mut self) {
         self.mark = None;
+    }
+
+    /// How long, at time `t`, s, since the last progress (0 before the first cycle).
+    pub fn stalled_s(&self, t: f32) -> f32 {
+        self.mark.map_or(0.0, |(_, since)| (t - since).max(0.0))
     }
 
     /// One cycle at time `t`, s: whether the chair has made no progress for
@@ -102,6 +130,61 @@ impl ProgressWatch {
     }
 }
 
+/// The back-ups made in this request, and the one under way (see the module docs).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct BackUps {
+    /// Where the back-up under way started.
+    from: Option<Pose2>,
+    used: u32,
+}
+
+impl BackUps {
+    /// Forgets the back-ups (the goal reached, or assistance ended).
+    pub fn reset(&mut self) {
+        *self = Self::default();
+    }
+
+    /// Whether a back-up is under way.
+    pub fn is_active(&self) -> bool {
+        self.from.is_some()
+    }
+
+    /// Back-ups started in this request.
+    pub fn used(&self) -> u32 {
+        self.used
+    }
+
+    /// One control cycle: the reverse speed target while backing up, `None` otherwise.
+    /// `stalled_s` is the watch's time without progress ([`ProgressWatch::stalled_s`]),
+    /// `standing` whether the chair is (nearly) still, and `clear(d)` whether reversing
+    /// `d` metres from `pose` is clear. A back-up under way ends once it has gone
+    /// `backup_distance_m`, or when what remains of it is no longer clear.
+    pub fn step(
+        &mut self,
+        pose: Pose2,
+        stalled_s: f32,
+        standing: bool,
+        p: &StuckParams,
+        clear: impl Fn(f32) -> bool,
+    ) -> Option<f32> {
+        if let Some(from) = self.from {
+            let remaining = p.backup_distance_m - from.position().distance(pose.position());
+            if remaining <= 0.0 || !clear(remaining) {
+                self.from = None;
+                return None;
+            }
+            return Some(-p.backup_speed);
+        }
+        let due = standing && stalled_s >= p.backup_after_s && self.used < p.max_backups;
+        if due && clear(p.backup_distance_m) {
+            self.used += 1;
+            self.from = Some(pose);
+            return Some(-p.backup_speed);
+        }
+        None
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -133,6 +216,44 @@ mod tests {
         }
         let at = stuck_at.expect("standing still must become stuck");
         assert!((at - t0 - p.after_s).abs() < 0.2, "stuck at {at}");
+    }
+
+    #[test]
+    fn a_stalled_chair_backs_up_its_distance_at_most_max_backups_times_and_only_where_clear() {
+        let p = StuckParams::default();
+        let mut b = BackUps::default();
+        let here = Pose2::new(0.0, 0.0, 0.0);
+        // Not yet due, or moving: nothing.
+        assert_eq!(
+            b.step(here, p.backup_after_s - 0.1, true, &p, |_| true),
+            None
+        );
+        assert_eq!(b.step(here, p.backup_after_s, false, &p, |_| true), None);
+        // Due but the reverse is not clear: nothing, and no back-up is used up.
+        assert_eq!(b.step(here, p.backup_after_s, true, &p, |_| false), None);
+        assert_eq!(b.used(), 0);
+        // Due and clear: reverse at the back-up speed until the distance is covered.
+        let mut x = 0.0;
+        let mut cycles = 0;
+        while let Some(v) = b.step(Pose2::new(x, 0.0, 0.0), 5.0, true, &p, |_| true) {
+            assert_eq!(v, -p.backup_speed);
+            x += v * 0.05;
+            cycles += 1;
+            assert!(cycles < 1000, "the back-up never ended");
+        }
+        assert!(
+            (-x - p.backup_distance_m).abs() <= p.backup_speed * 0.05 + 1e-6,
+            "{x}"
+        );
+        assert!(!b.is_active());
+        // A back-up whose remaining reverse stops being clear ends there.
+        assert!(b.step(here, 5.0, true, &p, |_| true).is_some());
+        assert_eq!(b.step(here, 5.0, true, &p, |_| false), None);
+        // Both used: no third, and a reset gives them back.
+        assert_eq!(b.used(), p.max_backups);
+        assert_eq!(b.step(here, 5.0, true, &p, |_| true), None);
+        b.reset();
+        assert!(b.step(here, 5.0, true, &p, |_| true).is_some());
     }
 
     #[test]

@@ -655,6 +655,8 @@ fn validate_monitor(m: &MonitorParams, s: &StuckParams) -> Result<(), (String, S
             ("monitor_params.horizon_s", m.horizon_s),
             ("monitor_params.step_s", m.step_s),
             ("stuck.after_s", s.after_s),
+            ("stuck.backup_after_s", s.backup_after_s),
+            ("stuck.backup_speed", s.backup_speed),
         ],
     )?;
     if m.step_s > m.horizon_s || m.stop_within_s > m.horizon_s {
@@ -676,6 +678,7 @@ fn validate_monitor(m: &MonitorParams, s: &StuckParams) -> Result<(), (String, S
             ("stuck.forward_point_m", s.forward_point_m),
             ("stuck.final_approach_m", s.final_approach_m),
             ("stuck.heading_weight_m", s.heading_weight_m),
+            ("stuck.backup_distance_m", s.backup_distance_m),
         ],
     )
 }

@@ -205,6 +205,50 @@ impl LocalPlanner {
         self.chair.half_extents() + Vec2::splat(self.params.footprint_padding)
     }
 
+    /// Whether backing straight up by `distance` from `pose` is clear on `costmap` (Nav2's
+    /// BackUp recovery checks its reverse the same way): the padded footprint overlaps no
+    /// lethal cell anywhere along it, and the strip it sweeps behind the chair — where no
+    /// sensor looks — was observed (no unknown cell, nothing off the window). `false`
+    /// until [`Self::plan`] has run on this costmap revision.
+    pub fn reverse_is_clear(&self, costmap: &Costmap, pose: Pose2, distance: f32) -> bool {
+        let Some(cache) = self
+            .cache
+            .as_ref()
+            .filter(|c| c.revision == costmap.revision())
+        else {
+            return false;
+        };
+        if !(distance.is_finite() && distance >= 0.0 && pose.is_finite()) {
+            return false;
+        }
+        let res = costmap.geometry().resolution;
+        let step = 0.5 * res;
+        let n = ((distance / step).ceil() as usize).max(1);
+        let back = |d: f32| pose.position() - pose.forward() * d;
+        if (1..=n).any(|k| {
+            let q = back(distance * k as f32 / n as f32);
+            cache.checker.collides(Pose2::new(q.x, q.y, pose.theta))
+        }) {
+            return false;
+        }
+        let half = self.padded_half_extents();
+        let (nx, ny) = (
+            ((distance / step).ceil() as usize).max(1),
+            ((2.0 * half.y / step).ceil() as usize).max(1),
+        );
+        (0..=nx).all(|i| {
+            (0..=ny).all(|j| {
+                let local = Vec2::new(
+                    -half.x - distance * i as f32 / nx as f32,
+                    -half.y + 2.0 * half.y * j as f32 / ny as f32,
+                );
+                costmap
+                    .cost_at(pose.transform_point(local))
+                    .is_some_and(|c| c != crate::perception::costmap::NO_INFORMATION)
+            })
+        })
+    }
+
     /// One planning cycle. See the module documentation.
     pub fn plan(
         &mut self,

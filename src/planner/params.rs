@@ -77,6 +77,11 @@ pub struct PlannerParams {
     /// times `1 + cost_weight · cost / 252`.
     pub cost_weight: f32,
     /// Extra step cost of unknown cells (and of the space beyond the window), per metre.
+    /// The default, `cost_weight`, prices an unknown cell as the costliest passable one
+    /// (cost 252), as Nav2's NavFn does with `allow_unknown` (an unknown cell becomes
+    /// `COST_OBS - 1`): the path crosses unseen space where it must, never to avoid a
+    /// narrow but observed passage. At 0.5 it left a 1.5 m corridor through the unseen
+    /// wall behind the chair (issue 13).
     pub unknown_penalty: f32,
     /// Length of the final approach line back from the goal against its heading, metres
     /// ([`path::FieldParams::approach_length`]): 2 m puts its start 1 m in front of a
@@ -259,7 +264,7 @@ impl Default for PlannerParams {
             arrival_gain: 0.6,
             arrival_min_speed: 0.05,
             cost_weight: 3.0,
-            unknown_penalty: 0.5,
+            unknown_penalty: 3.0,
             approach_length: 2.0,
             approach_rate: 1.0,
             max_goal_distance: 6.0,

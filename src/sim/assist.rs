@@ -32,10 +32,10 @@ use super::sensing::DetectorFrame;
 use super::sensing::in_camera_view;
 use super::{Sim, SimClock, SimConfig, SimError, SimSystems, every};
 use crate::assist::{
-    ArbiterInputs, AssistEvent, AssistMachine, AssistReason, AssistState, CollisionMonitor, Driver,
-    GuardParams, GuardVerdict, IrView, LookAround, LookOutcome, LookParams, LookStep,
-    MonitorAction, MonitorInputs, MonitorParams, ProgressWatch, SafetyGuard, StuckParams, Sweep,
-    arbitrate, sweep_check,
+    ArbiterInputs, AssistEvent, AssistMachine, AssistReason, AssistState, BackUps,
+    CollisionMonitor, Driver, GuardParams, GuardVerdict, IrView, LookAround, LookOutcome,
+    LookParams, LookStep, MonitorAction, MonitorInputs, MonitorParams, ProgressWatch, SafetyGuard,
+    StuckParams, Sweep, arbitrate, sweep_check,
 };
 use crate::blend::{BlendMode, BlendOutput, BlendParams};
 use crate::chair::{ChairParams, Twist};
@@ -46,6 +46,7 @@ use crate::doorway::{
 use crate::geom::Pose2;
 use crate::input::UserCommand;
 use crate::learning::VarianceModel;
+use crate::planner::dwa::approach;
 use crate::planner::{LocalPlanner, PlanOutput, PlannerParams, PlannerStatus, SideClearance};
 
 /// Where the assistance goal comes from.
@@ -186,6 +187,8 @@ pub struct PlannerState {
     pub adapted: Option<(Pose2, Pose2)>,
     /// No progress toward the goal for long is stuck.
     pub progress: ProgressWatch,
+    /// The back-ups before "stuck" ([`crate::assist::progress::BackUps`]).
+    pub backups: BackUps,
 }
 
 /// What the blender did at the latest control tick.
@@ -238,6 +241,7 @@ impl SimPlugin for AssistancePlugin {
                 plan: None,
                 adapted: None,
                 progress: ProgressWatch::default(),
+                backups: BackUps::default(),
             })
             .insert_resource(BlendTelemetry {
                 blend: BlendOutput::default(),
@@ -302,6 +306,7 @@ pub fn detect_doorway(
             planner.adapted = None;
             planner.planner.reset();
             planner.progress.reset();
+            planner.backups.reset();
             track.reset();
         }
         *look = LookState::default();
@@ -558,6 +563,7 @@ pub fn plan_to_goal(
     if out.status == PlannerStatus::GoalReached {
         m.step(AssistEvent::GoalReached { t: clock.time() });
         p.progress.reset();
+        p.backups.reset();
     } else {
         let planned = match p.adapted {
             Some((tracked, adapted)) if tracked == goal => adapted,
@@ -566,7 +572,35 @@ pub fn plan_to_goal(
         let planner_ref = &p.planner;
         // The user's authority moving the chair in a blend is not being stuck.
         let moving = vel.0.v.abs() > MOVING_SPEED || vel.0.omega.abs() > MOVING_TURN_RATE;
-        if telemetry.driver != Driver::Planner && moving {
+        // Before "stuck", back up (and hold the mark: reversing is the recovery's doing).
+        let reverse = p.backups.step(
+            pose.0,
+            p.progress.stalled_s(clock.time()),
+            !moving,
+            &config.stuck,
+            |d| planner_ref.reverse_is_clear(&perception.costmap, pose.0, d),
+        );
+        if let Some(v_target) = reverse {
+            p.progress.hold(clock.time(), pose.0);
+            let (chair, dt) = (&sim_config.chair, config.planner.control_period());
+            out = PlanOutput {
+                v: approach(
+                    vel.0.v,
+                    v_target,
+                    chair.max_linear_accel,
+                    chair.max_linear_decel,
+                    dt,
+                ),
+                omega: approach(
+                    vel.0.omega,
+                    0.0,
+                    chair.max_angular_accel,
+                    chair.max_angular_accel,
+                    dt,
+                ),
+                status: PlannerStatus::Driving,
+            };
+        } else if telemetry.driver != Driver::Planner && moving {
             p.progress.hold(clock.time(), pose.0);
         } else if p.progress.update(
             clock.time(),

@@ -238,3 +238,59 @@ fn a_wall_nearer_than_the_ir_minimum_range_is_not_cleared() {
         }
     }
 }
+
+/// Back-up before "stuck" (Nav2's BackUp recovery). `corridor-13-0065` (generated, seed 13)
+/// from the survey's start 0 and seed, planner only with the monitor on, as `evaluate
+/// --monitor` runs it: the chair turns from the corridor into the side door at an angle and
+/// wedges its front corner at the jamb, every forward rollout refused. Without back-ups it
+/// stands there until "stuck" (it did before back-ups existed); with them it reverses, tries
+/// again and reaches the goal, touching nothing.
+#[test]
+fn a_chair_wedged_at_a_jamb_backs_up_and_then_reaches_the_goal() {
+    use blendchair::eval::episode::Failure;
+    use blendchair::scene::generate::{Family, generate};
+    let g = generate(Family::Corridor, 13, 65).unwrap();
+    let scene = Arc::new(Scene::parse(&g.text, &g.info.file).unwrap());
+    let run = |max_backups: u32| {
+        let mut assist = AssistConfig {
+            guard: false,
+            monitor: true,
+            ..AssistConfig::default()
+        };
+        assist.stuck.max_backups = max_backups;
+        let spec = EpisodeSpec {
+            scene: scene.clone(),
+            start_index: 0,
+            start: Pose2::new(-1.1688256, -1.5980958, (-65.120766f32).to_radians()),
+            blend: BlendMode::Planner,
+            user: UserSpec::parse("cooperative", Some(Some(0.0)), None, None).unwrap(),
+            seed: 7309238967546613885,
+            assist,
+            config: Default::default(),
+        };
+        let mut slowest = 0.0f32;
+        let (m, _) = blendchair::eval::episode::run_episode_observed(
+            &spec,
+            &EpisodeParams::default(),
+            &mut |sim| slowest = slowest.min(sim.velocity().v),
+        );
+        (m, slowest)
+    };
+    let (without, reversed) = run(0);
+    assert_eq!(
+        (without.success, without.failure, without.collisions),
+        (false, Some(Failure::Stuck), 0),
+        "without back-ups: {without:?}"
+    );
+    assert!(
+        reversed > -0.01,
+        "the planner alone never reverses: {reversed}"
+    );
+    let (with, reversed) = run(2);
+    assert!(with.success, "with back-ups: {with:?}");
+    assert_eq!(with.collisions, 0);
+    assert!(
+        reversed < -0.05,
+        "it reached the goal by backing up: {reversed}"
+    );
+}

@@ -491,3 +491,33 @@ fn at_the_goal_it_reports_reached_and_turns_in_place_to_the_goal_heading() {
     );
     assert!(pose.position().distance(start) < 1e-4, "it turned in place");
 }
+
+/// The back-up recovery's check ([`LocalPlanner::reverse_is_clear`]): clear over observed
+/// floor, refused into a wall, refused where nothing behind the chair was ever observed, and
+/// refused before the planner has planned on the costmap at all.
+#[test]
+fn backing_up_is_clear_only_over_observed_floor_short_of_the_wall() {
+    let scene = Scene::load("scenes/open_doorway.ron").unwrap();
+    let chair = ChairParams::default();
+    // (0, 0.3) facing the door (+y); the approach room's back wall lies along y = −1.
+    let start = scene.start;
+    let goal = Pose2::new(0.0, 4.0, std::f32::consts::FRAC_PI_2);
+    let grid =
+        OccupancyGrid::from_scene(&scene, start.position(), OccupancyParams::default()).unwrap();
+    let costmap = Costmap::from_grid(&grid, CostmapParams::default(), &chair).unwrap();
+    let mut planner = LocalPlanner::new(PlannerParams::default(), chair);
+    assert!(!planner.reverse_is_clear(&costmap, start, 0.3));
+    assert_eq!(
+        planner.plan(&costmap, start, (0.0, 0.0), goal).status,
+        PlannerStatus::Driving
+    );
+    assert!(planner.reverse_is_clear(&costmap, start, 0.3));
+    // The rear edge is at y = 0.3 − 0.525 = −0.225, the wall's face about 0.7 m behind it.
+    assert!(planner.reverse_is_clear(&costmap, start, 0.5));
+    assert!(!planner.reverse_is_clear(&costmap, start, 0.9));
+    // A costmap where nothing was observed.
+    let blank = OccupancyGrid::new(OccupancyParams::default(), start.position()).unwrap();
+    let unseen = Costmap::from_grid(&blank, CostmapParams::default(), &chair).unwrap();
+    planner.plan(&unseen, start, (0.0, 0.0), goal);
+    assert!(!planner.reverse_is_clear(&unseen, start, 0.3));
+}
