@@ -15,9 +15,9 @@ pub struct Ros2Args {
 
 #[derive(clap::Subcommand, Debug)]
 pub enum Ros2Command {
-    /// Run the blender on a real chair's topics: /joy + /cmd_vel_nav + /scan or /points → /cmd_vel.
+    /// Run the blender on a real chair's topics: /joy + /cmd_vel_nav + /scan or /points → /cmd_vel; the depth camera + /odom → /goal_pose.
     Bridge(BridgeArgs),
-    /// Run the simulator as a ROS 2 robot: /cmd_vel → /odom, /points, /ir/range_*, /clock, /tf.
+    /// Run the simulator as a ROS 2 robot: /cmd_vel → /odom, /points, /camera/depth/points, /ir/range_*, /clock, /tf.
     Sim(SimArgs),
 }
 
@@ -51,12 +51,25 @@ pub struct BridgeArgs {
     /// sensor_msgs/LaserScan topic for d_l, d_f, d_r (in `--base-frame`); `none` to ignore.
     #[arg(long, default_value = "/scan")]
     pub scan_topic: String,
-    /// nav_msgs/Odometry topic for the chair's speed v_x.
+    /// nav_msgs/Odometry topic for the chair's speed v_x and its pose (the doorway goal's frame).
     #[arg(long, default_value = "/odom")]
     pub odom_topic: String,
+    /// sensor_msgs/PointCloud2 of the depth camera for the doorway detector: organised, the
+    /// configured camera's size (perception.depth: 640×480), in `--base-frame` or
+    /// `--camera-frame`; may be the `--points-topic`; `none` to turn detection off.
+    #[arg(long, default_value = "/camera/depth/points")]
+    pub depth_topic: String,
+    /// The depth camera's optical frame (z forward, x right, y down), placed on the chair by
+    /// the configured camera's mount (perception.depth; no tf lookup).
+    #[arg(long, default_value = "camera_depth_optical_frame")]
+    pub camera_frame: String,
     /// The blended geometry_msgs/Twist.
     #[arg(long, default_value = "/cmd_vel")]
     pub cmd_vel_topic: String,
+    /// geometry_msgs/PoseStamped: the doorway goal (1 m past the doorway, in /odom's frame)
+    /// while assistance is on; `none` to turn detection off.
+    #[arg(long, default_value = "/goal_pose")]
+    pub goal_topic: String,
     /// std_msgs/String, one JSON object a period: β, σ_l, σ_r, Δω, the mode and the inputs.
     #[arg(long, default_value = "/blendchair/diagnostics")]
     pub diagnostics_topic: String,
@@ -116,6 +129,13 @@ pub struct SimArgs {
     pub odom_topic: String,
     #[arg(long, default_value = "/points")]
     pub points_topic: String,
+    /// The depth camera's organised full-resolution frame (what the doorway detector reads),
+    /// in `camera_depth_optical_frame`; `none` to leave it out.
+    #[arg(long, default_value = "/camera/depth/points")]
+    pub depth_topic: String,
+    /// Its rate, Hz (simulated time).
+    #[arg(long, default_value_t = 2.0)]
+    pub depth_hz: f32,
     /// The IR sensors publish on `PREFIX_0` … `PREFIX_5`.
     #[arg(long, default_value = "/ir/range")]
     pub ir_prefix: String,
@@ -241,6 +261,11 @@ mod imp {
             nav_timeout: positive("--nav-timeout", a.nav_timeout)?,
             odom_timeout: 0.5,
             control_hz: positive("--rate", a.rate)?,
+            doorway_goal: a.depth_topic != "none" && a.goal_topic != "none",
+            camera: params.perception.depth,
+            camera_frame: a.camera_frame.clone(),
+            detector: params.assist.detector,
+            tracker: params.assist.tracker,
         };
         let topics = BridgeTopics {
             joy: topic("--joy-topic", &a.joy_topic)?,
@@ -248,7 +273,9 @@ mod imp {
             points: optional_topic("--points-topic", &a.points_topic)?,
             scan: optional_topic("--scan-topic", &a.scan_topic)?,
             odom: topic("--odom-topic", &a.odom_topic)?,
+            depth: optional_topic("--depth-topic", &a.depth_topic)?,
             cmd_vel: topic("--cmd-vel-topic", &a.cmd_vel_topic)?,
+            goal: optional_topic("--goal-topic", &a.goal_topic)?,
             diagnostics: topic("--diagnostics-topic", &a.diagnostics_topic)?,
         };
         if topics.points.is_none() && topics.scan.is_none() {
@@ -298,11 +325,13 @@ mod imp {
             points: topic("--points-topic", &a.points_topic)?,
             ir_prefix: topic("--ir-prefix", &a.ir_prefix)?,
             cmd_timeout: a.cmd_timeout,
+            depth: optional_topic("--depth-topic", &a.depth_topic)?,
+            depth_hz: positive("--depth-hz", a.depth_hz as f64)? as f32,
             ..SimTopics::default()
         };
         let r = sim_node::run(sim, input, &topics, seconds, a.rate).map_err(dds)?;
         println!(
-            "{:.2} s simulated in {:.2} s ({:.2}× real time); published {} /clock, {} odometry, {} clouds ({:.0} points each), {} ranges",
+            "{:.2} s simulated in {:.2} s ({:.2}× real time); published {} /clock, {} odometry, {} clouds ({:.0} points each), {} depth frames, {} ranges",
             r.sim_seconds,
             r.wall_seconds,
             r.real_time_factor(),
@@ -310,6 +339,7 @@ mod imp {
             r.odom_messages,
             r.cloud_messages,
             r.cloud_points as f64 / r.cloud_messages.max(1) as f64,
+            r.depth_messages,
             r.range_messages
         );
         Ok(())

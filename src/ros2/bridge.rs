@@ -16,6 +16,12 @@
 //!
 //! The inputs the blender saw are in the diagnostics ([`Diagnostics`]), so anyone can redo
 //! the blend and check it.
+//!
+//! Beside the command, the doorway goal ([`super::goal`]): while assistance is on, the
+//! depth camera's organised cloud (`on_depth`) and the odometry go through the library's
+//! doorway detector and tracker at their re-detection rate (2 Hz), and
+//! [`Bridge::doorway_goal`] gives the goal 1 m past the doorway in the odometry frame to
+//! publish on `/goal_pose`; its state is the diagnostics' `doorway`.
 
 use std::sync::Arc;
 
@@ -23,10 +29,14 @@ use serde::Serialize;
 
 use crate::blend::{BlendInputs, BlendMode, BlendOutput, BlendParams, blend};
 use crate::chair::{ChairParams, Twist};
+use crate::doorway::{DetectorParams, TrackerParams};
 use crate::input::gamepad::StickParams;
 use crate::learning::VarianceModel;
 use crate::perception::features::{FeatureParams, Features, compute_from_points};
+use crate::sensors::depth::DepthCameraParams;
 
+use super::depth::DepthCloudError;
+use super::goal::{DoorwayDiag, DoorwayGoal, DoorwaySetup, DoorwayStep};
 use super::joy::{AssistToggle, JoyMap, assist_pressed, joy_command};
 use super::msg::{Joy, LaserScan, Odometry, PointCloud2};
 use super::sensing::{HeightBand, SensingError, cloud_points, scan_points};
@@ -54,6 +64,18 @@ pub struct BridgeParams {
     pub odom_timeout: f64,
     /// The control rate, Hz (the simulator's: 20).
     pub control_hz: f64,
+    /// Whether the doorway goal is detected (a depth topic and a goal topic are set).
+    pub doorway_goal: bool,
+    /// The depth camera (`perception.depth`): the organised clouds the doorway detector
+    /// reads must be its size, from its mount.
+    pub camera: DepthCameraParams,
+    /// The camera's optical frame (REP 103 `_optical`): the other frame a depth cloud may be
+    /// in, moved into the chair frame by the camera's mount.
+    pub camera_frame: String,
+    /// The doorway detector (`assist.detector`).
+    pub detector: DetectorParams,
+    /// The doorway tracker and the goal past the doorway (`assist.tracker`).
+    pub tracker: TrackerParams,
 }
 
 impl Default for BridgeParams {
@@ -73,6 +95,12 @@ impl Default for BridgeParams {
             nav_timeout: 0.5,
             odom_timeout: 0.5,
             control_hz: 20.0,
+            doorway_goal: true,
+            camera: DepthCameraParams::default(),
+            camera_frame: "camera_depth_optical_frame".into(),
+            // The simulation's: the goal is held while the chair drives through the door.
+            detector: crate::sim::AssistConfig::default().detector,
+            tracker: crate::sim::AssistConfig::default().tracker,
         }
     }
 }
@@ -94,7 +122,7 @@ pub enum BridgeMode {
 }
 
 /// One period's diagnostics (published as JSON on the diagnostics topic).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Diagnostics {
     /// The bridge's clock, s.
     pub t: f64,
@@ -118,6 +146,8 @@ pub struct Diagnostics {
     pub planner: Option<[f32; 2]>,
     /// The command sent.
     pub command: [f32; 2],
+    /// The doorway goal's detection: its state as of the last detection.
+    pub doorway: DoorwayDiag,
 }
 
 /// The bridge's state: the latest of each input, stamped with the bridge's clock.
@@ -132,12 +162,24 @@ pub struct Bridge {
     cloud_points: Option<(f64, Vec<glam::Vec2>)>,
     odom_speed: Option<(f64, f32)>,
     last: Twist,
+    doorway: DoorwayGoal,
 }
 
 impl Bridge {
     /// A bridge; the variance blender needs `model`.
     pub fn new(params: BridgeParams, model: Option<Arc<VarianceModel>>) -> Self {
+        let doorway = DoorwayGoal::new(DoorwaySetup {
+            enabled: params.doorway_goal,
+            camera: params.camera.camera_model(),
+            base_frame: params.base_frame.clone(),
+            camera_frame: params.camera_frame.clone(),
+            detector: params.detector,
+            tracker: params.tracker,
+            cloud_timeout: params.sensing_timeout,
+            odom_timeout: params.odom_timeout,
+        });
         Self {
+            doorway,
             params,
             model,
             joy: None,
@@ -214,9 +256,22 @@ impl Bridge {
         })
     }
 
-    /// An `/odom` message (its forward speed is v_x).
+    /// An `/odom` message (its forward speed is v_x; its pose places the doorway goal).
     pub fn on_odom(&mut self, now: f64, odom: &Odometry) {
         self.odom_speed = Some((now, odom.twist.twist.linear.x as f32));
+        self.doorway.on_odom(now, odom);
+    }
+
+    /// A depth camera cloud for the doorway detector (organised, the configured camera's;
+    /// [`super::depth`]); refused at once when its shape or frame does not fit.
+    pub fn on_depth(&mut self, now: f64, cloud: PointCloud2) -> Result<(), DepthCloudError> {
+        self.doorway.on_depth(now, cloud)
+    }
+
+    /// The doorway detection at `now` (when due, assistance on and a cloud there): the goal
+    /// to publish, if any ([`super::goal`]).
+    pub fn doorway_goal(&mut self, now: f64) -> DoorwayStep {
+        self.doorway.update(now, self.toggle.on)
     }
 
     fn fresh<T: Copy>(x: Option<(f64, T)>, now: f64, timeout: f64) -> Option<T> {
@@ -287,6 +342,7 @@ impl Bridge {
             user: [user.v, user.omega],
             planner: nav.map(|n| [n.v, n.omega]),
             command: [out.command.v, out.command.omega],
+            doorway: self.doorway.diag().clone(),
         };
         (out.command, d)
     }
@@ -416,5 +472,190 @@ mod tests {
         assert!(b.on_cloud(0.9, &other).is_err());
         b.on_joy(0.9, &joy(0.0, 0.0, false));
         assert_eq!(b.step(0.9).1.mode, BridgeMode::StopSensing);
+    }
+
+    /// `/odom` with the chair at `pose` in frame `odom`, stamped `stamp`.
+    fn odom(pose: crate::geom::Pose2, stamp: f64) -> Odometry {
+        let mut o = Odometry {
+            header: msg::Header::new(msg::Time::from_secs_f64(stamp), "odom"),
+            child_frame_id: "base_link".into(),
+            ..Odometry::default()
+        };
+        o.pose.pose.position.x = pose.x as f64;
+        o.pose.pose.position.y = pose.y as f64;
+        o.pose.pose.orientation = msg::Quaternion::from_yaw(pose.theta as f64);
+        o
+    }
+
+    /// The default camera's frame of `scene` from its start, as `ros2 sim` publishes it (the
+    /// camera's optical frame), stamped `stamp`.
+    fn depth_frame(scene: &crate::scene::Scene, stamp: f64, seed: u64) -> PointCloud2 {
+        use rand::SeedableRng;
+        let cloud = crate::sensors::depth::capture(
+            scene,
+            scene.start,
+            &DepthCameraParams::default(),
+            &mut rand_chacha::ChaCha8Rng::seed_from_u64(seed),
+        );
+        crate::ros2::depth::depth_message(
+            &cloud,
+            msg::Time::from_secs_f64(stamp),
+            "camera_depth_optical_frame",
+            crate::ros2::depth::CloudFrame::Optical,
+        )
+    }
+
+    #[test]
+    fn the_doorway_goal_is_the_scenes_truth_in_the_odometry_frame_while_assistance_is_on() {
+        use crate::geom::Pose2;
+        use crate::ros2::goal::DoorwayState;
+        let scene = crate::scene::Scene::load("scenes/open_doorway.ron").unwrap();
+        let truth = scene.truth.unwrap();
+        let goal_world = truth.center + truth.normal * 1.0;
+        // The odometry frame is not the scene's: odom = T · world, T a shift and a turn.
+        let t = Pose2::new(1.0, -2.0, 0.5);
+        let start_odom = Pose2::new(
+            t.transform_point(scene.start.position()).x,
+            t.transform_point(scene.start.position()).y,
+            scene.start.theta + t.theta,
+        );
+        let want = t.transform_point(goal_world);
+        let want_yaw = truth.normal.to_angle() + t.theta;
+        let mut b = Bridge::new(
+            BridgeParams {
+                mode: BlendMode::User,
+                ..BridgeParams::default()
+            },
+            None,
+        );
+        let cloud = depth_frame(&scene, 10.0, 1);
+        b.on_odom(0.0, &odom(start_odom, 10.0));
+        b.on_depth(0.0, cloud.clone()).unwrap();
+        // Assistance off: no detection.
+        assert_eq!(b.doorway_goal(0.0).goal, None);
+        assert_eq!(b.step(0.0).1.doorway.state, DoorwayState::Off);
+        // The button: assistance on, the goal 1 m past the door in the odometry frame.
+        b.on_joy(0.0, &joy(0.0, 0.0, true));
+        let g = b
+            .doorway_goal(0.0)
+            .goal
+            .expect("the open doorway is 2.7 m ahead");
+        assert_eq!(g.header.frame_id, "odom");
+        assert_eq!(g.header.stamp, msg::Time::from_secs_f64(10.0));
+        let got = glam::Vec2::new(g.pose.position.x as f32, g.pose.position.y as f32);
+        let err = got.distance(want);
+        let yaw_err = crate::geom::wrap_angle(g.pose.orientation.yaw() as f32 - want_yaw).abs();
+        eprintln!(
+            "bridge goal vs truth: {:.1} mm, {:.2}°",
+            err * 1e3,
+            yaw_err.to_degrees()
+        );
+        assert!(err < 0.05 && yaw_err < 2f32.to_radians(), "{g:?} vs {want}");
+        let d = b.step(0.0).1.doorway;
+        assert_eq!((d.state, d.detections), (DoorwayState::Tracking, 1));
+        assert_eq!(d.frame.as_deref(), Some("odom"));
+        // Not due before the re-detection period (2 Hz), even with a new cloud; due after.
+        // That cloud came before the odometry at its stamp: it waits for it.
+        b.on_joy(0.2, &joy(0.0, 0.0, false));
+        b.on_odom(0.2, &odom(start_odom, 10.2));
+        b.on_depth(0.2, cloud.clone()).unwrap();
+        assert_eq!(b.doorway_goal(0.2).goal, None);
+        b.on_depth(0.45, depth_frame(&scene, 10.3, 2)).unwrap();
+        assert_eq!(b.doorway_goal(0.5).goal, None);
+        assert_eq!(b.step(0.5).1.doorway.detections, 1);
+        b.on_odom(0.55, &odom(start_odom, 10.3));
+        let g2 = b.doorway_goal(0.55).goal.expect("re-detected at the rate");
+        assert_eq!(g2.header.stamp, msg::Time::from_secs_f64(10.3));
+        assert!((g2.pose.position.x as f32 - want.x).abs() < 0.05);
+        assert_eq!(b.step(0.55).1.doorway.detections, 2);
+        // Due, but the cloud was read: nothing new until the next one comes.
+        assert_eq!(b.doorway_goal(1.05).goal, None);
+        // Without fresh odometry (the last 0.55 s old): nothing published.
+        b.on_depth(1.1, cloud.clone()).unwrap();
+        assert_eq!(b.doorway_goal(1.1).goal, None);
+        assert_eq!(b.step(1.1).1.doorway.state, DoorwayState::NoOdom);
+        // Odometry back, but none near the cloud's time (the cloud 5.0, the odometry 10–11).
+        b.on_odom(1.15, &odom(start_odom, 11.0));
+        let mut early = cloud.clone();
+        early.header.stamp = msg::Time::from_secs_f64(5.0);
+        b.on_depth(1.15, early).unwrap();
+        assert_eq!(b.doorway_goal(1.15).goal, None);
+        assert_eq!(b.step(1.15).1.doorway.state, DoorwayState::NoOdom);
+        // Assistance off (the button again): forgotten.
+        b.on_joy(1.2, &joy(0.0, 0.0, true));
+        b.on_depth(1.2, cloud).unwrap();
+        assert_eq!(b.doorway_goal(1.2).goal, None);
+        let d = b.step(1.2).1.doorway;
+        assert_eq!((d.state, d.goal), (DoorwayState::Off, None));
+    }
+
+    #[test]
+    fn no_doorway_no_goal_and_unfit_clouds_say_why() {
+        use crate::geom::Pose2;
+        use crate::ros2::depth::DepthCloudError;
+        use crate::ros2::goal::DoorwayState;
+        let closed = crate::scene::Scene::load("scenes/closed_door.ron").unwrap();
+        let mut b = Bridge::new(
+            BridgeParams {
+                mode: BlendMode::User,
+                ..BridgeParams::default()
+            },
+            None,
+        );
+        b.on_joy(0.0, &joy(0.0, 0.0, true));
+        b.on_odom(0.0, &odom(closed.start, 0.0));
+        // No cloud yet.
+        assert_eq!(b.doorway_goal(0.0).goal, None);
+        let d = b.step(0.0).1.doorway;
+        assert_eq!(d.state, DoorwayState::NoCloud);
+        assert!(d.reason.unwrap().contains("no depth cloud"));
+        // The closed door: the detector runs and finds no doorway.
+        b.on_depth(0.0, depth_frame(&closed, 0.0, 1)).unwrap();
+        assert_eq!(b.doorway_goal(0.0).goal, None);
+        let d = b.step(0.0).1.doorway;
+        assert_eq!((d.state, d.goal), (DoorwayState::NotFound, None));
+        assert!(d.reason.is_some());
+        // An unorganised cloud (the sensing clouds), refused at once; the state says so.
+        let flat = crate::ros2::sensing::cloud_message(
+            &[glam::Vec3::X],
+            msg::Time::default(),
+            "base_link",
+        );
+        assert!(matches!(
+            b.on_depth(0.6, flat),
+            Err(DepthCloudError::NotOrganised { .. })
+        ));
+        b.on_odom(1.0, &odom(Pose2::default(), 0.0));
+        assert_eq!(b.doorway_goal(1.0).goal, None);
+        let d = b.step(1.0).1.doorway;
+        assert_eq!(d.state, DoorwayState::NoCloud);
+        assert!(
+            d.reason.unwrap().contains("not organised"),
+            "{:?}",
+            b.step(1.0).1.doorway
+        );
+        // A cloud of the right shape whose data does not hold it: refused when read, no panic.
+        let mut bad = depth_frame(&closed, 0.0, 1);
+        bad.data.truncate(1000);
+        b.on_depth(1.0, bad).unwrap();
+        let step = b.doorway_goal(1.0);
+        assert!(matches!(step.refused, Some(DepthCloudError::Layout(_))));
+        assert_eq!(step.goal, None);
+        // Detection off (no depth or goal topic): never runs.
+        let mut off = Bridge::new(
+            BridgeParams {
+                mode: BlendMode::User,
+                doorway_goal: false,
+                ..BridgeParams::default()
+            },
+            None,
+        );
+        off.on_joy(0.0, &joy(0.0, 0.0, true));
+        off.on_depth(0.0, depth_frame(&closed, 0.0, 1)).unwrap();
+        assert_eq!(
+            off.doorway_goal(0.0),
+            crate::ros2::goal::DoorwayStep::default()
+        );
+        assert_eq!(off.step(0.0).1.doorway.state, DoorwayState::Disabled);
     }
 }

@@ -2,7 +2,8 @@
 //! subscriptions for the [`super::msg`] types, with ROS 2's naming (topic `/joy` is DDS
 //! topic `rt/joy`, type `sensor_msgs::msg::dds_::Joy_`).
 //!
-//! QoS: publishers are reliable and subscriptions best-effort, both keep-last 1 and
+//! QoS: publishers are reliable and subscriptions best-effort, both keep-last 1 (the
+//! bridge's `/odom` subscription: the last 100, so that no pose is lost between reads) and
 //! volatile (ros2-client's defaults), so each matches either kind of peer (a reliable writer
 //! serves a best-effort reader; a best-effort reader takes from either); `/tf_static` is
 //! transient-local, as tf2 expects. The domain is `ROS_DOMAIN_ID` (0 when unset).
@@ -140,7 +141,27 @@ impl RosNode {
         &mut self,
         name: &str,
     ) -> Result<RosSubscription<M>, DdsError> {
-        let qos = QosProfile::subscription_default();
+        self.subscription_qos(name, QosProfile::subscription_default())
+    }
+
+    /// A subscription on `name` keeping the last `depth` messages between reads (`/odom`,
+    /// whose every pose the bridge keeps).
+    pub fn subscription_keeping<M: RosType + ros2_client::Message>(
+        &mut self,
+        name: &str,
+        depth: usize,
+    ) -> Result<RosSubscription<M>, DdsError> {
+        self.subscription_qos(
+            name,
+            QosProfile::subscription_default().history(History::KeepLast { depth }),
+        )
+    }
+
+    fn subscription_qos<M: RosType + ros2_client::Message>(
+        &mut self,
+        name: &str,
+        qos: QosProfile,
+    ) -> Result<RosSubscription<M>, DdsError> {
         let topic = self.topic::<M>(name, &qos)?;
         let inner = self
             .node

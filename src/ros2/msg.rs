@@ -8,9 +8,12 @@
 //! Each type implements [`RosType`]: its package and name, from which ros2-client forms the
 //! DDS type name (`sensor_msgs::msg::dds_::Joy_`).
 //!
-//! One deviation from the obvious: `float64[36]` (the covariances of nav_msgs/Odometry) is a
+//! Two deviations from the obvious: `float64[36]` (the covariances of nav_msgs/Odometry) is a
 //! fixed array, written without a length, and serde derives arrays only up to 32 elements,
-//! so [`Covariance`] (de)serializes itself as a 36-tuple.
+//! so [`Covariance`] (de)serializes itself as a 36-tuple; and a PointCloud2's `uint8[] data`
+//! goes through serde's byte-buffer calls ([`octets`]), which CDR writes exactly as the
+//! sequence (a `uint32` length, then the bytes) but in one copy instead of one call per
+//! byte — a 640×480 depth cloud is 4.9 MB.
 
 use serde::de::{self, SeqAccess, Visitor};
 use serde::ser::SerializeTuple;
@@ -290,8 +293,44 @@ pub struct PointCloud2 {
     pub is_bigendian: bool,
     pub point_step: u32,
     pub row_step: u32,
+    #[serde(with = "octets")]
     pub data: Vec<u8>,
     pub is_dense: bool,
+}
+
+/// `uint8[]` as serde bytes: CDR writes and reads it as the `sequence<octet>` it is (length,
+/// then the bytes), in one copy. Formats without a byte type (JSON) get a sequence.
+pub mod octets {
+    use serde::de::{self, SeqAccess, Visitor};
+    use serde::{Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &[u8], s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_bytes(v)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<u8>, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = Vec<u8>;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a byte sequence")
+            }
+            fn visit_bytes<E: de::Error>(self, v: &[u8]) -> Result<Vec<u8>, E> {
+                Ok(v.to_vec())
+            }
+            fn visit_byte_buf<E: de::Error>(self, v: Vec<u8>) -> Result<Vec<u8>, E> {
+                Ok(v)
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Vec<u8>, A::Error> {
+                let mut out = Vec::with_capacity(seq.size_hint().unwrap_or(0).min(1 << 20));
+                while let Some(b) = seq.next_element()? {
+                    out.push(b);
+                }
+                Ok(out)
+            }
+        }
+        d.deserialize_byte_buf(V)
+    }
 }
 ros_type!(PointCloud2, "sensor_msgs", "PointCloud2");
 
@@ -417,6 +456,86 @@ mod tests {
         assert_eq!(b.len(), 720);
         assert_eq!(&b[376..384], &7.0f64.to_le_bytes());
         assert_eq!(back::<Odometry>(&b), o);
+    }
+
+    #[test]
+    fn pose_stamped_is_header_then_seven_doubles_aligned_to_8() {
+        let p = PoseStamped {
+            header: Header::new(Time { sec: 5, nanosec: 6 }, "odom"),
+            pose: Pose {
+                position: Point {
+                    x: 1.5,
+                    y: -4.0,
+                    z: 0.0,
+                },
+                orientation: Quaternion::from_yaw(0.7),
+            },
+        };
+        let b = cdr(&p);
+        // Header: stamp 8, "odom" 4 + 5 → 17, padded to 24 for the doubles; 7 doubles → 80.
+        assert_eq!(b.len(), 80);
+        assert_eq!(&b[12..17], b"odom\0");
+        assert_eq!(&b[17..24], &[0; 7]);
+        assert_eq!(&b[24..32], &1.5f64.to_le_bytes());
+        assert_eq!(&b[32..40], &(-4.0f64).to_le_bytes());
+        assert_eq!(&b[72..80], &(0.35f64.cos()).to_le_bytes());
+        let back = back::<PoseStamped>(&b);
+        assert_eq!(back, p);
+        assert!((back.pose.orientation.yaw() - 0.7).abs() < 1e-12);
+        assert_eq!(
+            PoseStamped::dds_type_name(),
+            "geometry_msgs::msg::dds_::PoseStamped_"
+        );
+    }
+
+    #[test]
+    fn point_cloud_data_is_written_as_the_octet_sequence_it_is() {
+        // The same layout with `data` as a plain Vec<u8> (serde's per-element sequence).
+        #[derive(Serialize)]
+        struct Plain {
+            header: Header,
+            height: u32,
+            width: u32,
+            fields: Vec<PointField>,
+            is_bigendian: bool,
+            point_step: u32,
+            row_step: u32,
+            data: Vec<u8>,
+            is_dense: bool,
+        }
+        let c = PointCloud2 {
+            header: Header::new(Time { sec: 1, nanosec: 0 }, "base_link"),
+            height: 2,
+            width: 1,
+            fields: vec![PointField {
+                name: "x".into(),
+                offset: 0,
+                datatype: PointField::FLOAT32,
+                count: 1,
+            }],
+            is_bigendian: false,
+            point_step: 4,
+            row_step: 4,
+            data: vec![1, 2, 3, 4, 5, 6, 7],
+            is_dense: true,
+        };
+        let plain = Plain {
+            header: c.header.clone(),
+            height: c.height,
+            width: c.width,
+            fields: c.fields.clone(),
+            is_bigendian: c.is_bigendian,
+            point_step: c.point_step,
+            row_step: c.row_step,
+            data: c.data.clone(),
+            is_dense: c.is_dense,
+        };
+        let b = cdr(&c);
+        assert_eq!(b, cdr(&plain));
+        assert_eq!(back::<PointCloud2>(&b), c);
+        // And through JSON (a format without bytes): a sequence either way.
+        let j = serde_json::to_string(&c).unwrap();
+        assert_eq!(serde_json::from_str::<PointCloud2>(&j).unwrap(), c);
     }
 
     #[test]

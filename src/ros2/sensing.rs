@@ -77,6 +77,17 @@ pub fn cloud_points(
     band: HeightBand,
 ) -> Result<Vec<Vec2>, SensingError> {
     check_frame(&cloud.header, frame)?;
+    Ok(xyz_points(cloud)?
+        .filter(|p| p.z > band.min_z && p.z <= band.max_z)
+        .map(|p| p.truncate())
+        .collect())
+}
+
+/// The cloud's `x`, `y`, `z` (FLOAT32 fields, either byte order), point by point in row-major
+/// order (`width × height` points; rows `row_step` bytes apart when it is at least a row of
+/// points long, as the message defines it), whatever the frame. NaN and infinities are
+/// passed through.
+pub fn xyz_points(cloud: &PointCloud2) -> Result<impl Iterator<Item = Vec3> + '_, SensingError> {
     let field = |name: &str| {
         cloud
             .fields
@@ -87,15 +98,31 @@ pub fn cloud_points(
     };
     let (ox, oy, oz) = (field("x")?, field("y")?, field("z")?);
     let step = cloud.point_step as usize;
-    let n = cloud.width as usize * cloud.height as usize;
-    if step < 12 || ox.max(oy).max(oz) + 4 > step || cloud.data.len() < n * step {
-        return Err(SensingError::Cloud(format!(
-            "{n} points of {step} bytes need {} bytes, the data has {}",
-            n * step,
-            cloud.data.len()
-        )));
+    let (w, h) = (cloud.width as usize, cloud.height as usize);
+    let row_len = w.checked_mul(step);
+    let row = match row_len {
+        Some(r) if cloud.row_step as usize >= r && h > 1 => cloud.row_step as usize,
+        Some(r) => r,
+        None => usize::MAX,
+    };
+    // The bytes the last point ends at: (h − 1) rows, then a row of points.
+    let need = match (h.checked_sub(1), row_len) {
+        (None, _) => Some(0),
+        (Some(rows), Some(r)) => rows.checked_mul(row).and_then(|b| b.checked_add(r)),
+        (Some(_), None) => None,
+    };
+    let n = w.saturating_mul(h);
+    match need {
+        Some(need) if step >= 12 && ox.max(oy).max(oz) + 4 <= step && cloud.data.len() >= need => {}
+        _ => {
+            return Err(SensingError::Cloud(format!(
+                "{w}×{h} points of {step} bytes (rows of {} bytes) do not fit the data's {} bytes",
+                cloud.row_step,
+                cloud.data.len()
+            )));
+        }
     }
-    let read = |b: &[u8], o: usize| {
+    let read = move |b: &[u8], o: usize| {
         let a = [b[o], b[o + 1], b[o + 2], b[o + 3]];
         if cloud.is_bigendian {
             f32::from_be_bytes(a)
@@ -103,15 +130,11 @@ pub fn cloud_points(
             f32::from_le_bytes(a)
         }
     };
-    Ok(cloud
-        .data
-        .chunks_exact(step)
-        .take(n)
-        .filter_map(|p| {
-            let (x, y, z) = (read(p, ox), read(p, oy), read(p, oz));
-            (z > band.min_z && z <= band.max_z).then_some(Vec2::new(x, y))
-        })
-        .collect())
+    Ok((0..n).map(move |i| {
+        let at = (i / w) * row + (i % w) * step;
+        let p = &cloud.data[at..at + step];
+        Vec3::new(read(p, ox), read(p, oy), read(p, oz))
+    }))
 }
 
 /// An unordered little-endian x, y, z FLOAT32 cloud (16-byte points, as PCL writes them).
@@ -169,6 +192,37 @@ mod tests {
             cloud_points(&bad, "base_link", HeightBand::default()),
             Err(SensingError::Cloud(_))
         ));
+    }
+
+    #[test]
+    fn rows_are_row_step_apart_and_big_endian_clouds_read() {
+        // 2 × 2 points of 12 bytes, each row padded to 32 bytes, big-endian.
+        let pts = [
+            [1.0f32, 2.0, 3.0],
+            [4.0, 5.0, 6.0],
+            [7.0, 8.0, 9.0],
+            [10.0, 11.0, 12.0],
+        ];
+        let mut data = Vec::new();
+        for row in pts.chunks(2) {
+            for p in row {
+                for v in p {
+                    data.extend_from_slice(&v.to_be_bytes());
+                }
+            }
+            data.extend_from_slice(&[0xff; 8]);
+        }
+        let mut c = cloud_message(&[], Time::default(), "base_link");
+        (c.width, c.height, c.point_step, c.row_step) = (2, 2, 12, 32);
+        c.is_bigendian = true;
+        c.data = data;
+        let got: Vec<Vec3> = xyz_points(&c).unwrap().collect();
+        assert_eq!(got, pts.map(Vec3::from_array).to_vec());
+        // The last row needs only its points, not its padding.
+        c.data.truncate(32 + 24);
+        assert_eq!(xyz_points(&c).unwrap().count(), 4);
+        c.data.pop();
+        assert!(xyz_points(&c).is_err());
     }
 
     #[test]

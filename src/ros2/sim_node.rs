@@ -6,8 +6,13 @@
 //! `/clock`; at [`SimTopics::odom_hz`] `/odom` (nav_msgs/Odometry, `odom` → `base_link`,
 //! the scene's frame taken as `odom`) and the same transform on `/tf`; the six IR sensors as
 //! sensor_msgs/Range on `/ir/range_0` … `/ir/range_5` (frames `ir_0` … on `/tf_static`, latched) at
-//! their own rate (50 Hz); and the depth camera's decimated, voxel-filtered cloud (what the
-//! costmap reads) on `/points` in `base_link` at the costmap rate (5 Hz).
+//! their own rate (50 Hz); the depth camera's decimated, voxel-filtered cloud (what the
+//! costmap reads) on `/points` in `base_link` at the costmap rate (5 Hz); and the depth
+//! camera's full-resolution organised frame (what the doorway detector reads: 640×480 by
+//! default, invalid pixels NaN) on `/camera/depth/points` in its optical frame
+//! `camera_depth_optical_frame` (on `/tf_static` too, from the configured mount) at
+//! [`SimTopics::depth_hz`] (2 Hz, the detector's re-detection rate), rendered by its own
+//! noise stream so the simulation's is untouched.
 //!
 //! Pacing: `rate` × real time (1: real time; 0: as fast as it goes), the stamps always the
 //! simulated time, so ROS nodes with `use_sim_time` follow `/clock`.
@@ -21,6 +26,7 @@ use crate::sensors::ir::IrReading;
 use crate::sim::{Sim, SimClock};
 
 use super::dds::{DdsError, RosNode};
+use super::depth::{CloudFrame, depth_message, optical_rotation};
 use super::msg::{self, Clock, Header, Odometry, Range, TfMessage, Time, TransformStamped};
 use super::sensing::cloud_message;
 
@@ -76,6 +82,12 @@ pub struct SimTopics {
     pub odom_hz: f32,
     /// `/cmd_vel` older than this (simulated seconds) stops the chair.
     pub cmd_timeout: f32,
+    /// The depth camera's organised full-resolution frame (none: not published).
+    pub depth: Option<String>,
+    /// Its frame: the camera's optical frame.
+    pub depth_frame: String,
+    /// Its rate, Hz (simulated).
+    pub depth_hz: f32,
 }
 
 impl Default for SimTopics {
@@ -89,6 +101,9 @@ impl Default for SimTopics {
             base_frame: "base_link".into(),
             odom_hz: 50.0,
             cmd_timeout: 0.5,
+            depth: Some("/camera/depth/points".into()),
+            depth_frame: "camera_depth_optical_frame".into(),
+            depth_hz: crate::doorway::TrackerParams::default().redetect_rate_hz,
         }
     }
 }
@@ -103,6 +118,7 @@ pub struct SimReport {
     pub cloud_points: u64,
     pub range_messages: u64,
     pub clock_messages: u64,
+    pub depth_messages: u64,
 }
 
 impl SimReport {
@@ -148,6 +164,17 @@ pub fn run(
     let clock_pub = node.publisher::<Clock>("/clock")?;
     let cloud_pub = node.publisher::<msg::PointCloud2>(&topics.points)?;
     let config = sim.config().clone();
+    let depth_pub = match &topics.depth {
+        Some(t) => Some(node.publisher::<msg::PointCloud2>(t)?),
+        None => None,
+    };
+    let camera = config.perception.depth;
+    let model = camera.camera_model();
+    // The depth frames' own noise stream (the simulation's stays as it would be without).
+    let mut depth_rng = {
+        use rand::SeedableRng;
+        rand_chacha::ChaCha8Rng::seed_from_u64(config.seed ^ 0x0de9_7b00_c10d)
+    };
     let ir_pubs = (0..config.ir.mounts.len())
         .map(|i| node.publisher::<Range>(&format!("{}_{i}", topics.ir_prefix)))
         .collect::<Result<Vec<_>, _>>()?;
@@ -175,6 +202,27 @@ pub fn run(
             )
         })
         .collect();
+    let mut statics = statics;
+    if depth_pub.is_some() {
+        let q = optical_rotation(&model);
+        statics.push(TransformStamped {
+            header: Header::new(Time::default(), &topics.base_frame),
+            child_frame_id: topics.depth_frame.clone(),
+            transform: msg::Transform {
+                translation: msg::Vector3 {
+                    x: model.origin.x as f64,
+                    y: model.origin.y as f64,
+                    z: model.origin.z as f64,
+                },
+                rotation: msg::Quaternion {
+                    x: q.x,
+                    y: q.y,
+                    z: q.z,
+                    w: q.w,
+                },
+            },
+        });
+    }
     tf_static.publish(TfMessage {
         transforms: statics,
     })?;
@@ -188,12 +236,20 @@ pub fn run(
     let start = Instant::now();
     let end_tick = seconds.map(|s| (s * physics_hz).round() as u64);
     eprintln!(
-        "blendchair ros2 sim: {} at {}× real time; {} → chair → {}, {}, /clock, /tf",
+        "blendchair ros2 sim: {} at {}× real time; {} → chair → {}, {}, {}/clock, /tf",
         sim.scene().name(),
         rate,
         topics.cmd_vel,
         topics.odom,
-        topics.points
+        topics.points,
+        topics
+            .depth
+            .as_ref()
+            .map(|d| format!(
+                "{d} ({}×{} at {} Hz), ",
+                camera.width, camera.height, topics.depth_hz
+            ))
+            .unwrap_or_default()
     );
     loop {
         let tick = sim.ticks();
@@ -286,6 +342,19 @@ pub fn run(
             report.cloud_points += pts.len() as u64;
             cloud_pub.publish(cloud_message(&pts, stamp, &topics.base_frame))?;
             report.cloud_messages += 1;
+        }
+        if let Some(p) = &depth_pub
+            && clock.due(topics.depth_hz)
+        {
+            let scene = sim.scene();
+            let frame = crate::sensors::depth::capture(&scene, sim.pose(), &camera, &mut depth_rng);
+            p.publish(depth_message(
+                &frame,
+                stamp,
+                &topics.depth_frame,
+                CloudFrame::Optical,
+            ))?;
+            report.depth_messages += 1;
         }
         if rate > 0.0 {
             let due = Duration::from_secs_f64(t / rate);

@@ -3,7 +3,8 @@
 //! ROS 2's topic and type names, each run inside a network namespace of its own
 //! (`tests/ros2/netns.sh`: only its loopback, multicast routed on it), so nothing is sent on
 //! the machine's interfaces. Three DDS tests: the bridge against `blend()` and its stale
-//! stops; `ros2 sim` driven through `/cmd_vel`; and the two together in a loop.
+//! stops; `ros2 sim` driven through `/cmd_vel`; and the two together in a loop, where the
+//! bridge's doorway goal on `/goal_pose` is checked against the scene's truth.
 //!
 //! The peer's Python is `$BLENDCHAIR_ROS2_PYTHON`, by default `.venv-ros2/bin/python` (which
 //! `.ci/run` creates: `python3 -m venv .venv-ros2 && .venv-ros2/bin/pip install
@@ -323,6 +324,8 @@ fn sim_is_driven_through_cmd_vel_and_publishes_odom_clock_points_and_ranges() {
     );
     assert!(f(&log["tf"]) > 50.0);
     assert!(node_stdout.contains("8.00 s simulated"), "{node_stdout}");
+    // The organised depth frames at 2 Hz (read by the bridge in the loop test below).
+    assert!(node_stdout.contains(" 16 depth frames"), "{node_stdout}");
 }
 
 #[test]
@@ -342,6 +345,8 @@ fn bad_topic_names_and_flags_exit_2() {
             "none",
         ],
         &["bridge", "--duration", "1", "--blend", "nope"],
+        &["bridge", "--duration", "1", "--depth-topic", "bad topic"],
+        &["bridge", "--duration", "1", "--goal-topic", "/goal//pose"],
         &["sim", "--seconds", "1", "--scene", "scenes/missing.ron"],
         &[
             "sim",
@@ -351,6 +356,15 @@ fn bad_topic_names_and_flags_exit_2() {
             "scenes/hallway.ron",
             "--rate",
             "-1",
+        ],
+        &[
+            "sim",
+            "--seconds",
+            "1",
+            "--scene",
+            "scenes/hallway.ron",
+            "--depth-hz",
+            "0",
         ],
     ] {
         let out = Command::new(root().join("tests/ros2/netns.sh"))
@@ -370,9 +384,10 @@ fn bad_topic_names_and_flags_exit_2() {
 
 #[test]
 fn sim_and_bridge_close_the_loop_through_points_odom_and_cmd_vel() {
-    // The README's simulation recipe: `ros2 sim` publishes /points and /odom, the bridge
-    // blends on them and its /cmd_vel drives the sim; the Cyclone peer is the user and the
-    // autonomy.
+    // The README's simulation recipe: `ros2 sim` publishes /points, /camera/depth/points and
+    // /odom, the bridge blends on them and its /cmd_vel drives the sim, and it detects the
+    // doorway on the depth frames and publishes its goal on /goal_pose; the Cyclone peer is
+    // the user and the autonomy, and reads the goal.
     let (log, node_stdout) = in_netns_with(
         "ros2 sim --scene scenes/hallway.ron --seconds 9",
         Some("ros2 bridge --scan-topic none --duration 8"),
@@ -390,4 +405,52 @@ fn sim_and_bridge_close_the_loop_through_points_odom_and_cmd_vel() {
         "{log}"
     );
     assert!(node_stdout.contains("9.00 s simulated"), "{node_stdout}");
+
+    // The doorway goal: only after the button, in the odometry frame (the sim's is the
+    // scene's), 1 m past the hallway's door along its normal. Measured here: 10 goals a run,
+    // the farthest 13–28 mm and 0.03–0.32° from the truth over seven runs (three beside one
+    // or two busy loops), the chair driving toward the door at up to 0.47 m/s; the first
+    // 0.04–0.07 s after the press.
+    let scene = blendchair::scene::Scene::load(root().join("scenes/hallway.ron")).unwrap();
+    let truth = scene.truth.unwrap();
+    let distance = blendchair::config::Config::default()
+        .assist
+        .tracker
+        .goal
+        .goal_distance_m;
+    let want = truth.center + truth.normal * distance;
+    let want_yaw = truth.normal.to_angle() as f64;
+    let press = f(&log["press"]);
+    let goals = log["goals"].as_array().unwrap();
+    // 2 Hz from the press (1 s) to the peer's end (6 s): 10; a missed frame or two allowed.
+    assert!(goals.len() >= 7, "{} goals: {log}", goals.len());
+    let (mut max_err, mut max_yaw) = (0.0f64, 0.0f64);
+    for g in goals {
+        assert_eq!(g["frame"], "odom", "{g}");
+        assert!(f(&g["t"]) > press, "a goal before the button: {g}");
+        let err = (f(&g["x"]) - want.x as f64).hypot(f(&g["y"]) - want.y as f64);
+        let dyaw = f(&g["yaw"]) - want_yaw;
+        let yaw_err = dyaw.sin().atan2(dyaw.cos()).abs();
+        assert!(
+            err < 0.05 && yaw_err < 2f64.to_radians() && f(&g["z"]) == 0.0,
+            "goal {g} vs truth {want} ({want_yaw} rad)"
+        );
+        max_err = max_err.max(err);
+        max_yaw = max_yaw.max(yaw_err);
+    }
+    let first = f(&goals[0]["t"]) - press;
+    eprintln!(
+        "/goal_pose: {} goals, max {:.1} mm and {:.2}° from the truth; the first {first:.2} s after the press",
+        goals.len(),
+        max_err * 1e3,
+        max_yaw.to_degrees()
+    );
+    assert!(first < 1.0, "first goal {first:.2} s after the press");
+    // The diagnostics said so: off before the button, tracking after.
+    let states = &log["doorway"];
+    assert!(
+        f(&states["off"]) >= 1.0 && f(&states["tracking"]) >= 5.0,
+        "{states}"
+    );
+    assert_eq!(last["doorway"]["frame"], "odom");
 }

@@ -53,6 +53,12 @@ class Pose(IdlStruct, typename="geometry_msgs::msg::dds_::Pose_"):
 
 
 @dataclass
+class PoseStamped(IdlStruct, typename="geometry_msgs::msg::dds_::PoseStamped_"):
+    header: Header = field(default_factory=Header)
+    pose: Pose = field(default_factory=Pose)
+
+
+@dataclass
 class PoseWithCovariance(IdlStruct, typename="geometry_msgs::msg::dds_::PoseWithCovariance_"):
     pose: Pose = field(default_factory=Pose)
     covariance: t.array[t.float64, 36] = field(default_factory=lambda: [0.0] * 36)
