@@ -4,7 +4,8 @@
 //!
 //! Progress is measured on the planner's own cost-to-go field, so a detour around an
 //! obstacle counts as progress and pushing against a wall does not:
-//! `m(pose) = c(centre) + c(centre + forward · forward_point_m)` plus, within
+//! `m(pose) = c(centre) + c(centre + forward · min(forward_point_m, distance to the goal))`
+//! plus, within
 //! `final_approach_m` of the goal, `heading_weight_m · |heading error|` (the forward point
 //! makes turning to face the path count; the heading term the final turn at the goal).
 //! Each cycle the watch compares `m` of the chair with `m` of the *mark* — the pose of the
@@ -110,7 +111,12 @@ impl ProgressWatch {
     ) -> bool {
         let measure = |q: Pose2| -> f32 {
             let c = |x: Vec2| cost_to_go(x).unwrap_or(f32::INFINITY);
-            let mut m = c(q.position()) + c(q.position() + q.forward() * p.forward_point_m);
+            // The forward point never passes the goal: past it the cost-to-go rises again, and
+            // a chair creeping the last decimetres would cancel its own progress.
+            let ahead = p
+                .forward_point_m
+                .min(q.position().distance(goal.position()));
+            let mut m = c(q.position()) + c(q.position() + q.forward() * ahead);
             if q.position().distance(goal.position()) < p.final_approach_m {
                 m += p.heading_weight_m * wrap_angle(goal.theta - q.theta).abs();
             }
@@ -216,6 +222,25 @@ mod tests {
         }
         let at = stuck_at.expect("standing still must become stuck");
         assert!((at - t0 - p.after_s).abs() < 0.2, "stuck at {at}");
+    }
+
+    #[test]
+    fn creeping_the_last_decimetres_to_the_goal_is_progress() {
+        // The arrival speed limit slows the chair to a few cm/s near the goal; its forward
+        // point would pass the goal there, where the cost-to-go rises as fast as the centre's
+        // falls.
+        let p = StuckParams::default();
+        let goal = Pose2::new(3.0, 0.0, 0.0);
+        let mut w = ProgressWatch::default();
+        for k in 0..300 {
+            let t = k as f32 * 0.05;
+            let x = 2.5 + 0.025 * t;
+            assert!(
+                !w.update(t, Pose2::new(x, 0.0, 0.0), goal, field, &p),
+                "stuck at x = {x}, {:.2} m from the goal",
+                3.0 - x
+            );
+        }
     }
 
     #[test]
