@@ -64,6 +64,13 @@ pub struct LookParams {
     /// before the corner gets there, in which the corner moves out 0.145 m. Farther out
     /// every swept cell must have been observed free.
     pub blind_margin_m: f32,
+    /// A turn asked for that has not turned the chair by `stall_deg` in this long gives up
+    /// its direction, s ([`LookAround::watch`]): something after the look-around (the
+    /// collision monitor, predicting contact in a narrow corridor) stops the turn, and the
+    /// sweep would otherwise wait for a heading that never comes.
+    pub stall_s: f32,
+    /// The least turn that counts as turning within `stall_s`, degrees.
+    pub stall_deg: f32,
 }
 
 impl Default for LookParams {
@@ -78,6 +85,8 @@ impl Default for LookParams {
             sweep_sample_deg: 2.0,
             footprint_sample_m: 0.025,
             blind_margin_m: 0.15,
+            stall_s: 1.0,
+            stall_deg: 1.0,
         }
     }
 }
@@ -125,6 +134,8 @@ pub struct LookAround {
     left: f32,
     right: f32,
     refused: bool,
+    /// (time, heading) of the last turn of at least `stall_deg` ([`Self::watch`]).
+    turned: Option<(f32, f32)>,
 }
 
 impl LookAround {
@@ -136,6 +147,30 @@ impl LookAround {
             left: 0.0,
             right: 0.0,
             refused: false,
+            turned: None,
+        }
+    }
+
+    /// Called each control cycle before [`Self::step`] with the time, s, and the chair's
+    /// heading: a chair that has not turned by `stall_deg` for `stall_s` gives up the
+    /// current direction — as a refused sweep does (the next phase; a side so given up
+    /// counts as refused).
+    pub fn watch(&mut self, t: f32, heading: f32, params: &LookParams) {
+        match self.turned {
+            Some((_, h)) if wrap_angle(heading - h).abs() >= params.stall_deg.to_radians() => {
+                self.turned = Some((t, heading));
+            }
+            Some((since, _)) if t - since >= params.stall_s => {
+                self.refused |= self.phase != LookPhase::Return;
+                self.phase = match self.phase {
+                    LookPhase::Left => LookPhase::Right,
+                    LookPhase::Right => LookPhase::Return,
+                    LookPhase::Return | LookPhase::Done => LookPhase::Done,
+                };
+                self.turned = Some((t, heading));
+            }
+            Some(_) => {}
+            None => self.turned = Some((t, heading)),
         }
     }
 
@@ -415,5 +450,45 @@ mod tests {
         let (trace, out) = run(&mut look, |_, _| false, &p);
         assert!(trace.is_empty() && out.refused);
         assert_eq!((out.left_deg, out.right_deg), (0.0, 0.0));
+    }
+
+    #[test]
+    fn a_turn_that_something_else_stops_gives_up_its_direction_and_the_sweep_ends() {
+        // The look-around asks for a turn, but the chair does not turn (the collision
+        // monitor stops it): each direction is given up after `stall_s`; the chair is still at
+        // its heading at the request, so there is nothing to return and the sweep ends, the
+        // sides refused, instead of waiting for ever.
+        let p = LookParams::default();
+        let start = Pose2::new(0.0, 0.0, 0.5);
+        let mut look = LookAround::new(start);
+        let mut ended = None;
+        for k in 0..200 {
+            let t = k as f32 * 0.05;
+            look.watch(t, start.theta, &p);
+            match look.step(start.theta, |_, _| true, &p) {
+                LookStep::Turn(w) => assert!(w != 0.0),
+                LookStep::Finished(o) => {
+                    ended = Some((t, o));
+                    break;
+                }
+            }
+        }
+        let (t, out) = ended.expect("a blocked look-around must end");
+        assert!((t - 2.0 * p.stall_s).abs() < 0.11, "ended at {t}");
+        assert!(out.refused && out.left_deg == 0.0 && out.right_deg == 0.0);
+        // A chair that turns is never given up on.
+        let mut look = LookAround::new(start);
+        let mut heading = start.theta;
+        for k in 0..2000 {
+            look.watch(k as f32 * 0.05, heading, &p);
+            match look.step(heading, |_, _| true, &p) {
+                LookStep::Turn(w) => heading += w * 0.05,
+                LookStep::Finished(o) => {
+                    assert!(!o.refused && o.left_deg > 57.0 && o.right_deg > 57.0);
+                    return;
+                }
+            }
+        }
+        panic!("the turning look-around never ended");
     }
 }

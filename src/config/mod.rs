@@ -722,6 +722,7 @@ fn validate_look(l: &LookParams) -> Result<(), (String, String)> {
             ("arrive_tolerance_deg", l.arrive_tolerance_deg),
             ("sweep_sample_deg", l.sweep_sample_deg),
             ("footprint_sample_m", l.footprint_sample_m),
+            ("stall_s", l.stall_s),
         ],
     )?;
     non_negative(
@@ -730,6 +731,7 @@ fn validate_look(l: &LookParams) -> Result<(), (String, String)> {
             ("slow_down_deg", l.slow_down_deg),
             ("check_ahead_deg", l.check_ahead_deg),
             ("blind_margin_m", l.blind_margin_m),
+            ("stall_deg", l.stall_deg),
         ],
     )
 }

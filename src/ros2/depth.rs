@@ -29,8 +29,8 @@
 
 use glam::Vec3;
 
-use super::msg::{Header, PointCloud2, PointField, Time};
-use super::sensing::{SensingError, xyz_points};
+use super::msg::{PointCloud2, Time};
+use super::sensing::{SensingError, xyz_message, xyz_points};
 use crate::pointcloud::{CameraModel, NAN_POINT, PixelStatus, PointCloud};
 
 /// A valid point farther than this from its pixel's ray (in pixels, either image axis) is
@@ -119,38 +119,17 @@ pub fn depth_message(
     frame_id: &str,
     kind: CloudFrame,
 ) -> PointCloud2 {
-    const STEP: u32 = 16;
-    let mut data = Vec::with_capacity(cloud.len() * STEP as usize);
-    for i in 0..cloud.len() {
-        let p = if cloud.is_valid(i) {
+    let points = (0..cloud.len()).map(|i| {
+        if !cloud.is_valid(i) {
+            NAN_POINT
+        } else {
             match kind {
                 CloudFrame::Base => cloud.points[i],
                 CloudFrame::Optical => to_optical(&cloud.camera, cloud.points[i]),
             }
-        } else {
-            NAN_POINT
-        };
-        for v in [p.x, p.y, p.z, 0.0] {
-            data.extend_from_slice(&v.to_le_bytes());
         }
-    }
-    let field = |name: &str, offset| PointField {
-        name: name.into(),
-        offset,
-        datatype: PointField::FLOAT32,
-        count: 1,
-    };
-    PointCloud2 {
-        header: Header::new(stamp, frame_id),
-        height: cloud.height,
-        width: cloud.width,
-        fields: vec![field("x", 0), field("y", 4), field("z", 8)],
-        is_bigendian: false,
-        point_step: STEP,
-        row_step: STEP * cloud.width,
-        data,
-        is_dense: false,
-    }
+    });
+    xyz_message(points, cloud.height, cloud.width, false, stamp, frame_id)
 }
 
 /// The checks of [`depth_cloud`] that need no point read: organised, the configured

@@ -139,8 +139,28 @@ pub fn xyz_points(cloud: &PointCloud2) -> Result<impl Iterator<Item = Vec3> + '_
 
 /// An unordered little-endian x, y, z FLOAT32 cloud (16-byte points, as PCL writes them).
 pub fn cloud_message(points: &[Vec3], stamp: Time, frame: &str) -> PointCloud2 {
+    xyz_message(
+        points.iter().copied(),
+        1,
+        points.len() as u32,
+        true,
+        stamp,
+        frame,
+    )
+}
+
+/// `height` rows of `width` points as a little-endian x, y, z FLOAT32 cloud in 16-byte
+/// points (as PCL writes them); `is_dense` says that no point is NaN.
+pub fn xyz_message(
+    points: impl Iterator<Item = Vec3>,
+    height: u32,
+    width: u32,
+    is_dense: bool,
+    stamp: Time,
+    frame: &str,
+) -> PointCloud2 {
     const STEP: u32 = 16;
-    let mut data = Vec::with_capacity(points.len() * STEP as usize);
+    let mut data = Vec::with_capacity((height * width * STEP) as usize);
     for p in points {
         for v in [p.x, p.y, p.z, 0.0] {
             data.extend_from_slice(&v.to_le_bytes());
@@ -154,14 +174,14 @@ pub fn cloud_message(points: &[Vec3], stamp: Time, frame: &str) -> PointCloud2 {
     };
     PointCloud2 {
         header: Header::new(stamp, frame),
-        height: 1,
-        width: points.len() as u32,
+        height,
+        width,
         fields: vec![field("x", 0), field("y", 4), field("z", 8)],
         is_bigendian: false,
         point_step: STEP,
-        row_step: STEP * points.len() as u32,
+        row_step: STEP * width,
         data,
-        is_dense: true,
+        is_dense,
     }
 }
 

@@ -472,6 +472,7 @@ pub fn plan_to_goal(
         let (grid, costmap) = (&perception.grid, &perception.costmap);
         let step = match look.look.as_mut() {
             Some(l) => {
+                l.watch(clock.time(), pose.0.theta, &config.look);
                 let stood = l.start();
                 let side = side_clearance(&sim_config.ir, ir);
                 let unknown = &config.planner.unknown_sweep;

@@ -294,3 +294,35 @@ fn a_chair_wedged_at_a_jamb_backs_up_and_then_reaches_the_goal() {
         "it reached the goal by backing up: {reversed}"
     );
 }
+
+/// The look-around ends though the collision monitor stops its turn. `corridor-13-0305`
+/// (generated, seed 13: a 1.2 m corridor, the door in its side wall) from the survey's start
+/// 0: no doorway is in view at the request, the look-around asks for a turn in place, and the
+/// monitor stops it (a corner would meet the corridor wall). The look-around used to wait for
+/// a heading that never came, "looking" for the whole 40 s; now each blocked direction is
+/// given up after `LookParams::stall_s` and the request moves on.
+#[test]
+fn a_look_around_whose_turn_the_monitor_stops_still_ends() {
+    use blendchair::scene::generate::{Family, generate};
+    let g = generate(Family::Corridor, 13, 305).unwrap();
+    let scene = Arc::new(Scene::parse(&g.text, &g.info.file).unwrap());
+    let mut config = config(true);
+    config.assist.doorway_source = DoorwaySource::Detector;
+    config.seed = 963074460393852296;
+    config.start = Some(Pose2::new(1.1738482, -6.0674024, 89.90398f32.to_radians()));
+    let mut sim = Sim::new(scene, config, user("cooperative")).unwrap();
+    let mut looked_until = 0.0;
+    while sim.time() < 12.0 {
+        sim.step();
+        if sim.assistance().state == AssistState::Looking {
+            looked_until = sim.time();
+        }
+    }
+    assert!(looked_until > 0.0, "it looked around");
+    let p = blendchair::assist::LookParams::default();
+    assert!(
+        looked_until < 2.0 * p.stall_s + 4.0,
+        "still looking at {looked_until} s"
+    );
+    assert!(sim.collisions().is_empty());
+}
