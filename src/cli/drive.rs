@@ -120,7 +120,8 @@ mod window {
         } else {
             blendchair::learning::demo::load_demo_dir(&args.base_demos)?
         };
-        let initial_file = blendchair::learning::model::ModelFile::load(&args.assist.model).ok();
+        let initial_file =
+            blendchair::learning::model::ModelFile::load(&args.assist.blender.model).ok();
         Ok(Some(blendchair::live::RetrainOptions {
             base,
             form: model.form(),

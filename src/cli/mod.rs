@@ -73,19 +73,16 @@ impl ConfigArg {
     }
 }
 
-/// The assistance options shared by `run`, `render` and `drive`.
+/// The blender options shared by `run`, `render`, `drive` (through [`AssistArgs`]) and
+/// `ros2 bridge`.
 #[derive(clap::Args, Debug, Clone)]
-pub struct AssistArgs {
-    /// Blender while assistance runs: variance (the paper), distance, user, planner.
+pub struct BlenderArgs {
+    /// Blender while assistance runs: variance (the paper), distance, constant, user, planner.
     #[arg(long, default_value = "variance")]
     pub blend: String,
     /// The learned model (JSON) for `--blend variance`.
     #[arg(long, default_value = "assets/model.json")]
     pub model: PathBuf,
-    /// Where the doorway goal comes from: `detector` (the depth-cloud detector) or `truth`
-    /// (the scene's ground truth, an oracle for ablations).
-    #[arg(long, default_value = "detector")]
-    pub doorway: String,
     /// Read the model as this learning form instead of the file's own `form`: a split file
     /// as paper, total-variance, floored-paper or floored-total, a `signed` file as signed or
     /// signed-semi; the proximity and mirrored forms read only as themselves (see
@@ -102,22 +99,26 @@ pub struct AssistArgs {
     pub distance_gain: Option<f32>,
 }
 
-impl AssistArgs {
-    /// The assistance configuration these options describe over the parameters of
-    /// `params` (the model is loaded and checked; explicit flags override the file).
-    pub fn config(
+impl BlenderArgs {
+    /// The assistance configuration of `--blend` and `--model` with its doorway source
+    /// (the model is loaded and checked).
+    pub fn assist_config(&self, doorway: &str) -> anyhow::Result<blendchair::sim::AssistConfig> {
+        run::assist_config(&self.blend, &self.model, doorway, self.sigma_form)
+    }
+
+    /// `base` with `--sigma-multiplier` and `--distance-gain` laid over it, checked (a bad
+    /// value names its flag).
+    pub fn blend_params(
         &self,
-        params: &blendchair::config::Config,
-    ) -> anyhow::Result<blendchair::sim::AssistConfig> {
-        let mut a = run::assist_config(&self.blend, &self.model, &self.doorway, self.sigma_form)?;
-        params.assist.apply(&mut a);
+        mut base: blendchair::blend::BlendParams,
+    ) -> Result<blendchair::blend::BlendParams, InputError> {
         if let Some(k) = self.sigma_multiplier {
-            a.blend.sigma_multiplier = k;
+            base.sigma_multiplier = k;
         }
         if let Some(g) = self.distance_gain {
-            a.blend.distance_gain = g;
+            base.distance_gain = g;
         }
-        a.blend.validate().map_err(|e| {
+        base.validate().map_err(|e| {
             let flag = if e.parameter.ends_with("distance_gain") {
                 "--distance-gain"
             } else {
@@ -125,6 +126,31 @@ impl AssistArgs {
             };
             InputError::value(flag, e.message)
         })?;
+        Ok(base)
+    }
+}
+
+/// The assistance options shared by `run`, `render` and `drive`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct AssistArgs {
+    #[command(flatten)]
+    pub blender: BlenderArgs,
+    /// Where the doorway goal comes from: `detector` (the depth-cloud detector) or `truth`
+    /// (the scene's ground truth, an oracle for ablations).
+    #[arg(long, default_value = "detector")]
+    pub doorway: String,
+}
+
+impl AssistArgs {
+    /// The assistance configuration these options describe over the parameters of
+    /// `params` (the model is loaded and checked; explicit flags override the file).
+    pub fn config(
+        &self,
+        params: &blendchair::config::Config,
+    ) -> anyhow::Result<blendchair::sim::AssistConfig> {
+        let mut a = self.blender.assist_config(&self.doorway)?;
+        params.assist.apply(&mut a);
+        a.blend = self.blender.blend_params(a.blend)?;
         Ok(a)
     }
 

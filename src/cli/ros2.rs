@@ -24,21 +24,8 @@ pub enum Ros2Command {
 /// `ros2 bridge`'s options.
 #[derive(clap::Args, Debug)]
 pub struct BridgeArgs {
-    /// Blender while assistance runs: variance (the paper), distance, constant, user, planner.
-    #[arg(long, default_value = "variance")]
-    pub blend: String,
-    /// The learned model (JSON) for `--blend variance`.
-    #[arg(long, default_value = "assets/model.json")]
-    pub model: PathBuf,
-    /// Read the model as this learning form instead of the file's own.
-    #[arg(long, value_name = "FORM")]
-    pub sigma_form: Option<blendchair::learning::Form>,
-    /// The variance blender's σ multiplier (default 3, or `--config`'s).
-    #[arg(long, value_name = "K")]
-    pub sigma_multiplier: Option<f32>,
-    /// The distance blender's gain (default 2, or `--config`'s).
-    #[arg(long, value_name = "GAIN")]
-    pub distance_gain: Option<f32>,
+    #[command(flatten)]
+    pub blender: crate::cli::BlenderArgs,
     /// sensor_msgs/Joy topic (the user's stick and the assistance button).
     #[arg(long, default_value = "/joy")]
     pub joy_topic: String,
@@ -219,23 +206,8 @@ mod imp {
 
     pub fn bridge(a: &BridgeArgs) -> anyhow::Result<()> {
         let params = a.config.load()?;
-        let mut assist =
-            crate::cli::run::assist_config(&a.blend, &a.model, "detector", a.sigma_form)?;
-        let mut blend = params.assist.blend;
-        if let Some(k) = a.sigma_multiplier {
-            blend.sigma_multiplier = k;
-        }
-        if let Some(g) = a.distance_gain {
-            blend.distance_gain = g;
-        }
-        blend.validate().map_err(|e| {
-            let flag = if e.parameter.ends_with("distance_gain") {
-                "--distance-gain"
-            } else {
-                "--sigma-multiplier"
-            };
-            InputError::value(flag, e.message)
-        })?;
+        let mut assist = a.blender.assist_config("detector")?;
+        let blend = a.blender.blend_params(params.assist.blend)?;
         let chair = params.chair;
         let bp = BridgeParams {
             mode: assist.mode,

@@ -125,7 +125,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         )?;
         p.input("scene", &args.scene)?;
         if sim.config().assist.model.is_some() {
-            p.input("model", &args.assist.model)?;
+            p.input("model", &args.assist.blender.model)?;
         }
         if let Some(replay) = &args.replay {
             p.input("replay", replay)?;
@@ -139,7 +139,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     if args.json {
         let labels = RunLabels {
             user: &args.user,
-            blend: &args.assist.blend,
+            blend: &args.assist.blender.blend,
             wall_seconds: wall,
         };
         println!("{}", summary.to_json(&labels));
