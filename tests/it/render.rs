@@ -584,7 +584,18 @@ fn window_clinicians_loop_records_keeps_retrains_and_undoes() {
         }
         panic!("no `{what}` in {:?}", log.lock().unwrap());
     };
-    let window = xdo(&["search", "--sync", "--name", "^blendchair"]);
+    // This child's own window (its _NET_WM_PID): the other window test may have one open on
+    // the same display at the same time, and typing into it was CI's failure of stop 27.
+    let pid = child.id().to_string();
+    let window = xdo(&[
+        "search",
+        "--sync",
+        "--onlyvisible",
+        "--pid",
+        &pid,
+        "--name",
+        "^blendchair",
+    ]);
     let window = window.lines().next().unwrap().to_string();
     xdo(&["windowfocus", "--sync", &window]);
     std::thread::sleep(Duration::from_millis(500));
