@@ -5,6 +5,9 @@
 //! - A plan whose planner stopped (no path, no feasible trajectory, bad goal or pose): the
 //!   chair stops (β = 0).
 //! - An active, driving plan and no usable user command: the planner alone (β = 0).
+//! - A manoeuvre of the assistance's own (the look-around's turn in place): the planner
+//!   alone (β = 0). Its safety check is made for a turn where the chair stands; a blend
+//!   would add the user's forward speed to a turn that was checked without it.
 //! - Otherwise the chosen blender (`crate::blend`), with σ from the learned model for the
 //!   variance blender (and the one constant σ for the constant-σ ablation).
 //!
@@ -25,7 +28,7 @@ pub enum Driver {
     #[default]
     User,
     /// The planner's command alone (the `planner` blender, no usable user command, a
-    /// stopped planner, the guard's override, a stuck stop).
+    /// stopped planner, the look-around's turn, the guard's override, a stuck stop).
     Planner,
     /// A blend of the two.
     Blend,
@@ -49,6 +52,9 @@ pub struct ArbiterInputs<'a> {
     pub user: Option<Twist>,
     /// The planner's latest output while assistance is active, else `None`.
     pub plan: Option<PlanOutput>,
+    /// `plan` is a manoeuvre the user's command may not mix into (the look-around's turn in
+    /// place, checked for a chair turning where it stands): it drives alone.
+    pub manoeuvre: bool,
     pub mode: BlendMode,
     pub params: &'a BlendParams,
     /// The learned model (the variance blender's σ); ignored by the other blenders.
@@ -102,7 +108,8 @@ pub fn arbitrate(x: &ArbiterInputs) -> Arbitration {
         };
     }
     let planner = Twist::new(plan.v, plan.omega);
-    let Some(user) = x.user else {
+    let user = x.user.filter(|_| !x.manoeuvre);
+    let Some(user) = user else {
         return Arbitration {
             blend: BlendOutput {
                 command: planner,
@@ -155,6 +162,7 @@ mod tests {
         ArbiterInputs {
             user,
             plan,
+            manoeuvre: false,
             mode: BlendMode::Distance,
             params: &PARAMS,
             model: None,
@@ -210,5 +218,28 @@ mod tests {
         assert_eq!(b.planner, Some(Twist::new(0.5, -0.2)));
         assert!(b.blend.beta > 0.0 && b.blend.beta < 1.0, "{b:?}");
         assert_eq!(b.sigma, Some((0.0, 0.0)));
+    }
+
+    #[test]
+    fn a_manoeuvre_drives_alone_whatever_the_user_does_in_every_blender() {
+        let p = PlanOutput {
+            v: 0.0,
+            omega: 0.5,
+            status: PlannerStatus::Driving,
+        };
+        for mode in [
+            BlendMode::Distance,
+            BlendMode::Variance,
+            BlendMode::Constant,
+            BlendMode::User,
+            BlendMode::Planner,
+        ] {
+            let mut x = inputs(Some(Twist::new(1.0, -0.3)), Some(p));
+            x.mode = mode;
+            x.manoeuvre = true;
+            let a = arbitrate(&x);
+            assert_eq!(a.blend.command, Twist::new(0.0, 0.5), "{mode:?}");
+            assert_eq!((a.blend.beta, a.driver), (0.0, Driver::Planner), "{mode:?}");
+        }
     }
 }

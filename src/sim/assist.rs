@@ -649,6 +649,7 @@ pub fn blend_commands(
         plan: planner
             .plan
             .filter(|_| matches!(status.0.state(), AssistState::Active | AssistState::Looking)),
+        manoeuvre: status.0.state() == AssistState::Looking,
         mode: config.mode,
         params: &config.blend,
         model: config.model.as_deref(),

@@ -326,3 +326,54 @@ fn a_look_around_whose_turn_the_monitor_stops_still_ends() {
     );
     assert!(sim.collisions().is_empty());
 }
+
+/// The look-around turns where the chair stands, whoever else wants to drive.
+/// `clutter-13-0412` (generated, seed 13) from the stress survey's start 0 and seed, the
+/// variance blender with guard and monitor on and a user who pushes forward and hard left at
+/// the exit: no doorway is in view at the request, so the chair looks around. The blend used to
+/// pass the user's forward speed into the look's turn (checked for a turn in place): the
+/// chair moved about a metre while "looking", and its rear corner met a clutter box at 8.29 s.
+/// Now the turn drives alone, the chair stays where it stood while looking, and touches
+/// nothing.
+#[test]
+fn the_look_around_turns_in_place_under_a_blend_with_a_pushing_user() {
+    use blendchair::scene::generate::{Family, generate};
+    let g = generate(Family::Clutter, 13, 412).unwrap();
+    let scene = Arc::new(Scene::parse(&g.text, &g.info.file).unwrap());
+    let model = Arc::new(blendchair::learning::load_model("assets/model.json", None).unwrap());
+    let spec = EpisodeSpec {
+        scene,
+        start_index: 0,
+        start: Pose2::new(1.3109944, 0.04770062, (-96.67676f32).to_radians()),
+        blend: BlendMode::Variance,
+        user: UserSpec::parse("hard-left@exit", Some(Some(0.0)), None, None).unwrap(),
+        seed: 9931605797222438750,
+        assist: AssistConfig {
+            mode: BlendMode::Variance,
+            model: Some(model),
+            guard: true,
+            monitor: true,
+            ..AssistConfig::default()
+        },
+        config: Default::default(),
+    };
+    let (mut looked, mut drift) = (0usize, 0.0f32);
+    let mut mark: Option<glam::Vec2> = None;
+    let (m, _) = blendchair::eval::episode::run_episode_observed(
+        &spec,
+        &EpisodeParams::default(),
+        &mut |sim| {
+            let p = sim.pose().position();
+            if sim.assistance().state == AssistState::Looking {
+                looked += 1;
+                let at = *mark.get_or_insert(p);
+                drift = drift.max(at.distance(p));
+            } else {
+                mark = None;
+            }
+        },
+    );
+    assert!(looked > 0, "it looked around: {m:?}");
+    assert!(drift < 0.05, "moved {drift} m while looking around");
+    assert_eq!(m.collisions, 0, "{m:?}");
+}
