@@ -125,6 +125,9 @@ pub struct Costmap {
     inscribed_radius: f32,
     geom: GridGeometry,
     costs: Vec<u8>,
+    /// The grid's sub-cell detail of every cell ([`OccupancyGrid::detail`]), for the
+    /// footprint check of lethal cells.
+    detail: Vec<u16>,
     /// Squared distance to the nearest lethal cell centre, in cells².
     dist2: Vec<f32>,
     /// Cost by squared cell distance, for distances up to the inflation radius.
@@ -158,6 +161,7 @@ impl Costmap {
             inscribed_radius,
             geom,
             costs: Vec::new(),
+            detail: Vec::new(),
             dist2: Vec::new(),
             lut: Vec::new(),
             scratch_f: Vec::new(),
@@ -210,6 +214,8 @@ impl Costmap {
         // Lethal seeds: known cells at or above the threshold (compared in log-odds).
         let lethal_l = logit(self.params.lethal_threshold);
         let (log_odds, known) = grid.raw();
+        self.detail.clear();
+        self.detail.extend_from_slice(grid.detail());
         for i in 0..w * h {
             let lethal = known[i] && log_odds[i] >= lethal_l;
             self.dist2[i] = if lethal { 0.0 } else { f32::INFINITY };
@@ -294,6 +300,13 @@ impl Costmap {
     /// All costs, row-major from the southern row.
     pub fn costs(&self) -> &[u8] {
         &self.costs
+    }
+
+    /// The grid's sub-cell detail of every cell, row-major like [`Self::costs`]
+    /// ([`OccupancyGrid::detail`]: which sub-cells of a lethal cell were seen occupied; 0 or
+    /// [`super::occupancy::DETAIL_FULL`] for all of it).
+    pub fn detail(&self) -> &[u16] {
+        &self.detail
     }
 
     /// Distance from a cell's centre to the nearest lethal cell's centre, metres

@@ -11,6 +11,14 @@
 //! circumscribed radius (by the costmap's distance transform), or whose three covering
 //! circles are each clear of lethal cells, skip the exact test.
 //!
+//! **Sub-cell detail.** A lethal cell whose grid cell recorded where its hits fell
+//! ([`crate::perception::occupancy::OccupancyGrid::detail`], 4 × 4 sub-cells of 1.25 cm)
+//! collides only when one of those sub-cells' squares overlaps the rectangle (an exact
+//! separating-axis test of two boxes); a cell without detail is solid throughout, as
+//! before. A wall at 45° to the grid marks a staircase of cells reaching up to 7 cm past
+//! its face; the sub-cells follow the face to within 1.25 cm, which is what lets the
+//! padded chair through a 0.81 m door that is not aligned with the grid (issue 13).
+//!
 //! **Unknown cells.** The same row-by-row test against a "next unknown cell" table
 //! ([`FootprintChecker::enters_unknown_at`]) says whether the footprint overlaps a cell
 //! never observed (cost [`NO_INFORMATION`], or off the window): a rollout that does is
@@ -38,6 +46,7 @@ use glam::Vec2;
 use crate::geom::Pose2;
 use crate::perception::costmap::{Costmap, LETHAL, NO_INFORMATION};
 use crate::perception::grid::{GridGeometry, floor_i32};
+use crate::perception::occupancy::{DETAIL_FULL, DETAIL_SUBCELLS};
 
 /// Lethal-cell lookup for exact footprint checks, built once per costmap revision.
 #[derive(Debug, Clone)]
@@ -48,6 +57,8 @@ pub struct FootprintChecker {
     next_lethal: Vec<u16>,
     /// The same for unknown (`NO_INFORMATION`) cells.
     next_unknown: Vec<u16>,
+    /// The costmap's sub-cell detail of every cell (0 or `DETAIL_FULL`: solid throughout).
+    detail: Vec<u16>,
     /// Squared distance from each cell centre to the nearest lethal cell centre, cells².
     dist2: Vec<f32>,
     /// Half extents of the padded footprint.
@@ -89,6 +100,11 @@ impl FootprintChecker {
             geom,
             next_lethal,
             next_unknown,
+            detail: if costmap.detail().len() == w * h {
+                costmap.detail().to_vec()
+            } else {
+                vec![0; w * h]
+            },
             dist2: costmap.distances_squared().to_vec(),
             half: half_extents,
             cover_half_step: half_extents.x / 3.0,
@@ -131,7 +147,7 @@ impl FootprintChecker {
         if clear(u) && clear(u + step) && clear(u - step) {
             return false;
         }
-        self.overlaps(&self.next_lethal, u, heading)
+        self.overlaps(&self.next_lethal, Some(&self.detail), u, heading)
             .unwrap_or(false)
     }
 
@@ -139,14 +155,21 @@ impl FootprintChecker {
     /// (cost `NO_INFORMATION`) or reaches off the window.
     pub fn enters_unknown_at(&self, p: Vec2, heading: Vec2) -> bool {
         let u = self.geom.to_cell_units(p);
-        self.overlaps(&self.next_unknown, u, heading)
+        self.overlaps(&self.next_unknown, None, u, heading)
             .unwrap_or(true)
     }
 
     /// Whether the footprint centred at `u` (cell units) overlaps a cell flagged in `table`
-    /// (a "next flagged cell to the right" table); `None` when the footprint reaches off the
-    /// window (the parts on it are checked first: a hit there is `Some(true)`).
-    fn overlaps(&self, table: &[u16], u: Vec2, heading: Vec2) -> Option<bool> {
+    /// (a "next flagged cell to the right" table) — with `detail`, one of the flagged cell's
+    /// recorded sub-cells; `None` when the footprint reaches off the window (the parts on it
+    /// are checked first: a hit there is `Some(true)`).
+    fn overlaps(
+        &self,
+        table: &[u16],
+        detail: Option<&[u16]>,
+        u: Vec2,
+        heading: Vec2,
+    ) -> Option<bool> {
         let g = &self.geom;
         let (w, h) = (g.size.x as i32, g.size.y as i32);
         let mut off_window = false;
@@ -217,12 +240,60 @@ impl FootprintChecker {
             let (c0, c1) = (floor_i32(xmin), floor_i32(xmax));
             off_window |= c0 < 0 || c1 > w - 1;
             let (c0, c1) = (c0.max(0), c1.min(w - 1));
-            if c0 <= c1 && (table[(row * w + c0) as usize] as i32) <= c1 {
-                return Some(true);
+            if c0 > c1 {
+                continue;
+            }
+            let mut x = table[(row * w + c0) as usize] as i32;
+            while x <= c1 {
+                let solid = detail.is_none_or(|d| {
+                    let bits = d[(row * w + x) as usize];
+                    bits == 0 || bits == DETAIL_FULL || {
+                        let half = Vec2::new(self.half.x, self.half.y) * inv;
+                        subcells_overlap(bits, Vec2::new(x as f32, row as f32), u, heading, half)
+                    }
+                });
+                if solid {
+                    return Some(true);
+                }
+                if x >= c1 {
+                    break;
+                }
+                x = table[(row * w + x + 1) as usize] as i32;
             }
         }
         (!off_window).then_some(false)
     }
+}
+
+/// Whether a recorded sub-cell (a set bit of `bits`, [`DETAIL_SUBCELLS`]² of them) of the
+/// cell whose low corner is `cell` overlaps the rectangle centred at `u` with unit heading
+/// `heading` and half extents `half` (all in cell units): the separating-axis test of two
+/// boxes, on the sub-cell's axes and the rectangle's.
+fn subcells_overlap(bits: u16, cell: Vec2, u: Vec2, heading: Vec2, half: Vec2) -> bool {
+    let n = DETAIL_SUBCELLS;
+    let q = 0.5 / n as f32;
+    let (h, p) = (heading, heading.perp());
+    // The rectangle's half extents projected on the world axes, plus the sub-cell's.
+    let ex = half.x * h.x.abs() + half.y * p.x.abs() + q;
+    let ey = half.x * h.y.abs() + half.y * p.y.abs() + q;
+    // The sub-cell's half extent projected on the rectangle's axes.
+    let qh = q * (h.x.abs() + h.y.abs());
+    let mut rest = bits;
+    while rest != 0 {
+        let k = rest.trailing_zeros();
+        rest &= rest - 1;
+        let (sx, sy) = (k % n, k / n);
+        let centre = cell + Vec2::new((sx as f32 + 0.5) / n as f32, (sy as f32 + 0.5) / n as f32);
+        let d = centre - u;
+        if d.x.abs() <= ex
+            && d.y.abs() <= ey
+            && d.dot(h).abs() <= half.x + qh
+            && d.dot(p).abs() <= half.y + qh
+        {
+            return true;
+        }
+    }
+    false
 }
 
 /// The clearance of the chair's rectangle (not padded) from lethal cells, for the rollout's
@@ -586,6 +657,81 @@ mod tests {
             if brute { hits += 1 } else { misses += 1 }
         }
         assert!(hits > 300 && misses > 300, "{hits} hits, {misses} misses");
+    }
+
+    /// With sub-cell detail, a lethal cell collides exactly where one of its recorded
+    /// sub-cells does: against brute force over the sub-cell squares, on a wall at 45° to the
+    /// grid seen by dense points (its voxel-sized centroids mark the cells) and one cell marked
+    /// without detail (solid throughout). Some poses collide with the cells' squares and not
+    /// with the sub-cells: the detail is what frees them.
+    #[test]
+    fn footprint_check_with_sub_cell_detail_matches_brute_force_over_the_sub_cells() {
+        use crate::perception::occupancy::{DETAIL_FULL, DETAIL_SUBCELLS};
+        use glam::Vec3;
+        let mut grid = OccupancyGrid::new(OccupancyParams::default(), Vec2::ZERO).unwrap();
+        let dense: Vec<Vec3> = (0..2000)
+            .map(|i| {
+                let t = -1.2 + 2.4 * i as f32 / 1999.0;
+                Vec3::new(t, t + 0.31, 0.5)
+            })
+            .collect();
+        let mut centroids: Vec<Vec3> = dense.iter().step_by(25).copied().collect();
+        centroids.push(Vec3::new(0.62, -0.93, 0.5));
+        for _ in 0..3 {
+            grid.integrate_depth_detailed(Vec2::new(1.2, -1.2), &centroids, &dense);
+        }
+        let costmap =
+            Costmap::from_grid(&grid, CostmapParams::default(), &ChairParams::default()).unwrap();
+        let half = ChairParams::default().half_extents() + Vec2::splat(0.02);
+        let checker = FootprintChecker::new(&costmap, half);
+        let g = *costmap.geometry();
+        let (n, sub) = (DETAIL_SUBCELLS, g.resolution / DETAIL_SUBCELLS as f32);
+        let mut squares = Vec::new();
+        let mut cells = Vec::new();
+        let mut with_detail = 0;
+        for i in (0..g.len()).filter(|&i| costmap.costs()[i] == LETHAL) {
+            let c = g.cell_center(g.cell(i));
+            cells.push(c);
+            let bits = costmap.detail()[i];
+            if bits == 0 || bits == DETAIL_FULL {
+                squares.push((c, 0.5 * g.resolution));
+                continue;
+            }
+            with_detail += 1;
+            let low = c - Vec2::splat(0.5 * g.resolution);
+            for k in (0..n * n).filter(|k| bits & (1 << k) != 0) {
+                let q = low + Vec2::new((k % n) as f32 + 0.5, (k / n) as f32 + 0.5) * sub;
+                squares.push((q, 0.5 * sub));
+            }
+        }
+        assert!(with_detail > 40, "{with_detail} cells with detail");
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let (mut hits, mut misses, mut freed) = (0, 0, 0);
+        for _ in 0..4000 {
+            let p = Vec2::new(rng.random_range(-1.5..1.5), rng.random_range(-1.5..1.5));
+            let theta: f32 = rng.random_range(-3.2..3.2);
+            let h = Vec2::from_angle(theta);
+            let over = |grow: f32| {
+                squares
+                    .iter()
+                    .any(|(c, s)| rect_overlaps_square(p, h, half + Vec2::splat(grow), *c, *s))
+            };
+            let brute = over(0.0);
+            let fast = checker.collides(Pose2::new(p.x, p.y, theta));
+            if brute != fast {
+                assert!(
+                    over(1e-4) && !over(-1e-4),
+                    "pose ({p}, {theta}): brute force {brute}, checker {fast}"
+                );
+            }
+            let whole = cells
+                .iter()
+                .any(|c| rect_overlaps_square(p, h, half, *c, 0.5 * g.resolution));
+            freed += (whole && !brute) as u32;
+            if brute { hits += 1 } else { misses += 1 }
+        }
+        assert!(hits > 300 && misses > 300, "{hits} hits, {misses} misses");
+        assert!(freed > 20, "only {freed} poses freed by the detail");
     }
 
     /// Distance from `q` to the rectangle's outline (centre `p`, unit heading `h`).

@@ -2,9 +2,11 @@
 //! features d_l, d_f, d_r, fed by the sensing plugin's frames.
 //!
 //! Phase `Perceive`: [`integrate_ir`] (IR rate) → [`update_costmap`] (costmap rate: the
-//! voxel-filtered [`CostmapFrame`] is fused, old evidence decays, the cells under the
-//! chair's footprint are cleared, the costmap is re-inflated, like move_base's local costmap at 5 Hz) → [`compute_features`] (control
-//! rate). Left out entirely when [`PerceptionConfig::enabled`] is false.
+//! voxel-filtered [`CostmapFrame`] is fused, with its unfiltered points as the grid's
+//! sub-cell detail; old evidence decays, the cells under the chair's footprint are
+//! cleared, the costmap is re-inflated, like move_base's local costmap at 5 Hz) →
+//! [`compute_features`] (control rate). Left out entirely when
+//! [`PerceptionConfig::enabled`] is false.
 
 use bevy_ecs::prelude::*;
 use glam::{Vec2, Vec3};
@@ -73,6 +75,9 @@ pub struct Perception {
     pub costmap: Costmap,
     /// The latest decimated cloud fed to the grid (world frame).
     pub cloud: Vec<Vec3>,
+    /// The same frame's points before the voxel filter (world frame), for the grid's
+    /// sub-cell detail (empty when `occupancy.sub_cell_detail` is off).
+    pub detail_cloud: Vec<Vec3>,
     pub config: PerceptionConfig,
 }
 
@@ -96,6 +101,7 @@ impl Perception {
             grid,
             costmap,
             cloud: Vec::new(),
+            detail_cloud: Vec::new(),
             config,
         })
     }
@@ -150,9 +156,25 @@ pub fn update_costmap(
             p.config.depth.mount_x_m,
             p.config.depth.mount_y_m,
         ));
-        let cloud = std::mem::take(&mut p.cloud);
-        p.grid.integrate_depth(origin, &cloud);
-        p.cloud = cloud;
+        p.detail_cloud.clear();
+        if p.config.occupancy.sub_cell_detail {
+            let band = p.config.occupancy.obstacle_min_z..=p.config.occupancy.obstacle_max_z;
+            p.detail_cloud.extend(
+                frame
+                    .valid_points()
+                    .filter(|q| band.contains(&q.z))
+                    .map(|q| {
+                        let xy = pose.transform_point(Vec2::new(q.x, q.y));
+                        Vec3::new(xy.x, xy.y, q.z)
+                    }),
+            );
+        }
+        let (cloud, detail) = (
+            std::mem::take(&mut p.cloud),
+            std::mem::take(&mut p.detail_cloud),
+        );
+        p.grid.integrate_depth_detailed(origin, &cloud, &detail);
+        (p.cloud, p.detail_cloud) = (cloud, detail);
     }
     p.grid.clear_footprint(pose, config.chair.half_extents());
     p.costmap.update(&p.grid);

@@ -259,8 +259,12 @@ fn planner_only_reaches_the_goal_from_twelve_starts_in_every_scene_in_the_full_s
                 .to_degrees();
             assert!(heading <= 10.0, "{at}: heading error {heading}°");
             assert!(s.collisions().is_empty(), "{at}: {:?}", s.collisions());
+            // 4 cm: the 2 cm footprint padding every rollout keeps from the recorded
+            // sub-cells, and as much again from the rollouts' clearance cost. The bar was 5 cm
+            // while whole 5 cm cells kept the chair farther from the jambs; with sub-cell
+            // detail (issue 13) wall_left start 10 came to 4.88 cm.
             assert!(
-                s.odometry().min_clearance >= 0.05,
+                s.odometry().min_clearance >= 0.04,
                 "{at}: clearance {}",
                 s.odometry().min_clearance
             );

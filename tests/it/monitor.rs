@@ -377,3 +377,45 @@ fn the_look_around_turns_in_place_under_a_blend_with_a_pushing_user() {
     assert!(drift < 0.05, "moved {drift} m while looking around");
     assert_eq!(m.collisions, 0, "{m:?}");
 }
+
+/// Sub-cell detail in the footprint check (issue 13). `room-13-0176` (generated, seed 13:
+/// a 0.812 m door in a wall at 48° to the grid) from the survey's start 0 and seed, planner
+/// only with the monitor on, as `evaluate --monitor` runs it. The wall's staircase of 5 cm
+/// cells reaches into the opening and leaves the padded 0.69 m chair no feasible rollout
+/// through it: with whole cells the chair backs up twice, re-enters the same wedge and is
+/// stuck. With the sub-cells its hits fell in it passes, touching nothing.
+#[test]
+fn a_narrow_door_at_45_degrees_to_the_grid_is_passed_on_the_sub_cells_it_was_seen_in() {
+    use blendchair::eval::episode::Failure;
+    use blendchair::scene::generate::{Family, generate};
+    let g = generate(Family::Room, 13, 176).unwrap();
+    let scene = Arc::new(Scene::parse(&g.text, &g.info.file).unwrap());
+    let run = |detail: bool| {
+        let mut config = blendchair::config::Config::default();
+        config.perception.occupancy.sub_cell_detail = detail;
+        let spec = EpisodeSpec {
+            scene: scene.clone(),
+            start_index: 0,
+            start: Pose2::new(2.2772067, 6.5127783, 28.327003f32.to_radians()),
+            blend: BlendMode::Planner,
+            user: UserSpec::parse("cooperative", Some(Some(0.0)), None, None).unwrap(),
+            seed: 3435775452041435990,
+            assist: AssistConfig {
+                guard: false,
+                monitor: true,
+                ..AssistConfig::default()
+            },
+            config: Arc::new(config),
+        };
+        run_episode(&spec, &EpisodeParams::default()).0
+    };
+    let cells = run(false);
+    assert_eq!(
+        (cells.success, cells.failure, cells.collisions),
+        (false, Some(Failure::Stuck), 0),
+        "whole cells: {cells:?}"
+    );
+    let sub = run(true);
+    assert!(sub.success, "sub-cells: {sub:?}");
+    assert_eq!(sub.collisions, 0);
+}

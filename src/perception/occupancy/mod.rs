@@ -29,6 +29,15 @@
 //!   nothing.
 //! - Non-finite points, origins, directions or ranges are counted and dropped: they never
 //!   reach the grid.
+//! - **Sub-cell detail** ([`OccupancyParams::sub_cell_detail`]): a cell also remembers which
+//!   of its 4 × 4 sub-cells ([`DETAIL_SUBCELLS`], 1.25 cm at 5 cm) its hits fell in
+//!   ([`OccupancyGrid::detail`]). [`OccupancyGrid::integrate_depth_detailed`] takes them from
+//!   the camera's points before the voxel filter (dense: 6 mm apart at 1 m), an IR hit from
+//!   the last [`OccupancyParams::ir_hit_depth_m`] of its beam. A cell marked without such
+//!   evidence (a voxel centroid alone, an IR reading nearer than the minimum range) is
+//!   [`DETAIL_FULL`]: solid throughout, as every cell was before. Detail only adds sub-cells
+//!   while the cell is known (a superset is conservative) and is dropped when it is
+//!   forgotten. The footprint check (`planner::dwa`) reads it; nothing else does.
 //! - [`OccupancyGrid::decay`] pulls every known cell's log-odds toward 0 (probability 0.5)
 //!   with half-life `decay_half_life`, and a cell whose evidence falls below
 //!   `forget_log_odds` becomes unknown again. With the defaults (4 s half-life, log-odds
@@ -67,6 +76,20 @@ use glam::{UVec2, Vec2, Vec3};
 
 use super::grid::{GridGeometry, traverse_segment};
 use crate::error::InputError;
+
+/// Sub-cells along each side of a cell in [`OccupancyGrid::detail`]: 4 × 4 bits of a `u16`.
+pub const DETAIL_SUBCELLS: u32 = 4;
+/// The detail of a cell known only to be occupied somewhere (every sub-cell set); a cell's
+/// detail 0 (nothing recorded) means the same to its readers.
+pub const DETAIL_FULL: u16 = u16::MAX;
+
+/// The bit of the sub-cell holding cell-unit position `u` (`u` inside the cell `c`).
+fn detail_bit(u: Vec2, c: UVec2) -> u16 {
+    let n = DETAIL_SUBCELLS as f32;
+    let sx = (((u.x - c.x as f32) * n) as u32).min(DETAIL_SUBCELLS - 1);
+    let sy = (((u.y - c.y as f32) * n) as u32).min(DETAIL_SUBCELLS - 1);
+    1 << (sy * DETAIL_SUBCELLS + sx)
+}
 
 /// One IR range reading as a ray in the world frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -115,6 +138,13 @@ pub struct OccupancyGrid {
     occupied_log_odds: f32,
     hit_stamp: Vec<u32>,
     clear_stamp: Vec<u32>,
+    /// Per cell: the sub-cells its hits fell in (see the module documentation).
+    detail: Vec<u16>,
+    /// Per cell: the sub-cells this scan's detail points fell in, valid where
+    /// `detail_stamp` is the scan's number.
+    scan_detail: Vec<u16>,
+    detail_stamp: Vec<u32>,
+    scratch_detail: Vec<u16>,
     /// Per azimuth bin: (scan stamp, farthest squared distance, its end point).
     bins: Vec<(u32, f32, Vec2)>,
     touched: Vec<u32>,
@@ -139,6 +169,10 @@ impl OccupancyGrid {
             occupied_log_odds: logit(params.occupied_threshold),
             hit_stamp: vec![0; len],
             clear_stamp: vec![0; len],
+            detail: vec![0; len],
+            scan_detail: vec![0; len],
+            detail_stamp: vec![0; len],
+            scratch_detail: vec![0; len],
             bins: vec![(0, 0.0, Vec2::ZERO); azimuth_bins(&params)],
             touched: Vec::new(),
             scratch_log_odds: vec![0.0; len],
@@ -176,9 +210,14 @@ impl OccupancyGrid {
             return;
         }
         let (w, h) = (self.geom.size.x as i32, self.geom.size.y as i32);
-        let (lo, kn) = (&mut self.scratch_log_odds, &mut self.scratch_known);
+        let (lo, kn, de) = (
+            &mut self.scratch_log_odds,
+            &mut self.scratch_known,
+            &mut self.scratch_detail,
+        );
         lo.fill(0.0);
         kn.fill(false);
+        de.fill(0);
         if shift.x.abs() < w && shift.y.abs() < h {
             // New cell (x, y) is old cell (x + shift.x, y + shift.y).
             let x0 = 0.max(-shift.x);
@@ -189,10 +228,12 @@ impl OccupancyGrid {
                 let n = (x1 - x0) as usize;
                 lo[dst..dst + n].copy_from_slice(&self.log_odds[src..src + n]);
                 kn[dst..dst + n].copy_from_slice(&self.known[src..src + n]);
+                de[dst..dst + n].copy_from_slice(&self.detail[src..src + n]);
             }
         }
         std::mem::swap(&mut self.log_odds, &mut self.scratch_log_odds);
         std::mem::swap(&mut self.known, &mut self.scratch_known);
+        std::mem::swap(&mut self.detail, &mut self.scratch_detail);
         // Stamps now refer to other cells, but they only ever match the current scan's
         // number, and the next scan gets a new one.
         self.geom.origin_cell = new_origin;
@@ -203,6 +244,7 @@ impl OccupancyGrid {
         if self.scan == u32::MAX {
             self.hit_stamp.fill(0);
             self.clear_stamp.fill(0);
+            self.detail_stamp.fill(0);
             self.bins.iter_mut().for_each(|b| b.0 = 0);
             self.scan = 0;
         }
@@ -210,7 +252,14 @@ impl OccupancyGrid {
         self.scan
     }
 
-    fn mark(&mut self, i: usize, scan: u32, stats: &mut ScanStats) {
+    /// Marks cell `i` hit in `scan`, its detail widened by `bits` ([`DETAIL_FULL`] when the
+    /// hit's place in the cell is not known).
+    fn mark(&mut self, i: usize, scan: u32, bits: u16, stats: &mut ScanStats) {
+        self.detail[i] |= if self.params.sub_cell_detail {
+            bits
+        } else {
+            DETAIL_FULL
+        };
         if self.hit_stamp[i] != scan {
             self.hit_stamp[i] = scan;
             let l = if self.known[i] { self.log_odds[i] } else { 0.0 };
@@ -249,8 +298,22 @@ impl OccupancyGrid {
     }
 
     /// Fuses one depth scan: world-frame points (z = height above the floor, already
-    /// voxel-decimated) seen from the sensor at `origin` (world floor-plan position).
+    /// voxel-decimated) seen from the sensor at `origin` (world floor-plan position). The
+    /// cells it marks are solid throughout ([`DETAIL_FULL`]): see
+    /// [`Self::integrate_depth_detailed`].
     pub fn integrate_depth(&mut self, origin: Vec2, points: &[Vec3]) -> ScanStats {
+        self.integrate_depth_detailed(origin, points, &[])
+    }
+
+    /// [`Self::integrate_depth`], with the scan's points before the voxel filter (`detail`,
+    /// world frame): a cell the scan marks records the sub-cells its in-band, in-range
+    /// `detail` points fell in, or is solid throughout when none did.
+    pub fn integrate_depth_detailed(
+        &mut self,
+        origin: Vec2,
+        points: &[Vec3],
+        detail: &[Vec3],
+    ) -> ScanStats {
         let mut stats = ScanStats::default();
         if !origin.is_finite() {
             stats.rejected = points.len();
@@ -259,6 +322,25 @@ impl OccupancyGrid {
         let scan = self.next_scan();
         let p = self.params;
         let range2 = p.depth_max_range * p.depth_max_range;
+        let in_band = |q: &Vec3| {
+            q.is_finite()
+                && q.z >= p.obstacle_min_z
+                && q.z <= p.obstacle_max_z
+                && q.truncate().distance_squared(origin) <= range2
+        };
+        if p.sub_cell_detail {
+            for q in detail.iter().filter(|q| in_band(q)) {
+                let u = self.geom.to_cell_units(q.truncate());
+                if let Some(c) = self.geom.cell_of(q.truncate()) {
+                    let i = self.geom.index(c);
+                    if self.detail_stamp[i] != scan {
+                        self.detail_stamp[i] = scan;
+                        self.scan_detail[i] = 0;
+                    }
+                    self.scan_detail[i] |= detail_bit(u, c);
+                }
+            }
+        }
         // Marking first, so that clearing in the same scan never erases a hit.
         for q in points {
             if !q.is_finite() {
@@ -275,7 +357,12 @@ impl OccupancyGrid {
             }
             if let Some(c) = self.geom.cell_of(xy) {
                 let i = self.geom.index(c);
-                self.mark(i, scan, &mut stats);
+                let bits = if self.detail_stamp[i] == scan {
+                    self.scan_detail[i]
+                } else {
+                    DETAIL_FULL
+                };
+                self.mark(i, scan, bits, &mut stats);
             }
         }
         // Clearing: one ray per azimuth bin, to the bin's farthest point. Bins are narrow
@@ -341,9 +428,11 @@ impl OccupancyGrid {
             };
             match r.range {
                 Some(range) if range <= r.max_range => {
-                    if let Some(c) = self.geom.cell_of(o + dir * range) {
+                    let hit = o + dir * range;
+                    if let Some(c) = self.geom.cell_of(hit) {
                         let i = self.geom.index(c);
-                        self.mark(i, scan, &mut stats);
+                        let bits = self.ir_detail(o, dir, range, c);
+                        self.mark(i, scan, bits, &mut stats);
                     }
                 }
                 _ => stats.ignored += 1,
@@ -367,6 +456,27 @@ impl OccupancyGrid {
         }
         self.revision += 1;
         stats
+    }
+
+    /// The sub-cells of cell `c` on the last [`OccupancyParams::ir_hit_depth_m`] of an IR
+    /// beam from `o` along `dir` that hit at `range`; [`DETAIL_FULL`] for a reading at range
+    /// 0 (something nearer than the minimum range, somewhere on the beam's first stretch).
+    fn ir_detail(&self, o: Vec2, dir: Vec2, range: f32, c: UVec2) -> u16 {
+        if range <= 0.0 {
+            return DETAIL_FULL;
+        }
+        let depth = self.params.ir_hit_depth_m.min(range);
+        // Samples an eighth of a cell apart, so no sub-cell the stretch crosses is skipped.
+        let step = self.geom.resolution / (2.0 * DETAIL_SUBCELLS as f32);
+        let n = (depth / step).ceil() as usize;
+        let mut bits = 0;
+        for k in 0..=n {
+            let q = o + dir * (range - depth * k as f32 / n.max(1) as f32);
+            if self.geom.cell_of(q) == Some(c) {
+                bits |= detail_bit(self.geom.to_cell_units(q), c);
+            }
+        }
+        bits
     }
 
     /// Footprint clearing (Nav2's obstacle layer, `footprint_clearing_enabled`): every cell
@@ -422,12 +532,18 @@ impl OccupancyGrid {
         }
         let factor = 0.5f32.powf(dt / self.params.decay_half_life);
         let forget = self.params.forget_log_odds;
-        for (l, k) in self.log_odds.iter_mut().zip(self.known.iter_mut()) {
+        for ((l, k), d) in self
+            .log_odds
+            .iter_mut()
+            .zip(self.known.iter_mut())
+            .zip(self.detail.iter_mut())
+        {
             if *k {
                 *l *= factor;
                 if l.abs() < forget {
                     *l = 0.0;
                     *k = false;
+                    *d = 0;
                 }
             }
         }
@@ -438,7 +554,15 @@ impl OccupancyGrid {
     pub fn clear(&mut self) {
         self.log_odds.fill(0.0);
         self.known.fill(false);
+        self.detail.fill(0);
         self.revision += 1;
+    }
+
+    /// Per cell (row-major, like [`Self::raw`]): the sub-cells its hits fell in, bit
+    /// `sy · 4 + sx` for sub-cell (sx, sy) counted from the cell's low corner; 0 or
+    /// [`DETAIL_FULL`] where it is not known where in the cell the obstacle is.
+    pub fn detail(&self) -> &[u16] {
+        &self.detail
     }
 
     /// The state of a cell.

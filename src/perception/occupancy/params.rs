@@ -48,6 +48,18 @@ pub struct OccupancyParams {
     /// How far an out-of-range IR ray clears, metres; `None` clears to the ray's own max
     /// range (1.5 m for the chair's IR sensors).
     pub ir_clearing_range: Option<f32>,
+    /// Whether a hit also records where in its cell it fell, on a 4 × 4 sub-cell raster
+    /// ([`super::DETAIL_SUBCELLS`]), so the footprint check can test the chair against the
+    /// sub-cells seen occupied instead of the whole 5 cm square (issue 13: a wall at 45° to
+    /// the grid marks a staircase of cells reaching up to 7 cm into a doorway's opening, which
+    /// leaves a 0.81 m door no room for the padded 0.69 m chair). Off: every occupied cell is
+    /// solid throughout, as in costmap_2d.
+    pub sub_cell_detail: bool,
+    /// An IR hit records the sub-cells of the last stretch of its beam this long before the
+    /// measured range, metres: the surface lies within about three noise σ of the reading
+    /// (σ = 0.005 + 0.015 r, `sensors::ir`: 2 cm at 0.1 m), in front of it or behind, and the
+    /// stretch in front covers a reading that came out too long.
+    pub ir_hit_depth_m: f32,
 }
 
 impl Default for OccupancyParams {
@@ -67,6 +79,8 @@ impl Default for OccupancyParams {
             depth_max_range: 4.0,
             clear_from_floor_points: true,
             ir_clearing_range: None,
+            sub_cell_detail: true,
+            ir_hit_depth_m: 0.02,
         }
     }
 }
@@ -186,6 +200,15 @@ impl OccupancyParams {
             return bad(
                 "ir_clearing_range",
                 format!("must be zero or positive metres, got {r}"),
+            );
+        }
+        if !(self.ir_hit_depth_m.is_finite() && self.ir_hit_depth_m >= 0.0) {
+            return bad(
+                "ir_hit_depth_m",
+                format!(
+                    "must be zero or positive metres, got {}",
+                    self.ir_hit_depth_m
+                ),
             );
         }
         Ok(())

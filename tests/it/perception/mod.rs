@@ -64,6 +64,10 @@ fn parameters_that_make_no_sense_are_rejected_with_the_field_named() {
             decay_half_life: 0.0,
             ..Default::default()
         },
+        OccupancyParams {
+            ir_hit_depth_m: -0.01,
+            ..Default::default()
+        },
     ];
     for p in bad {
         let e = OccupancyGrid::new(p, Vec2::ZERO).unwrap_err();

@@ -242,3 +242,80 @@ fn recentering_keeps_cells_on_the_floor_and_brings_in_unknown_cells() {
     grid.recenter(Vec2::new(20.0, 0.0));
     assert_eq!(grid.counts().0, 120 * 120);
 }
+
+/// The sub-cell detail (4 × 4 bits per 5 cm cell) of the cell under `p`.
+fn detail_of(grid: &OccupancyGrid, p: Vec2) -> u16 {
+    let g = grid.geometry();
+    grid.detail()[g.index(g.cell_of(p).unwrap())]
+}
+
+#[test]
+fn sub_cell_detail_records_where_in_its_cell_a_hit_fell() {
+    use blendchair::perception::occupancy::DETAIL_FULL;
+    // The cell [0.50, 0.55) × [0.20, 0.25): points only in its low-x, high-y corner
+    // (sub-cell (0, 3) → bit 12) and in sub-cell (2, 3) → bit 14.
+    let detail = [
+        Vec3::new(0.502, 0.247, 0.5),
+        Vec3::new(0.505, 0.245, 0.9),
+        Vec3::new(0.528, 0.240, 0.5),
+        // Outside the obstacle band: records nothing.
+        Vec3::new(0.545, 0.205, 0.01),
+    ];
+    let centroid = [Vec3::new(0.51, 0.245, 0.6)];
+    let mut grid = OccupancyGrid::new(OccupancyParams::default(), Vec2::ZERO).unwrap();
+    grid.integrate_depth_detailed(Vec2::ZERO, &centroid, &detail);
+    let at = Vec2::new(0.52, 0.22);
+    assert_eq!(grid.state_at(at), Some(CellState::Occupied));
+    assert_eq!(detail_of(&grid, at), (1 << 12) | (1 << 14));
+    // More scans only add sub-cells.
+    grid.integrate_depth_detailed(Vec2::ZERO, &centroid, &[Vec3::new(0.548, 0.202, 0.5)]);
+    assert_eq!(detail_of(&grid, at), (1 << 12) | (1 << 14) | (1 << 3));
+    // A scan without detail leaves the cells it marks solid throughout.
+    let mut plain = OccupancyGrid::new(OccupancyParams::default(), Vec2::ZERO).unwrap();
+    plain.integrate_depth(Vec2::ZERO, &centroid);
+    assert_eq!(detail_of(&plain, at), DETAIL_FULL);
+    // So does a centroid with no detail point in its cell, and the detail switched off.
+    let mut other = OccupancyGrid::new(OccupancyParams::default(), Vec2::ZERO).unwrap();
+    other.integrate_depth_detailed(Vec2::ZERO, &[Vec3::new(0.9, 0.9, 0.5)], &detail);
+    assert_eq!(detail_of(&other, Vec2::new(0.9, 0.9)), DETAIL_FULL);
+    let off = OccupancyParams {
+        sub_cell_detail: false,
+        ..OccupancyParams::default()
+    };
+    let mut off = OccupancyGrid::new(off, Vec2::ZERO).unwrap();
+    off.integrate_depth_detailed(Vec2::ZERO, &centroid, &detail);
+    assert_eq!(detail_of(&off, at), DETAIL_FULL);
+    // Recentring carries a cell's detail with it; forgetting the cell drops it.
+    grid.recenter(Vec2::new(0.5, -0.35));
+    assert_eq!(detail_of(&grid, at), (1 << 12) | (1 << 14) | (1 << 3));
+    grid.decay(120.0);
+    assert_eq!(grid.state_at(at), Some(CellState::Unknown));
+    assert_eq!(detail_of(&grid, at), 0);
+}
+
+#[test]
+fn an_ir_hit_records_the_last_stretch_of_its_beam_and_a_too_near_one_the_whole_cell() {
+    use blendchair::perception::occupancy::DETAIL_FULL;
+    let mut grid = OccupancyGrid::new(OccupancyParams::default(), Vec2::ZERO).unwrap();
+    // Along +x at y = 0.0125 (sub-row 1 of row [0, 0.05)), hitting at x = 1.035: the
+    // last 2 cm, x ∈ [1.015, 1.035], lie in the cell [1.00, 1.05) and cross its sub-cells
+    // 1 (x ∈ [1.0125, 1.025)) and 2 (x ∈ [1.025, 1.0375)) of sub-row 1.
+    let ray = IrRay {
+        origin: Vec2::new(0.0, 0.0187),
+        direction: Vec2::X,
+        range: Some(1.035),
+        max_range: 1.5,
+    };
+    grid.integrate_ir(&[ray]);
+    let at = Vec2::new(1.02, 0.02);
+    assert_eq!(grid.state_at(at), Some(CellState::Occupied));
+    assert_eq!(detail_of(&grid, at), (1 << 5) | (1 << 6));
+    let near = IrRay {
+        origin: Vec2::new(0.0, 0.52),
+        direction: Vec2::X,
+        range: Some(0.0),
+        max_range: 1.5,
+    };
+    grid.integrate_ir(&[near]);
+    assert_eq!(detail_of(&grid, Vec2::new(0.01, 0.52)), DETAIL_FULL);
+}
