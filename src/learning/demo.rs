@@ -45,7 +45,9 @@
 //!
 //!   `scene` is the scene's name (its file stem); poses are in metres and radians; `exit` and
 //!   `seed` may be absent (`null`); `speed_class` is `"slow"`, `"moderate"` or `"mixed"`;
-//!   `source` is `"teacher"` (the scripted teacher) or `"human"`.
+//!   `source` is `"teacher"` (the scripted teacher) or `"human"`. A person's demonstration
+//!   also names its input `device` (`"keyboard"`, `"gamepad"` or `"mixed"`); sidecars without
+//!   the field (the teacher's, and older ones) load with none.
 //!
 //! # Recording
 //!
@@ -93,7 +95,7 @@ pub const DEMO_COLUMNS: [&str; 14] = [
 ];
 
 /// The speed at which a demonstration was driven (Sec. IV-C: slow and moderate speeds).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum SpeedClass {
     /// Slow driving throughout.
@@ -114,6 +116,36 @@ pub enum DemoSource {
     Human,
 }
 
+impl SpeedClass {
+    /// The name the sidecar and the HUD use (`slow`, `moderate`, `mixed`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Slow => "slow",
+            Self::Moderate => "moderate",
+            Self::Mixed => "mixed",
+        }
+    }
+}
+
+/// The input device a person drove a demonstration with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum InputDevice {
+    /// The keyboard alone.
+    Keyboard,
+    /// A gamepad alone.
+    Gamepad,
+    /// Both, each for part of the demonstration.
+    Mixed,
+}
+
+impl InputDevice {
+    /// The device after `self` drove part of a demonstration and `other` another part.
+    pub fn and(self, other: Self) -> Self {
+        if self == other { self } else { Self::Mixed }
+    }
+}
+
 /// The sidecar metadata of a demonstration (`NAME.json`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DemoMeta {
@@ -123,7 +155,10 @@ pub struct DemoMeta {
     pub scene: String,
     /// Initial pose of the chair.
     pub start: Pose2,
-    /// The pose the demonstration aimed to exit at, if there was one.
+    /// The exit pose: for the scripted teacher the pose it aimed to exit at; for a person
+    /// (`drive --record`) the pose the chair was at when the recording stopped — the
+    /// demonstrations of the protocol (Sec. IV-C) differ in how they exit, and the scene's
+    /// doorway goal is the same for all of them, so the reached pose is the one worth keeping.
     #[serde(default)]
     pub exit: Option<Pose2>,
     /// The speed class the demonstration was driven at.
@@ -133,6 +168,10 @@ pub struct DemoMeta {
     pub seed: Option<u64>,
     /// Teacher or human.
     pub source: DemoSource,
+    /// The device a person drove with (`keyboard`, `gamepad` or `mixed`); absent for the
+    /// scripted teacher and in sidecars written before the field existed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub device: Option<InputDevice>,
     /// Free-form notes.
     #[serde(default)]
     pub notes: String,
@@ -165,6 +204,7 @@ impl DemoMeta {
             speed_class,
             seed: None,
             source,
+            device: None,
             notes: String::new(),
             complete: false,
         }
@@ -354,6 +394,12 @@ impl DemoWriter {
         &self.path
     }
 
+    /// The metadata [`DemoWriter::finish`] writes to the sidecar (change what is known only
+    /// at the end, such as the exit pose).
+    pub fn meta_mut(&mut self) -> &mut DemoMeta {
+        &mut self.meta
+    }
+
     /// Flushes and syncs the file to disk, then marks the demonstration complete in its
     /// sidecar (atomically, last); returns the number of rows written.
     pub fn finish(mut self) -> io::Result<usize> {
@@ -432,7 +478,9 @@ pub fn load_demo(path: impl AsRef<Path>) -> Result<Demo, InputError> {
     })
 }
 
-fn load_meta(csv_path: &Path) -> Result<DemoMeta, InputError> {
+/// Reads and checks the sidecar of the demonstration CSV at `csv_path` (the CSV itself is
+/// not read).
+pub fn load_meta(csv_path: &Path) -> Result<DemoMeta, InputError> {
     let side = sidecar_path(csv_path);
     let text = match std::fs::metadata(&side) {
         Ok(_) => crate::error::read_text(&side, "demonstration sidecar")?,
