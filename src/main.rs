@@ -27,6 +27,7 @@ enum Command {
     /// Render a top-down frame of a scene (offscreen, wgpu) to a PNG (feature `render`).
     Render(cli::render::RenderArgs),
     /// Drive the chair live in a window (feature `live`; keyboard; gamepad with `--features gamepad`).
+    #[command(after_help = cli::drive::CONTROLS)]
     Drive(cli::drive::DriveArgs),
     /// Run the evaluation campaign and write metrics.csv and report.md.
     Evaluate(cli::evaluate::EvaluateArgs),

@@ -12,13 +12,31 @@
 //! `blendchair::input::keyboard` and `blendchair::input::gamepad` for the keys and
 //! buttons). `--record DIR` lets R / Triangle start and stop a demonstration (REC in the
 //! HUD); when one ends, Enter/K/Square keeps it and Delete/X/Circle discards it; it is
-//! written in the learning format (`train --demos DIR` reads it). `--replay LOG` replays a
-//! `run --log` CSV in the window instead of live input. `--frames N` closes the window
-//! after N frames and prints timing (the CI smoke test under `xvfb-run`).
+//! written in the learning format (`train --demos DIR` reads it). `--guided` walks the
+//! paper's protocol (`--per-scene N` demonstrations per scene of the set, slow and moderate;
+//! the HUD says what to record next). `--replay FILE` replays a `run --log` CSV, or a
+//! recorded demonstration from its start pose, instead of live input; L / D-pad up replays
+//! the last demonstration kept in the window. F12 / R1 saves the frame as a PNG in
+//! `--screenshots DIR`. `--frames N` closes the window after N frames and prints timing (the
+//! CI smoke test under `xvfb-run`).
 //!
 //! Needs the `live` cargo feature (on by default); without it the command exits with code 2.
 
 use std::path::PathBuf;
+
+/// The window's controls, as `drive --help` lists them (README's controls table).
+pub const CONTROLS: &str = "Controls (keyboard / pad):
+  arrows, WASD / left stick      drive
+  Space / Cross (South)          ask for assistance, or end it
+  R / Triangle (North)           start / stop recording (--record)
+  Enter, K / Square (West)       keep the demonstration that just ended
+  Delete, X / Circle (East)      discard it; with nothing to decide, undo the last kept one
+  Backspace / Start              reset to the scene's start
+  P / D-pad down                 pause / resume
+  Page Down, Page Up / D-pad right, left   next / previous scene of the --scene file's folder
+  L / D-pad up                   replay the last kept demonstration, or end the replay
+  F12 / R1 (RB)                  screenshot: --screenshots DIR/<scene>_<NNN>.png
+  Esc / Select                   quit";
 
 /// `drive`'s options.
 #[derive(clap::Args, Debug)]
@@ -46,8 +64,26 @@ pub struct DriveArgs {
     /// Where each retrained model is written (atomically) [default: RECORD_DIR/model.json].
     #[arg(long, value_name = "FILE.json")]
     pub model_out: Option<PathBuf>,
-    /// Replay the user commands of a `run --log` CSV instead of live input.
-    #[arg(long)]
+    /// With `--record`: guide the recording through the paper's protocol (Sec. IV-C): per
+    /// scene of the set `--per-scene` demonstrations, half slow, half moderate; the HUD says
+    /// which scene and speed to record next, and keeping the one that completes a scene moves
+    /// to the next scene that needs any.
+    #[arg(long, requires = "record")]
+    pub guided: bool,
+    /// With `--guided`: demonstrations each scene needs (the paper: 6 per door).
+    #[arg(long, value_name = "N", default_value_t = blendchair::live::DEFAULT_DEMOS_PER_SCENE as u16,
+          value_parser = clap::value_parser!(u16).range(1..), requires = "guided")]
+    pub per_scene: u16,
+    /// Free notes written into the sidecar of every demonstration recorded this session.
+    #[arg(long, value_name = "TEXT", default_value = "")]
+    pub notes: String,
+    /// Where F12 / R1 saves screenshots (PNG, `<scene>_<NNN>.png`, never overwritten).
+    #[arg(long, value_name = "DIR", default_value = blendchair::live::screenshot::DEFAULT_SCREENSHOT_DIR)]
+    pub screenshots: PathBuf,
+    /// Replay instead of live input: a `run --log` CSV's user commands, or a recorded
+    /// demonstration (its CSV, with the JSON sidecar beside it) from its start pose in its
+    /// scene (which must be in the `--scene` file's folder); told apart by the header.
+    #[arg(long, value_name = "FILE.csv")]
     pub replay: Option<PathBuf>,
     /// Close after this many frames and print timing (smoke tests).
     #[arg(long)]
@@ -91,10 +127,13 @@ mod window {
 
     use anyhow::{Context, anyhow};
     use blendchair::InputError;
-    use blendchair::input::UserSpec;
     use blendchair::live::window::key_from_physical;
-    use blendchair::live::{Flow, LiveError, LiveSession, SessionOptions};
-    use blendchair::render::{Camera, FrameInput, Gpu, SceneRenderer, Style};
+    use blendchair::live::{
+        Flow, GuideParams, LiveError, LiveSession, ReplaySource, SessionOptions,
+    };
+    use blendchair::render::{
+        Camera, FrameInput, Gpu, OffscreenRenderer, RgbaImage, SceneRenderer, Style,
+    };
     use blendchair::scene::Scene;
     use blendchair::sim::SimConfig;
     use glam::UVec2;
@@ -172,7 +211,7 @@ mod window {
         let params = args.config.load()?;
         let config: SimConfig = args.assist.sim_config(&params, args.seed)?;
         let replay = match &args.replay {
-            Some(p) => Some(UserSpec::parse("replay", None, Some(p), None)?),
+            Some(p) => Some(ReplaySource::load(p)?),
             None => None,
         };
         if let Some(dir) = &args.record {
@@ -204,6 +243,12 @@ mod window {
             record_dir: args.record.clone(),
             retrain,
             scenes,
+            guide: args.guided.then(|| GuideParams {
+                per_scene: usize::from(args.per_scene),
+                ..GuideParams::default()
+            }),
+            notes: args.notes.clone(),
+            screenshot_dir: args.screenshots.clone(),
             ..SessionOptions::default()
         };
         let session = LiveSession::new(scene, config, options).map_err(session_error)?;
@@ -252,6 +297,8 @@ mod window {
         surface: wgpu::Surface<'static>,
         config: wgpu::SurfaceConfiguration,
         renderer: SceneRenderer,
+        /// Draws screenshots (made at the first one, remade when the window's size changed).
+        shots: Option<OffscreenRenderer>,
     }
 
     /// The window loop's state around the session.
@@ -380,6 +427,7 @@ mod window {
                 surface,
                 config,
                 renderer,
+                shots: None,
             })
         }
 
@@ -415,6 +463,17 @@ mod window {
                 self.fail(event_loop, e);
                 return;
             }
+            if self.session.take_screenshot_request() {
+                match self.screenshot() {
+                    Ok(img) => {
+                        // The session writes it and says where (or why not) in the HUD.
+                        let _ = self.session.save_screenshot(&img);
+                    }
+                    Err(e) => self
+                        .session
+                        .set_message(format!("cannot take a screenshot: {e}")),
+                }
+            }
             self.frame_time_total += work.elapsed();
             self.frames += 1;
             if self.max_frames.is_some_and(|n| self.frames >= n) {
@@ -422,9 +481,40 @@ mod window {
             }
         }
 
-        fn draw(&mut self) -> anyhow::Result<()> {
+        /// The frame the window shows, drawn again offscreen at the window's size (a frame is
+        /// a pure function of its input, camera and style, so it is the same picture).
+        fn screenshot(&mut self) -> anyhow::Result<RgbaImage> {
+            let frame = self.frame_input();
+            let g = self.gfx.as_mut().ok_or_else(|| anyhow!("no window yet"))?;
+            let size = UVec2::new(g.config.width, g.config.height);
+            if g.shots.as_ref().is_none_or(|s| s.size() != size) {
+                let gpu = Gpu {
+                    instance: g.gpu.instance.clone(),
+                    adapter: g.gpu.adapter.clone(),
+                    device: g.gpu.device.clone(),
+                    queue: g.gpu.queue.clone(),
+                };
+                g.shots = Some(OffscreenRenderer::with_gpu(
+                    gpu,
+                    size.x,
+                    size.y,
+                    Style::default(),
+                )?);
+            }
+            let shots = g.shots.as_mut().expect("made above");
+            let camera = Camera::fit_scene(self.session.scene(), size);
+            Ok(shots.render(&camera, &frame)?)
+        }
+
+        /// What this frame shows: the simulation and the session's HUD lines.
+        fn frame_input(&self) -> FrameInput {
             let mut frame = FrameInput::from_sim(self.session.sim());
             frame.hud.lines.extend(self.session.hud_lines());
+            frame
+        }
+
+        fn draw(&mut self) -> anyhow::Result<()> {
+            let frame = self.frame_input();
             let Some(g) = self.gfx.as_mut() else {
                 return Ok(());
             };

@@ -14,6 +14,8 @@
 //! | Select / Back | quit |
 //! | D-pad right / left | next / previous scene of the set |
 //! | D-pad down | pause / resume |
+//! | D-pad up | replay the last kept demonstration, or end the replay |
+//! | R1 / RB (right bumper) | save the frame as a PNG (screenshot) |
 //!
 //! Building with `--features gamepad` needs `apt-get install pkg-config libudev-dev`.
 
@@ -107,6 +109,10 @@ pub enum PadButton {
     DPadRight,
     /// D-pad down.
     DPadDown,
+    /// D-pad up.
+    DPadUp,
+    /// R1 / RB: the right shoulder button (gilrs: `RightTrigger`; R2 is `RightTrigger2`).
+    RightBumper,
     /// Any other button (no action).
     Other,
 }
@@ -123,6 +129,8 @@ pub fn button_action(b: PadButton) -> Option<Action> {
         PadButton::DPadRight => Some(Action::NextScene),
         PadButton::DPadLeft => Some(Action::PreviousScene),
         PadButton::DPadDown => Some(Action::TogglePause),
+        PadButton::DPadUp => Some(Action::ReplayLast),
+        PadButton::RightBumper => Some(Action::Screenshot),
         PadButton::Other => None,
     }
 }
@@ -195,6 +203,8 @@ pub mod pad {
             Button::DPadLeft => PadButton::DPadLeft,
             Button::DPadRight => PadButton::DPadRight,
             Button::DPadDown => PadButton::DPadDown,
+            Button::DPadUp => PadButton::DPadUp,
+            Button::RightTrigger => PadButton::RightBumper,
             _ => PadButton::Other,
         }
     }
@@ -273,7 +283,18 @@ pub mod pad {
                 Some(Action::ToggleRecord)
             );
             assert_eq!(s.apply(press(Button::Start).unwrap()), Some(Action::Reset));
-            assert_eq!(s.apply(press(Button::DPadUp).unwrap()), None);
+            assert_eq!(
+                s.apply(press(Button::DPadUp).unwrap()),
+                Some(Action::ReplayLast)
+            );
+            assert_eq!(
+                s.apply(press(Button::RightTrigger).unwrap()),
+                Some(Action::Screenshot)
+            );
+            // R2, L1 and the mode button do nothing.
+            assert_eq!(s.apply(press(Button::RightTrigger2).unwrap()), None);
+            assert_eq!(s.apply(press(Button::LeftTrigger).unwrap()), None);
+            assert_eq!(s.apply(press(Button::Mode).unwrap()), None);
             // Releases, right-stick motion and triggers are ignored.
             assert_eq!(
                 pad_event(&EventType::ButtonReleased(Button::South, code)),
@@ -352,6 +373,11 @@ mod tests {
         assert_eq!(
             button_action(PadButton::DPadDown),
             Some(Action::TogglePause)
+        );
+        assert_eq!(button_action(PadButton::DPadUp), Some(Action::ReplayLast));
+        assert_eq!(
+            button_action(PadButton::RightBumper),
+            Some(Action::Screenshot)
         );
         let mut s = PadState::default();
         s.apply(PadEvent::Connected);

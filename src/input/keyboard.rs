@@ -9,6 +9,10 @@
 //! | Enter / K | keep the demonstration that just ended |
 //! | Delete / X | discard it |
 //! | Backspace | reset the scene (the pad's Start) |
+//! | P | pause / resume |
+//! | Page Down / Page Up | next / previous scene of the set |
+//! | L | replay the last kept demonstration, or end the replay |
+//! | F12 | save the frame as a PNG (screenshot) |
 //! | Esc | quit |
 //!
 //! The mapping is over the crate's own [`Key`], so the simulation's input path knows nothing
@@ -61,6 +65,10 @@ pub enum Key {
     PageUp,
     /// Page Down
     PageDown,
+    /// L
+    L,
+    /// F12
+    F12,
 }
 
 /// Keyboard driving speeds. Each is a named parameter.
@@ -123,6 +131,8 @@ pub fn action_key(key: Key) -> Option<Action> {
         Key::P => Some(Action::TogglePause),
         Key::PageDown => Some(Action::NextScene),
         Key::PageUp => Some(Action::PreviousScene),
+        Key::L => Some(Action::ReplayLast),
+        Key::F12 => Some(Action::Screenshot),
         _ => None,
     }
 }
@@ -211,6 +221,11 @@ mod tests {
         assert_eq!(action_key(Key::X), Some(Action::Discard));
         assert_eq!(action_key(Key::Backspace), Some(Action::Reset));
         assert_eq!(action_key(Key::Escape), Some(Action::Quit));
+        assert_eq!(action_key(Key::L), Some(Action::ReplayLast));
+        assert_eq!(action_key(Key::F12), Some(Action::Screenshot));
         assert_eq!(action_key(Key::ArrowUp), None);
+        // The new keys drive nothing.
+        assert_eq!(drive_key(Key::L), None);
+        assert_eq!(drive_key(Key::F12), None);
     }
 }

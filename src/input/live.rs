@@ -39,6 +39,11 @@ pub enum Action {
     NextScene,
     /// Drive the previous scene of the set (Page Up; pad: D-pad left).
     PreviousScene,
+    /// Save the frame shown as a PNG (F12; pad: R1 / RB).
+    Screenshot,
+    /// Replay the last kept demonstration from its start, or end the replay that runs (L;
+    /// pad: D-pad up).
+    ReplayLast,
     /// Leave the window.
     Quit,
 }

@@ -367,6 +367,20 @@ impl Replay {
     }
 }
 
+impl Replay {
+    /// Replays `rows` of (time from the start, command), in time order: at each control tick
+    /// the latest command whose time has come; 0.1 s after the last one, a stop. `None`
+    /// without rows.
+    pub fn from_commands(rows: Vec<(f32, UserCommand)>) -> Option<Self> {
+        (!rows.is_empty()).then_some(Self { rows, next: 0 })
+    }
+
+    /// The time of the last command, s.
+    pub fn duration(&self) -> f32 {
+        self.rows.last().map_or(0.0, |r| r.0)
+    }
+}
+
 impl UserModel for Replay {
     fn name(&self) -> &str {
         "replay"

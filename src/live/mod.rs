@@ -14,15 +14,24 @@
 //! With retraining on ([`SessionOptions::retrain`]), keeping a demonstration refits the
 //! variance model on a worker thread and swaps it in when done ([`retrain`]); the HUD shows
 //! the model's version, the demonstrations per scene and whether the held-out score rose.
+//!
+//! Guided recording ([`guide`]) walks the paper's protocol: per scene of the set a target
+//! count and speed class, shown in the HUD and written into each sidecar. [`replay`] re-drives
+//! a run log or a recorded demonstration; [`screenshot`] names and writes PNGs of the frame.
 
 pub mod fixed_step;
+pub mod guide;
 pub mod recorder;
+pub mod replay;
 pub mod retrain;
+pub mod screenshot;
 pub mod session;
 #[cfg(feature = "live")]
 pub mod window;
 
 pub use fixed_step::FixedStep;
+pub use guide::{DEFAULT_DEMOS_PER_SCENE, Guide, GuideParams, Next, Target};
 pub use recorder::{Recorder, RecorderState};
+pub use replay::ReplaySource;
 pub use retrain::{ModelVersion, RetrainEvent, RetrainOptions, Retrainer};
 pub use session::{Flow, LiveError, LiveSession, SessionOptions};

@@ -7,10 +7,17 @@
 //! keeps it (the file is synced) or discards it (the CSV and its sidecar are deleted); a new
 //! recording cannot start before that decision. A recording still open when the session
 //! ends is kept, so nothing driven is lost silently.
+//!
+//! The sidecar says how the demonstration was driven: its speed class (what the guide asked
+//! for, [`Recorder::set_speed_class`], `mixed` without a guide), the session's notes, the
+//! input device that drove it ([`Recorder::drove`], reported each frame) and its exit pose
+//! (where the chair was when the recording stopped; see [`DemoMeta::exit`]).
 
 use std::path::{Path, PathBuf};
 
-use crate::learning::demo::{DemoMeta, DemoSource, DemoWriter, SpeedClass, sidecar_path};
+use crate::learning::demo::{
+    DemoMeta, DemoSource, DemoWriter, InputDevice, SpeedClass, sidecar_path,
+};
 use crate::sim::Sim;
 
 /// Where the recorder stands.
@@ -38,14 +45,36 @@ pub struct Recorder {
     /// Where demonstrations go (`None`: recording is off).
     dir: Option<PathBuf>,
     recording: Recording,
+    /// The speed class the next recording is labelled with.
+    speed_class: SpeedClass,
+    /// The notes every recording's sidecar carries.
+    notes: String,
+    /// The devices that drove the recording in progress.
+    device: Option<InputDevice>,
 }
 
 impl Recorder {
-    /// A recorder writing into `dir`, or refusing to record without one.
-    pub fn new(dir: Option<PathBuf>) -> Self {
+    /// A recorder writing into `dir`, or refusing to record without one; every sidecar
+    /// carries `notes`.
+    pub fn new(dir: Option<PathBuf>, notes: impl Into<String>) -> Self {
         Self {
             dir,
             recording: Recording::Idle,
+            speed_class: SpeedClass::Mixed,
+            notes: notes.into(),
+            device: None,
+        }
+    }
+
+    /// The speed class the next recording started is labelled with.
+    pub fn set_speed_class(&mut self, class: SpeedClass) {
+        self.speed_class = class;
+    }
+
+    /// `device` drove the chair this frame (counted while recording).
+    pub fn drove(&mut self, device: InputDevice) {
+        if matches!(self.recording, Recording::Active(_)) {
+            self.device = Some(self.device.map_or(device, |d| d.and(device)));
         }
     }
 
@@ -82,16 +111,21 @@ impl Recorder {
             Recording::Idle => {
                 let scene = sim.scene();
                 let path = next_demo_path(&dir, scene.name());
-                let meta = DemoMeta::new(
+                let mut meta = DemoMeta::new(
                     scene.name(),
                     sim.pose(),
-                    SpeedClass::Mixed,
+                    self.speed_class,
                     DemoSource::Human,
                 );
+                meta.notes = self.notes.clone();
                 match DemoWriter::create(&path, &meta) {
                     Ok(w) => {
                         sim.start_recording(w);
-                        let message = format!("recording {}", file_name(&path));
+                        self.device = None;
+                        let message = match self.speed_class {
+                            SpeedClass::Mixed => format!("recording {}", file_name(&path)),
+                            c => format!("recording {} ({})", file_name(&path), c.name()),
+                        };
                         self.recording = Recording::Active(path);
                         Some(message)
                     }
@@ -102,7 +136,10 @@ impl Recorder {
                 let (writer, err) = sim.stop_recording();
                 let mut message = err.map(|e| format!("recording failed: {e}"));
                 match writer {
-                    Some(w) => {
+                    Some(mut w) => {
+                        let meta = w.meta_mut();
+                        meta.exit = Some(sim.pose());
+                        meta.device = self.device.take();
                         message = Some(format!(
                             "{} rows: enter/K/square keeps, delete/X/circle discards",
                             w.rows()
@@ -121,21 +158,22 @@ impl Recorder {
     }
 
     /// Keeps (syncs) or discards (deletes) the demonstration awaiting a decision; nothing
-    /// otherwise. Returns the new status message, `None` to keep the current one.
-    pub fn decide(&mut self, keep: bool) -> Option<String> {
+    /// otherwise. Returns the new status message (`None` to keep the current one) and the
+    /// demonstration's CSV when it was kept.
+    pub fn decide(&mut self, keep: bool) -> Option<(String, Option<PathBuf>)> {
         let Recording::Pending(w) = std::mem::replace(&mut self.recording, Recording::Idle) else {
             return None;
         };
         let path = w.path().to_path_buf();
         Some(if keep {
             match w.finish() {
-                Ok(n) => format!("kept {} ({n} rows)", file_name(&path)),
-                Err(e) => format!("cannot finish {}: {e}", path.display()),
+                Ok(n) => (format!("kept {} ({n} rows)", file_name(&path)), Some(path)),
+                Err(e) => (format!("cannot finish {}: {e}", path.display()), None),
             }
         } else {
             drop(w);
             discard(&path);
-            format!("discarded {}", file_name(&path))
+            (format!("discarded {}", file_name(&path)), None)
         })
     }
 

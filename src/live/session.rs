@@ -7,6 +7,14 @@
 //! the last frame: the session writes the latest input sample, stamped with the simulation
 //! time, into the [`LiveCell`] that the simulation's [`LiveInput`] reads at its 20 Hz control
 //! rate, and runs as many fixed physics steps as the [`FixedStep`] accumulator yields.
+//!
+//! Besides driving and recording, the session owns the clinician's conveniences: guided
+//! recording ([`SessionOptions::guide`], see [`super::guide`]: the HUD says which scene and
+//! speed to record next, each recording's sidecar is labelled with it, and keeping the
+//! demonstration that completes a scene moves to the next one that needs any), replay
+//! ([`SessionOptions::replay`], or L / D-pad up for the last kept demonstration, see
+//! [`super::replay`]) and screenshots (F12 / R1: the session asks, the front end renders and
+//! hands the image back, see [`super::screenshot`]).
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -15,23 +23,27 @@ use std::time::Duration;
 use thiserror::Error;
 
 use super::fixed_step::{DEFAULT_MAX_DELTA, FixedStep};
+use super::guide::{Guide, GuideParams, Next};
 use super::recorder::{Recorder, RecorderState};
+use super::replay::ReplaySource;
 use super::retrain::{RetrainEvent, RetrainOptions, Retrainer, model_line};
+use super::screenshot::{DEFAULT_SCREENSHOT_DIR, save_new_png};
 use crate::InputError;
+use crate::input::UserModel;
 use crate::input::keyboard::{self, HeldKeys, Key, KeyboardParams};
 use crate::input::live::{Action, InputMux, LiveCell, LiveInput, LiveParams, Source};
-use crate::input::{UserModel, UserSpec};
-use crate::learning::demo::sidecar_path;
+use crate::learning::demo::{self, InputDevice, SpeedClass, sidecar_path};
+use crate::render::RgbaImage;
 use crate::scene::Scene;
 use crate::sim::{Sim, SimConfig, SimError};
 
 /// The status line a keyboard-only session starts with.
-pub const KEYBOARD_HELP: &str = "keyboard: arrows/WASD drive, space assist, R record, backspace reset, P pause, page up/down scene, esc quit";
+pub const KEYBOARD_HELP: &str = "keyboard: arrows/WASD drive, space assist, R record, backspace reset, P pause, page up/down scene, L replay, F12 screenshot, esc quit";
 
 /// A session that cannot (re)start its simulation.
 #[derive(Debug, Error)]
 pub enum LiveError {
-    /// The replayed log is unusable.
+    /// The replayed log or demonstration is unusable.
     #[error(transparent)]
     Input(#[from] InputError),
     /// The scene, start or configuration cannot run.
@@ -51,8 +63,9 @@ pub enum Flow {
 /// How a session is set up besides its scene and simulation configuration.
 #[derive(Debug, Clone)]
 pub struct SessionOptions {
-    /// Replay these user commands (a `run --log` CSV) instead of live input.
-    pub replay: Option<UserSpec>,
+    /// Replay this (a `run --log` CSV's user commands, or a demonstration from its start
+    /// pose in its scene) instead of live input.
+    pub replay: Option<ReplaySource>,
     /// Where recorded demonstrations go (`None`: recording is off).
     pub record_dir: Option<PathBuf>,
     /// Live input's staleness and motion thresholds.
@@ -67,10 +80,18 @@ pub struct SessionOptions {
     /// The scene set next/previous scene cycle through (the session's own scene is added if
     /// missing); empty: the session's scene alone.
     pub scenes: Vec<Arc<Scene>>,
+    /// Guide the recording through the protocol's targets per scene (needs `record_dir`);
+    /// `None`: recordings are labelled `mixed` and nothing is counted.
+    pub guide: Option<GuideParams>,
+    /// Free notes written into every recorded demonstration's sidecar.
+    pub notes: String,
+    /// Where screenshots go ([`DEFAULT_SCREENSHOT_DIR`]).
+    pub screenshot_dir: PathBuf,
 }
 
 impl Default for SessionOptions {
-    /// Live input, no recording, default speeds and thresholds, 0.25 s catch-up.
+    /// Live input, no recording or guide, default speeds and thresholds, 0.25 s catch-up,
+    /// screenshots into `screenshots/`.
     fn default() -> Self {
         Self {
             replay: None,
@@ -80,6 +101,9 @@ impl Default for SessionOptions {
             max_catch_up: DEFAULT_MAX_DELTA,
             retrain: None,
             scenes: Vec::new(),
+            guide: None,
+            notes: String::new(),
+            screenshot_dir: PathBuf::from(DEFAULT_SCREENSHOT_DIR),
         }
     }
 }
@@ -88,7 +112,7 @@ impl Default for SessionOptions {
 pub struct LiveSession {
     scene: Arc<Scene>,
     config: SimConfig,
-    replay: Option<UserSpec>,
+    replay: Option<ReplaySource>,
     live: LiveParams,
     sim: Sim,
     cell: LiveCell,
@@ -108,6 +132,13 @@ pub struct LiveSession {
     paused: bool,
     clock: FixedStep,
     message: String,
+    /// The protocol's counts (guided recording).
+    guide: Option<Guide>,
+    /// The demonstrations kept this session, oldest first (undo takes them out).
+    kept: Vec<PathBuf>,
+    screenshot_dir: PathBuf,
+    /// The person asked for a screenshot the front end has not taken yet.
+    screenshot_requested: bool,
 }
 
 impl LiveSession {
@@ -118,6 +149,19 @@ impl LiveSession {
         options: SessionOptions,
     ) -> Result<Self, LiveError> {
         let cell = LiveCell::new();
+        let mut scenes = options.scenes;
+        let mut scene_index = match scenes.iter().position(|s| s.name() == scene.name()) {
+            Some(i) => i,
+            None => {
+                scenes.insert(0, scene.clone());
+                0
+            }
+        };
+        let mut scene = scene;
+        if let Some(ReplaySource::Demo(d)) = &options.replay {
+            scene_index = demo_scene(&scenes, d)?;
+            scene = scenes[scene_index].clone();
+        }
         let sim = build_sim(
             &scene,
             &config,
@@ -142,15 +186,30 @@ impl LiveSession {
             }
             _ => None,
         };
-        let mut scenes = options.scenes;
-        let scene_index = match scenes.iter().position(|s| s.name() == scene.name()) {
-            Some(i) => i,
-            None => {
-                scenes.insert(0, scene.clone());
-                0
+        let guide = match (options.guide, &options.record_dir) {
+            (Some(params), Some(dir)) => {
+                let names = scenes.iter().map(|s| s.name().to_string()).collect();
+                let mut g = Guide::new(params, names);
+                if let Some(e) = g.recount(dir).first() {
+                    message = format!("guide: left out of the counts: {e}");
+                }
+                Some(g)
             }
+            (Some(_), None) => {
+                message = "guided recording needs --record DIR; guide off".into();
+                None
+            }
+            (None, _) => None,
         };
+        let mut recorder = Recorder::new(options.record_dir, options.notes);
+        if let Some(g) = &guide {
+            recorder.set_speed_class(g.class_for(scene.name()).unwrap_or(SpeedClass::Mixed));
+        }
         Ok(Self {
+            guide,
+            kept: Vec::new(),
+            screenshot_dir: options.screenshot_dir,
+            screenshot_requested: false,
             retrainer,
             scenes,
             scene_index,
@@ -167,7 +226,7 @@ impl LiveSession {
             keyboard: options.keyboard,
             pad: (0.0, 0.0),
             assist: false,
-            recorder: Recorder::new(options.record_dir),
+            recorder,
             message,
         })
     }
@@ -245,11 +304,7 @@ impl LiveSession {
         match action {
             Action::Quit => return Ok(Flow::Quit),
             Action::ToggleAssist => self.assist = !self.assist,
-            Action::ToggleRecord => {
-                if let Some(m) = self.recorder.toggle(&mut self.sim) {
-                    self.message = m;
-                }
-            }
+            Action::ToggleRecord => self.toggle_record(),
             Action::Keep => self.decide(true),
             Action::Discard => self.decide(false),
             Action::Reset => self.reset()?,
@@ -259,8 +314,106 @@ impl LiveSession {
             }
             Action::NextScene => self.step_scene(1)?,
             Action::PreviousScene => self.step_scene(self.scenes.len() - 1)?,
+            Action::Screenshot => {
+                self.screenshot_requested = true;
+            }
+            Action::ReplayLast => self.toggle_replay()?,
         }
         Ok(Flow::Continue)
+    }
+
+    /// Starts or stops a recording; a new one is labelled with the speed class the guide asks
+    /// for in this scene (`mixed` without a guide, or once the scene's targets are met).
+    /// Refused during a replay: what is recorded is a person's driving.
+    fn toggle_record(&mut self) {
+        if self.replay.is_some() && self.recorder.state() == RecorderState::Idle {
+            self.message = "recording is off during a replay (L ends it)".into();
+            return;
+        }
+        if let Some(g) = &self.guide {
+            let class = g.class_for(self.scene.name()).unwrap_or(SpeedClass::Mixed);
+            self.recorder.set_speed_class(class);
+        }
+        if let Some(m) = self.recorder.toggle(&mut self.sim) {
+            self.message = m;
+        }
+    }
+
+    /// Replays the last demonstration kept this session from its start, or ends the replay
+    /// that runs (back to live input at the scene's start).
+    fn toggle_replay(&mut self) -> Result<(), LiveError> {
+        if self.replay.take().is_some() {
+            self.reset()?;
+            self.message = "replay ended: live input".into();
+            return Ok(());
+        }
+        if self.recorder.state() != RecorderState::Idle {
+            self.message = "finish the recording first (keep or discard it)".into();
+            return Ok(());
+        }
+        let Some(path) = self.kept.last().cloned() else {
+            self.message = "nothing kept to replay yet (R records, enter keeps)".into();
+            return Ok(());
+        };
+        let source = match demo::load_demo(&path).and_then(|d| ReplaySource::demo(Arc::new(d))) {
+            Ok(s) => s,
+            Err(e) => {
+                self.message = format!("cannot replay: {e}");
+                return Ok(());
+            }
+        };
+        self.start_replay(source)
+    }
+
+    /// Replays `source` from its start (a demonstration in its own scene).
+    pub fn start_replay(&mut self, source: ReplaySource) -> Result<(), LiveError> {
+        if let ReplaySource::Demo(d) = &source {
+            self.scene_index = demo_scene(&self.scenes, d)?;
+            self.scene = self.scenes[self.scene_index].clone();
+        }
+        let name = source.name();
+        let previous = self.replay.replace(source);
+        if let Err(e) = self.reset() {
+            self.replay = previous;
+            return Err(e);
+        }
+        self.message = format!("replaying {name} (L ends the replay)");
+        Ok(())
+    }
+
+    /// What the session replays, if it does.
+    pub fn replay(&self) -> Option<&ReplaySource> {
+        self.replay.as_ref()
+    }
+
+    /// The demonstrations kept this session (and not undone), oldest first.
+    pub fn kept(&self) -> &[PathBuf] {
+        &self.kept
+    }
+
+    /// The protocol's counts, when recording is guided.
+    pub fn guide(&self) -> Option<&Guide> {
+        self.guide.as_ref()
+    }
+
+    /// Whether the person asked for a screenshot since the last call (the front end then
+    /// renders the frame it shows and passes it to [`LiveSession::save_screenshot`]).
+    pub fn take_screenshot_request(&mut self) -> bool {
+        std::mem::take(&mut self.screenshot_requested)
+    }
+
+    /// Writes `frame` as the next free `<scene>_<NNN>.png` in the screenshot directory
+    /// (atomically, never over an existing file) and says so in the status line.
+    pub fn save_screenshot(&mut self, frame: &RgbaImage) -> std::io::Result<PathBuf> {
+        let saved = save_new_png(&self.screenshot_dir, self.scene.name(), frame);
+        self.message = match &saved {
+            Ok(p) => format!("screenshot {}", p.display()),
+            Err(e) => format!(
+                "cannot save a screenshot in {}: {e}",
+                self.screenshot_dir.display()
+            ),
+        };
+        saved
     }
 
     /// Keeps or discards the demonstration awaiting a decision; keeping retrains (when the
@@ -268,18 +421,55 @@ impl LiveSession {
     /// demonstration: its files move to `discarded/` in the recording directory (nothing is
     /// deleted) and the model goes back to the version before it.
     fn decide(&mut self, keep: bool) {
-        let pending = self.recorder.pending_path().map(Path::to_path_buf);
         match self.recorder.decide(keep) {
-            Some(m) => {
+            Some((m, kept)) => {
                 self.message = m;
-                if keep && let (Some(r), Some(path)) = (self.retrainer.as_mut(), pending) {
+                let Some(path) = kept else {
+                    return;
+                };
+                if let Some(r) = self.retrainer.as_mut() {
                     let news = r.kept(&path);
                     self.message = format!("{}; {news}", self.message);
                 }
+                self.kept.push(path);
+                self.guide_on();
             }
             None if !keep => self.undo_last_kept(),
             None => {}
         }
+    }
+
+    /// After a keep: recounts, and when the scene's targets are met, moves to the next scene
+    /// that needs demonstrations (or says the protocol is complete).
+    fn guide_on(&mut self) {
+        let Some(g) = self.guide.as_mut() else {
+            return;
+        };
+        if let Some(dir) = self.recorder.dir() {
+            g.recount(dir);
+        }
+        let scene = self.scene.name().to_string();
+        if g.class_for(&scene).is_some() {
+            return;
+        }
+        let done = format!(
+            "{scene} done ({} of {})",
+            g.done(&scene),
+            g.params().per_scene
+        );
+        let next = g.next(self.scene_index);
+        let kept = std::mem::take(&mut self.message);
+        let news = match next {
+            Next::Record(t) => {
+                let n = self.scenes.len();
+                match self.step_scene((t.scene_index + n - self.scene_index) % n) {
+                    Ok(()) => format!("{done}; now {}, {}", t.scene, t.class.name()),
+                    Err(e) => format!("{done}; cannot start {}: {e}", t.scene),
+                }
+            }
+            Next::Complete => format!("{done}; protocol complete"),
+        };
+        self.message = format!("{kept}; {news}");
     }
 
     /// Takes the last kept demonstration out (see [`LiveSession::decide`]).
@@ -295,6 +485,12 @@ impl LiveSession {
             Some(dir) => move_aside(&demo.path, &dir.join("discarded")),
             None => Ok(()),
         };
+        if let Some(i) = self.kept.iter().rposition(|p| *p == demo.path) {
+            self.kept.remove(i);
+        }
+        if let (Some(g), Some(dir)) = (self.guide.as_mut(), self.recorder.dir()) {
+            g.recount(dir);
+        }
         self.swap_model(version.model.clone());
         self.message = match moved {
             Ok(()) => format!(
@@ -360,8 +556,19 @@ impl LiveSession {
         }
         let next = (self.scene_index + by) % self.scenes.len();
         let previous = std::mem::replace(&mut self.scene, self.scenes[next].clone());
+        // A demonstration's replay belongs to its scene: another scene is driven live.
+        let replay = match self.replay.take() {
+            Some(ReplaySource::Demo(d)) => Some(ReplaySource::Demo(d)),
+            log => {
+                self.replay = log;
+                None
+            }
+        };
         if let Err(e) = self.reset() {
             self.scene = previous;
+            if replay.is_some() {
+                self.replay = replay;
+            }
             return Err(e);
         }
         self.scene_index = next;
@@ -415,6 +622,11 @@ impl LiveSession {
         let kb = keyboard::keyboard_command(&self.keys, &self.keyboard);
         let sample = self.mux.sample(kb, self.pad, self.assist, self.sim.time());
         self.cell.set(sample);
+        match self.mux.source() {
+            Source::Keyboard => self.recorder.drove(InputDevice::Keyboard),
+            Source::Gamepad => self.recorder.drove(InputDevice::Gamepad),
+            Source::Lost => {}
+        }
         let mut steps = 0;
         while self.clock.expend() {
             self.sim.step();
@@ -425,11 +637,11 @@ impl LiveSession {
 
     /// The HUD's status lines: the driving device and assistance request, then the status.
     pub fn hud_lines(&self) -> Vec<String> {
-        let source = match self.mux.source() {
-            Source::Keyboard if self.replay.is_some() => "replay",
-            Source::Keyboard => "keyboard",
-            Source::Gamepad => "gamepad",
-            Source::Lost => "gamepad lost: stopped",
+        let source = match (&self.replay, self.mux.source()) {
+            (Some(r), _) => format!("replay {}", r.name()),
+            (None, Source::Keyboard) => "keyboard".into(),
+            (None, Source::Gamepad) => "gamepad".into(),
+            (None, Source::Lost) => "gamepad lost: stopped".into(),
         };
         let mut lines = vec![format!(
             "INPUT {source}  ASSIST REQUEST {}{}",
@@ -438,6 +650,9 @@ impl LiveSession {
         )];
         if let Some(r) = &self.retrainer {
             lines.push(model_line(r.current(), r.previous_held_out(), r.busy()));
+        }
+        if let Some(g) = &self.guide {
+            lines.push(g.hud_line(self.scene_index));
         }
         if !self.message.is_empty() {
             lines.push(self.message.clone());
@@ -474,19 +689,44 @@ fn move_aside(csv: &Path, dir: &Path) -> std::io::Result<()> {
     std::fs::rename(csv, target)
 }
 
-/// A simulation with live input (or the replay), from the scene's start; the cell starts
-/// empty.
+/// A simulation with live input (or the replay), from the scene's start (a demonstration's
+/// replay: from the demonstration's start); the cell starts empty.
 fn build_sim(
     scene: &Arc<Scene>,
     config: &SimConfig,
-    replay: Option<&UserSpec>,
+    replay: Option<&ReplaySource>,
     cell: &LiveCell,
     live: LiveParams,
 ) -> Result<Sim, LiveError> {
+    let mut config = config.clone();
     let user: Box<dyn UserModel> = match replay {
-        Some(spec) => spec.build()?,
+        Some(r) => {
+            if let ReplaySource::Demo(d) = r {
+                config.start = Some(d.meta.start);
+            }
+            r.user(&config.chair, config.rates.control_hz)?
+        }
         None => Box::new(LiveInput::new(cell.clone(), live)),
     };
     cell.set(Default::default());
-    Ok(Sim::new(scene.clone(), config.clone(), user)?)
+    Ok(Sim::new(scene.clone(), config, user)?)
+}
+
+/// The index in `scenes` of the scene a demonstration was recorded in.
+fn demo_scene(scenes: &[Arc<Scene>], d: &demo::Demo) -> Result<usize, InputError> {
+    scenes
+        .iter()
+        .position(|s| s.name() == d.meta.scene)
+        .ok_or_else(|| {
+            let names: Vec<&str> = scenes.iter().map(|s| s.name()).collect();
+            InputError::at(
+                demo::sidecar_path(&d.path),
+                "scene",
+                format!(
+                    "the demonstration is of scene `{}`, which is not in the scene set ({}); pass --scene with a scene file of that name",
+                    d.meta.scene,
+                    names.join(", ")
+                ),
+            )
+        })
 }

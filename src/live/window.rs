@@ -28,6 +28,8 @@ pub fn key_from_code(code: KeyCode) -> Option<Key> {
         KeyCode::KeyP => Key::P,
         KeyCode::PageUp => Key::PageUp,
         KeyCode::PageDown => Key::PageDown,
+        KeyCode::KeyL => Key::L,
+        KeyCode::F12 => Key::F12,
         _ => return None,
     })
 }
@@ -64,6 +66,8 @@ mod tests {
         assert_eq!(act(KeyCode::KeyP), Some(Action::TogglePause));
         assert_eq!(act(KeyCode::PageDown), Some(Action::NextScene));
         assert_eq!(act(KeyCode::PageUp), Some(Action::PreviousScene));
+        assert_eq!(act(KeyCode::KeyL), Some(Action::ReplayLast));
+        assert_eq!(act(KeyCode::F12), Some(Action::Screenshot));
         assert_eq!(key_from_code(KeyCode::KeyQ), None);
         assert_eq!(
             key_from_physical(PhysicalKey::Code(KeyCode::KeyK)),

@@ -548,6 +548,8 @@ fn window_clinicians_loop_records_keeps_retrains_and_undoes() {
         .arg(&rec)
         .arg("--base-demos")
         .arg(&base)
+        .arg("--screenshots")
+        .arg(tmp.path().join("shots"))
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
@@ -613,6 +615,19 @@ fn window_clinicians_loop_records_keeps_retrains_and_undoes() {
     let retrained = blendchair::learning::load_model(rec.join("model.json"), None).unwrap();
     let q = [0.4, 1.5, 1.2, 0.3];
     assert_ne!(retrained.sigma(q), shipped.sigma(q));
+    // The screenshot key writes the window's frame at the window's size.
+    xdo(&["key", "F12"]);
+    wait_for("screenshot ", 30);
+    let shot = tmp.path().join("shots/wall_left_001.png");
+    let dec = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&shot).unwrap()));
+    let info = dec.read_info().unwrap().info().clone();
+    assert_eq!((info.width, info.height), (640, 360));
+    // L replays the kept demonstration in the window, and ends the replay.
+    xdo(&["key", "l"]);
+    wait_for("replaying human_wall_left_001", 30);
+    std::thread::sleep(Duration::from_millis(500));
+    xdo(&["key", "l"]);
+    wait_for("replay ended: live input", 30);
     xdo(&["key", "Delete"]);
     wait_for("undid human_wall_left_001", 30);
     let reverted = blendchair::learning::load_model(rec.join("model.json"), None).unwrap();
@@ -622,4 +637,60 @@ fn window_clinicians_loop_records_keeps_retrains_and_undoes() {
     let status = child.wait().unwrap();
     reader.join().unwrap();
     assert!(status.success(), "{:?}", log.lock().unwrap());
+}
+
+/// The screenshot key asks once; the frame the front end renders is written as a PNG of the
+/// frame's size under a fresh name each time (issue 14, item 4).
+#[cfg(feature = "render")]
+#[test]
+fn screenshot_key_writes_the_frame_as_a_png_of_its_size_under_fresh_names() {
+    let (w, h) = (320, 200);
+    let Some(mut r) = renderer(w, h, Style::default()) else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let shots = dir.path().join("shots");
+    let mut s = LiveSession::new(
+        scene("open_doorway"),
+        SimConfig::default(),
+        SessionOptions {
+            screenshot_dir: shots.clone(),
+            ..SessionOptions::default()
+        },
+    )
+    .unwrap();
+    assert!(!s.take_screenshot_request());
+    assert_eq!(press(&mut s, Key::F12), Flow::Continue);
+    assert!(s.take_screenshot_request());
+    assert!(!s.take_screenshot_request(), "one request, one picture");
+    frames_for(&mut s, 0.2);
+    let mut frame = FrameInput::from_sim(s.sim());
+    frame.hud.lines.extend(s.hud_lines());
+    let camera = Camera::fit_scene(s.scene(), r.size());
+    let img = r.render(&camera, &frame).unwrap();
+    let first = s.save_screenshot(&img).unwrap();
+    assert_eq!(first, shots.join("open_doorway_001.png"));
+    assert_eq!(s.message(), format!("screenshot {}", first.display()));
+    s.handle(Action::Screenshot).unwrap();
+    assert!(s.take_screenshot_request());
+    let blank = RgbaImage {
+        width: w,
+        height: h,
+        pixels: vec![0; (w * h * 4) as usize],
+    };
+    let second = s.save_screenshot(&blank).unwrap();
+    assert_eq!(second, shots.join("open_doorway_002.png"));
+    // The first is the rendered frame, unchanged by the second.
+    let dec = png::Decoder::new(std::io::BufReader::new(
+        std::fs::File::open(&first).unwrap(),
+    ));
+    let mut reader = dec.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!((info.width, info.height), (w, h));
+    assert_eq!(&buf[..info.buffer_size()], &img.pixels[..]);
+    assert!(
+        img.pixels.chunks(4).any(|p| p != &img.pixels[..4]),
+        "the frame has content"
+    );
 }
