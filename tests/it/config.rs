@@ -57,6 +57,10 @@ const NOT_IN_THE_FILE: &[(&str, &str)] = &[
     ("Fig4Config", "the fig4 command's flags"),
     ("CvParams", "the cv command's flags"),
     (
+        "GuideParams",
+        "the drive command's flags (--guided, --per-scene): a recording session's protocol",
+    ),
+    (
         "SurveyParams",
         "the detect --scenes survey's flags and acceptance scope",
     ),
