@@ -91,7 +91,7 @@ impl SafetyGuard {
         let half_extents = half_extents + Vec2::splat(self.params.padding_m);
         let rev = costmap.revision();
         if self.checker.as_ref().is_none_or(|(r, _)| *r != rev) {
-            self.checker = Some((rev, FootprintChecker::new(costmap, half_extents)));
+            self.checker = Some((rev, FootprintChecker::whole_cells(costmap, half_extents)));
         }
         let Some((_, checker)) = self.checker.as_ref() else {
             return GuardVerdict::Unsafe { after_s: 0.0 };

@@ -162,7 +162,7 @@ impl CollisionMonitor {
         }
         let rev = costmap.revision();
         if self.checker.as_ref().is_none_or(|(r, _)| *r != rev) {
-            self.checker = Some((rev, FootprintChecker::new(costmap, x.half_extents)));
+            self.checker = Some((rev, FootprintChecker::whole_cells(costmap, x.half_extents)));
         }
         let Some((_, checker)) = self.checker.as_ref() else {
             return MonitorAction::Stop {

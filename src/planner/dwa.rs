@@ -11,13 +11,15 @@
 //! circumscribed radius (by the costmap's distance transform), or whose three covering
 //! circles are each clear of lethal cells, skip the exact test.
 //!
-//! **Sub-cell detail.** A lethal cell whose grid cell recorded where its hits fell
-//! ([`crate::perception::occupancy::OccupancyGrid::detail`], 4 × 4 sub-cells of 1.25 cm)
-//! collides only when one of those sub-cells' squares overlaps the rectangle (an exact
-//! separating-axis test of two boxes); a cell without detail is solid throughout, as
+//! **Sub-cell detail (the planner's check).** A lethal cell whose grid cell recorded where
+//! its hits fell ([`crate::perception::occupancy::OccupancyGrid::detail`], 4 × 4 sub-cells
+//! of 1.25 cm) collides only when one of those sub-cells' squares overlaps the rectangle (an
+//! exact separating-axis test of two boxes); a cell without detail is solid throughout, as
 //! before. A wall at 45° to the grid marks a staircase of cells reaching up to 7 cm past
 //! its face; the sub-cells follow the face to within 1.25 cm, which is what lets the
-//! padded chair through a 0.81 m door that is not aligned with the grid (issue 13).
+//! padded chair through a 0.81 m door that is not aligned with the grid (issue 13). The
+//! safety guard and the collision monitor keep whole cells
+//! ([`FootprintChecker::whole_cells`]): the detail does not record what was never seen.
 //!
 //! **Unknown cells.** The same row-by-row test against a "next unknown cell" table
 //! ([`FootprintChecker::enters_unknown_at`]) says whether the footprint overlaps a cell
@@ -73,8 +75,24 @@ pub struct FootprintChecker {
 }
 
 impl FootprintChecker {
-    /// Builds the tables for a costmap and a padded footprint.
+    /// Builds the tables for a costmap and a padded footprint, lethal cells tested on their
+    /// recorded sub-cells (the planner's check; see the module documentation).
     pub fn new(costmap: &Costmap, half_extents: Vec2) -> Self {
+        Self::build(costmap, half_extents, true)
+    }
+
+    /// [`Self::new`] with every lethal cell solid throughout, whatever its sub-cell detail:
+    /// the safety layers' check (the guard and the collision monitor). A cell's detail
+    /// records only the sub-cells its hits fell in, not the parts of an obstacle the sensors
+    /// never saw (the hidden side of a box, a post passed from behind); the planner may
+    /// search on it, the layers that catch the planner's and the user's mistakes keep the
+    /// whole cell. With the detail there too, guarded stress runs in clutter collided in 10
+    /// of 20 episodes where 3 did with whole cells.
+    pub fn whole_cells(costmap: &Costmap, half_extents: Vec2) -> Self {
+        Self::build(costmap, half_extents, false)
+    }
+
+    fn build(costmap: &Costmap, half_extents: Vec2, sub_cells: bool) -> Self {
         let geom = *costmap.geometry();
         let (w, h) = (geom.size.x as usize, geom.size.y as usize);
         let costs = costmap.costs();
@@ -100,7 +118,7 @@ impl FootprintChecker {
             geom,
             next_lethal,
             next_unknown,
-            detail: if costmap.detail().len() == w * h {
+            detail: if sub_cells && costmap.detail().len() == w * h {
                 costmap.detail().to_vec()
             } else {
                 vec![0; w * h]
@@ -663,7 +681,8 @@ mod tests {
     /// sub-cells does: against brute force over the sub-cell squares, on a wall at 45° to the
     /// grid seen by dense points (its voxel-sized centroids mark the cells) and one cell marked
     /// without detail (solid throughout). Some poses collide with the cells' squares and not
-    /// with the sub-cells: the detail is what frees them.
+    /// with the sub-cells: the detail is what frees them. The safety layers' checker
+    /// ([`FootprintChecker::whole_cells`]) matches brute force over the whole squares.
     #[test]
     fn footprint_check_with_sub_cell_detail_matches_brute_force_over_the_sub_cells() {
         use crate::perception::occupancy::{DETAIL_FULL, DETAIL_SUBCELLS};
@@ -684,6 +703,7 @@ mod tests {
             Costmap::from_grid(&grid, CostmapParams::default(), &ChairParams::default()).unwrap();
         let half = ChairParams::default().half_extents() + Vec2::splat(0.02);
         let checker = FootprintChecker::new(&costmap, half);
+        let whole_cells = FootprintChecker::whole_cells(&costmap, half);
         let g = *costmap.geometry();
         let (n, sub) = (DETAIL_SUBCELLS, g.resolution / DETAIL_SUBCELLS as f32);
         let mut squares = Vec::new();
@@ -727,6 +747,18 @@ mod tests {
             let whole = cells
                 .iter()
                 .any(|c| rect_overlaps_square(p, h, half, *c, 0.5 * g.resolution));
+            let safety = whole_cells.collides(Pose2::new(p.x, p.y, theta));
+            if whole != safety {
+                let graze = |grow: f32| {
+                    cells.iter().any(|c| {
+                        rect_overlaps_square(p, h, half + Vec2::splat(grow), *c, 0.5 * g.resolution)
+                    })
+                };
+                assert!(
+                    graze(1e-4) && !graze(-1e-4),
+                    "whole cells at ({p}, {theta}): brute force {whole}, checker {safety}"
+                );
+            }
             freed += (whole && !brute) as u32;
             if brute { hits += 1 } else { misses += 1 }
         }
