@@ -5,9 +5,12 @@
 //! - A plan whose planner stopped (no path, no feasible trajectory, bad goal or pose): the
 //!   chair stops (β = 0).
 //! - An active, driving plan and no usable user command: the planner alone (β = 0).
-//! - A manoeuvre of the assistance's own (the look-around's turn in place): the planner
-//!   alone (β = 0). Its safety check is made for a turn where the chair stands; a blend
-//!   would add the user's forward speed to a turn that was checked without it.
+//! - A manoeuvre of the assistance's own (the look-around's turn in place, the back-up
+//!   before "stuck"): the planner alone (β = 0). Its safety check is made for the
+//!   manoeuvre alone (a turn where the chair stands, a straight reverse); a blend would add
+//!   the user's forward speed to a motion that was checked without it. Blending the
+//!   back-up with a user pushing forward turned the reverse into an approach: in unguarded
+//!   stress runs it was the last command before most contacts.
 //! - Otherwise the chosen blender (`crate::blend`), with σ from the learned model for the
 //!   variance blender (and the one constant σ for the constant-σ ablation).
 //!
@@ -28,7 +31,8 @@ pub enum Driver {
     #[default]
     User,
     /// The planner's command alone (the `planner` blender, no usable user command, a
-    /// stopped planner, the look-around's turn, the guard's override, a stuck stop).
+    /// stopped planner, the look-around's turn, a back-up, the guard's override, a stuck
+    /// stop).
     Planner,
     /// A blend of the two.
     Blend,
@@ -53,7 +57,8 @@ pub struct ArbiterInputs<'a> {
     /// The planner's latest output while assistance is active, else `None`.
     pub plan: Option<PlanOutput>,
     /// `plan` is a manoeuvre the user's command may not mix into (the look-around's turn in
-    /// place, checked for a chair turning where it stands): it drives alone.
+    /// place, checked for a chair turning where it stands; the back-up, checked as a
+    /// straight reverse): it drives alone.
     pub manoeuvre: bool,
     pub mode: BlendMode,
     pub params: &'a BlendParams,

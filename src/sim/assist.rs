@@ -649,7 +649,7 @@ pub fn blend_commands(
         plan: planner
             .plan
             .filter(|_| matches!(status.0.state(), AssistState::Active | AssistState::Looking)),
-        manoeuvre: status.0.state() == AssistState::Looking,
+        manoeuvre: status.0.state() == AssistState::Looking || planner.backups.is_active(),
         mode: config.mode,
         params: &config.blend,
         model: config.model.as_deref(),
@@ -766,6 +766,9 @@ pub struct AssistanceView<'a> {
     pub last_detection_result: Option<&'a DetectionResult>,
     /// The last doorway the tracker held (world frame).
     pub last_doorway: Option<Doorway>,
+    /// Whether the back-up before "stuck" is under way
+    /// ([`crate::assist::progress::BackUps`]).
+    pub backing_up: bool,
 }
 
 impl Sim {
@@ -794,6 +797,7 @@ impl Sim {
             tracker: &track.tracker,
             last_detection_result: track.last_result.as_ref(),
             last_doorway: track.last_doorway,
+            backing_up: planner.backups.is_active(),
         }
     }
 }

@@ -378,6 +378,56 @@ fn the_look_around_turns_in_place_under_a_blend_with_a_pushing_user() {
     assert_eq!(m.collisions, 0, "{m:?}");
 }
 
+/// The back-up before "stuck" reverses, whoever else wants to drive. `clutter-13-0012`
+/// (generated, seed 13) from the stress survey's start 0 and seed, the variance blender with
+/// neither guard nor monitor (the paper's method alone) and a user who pushes forward and hard
+/// left at the exit. Wedged by a box, the planner finds no feasible rollout and backs up. The
+/// blend used to mix the user's forward push into the straight reverse (checked for the
+/// reverse alone): the chair crept forward at 0.22 m/s instead and touched the box at 13.49 s.
+/// Now the back-up drives alone: every tick of it reverses or stands, and the chair touches
+/// nothing.
+#[test]
+fn the_back_up_reverses_under_a_blend_with_a_pushing_user() {
+    use blendchair::assist::Driver;
+    use blendchair::scene::generate::{Family, generate};
+    let g = generate(Family::Clutter, 13, 12).unwrap();
+    let scene = Arc::new(Scene::parse(&g.text, &g.info.file).unwrap());
+    let model = Arc::new(blendchair::learning::load_model("assets/model.json", None).unwrap());
+    let spec = EpisodeSpec {
+        scene,
+        start_index: 0,
+        start: Pose2::new(-2.576058, 6.557301, 83.31325f32.to_radians()),
+        blend: BlendMode::Variance,
+        user: UserSpec::parse("hard-left@exit", Some(Some(0.0)), None, None).unwrap(),
+        seed: 6454484906101101356,
+        assist: AssistConfig {
+            mode: BlendMode::Variance,
+            model: Some(model),
+            guard: false,
+            monitor: false,
+            ..AssistConfig::default()
+        },
+        config: Default::default(),
+    };
+    let (mut backing, mut forward, mut blended) = (0usize, 0.0f32, 0usize);
+    let (m, _) = blendchair::eval::episode::run_episode_observed(
+        &spec,
+        &EpisodeParams::default(),
+        &mut |sim| {
+            let a = sim.assistance();
+            if a.backing_up {
+                backing += 1;
+                forward = forward.max(a.blend.command.v);
+                blended += usize::from(a.driver != Driver::Planner);
+            }
+        },
+    );
+    assert!(backing > 0, "it backed up: {m:?}");
+    assert_eq!(blended, 0, "ticks of the back-up driven by the blend");
+    assert!(forward <= 0.0, "commanded {forward} m/s forward while backing up");
+    assert_eq!(m.collisions, 0, "{m:?}");
+}
+
 /// Sub-cell detail in the footprint check (issue 13). `room-13-0176` (generated, seed 13:
 /// a 0.812 m door in a wall at 48° to the grid) from the survey's start 0 and seed, planner
 /// only with the monitor on, as `evaluate --monitor` runs it. The wall's staircase of 5 cm
