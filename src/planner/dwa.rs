@@ -59,7 +59,9 @@ pub struct FootprintChecker {
     next_lethal: Vec<u16>,
     /// The same for unknown (`NO_INFORMATION`) cells.
     next_unknown: Vec<u16>,
-    /// The costmap's sub-cell detail of every cell (0 or `DETAIL_FULL`: solid throughout).
+    /// The costmap's sub-cell detail of every cell (0 or `DETAIL_FULL`: solid throughout);
+    /// empty when every lethal cell is tested whole ([`Self::whole_cells`], or a costmap
+    /// without detail).
     detail: Vec<u16>,
     /// Squared distance from each cell centre to the nearest lethal cell centre, cells².
     dist2: Vec<f32>,
@@ -121,7 +123,7 @@ impl FootprintChecker {
             detail: if sub_cells && costmap.detail().len() == w * h {
                 costmap.detail().to_vec()
             } else {
-                vec![0; w * h]
+                Vec::new()
             },
             dist2: costmap.distances_squared().to_vec(),
             half: half_extents,
@@ -165,7 +167,8 @@ impl FootprintChecker {
         if clear(u) && clear(u + step) && clear(u - step) {
             return false;
         }
-        self.overlaps(&self.next_lethal, Some(&self.detail), u, heading)
+        let detail = (!self.detail.is_empty()).then_some(self.detail.as_slice());
+        self.overlaps(&self.next_lethal, detail, u, heading)
             .unwrap_or(false)
     }
 
