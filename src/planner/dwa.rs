@@ -700,7 +700,7 @@ mod tests {
         let mut centroids: Vec<Vec3> = dense.iter().step_by(25).copied().collect();
         centroids.push(Vec3::new(0.62, -0.93, 0.5));
         for _ in 0..3 {
-            grid.integrate_depth_detailed(Vec2::new(1.2, -1.2), &centroids, &dense);
+            grid.integrate_depth_detailed(Vec2::new(1.2, -1.2), &centroids, &dense, None);
         }
         let costmap =
             Costmap::from_grid(&grid, CostmapParams::default(), &ChairParams::default()).unwrap();

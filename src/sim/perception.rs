@@ -143,7 +143,10 @@ pub fn update_costmap(
     let pose = frame.pose;
     let p = &mut *perception;
     p.grid.recenter(pose.position());
-    p.grid.decay(1.0 / p.config.costmap_hz);
+    // What no sensor can re-observe beside the chair is neither forgotten nor erased by rays
+    // passing over it (`OccupancyParams::hold_radius_m`).
+    let hold = Some((pose.position(), p.config.occupancy.hold_radius_m));
+    p.grid.decay_holding(1.0 / p.config.costmap_hz, hold);
     p.cloud.clear();
     if let Some(frame) = &frame.cloud {
         let points = depth::voxel_downsample(frame, p.config.voxel);
@@ -173,7 +176,8 @@ pub fn update_costmap(
             std::mem::take(&mut p.cloud),
             std::mem::take(&mut p.detail_cloud),
         );
-        p.grid.integrate_depth_detailed(origin, &cloud, &detail);
+        p.grid
+            .integrate_depth_detailed(origin, &cloud, &detail, hold);
         (p.cloud, p.detail_cloud) = (cloud, detail);
     }
     p.grid.clear_footprint(pose, config.chair.half_extents());

@@ -424,8 +424,55 @@ fn the_back_up_reverses_under_a_blend_with_a_pushing_user() {
     );
     assert!(backing > 0, "it backed up: {m:?}");
     assert_eq!(blended, 0, "ticks of the back-up driven by the blend");
-    assert!(forward <= 0.0, "commanded {forward} m/s forward while backing up");
+    assert!(
+        forward <= 0.0,
+        "commanded {forward} m/s forward while backing up"
+    );
     assert_eq!(m.collisions, 0, "{m:?}");
+}
+
+/// What no sensor can re-observe beside the chair is kept (`occupancy.hold_radius_m`).
+/// `clutter-13-0428` (generated, seed 13) from the stress survey's start 0 and seed, the
+/// variance blender with guard and monitor on and a user who pushes forward and hard right:
+/// for 20 s the planner turns in place against a box ahead and to the right, which the camera
+/// no longer sees (nearer than its minimum range) and sees over toward the wall behind. Without
+/// the hold zone the box decayed and was erased from the map, the guard passed blends that
+/// crept forward a few millimetres at a time, and the chair touched it at 26.91 s. With it the
+/// chair touches nothing.
+#[test]
+fn a_box_the_chair_stands_against_is_kept_in_the_map() {
+    use blendchair::scene::generate::{Family, generate};
+    let g = generate(Family::Clutter, 13, 428).unwrap();
+    let scene = Arc::new(Scene::parse(&g.text, &g.info.file).unwrap());
+    let model = Arc::new(blendchair::learning::load_model("assets/model.json", None).unwrap());
+    let run = |hold_radius_m: f32| {
+        let mut config = blendchair::config::Config::default();
+        config.perception.occupancy.hold_radius_m = hold_radius_m;
+        let spec = EpisodeSpec {
+            scene: scene.clone(),
+            start_index: 0,
+            start: Pose2::new(7.0932174, 3.0524335, (-18.815918f32).to_radians()),
+            blend: BlendMode::Variance,
+            user: UserSpec::parse("hard-right@exit", Some(Some(0.0)), None, None).unwrap(),
+            seed: 10376555319824216416,
+            assist: AssistConfig {
+                mode: BlendMode::Variance,
+                model: Some(model.clone()),
+                guard: true,
+                monitor: true,
+                ..AssistConfig::default()
+            },
+            config: Arc::new(config),
+        };
+        run_episode(&spec, &EpisodeParams::default()).0
+    };
+    let held = run(blendchair::perception::occupancy::OccupancyParams::default().hold_radius_m);
+    assert_eq!(held.collisions, 0, "{held:?}");
+    let forgotten = run(0.0);
+    assert!(
+        forgotten.collisions > 0,
+        "without the hold zone the chair crept into the box it forgot: {forgotten:?}"
+    );
 }
 
 /// Sub-cell detail in the footprint check (issue 13). `room-13-0176` (generated, seed 13:

@@ -45,6 +45,14 @@
 //!   seen, which covers a door jamb leaving the camera's 57° view about 1 m before the door
 //!   and the 2–3 s (at 0.3–0.6 m/s) the chair's 1.05 m body needs to pass it; the side IR
 //!   sensors refresh the jambs meanwhile.
+//! - **The hold zone** ([`OccupancyParams::hold_radius_m`], 1.15 m around the chair's centre,
+//!   given by the caller): cells there neither decay ([`OccupancyGrid::decay_holding`]) nor
+//!   are cleared by depth rays ([`OccupancyGrid::integrate_depth_detailed`]); the IR still
+//!   mark and clear them, and depth points still mark them. The camera sees nothing nearer
+//!   than its minimum range and nothing beside the chair, and its rays pass there at about
+//!   its own height, so they say nothing of a low box standing below them. Without the zone,
+//!   a chair held against a box for longer than decay keeps an obstacle forgot it, or erased
+//!   it with rays to the wall behind, and the guard let a pushing user creep into it.
 //!
 //! ```
 //! use blendchair::perception::occupancy::{CellState, IrRay, OccupancyGrid, OccupancyParams};
@@ -269,6 +277,25 @@ impl OccupancyGrid {
         }
     }
 
+    /// Whether cell `i`'s centre lies in the hold zone `(centre, radius)`.
+    fn hold_test(&self, hold: Option<(Vec2, f32)>) -> impl Fn(usize) -> bool + use<> {
+        let (w, origin, res) = (
+            self.geom.size.x as usize,
+            self.geom.origin_cell.as_vec2(),
+            self.geom.resolution,
+        );
+        let (centre, r2) = hold
+            .filter(|(c, r)| c.is_finite() && *r > 0.0)
+            .map_or((Vec2::ZERO, -1.0), |(c, r)| (c, r * r));
+        move |i: usize| {
+            r2 >= 0.0 && {
+                let c =
+                    (origin + Vec2::new((i % w) as f32, (i / w) as f32) + Vec2::splat(0.5)) * res;
+                c.distance_squared(centre) <= r2
+            }
+        }
+    }
+
     fn clear_along(
         &mut self,
         a: Vec2,
@@ -276,6 +303,19 @@ impl OccupancyGrid {
         include_last: bool,
         scan: u32,
         stats: &mut ScanStats,
+    ) {
+        self.clear_along_except(a, b, include_last, scan, stats, |_| false);
+    }
+
+    /// [`Self::clear_along`], leaving the cells `held` says to keep as they are.
+    fn clear_along_except(
+        &mut self,
+        a: Vec2,
+        b: Vec2,
+        include_last: bool,
+        scan: u32,
+        stats: &mut ScanStats,
+        held: impl Fn(usize) -> bool,
     ) {
         let miss = self.params.miss_log_odds;
         let lo = self.params.min_log_odds;
@@ -287,7 +327,7 @@ impl OccupancyGrid {
             &mut self.clear_stamp,
         );
         traverse_segment(&geom, a, b, include_last, |i| {
-            if hit_stamp[i] != scan && clear_stamp[i] != scan {
+            if hit_stamp[i] != scan && clear_stamp[i] != scan && !held(i) {
                 clear_stamp[i] = scan;
                 let l = if known[i] { log_odds[i] } else { 0.0 };
                 log_odds[i] = (l + miss).max(lo);
@@ -302,17 +342,23 @@ impl OccupancyGrid {
     /// cells it marks are solid throughout ([`DETAIL_FULL`]): see
     /// [`Self::integrate_depth_detailed`].
     pub fn integrate_depth(&mut self, origin: Vec2, points: &[Vec3]) -> ScanStats {
-        self.integrate_depth_detailed(origin, points, &[])
+        self.integrate_depth_detailed(origin, points, &[], None)
     }
 
     /// [`Self::integrate_depth`], with the scan's points before the voxel filter (`detail`,
     /// world frame): a cell the scan marks records the sub-cells its in-band, in-range
-    /// `detail` points fell in, or is solid throughout when none did.
+    /// `detail` points fell in, or is solid throughout when none did. The scan's rays clear
+    /// nothing in the hold zone `hold = (centre, radius)` (the chair and
+    /// [`OccupancyParams::hold_radius_m`]; it still marks there): a ray passes there at about
+    /// the camera's height, to something beyond its minimum range, and says nothing of a box
+    /// standing lower beside the chair — the one the chair is up against, seen over toward the
+    /// wall behind it, was otherwise erased.
     pub fn integrate_depth_detailed(
         &mut self,
         origin: Vec2,
         points: &[Vec3],
         detail: &[Vec3],
+        hold: Option<(Vec2, f32)>,
     ) -> ScanStats {
         let mut stats = ScanStats::default();
         if !origin.is_finite() {
@@ -398,9 +444,10 @@ impl OccupancyGrid {
             }
         }
         let touched = std::mem::take(&mut self.touched);
+        let held = self.hold_test(hold);
         for &b in &touched {
             let end = self.bins[b as usize].2;
-            self.clear_along(origin, end, true, scan, &mut stats);
+            self.clear_along_except(origin, end, true, scan, &mut stats, &held);
         }
         self.touched = touched;
         self.touched.clear();
@@ -527,18 +574,31 @@ impl OccupancyGrid {
     /// Lets `dt` seconds of time pull unobserved evidence toward unknown (see the module
     /// documentation). Non-positive or non-finite `dt` does nothing.
     pub fn decay(&mut self, dt: f32) {
+        self.decay_holding(dt, None);
+    }
+
+    /// [`Self::decay`], except for the cells whose centre lies within the hold zone
+    /// `hold = (centre, radius)` (the chair and [`OccupancyParams::hold_radius_m`]): they keep
+    /// their evidence. Nothing can re-observe them — the camera sees nothing nearer than its
+    /// minimum range, the IR only along six beams (which still mark and clear as they pass)
+    /// — and the chair is beside them: a box the chair stood against for longer than decay
+    /// keeps an obstacle (about 10 s) was otherwise forgotten, and the guard let the chair
+    /// creep into it.
+    pub fn decay_holding(&mut self, dt: f32, hold: Option<(Vec2, f32)>) {
         if !(dt.is_finite() && dt > 0.0) {
             return;
         }
         let factor = 0.5f32.powf(dt / self.params.decay_half_life);
         let forget = self.params.forget_log_odds;
-        for ((l, k), d) in self
+        let held = self.hold_test(hold);
+        for (i, ((l, k), d)) in self
             .log_odds
             .iter_mut()
             .zip(self.known.iter_mut())
             .zip(self.detail.iter_mut())
+            .enumerate()
         {
-            if *k {
+            if *k && !held(i) {
                 *l *= factor;
                 if l.abs() < forget {
                     *l = 0.0;

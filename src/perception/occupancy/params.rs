@@ -39,6 +39,15 @@ pub struct OccupancyParams {
     pub decay_half_life: f32,
     /// A decaying cell whose |log-odds| falls below this becomes unknown again.
     pub forget_log_odds: f32,
+    /// Cells whose centre lies this close to the chair's centre neither decay nor are
+    /// cleared by depth rays, metres ([`super::OccupancyGrid::decay_holding`],
+    /// [`super::OccupancyGrid::integrate_depth_detailed`]; the IR still mark and clear
+    /// them): no sensor can re-observe them, and the chair is beside them. 1.15 m is the
+    /// camera's blind distance straight ahead (its 0.35 m mount plus its 0.8 m minimum
+    /// range); beside the chair the camera sees nothing at all. 0 holds nothing (before
+    /// issue 13's guarded stress runs: a chair held for 20–30 s against a box it could no
+    /// longer see forgot it, or erased it with rays to the wall behind, and crept into it).
+    pub hold_radius_m: f32,
     /// Depth points farther than this (horizontally) from the sensor neither mark nor clear
     /// beyond it, metres (the Kinect's 4 m maximum range).
     pub depth_max_range: f32,
@@ -76,6 +85,7 @@ impl Default for OccupancyParams {
             occupied_threshold: 0.65,
             decay_half_life: 4.0,
             forget_log_odds: 0.1,
+            hold_radius_m: 1.15,
             depth_max_range: 4.0,
             clear_from_floor_points: true,
             ir_clearing_range: None,
@@ -179,6 +189,15 @@ impl OccupancyParams {
                 format!(
                     "must be positive seconds (use a huge value for no decay), got {}",
                     self.decay_half_life
+                ),
+            );
+        }
+        if !(self.hold_radius_m.is_finite() && self.hold_radius_m >= 0.0) {
+            return bad(
+                "hold_radius_m",
+                format!(
+                    "must be zero or a positive number of metres, got {}",
+                    self.hold_radius_m
                 ),
             );
         }

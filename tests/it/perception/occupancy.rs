@@ -263,12 +263,12 @@ fn sub_cell_detail_records_where_in_its_cell_a_hit_fell() {
     ];
     let centroid = [Vec3::new(0.51, 0.245, 0.6)];
     let mut grid = OccupancyGrid::new(OccupancyParams::default(), Vec2::ZERO).unwrap();
-    grid.integrate_depth_detailed(Vec2::ZERO, &centroid, &detail);
+    grid.integrate_depth_detailed(Vec2::ZERO, &centroid, &detail, None);
     let at = Vec2::new(0.52, 0.22);
     assert_eq!(grid.state_at(at), Some(CellState::Occupied));
     assert_eq!(detail_of(&grid, at), (1 << 12) | (1 << 14));
     // More scans only add sub-cells.
-    grid.integrate_depth_detailed(Vec2::ZERO, &centroid, &[Vec3::new(0.548, 0.202, 0.5)]);
+    grid.integrate_depth_detailed(Vec2::ZERO, &centroid, &[Vec3::new(0.548, 0.202, 0.5)], None);
     assert_eq!(detail_of(&grid, at), (1 << 12) | (1 << 14) | (1 << 3));
     // A scan without detail leaves the cells it marks solid throughout.
     let mut plain = OccupancyGrid::new(OccupancyParams::default(), Vec2::ZERO).unwrap();
@@ -276,14 +276,14 @@ fn sub_cell_detail_records_where_in_its_cell_a_hit_fell() {
     assert_eq!(detail_of(&plain, at), DETAIL_FULL);
     // So does a centroid with no detail point in its cell, and the detail switched off.
     let mut other = OccupancyGrid::new(OccupancyParams::default(), Vec2::ZERO).unwrap();
-    other.integrate_depth_detailed(Vec2::ZERO, &[Vec3::new(0.9, 0.9, 0.5)], &detail);
+    other.integrate_depth_detailed(Vec2::ZERO, &[Vec3::new(0.9, 0.9, 0.5)], &detail, None);
     assert_eq!(detail_of(&other, Vec2::new(0.9, 0.9)), DETAIL_FULL);
     let off = OccupancyParams {
         sub_cell_detail: false,
         ..OccupancyParams::default()
     };
     let mut off = OccupancyGrid::new(off, Vec2::ZERO).unwrap();
-    off.integrate_depth_detailed(Vec2::ZERO, &centroid, &detail);
+    off.integrate_depth_detailed(Vec2::ZERO, &centroid, &detail, None);
     assert_eq!(detail_of(&off, at), DETAIL_FULL);
     // Recentring carries a cell's detail with it; forgetting the cell drops it.
     grid.recenter(Vec2::new(0.5, -0.35));
@@ -318,4 +318,67 @@ fn an_ir_hit_records_the_last_stretch_of_its_beam_and_a_too_near_one_the_whole_c
     };
     grid.integrate_ir(&[near]);
     assert_eq!(detail_of(&grid, Vec2::new(0.01, 0.52)), DETAIL_FULL);
+}
+
+/// Issue 13, guarded stress runs: what no sensor can re-observe beside the chair is kept.
+/// A low box 0.6 m ahead of a chair that stands against it for 30 s: with the hold zone
+/// (`hold_radius_m`, the default 1.15 m) neither decay nor the camera's rays to the wall
+/// behind it (passing over the box at about the camera's height) take it out of the map;
+/// without the zone both do. Outside the zone a cell decays and is cleared as before.
+#[test]
+fn a_box_beside_the_chair_is_neither_forgotten_nor_erased_by_rays_passing_over_it() {
+    let p = OccupancyParams::default();
+    assert!((p.hold_radius_m - 1.15).abs() < 1e-6);
+    let chair = Vec2::ZERO;
+    // Points at cell centres, each wall point straight behind its box as the camera sees it.
+    let camera = Vec2::new(0.35, 0.025);
+    let near_box = Vec3::new(0.625, 0.025, 0.4);
+    let far_box = Vec3::new(2.025, 1.025, 0.4);
+    let behind = |b: Vec3| (camera + (b.truncate() - camera) * 1.5).extend(1.0);
+    let (wall_behind_near, wall_behind_far) = (behind(near_box), behind(far_box));
+    let run = |hold: Option<(Vec2, f32)>| {
+        let mut grid = OccupancyGrid::new(p, chair).unwrap();
+        for _ in 0..10 {
+            grid.integrate_depth_detailed(camera, &[near_box, far_box], &[], hold);
+        }
+        // 30 s at the costmap's 5 Hz: the camera sees only the walls behind the boxes.
+        for _ in 0..150 {
+            grid.decay_holding(0.2, hold);
+            grid.integrate_depth_detailed(camera, &[wall_behind_near, wall_behind_far], &[], hold);
+        }
+        (
+            grid.state_at(near_box.truncate()),
+            grid.state_at(far_box.truncate()),
+        )
+    };
+    let (near, far) = run(Some((chair, p.hold_radius_m)));
+    assert_eq!(
+        near,
+        Some(CellState::Occupied),
+        "the box beside the chair is kept"
+    );
+    assert_eq!(
+        far,
+        Some(CellState::Free),
+        "outside the zone rays clear as before"
+    );
+    let (near, _) = run(None);
+    assert_eq!(
+        near,
+        Some(CellState::Free),
+        "without the zone the rays erase it"
+    );
+    // Decay alone, with no rays: held inside, forgotten outside.
+    let mut grid = OccupancyGrid::new(p, chair).unwrap();
+    for _ in 0..10 {
+        grid.integrate_depth(camera, &[near_box, far_box]);
+    }
+    for _ in 0..150 {
+        grid.decay_holding(0.2, Some((chair, p.hold_radius_m)));
+    }
+    assert_eq!(
+        grid.state_at(near_box.truncate()),
+        Some(CellState::Occupied)
+    );
+    assert_eq!(grid.state_at(far_box.truncate()), Some(CellState::Unknown));
 }
