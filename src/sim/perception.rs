@@ -143,8 +143,8 @@ pub fn update_costmap(
     let pose = frame.pose;
     let p = &mut *perception;
     p.grid.recenter(pose.position());
-    // What no sensor can re-observe beside the chair is neither forgotten nor erased by rays
-    // passing over it (`OccupancyParams::hold_radius_m`).
+    // With a hold zone (`OccupancyParams::hold_radius_m`, off by default), what no sensor can
+    // re-observe beside the chair is neither forgotten nor erased by rays passing over it.
     let hold = Some((pose.position(), p.config.occupancy.hold_radius_m));
     p.grid.decay_holding(1.0 / p.config.costmap_hz, hold);
     p.cloud.clear();

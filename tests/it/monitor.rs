@@ -431,7 +431,8 @@ fn the_back_up_reverses_under_a_blend_with_a_pushing_user() {
     assert_eq!(m.collisions, 0, "{m:?}");
 }
 
-/// What no sensor can re-observe beside the chair is kept (`occupancy.hold_radius_m`).
+/// What no sensor can re-observe beside the chair is kept (`occupancy.hold_radius_m` 1.15 m;
+/// off by default, because it costs planner-only success).
 /// `clutter-13-0428` (generated, seed 13) from the stress survey's start 0 and seed, the
 /// variance blender with guard and monitor on and a user who pushes forward and hard right:
 /// for 20 s the planner turns in place against a box ahead and to the right, which the camera
@@ -466,7 +467,7 @@ fn a_box_the_chair_stands_against_is_kept_in_the_map() {
         };
         run_episode(&spec, &EpisodeParams::default()).0
     };
-    let held = run(blendchair::perception::occupancy::OccupancyParams::default().hold_radius_m);
+    let held = run(1.15);
     assert_eq!(held.collisions, 0, "{held:?}");
     let forgotten = run(0.0);
     assert!(

@@ -45,8 +45,9 @@
 //!   seen, which covers a door jamb leaving the camera's 57° view about 1 m before the door
 //!   and the 2–3 s (at 0.3–0.6 m/s) the chair's 1.05 m body needs to pass it; the side IR
 //!   sensors refresh the jambs meanwhile.
-//! - **The hold zone** ([`OccupancyParams::hold_radius_m`], 1.15 m around the chair's centre,
-//!   given by the caller): cells there neither decay ([`OccupancyGrid::decay_holding`]) nor
+//! - **The hold zone** ([`OccupancyParams::hold_radius_m`] around the chair's centre, given
+//!   by the caller; off by default, see the parameter for what it measured): cells there
+//!   neither decay ([`OccupancyGrid::decay_holding`]) nor
 //!   are cleared by depth rays ([`OccupancyGrid::integrate_depth_detailed`]); the IR still
 //!   mark and clear them, and depth points still mark them. The camera sees nothing nearer
 //!   than its minimum range and nothing beside the chair, and its rays pass there at about

@@ -42,11 +42,13 @@ pub struct OccupancyParams {
     /// Cells whose centre lies this close to the chair's centre neither decay nor are
     /// cleared by depth rays, metres ([`super::OccupancyGrid::decay_holding`],
     /// [`super::OccupancyGrid::integrate_depth_detailed`]; the IR still mark and clear
-    /// them): no sensor can re-observe them, and the chair is beside them. 1.15 m is the
-    /// camera's blind distance straight ahead (its 0.35 m mount plus its 0.8 m minimum
-    /// range); beside the chair the camera sees nothing at all. 0 holds nothing (before
-    /// issue 13's guarded stress runs: a chair held for 20–30 s against a box it could no
-    /// longer see forgot it, or erased it with rays to the wall behind, and crept into it).
+    /// them): no sensor can re-observe them, and the chair is beside them. 0 (the default)
+    /// holds nothing. 1.15 m is the camera's blind distance straight ahead (its 0.35 m mount
+    /// plus its 0.8 m minimum range). Measured on issue 13's seed-13 survey with 1.15 m:
+    /// guarded stress runs with a collision 4 → 3 of 600 (a chair held for 20–30 s against a
+    /// box it could no longer see forgot it, or erased it with rays to the wall behind, and
+    /// crept into it), but planner-only success 284 → 262 of 300 (21 more "stuck": what the
+    /// rays would have cleared in a doorway the chair is in stays). So it is off by default.
     pub hold_radius_m: f32,
     /// Depth points farther than this (horizontally) from the sensor neither mark nor clear
     /// beyond it, metres (the Kinect's 4 m maximum range).
@@ -85,7 +87,7 @@ impl Default for OccupancyParams {
             occupied_threshold: 0.65,
             decay_half_life: 4.0,
             forget_log_odds: 0.1,
-            hold_radius_m: 1.15,
+            hold_radius_m: 0.0,
             depth_max_range: 4.0,
             clear_from_floor_points: true,
             ir_clearing_range: None,

@@ -322,13 +322,15 @@ fn an_ir_hit_records_the_last_stretch_of_its_beam_and_a_too_near_one_the_whole_c
 
 /// Issue 13, guarded stress runs: what no sensor can re-observe beside the chair is kept.
 /// A low box 0.6 m ahead of a chair that stands against it for 30 s: with the hold zone
-/// (`hold_radius_m`, the default 1.15 m) neither decay nor the camera's rays to the wall
+/// (`hold_radius_m` 1.15 m, the camera's blind distance; off by default) neither decay nor the camera's rays to the wall
 /// behind it (passing over the box at about the camera's height) take it out of the map;
 /// without the zone both do. Outside the zone a cell decays and is cleared as before.
 #[test]
 fn a_box_beside_the_chair_is_neither_forgotten_nor_erased_by_rays_passing_over_it() {
-    let p = OccupancyParams::default();
-    assert!((p.hold_radius_m - 1.15).abs() < 1e-6);
+    let p = OccupancyParams {
+        hold_radius_m: 1.15,
+        ..OccupancyParams::default()
+    };
     let chair = Vec2::ZERO;
     // Points at cell centres, each wall point straight behind its box as the camera sees it.
     let camera = Vec2::new(0.35, 0.025);
