@@ -5,7 +5,7 @@
 //! demonstrations unless told otherwise) and those kept in this session — and the model
 //! versions fitted so far. [`Retrainer::kept`] adds a kept demonstration and fits a new
 //! version on a worker thread (`std::thread`: one job at a time, so the window's thread never
-//! waits on EM); [`Retrainer::poll`] hands the finished version over once, and the session
+//! waits on EM; at the lowest priority and on one core, so the window keeps its frame rate); [`Retrainer::poll`] hands the finished version over once, and the session
 //! swaps it into the running simulation. [`Retrainer::revert`] takes the last kept
 //! demonstration out again and goes back to the version before it. A fit that fails keeps the
 //! current version and says why.
@@ -276,9 +276,11 @@ impl Retrainer {
         );
         let (tx, rx) = mpsc::channel();
         let handle = std::thread::spawn(move || {
-            let _ = tx.send(fit_version(&demos, form, k, &em).map(|mut v| {
-                v.n_kept = n_kept;
-                v
+            let _ = tx.send(fit_in_background(|| {
+                fit_version(&demos, form, k, &em).map(|mut v| {
+                    v.n_kept = n_kept;
+                    v
+                })
             }));
         });
         self.job = Some(Job { n_kept, handle, rx });
@@ -291,6 +293,25 @@ fn count_scenes<'a>(demos: impl Iterator<Item = &'a Demo>) -> BTreeMap<String, u
         *m.entry(d.meta.scene.clone()).or_insert(0) += 1;
     }
     m
+}
+
+/// Runs `fit` as a background job that never takes the window's frames: at the lowest
+/// scheduling priority the OS grants a normal thread (niceness 19 on Linux, through the
+/// maintained `thread-priority` crate) and on one thread of its own (a one-thread rayon pool,
+/// so the held-out score's cross-validation does not spread over every core). On the 2-core
+/// machine the window's frames fell from 59.4 to 52.7 per second while retrains ran on the
+/// global pool at normal priority (issue 14). A priority the OS refuses leaves the job at
+/// normal priority; a pool that cannot be built runs it on this thread.
+fn fit_in_background<T: Send>(fit: impl FnOnce() -> T + Send) -> T {
+    let _ = thread_priority::set_current_thread_priority(thread_priority::ThreadPriority::Min);
+    match rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .thread_name(|_| "retrain-fit".into())
+        .build()
+    {
+        Ok(pool) => pool.install(fit),
+        Err(_) => fit(),
+    }
 }
 
 /// Fits one version (number set by the caller) and scores it held-out.
