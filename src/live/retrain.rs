@@ -5,10 +5,11 @@
 //! demonstrations unless told otherwise) and those kept in this session — and the model
 //! versions fitted so far. [`Retrainer::kept`] adds a kept demonstration and fits a new
 //! version on a worker thread (`std::thread`: one job at a time, so the window's thread never
-//! waits on EM; at the lowest priority and on one core, so the window keeps its frame rate); [`Retrainer::poll`] hands the finished version over once, and the session
-//! swaps it into the running simulation. [`Retrainer::revert`] takes the last kept
-//! demonstration out again and goes back to the version before it. A fit that fails keeps the
-//! current version and says why.
+//! waits on EM; at the lowest priority and on one core, so the window keeps its frame rate);
+//! [`Retrainer::poll`] hands the finished version over once, and the session swaps it into
+//! the running simulation. [`Retrainer::revert`] takes the last kept demonstration out again
+//! and goes back to the version before it. A fit that fails keeps the current version and
+//! says why.
 //!
 //! Each version carries its **held-out score**: the leave-one-scene-out cross-validated
 //! ln p(ω | d_l, d_f, d_r, v_x) of its form and K on its demonstrations
