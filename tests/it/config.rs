@@ -281,6 +281,11 @@ fn bad_files_are_refused_with_the_file_the_place_and_the_expectation() {
             &["perception.occupancy.size", "diagonal"],
         ),
         (
+            "hold.ron",
+            "(perception: (occupancy: (hold_radius_m: -0.5)))",
+            &["perception.occupancy.hold_radius_m", "zero or a positive"],
+        ),
+        (
             "camera.ron",
             "(perception: (depth: (width: 0)))",
             &["perception.depth.width", "at least 1 pixel"],

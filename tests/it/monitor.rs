@@ -327,6 +327,38 @@ fn a_look_around_whose_turn_the_monitor_stops_still_ends() {
     assert!(sim.collisions().is_empty());
 }
 
+/// An episode of issue 13's seed-13 stress survey as `evaluate` runs it: generated clutter
+/// scene `index`, its start 0 (`x, y, θ°`) and seed, the variance blender on the shipped model
+/// with `user`, guard and monitor on or off, and `config`.
+fn clutter_stress_episode(
+    index: usize,
+    start: (f32, f32, f32),
+    user: &str,
+    seed: u64,
+    guarded: bool,
+    config: blendchair::config::Config,
+) -> EpisodeSpec {
+    use blendchair::scene::generate::{Family, generate};
+    let g = generate(Family::Clutter, 13, index).unwrap();
+    let model = Arc::new(blendchair::learning::load_model("assets/model.json", None).unwrap());
+    EpisodeSpec {
+        scene: Arc::new(Scene::parse(&g.text, &g.info.file).unwrap()),
+        start_index: 0,
+        start: Pose2::new(start.0, start.1, start.2.to_radians()),
+        blend: BlendMode::Variance,
+        user: UserSpec::parse(user, Some(Some(0.0)), None, None).unwrap(),
+        seed,
+        assist: AssistConfig {
+            mode: BlendMode::Variance,
+            model: Some(model),
+            guard: guarded,
+            monitor: guarded,
+            ..AssistConfig::default()
+        },
+        config: Arc::new(config),
+    }
+}
+
 /// The look-around turns where the chair stands, whoever else wants to drive.
 /// `clutter-13-0412` (generated, seed 13) from the stress survey's start 0 and seed, the
 /// variance blender with guard and monitor on and a user who pushes forward and hard left at
@@ -337,26 +369,14 @@ fn a_look_around_whose_turn_the_monitor_stops_still_ends() {
 /// nothing.
 #[test]
 fn the_look_around_turns_in_place_under_a_blend_with_a_pushing_user() {
-    use blendchair::scene::generate::{Family, generate};
-    let g = generate(Family::Clutter, 13, 412).unwrap();
-    let scene = Arc::new(Scene::parse(&g.text, &g.info.file).unwrap());
-    let model = Arc::new(blendchair::learning::load_model("assets/model.json", None).unwrap());
-    let spec = EpisodeSpec {
-        scene,
-        start_index: 0,
-        start: Pose2::new(1.3109944, 0.04770062, (-96.67676f32).to_radians()),
-        blend: BlendMode::Variance,
-        user: UserSpec::parse("hard-left@exit", Some(Some(0.0)), None, None).unwrap(),
-        seed: 9931605797222438750,
-        assist: AssistConfig {
-            mode: BlendMode::Variance,
-            model: Some(model),
-            guard: true,
-            monitor: true,
-            ..AssistConfig::default()
-        },
-        config: Default::default(),
-    };
+    let spec = clutter_stress_episode(
+        412,
+        (1.3109944, 0.04770062, -96.67676),
+        "hard-left@exit",
+        9931605797222438750,
+        true,
+        Default::default(),
+    );
     let (mut looked, mut drift) = (0usize, 0.0f32);
     let mut mark: Option<glam::Vec2> = None;
     let (m, _) = blendchair::eval::episode::run_episode_observed(
@@ -389,26 +409,14 @@ fn the_look_around_turns_in_place_under_a_blend_with_a_pushing_user() {
 #[test]
 fn the_back_up_reverses_under_a_blend_with_a_pushing_user() {
     use blendchair::assist::Driver;
-    use blendchair::scene::generate::{Family, generate};
-    let g = generate(Family::Clutter, 13, 12).unwrap();
-    let scene = Arc::new(Scene::parse(&g.text, &g.info.file).unwrap());
-    let model = Arc::new(blendchair::learning::load_model("assets/model.json", None).unwrap());
-    let spec = EpisodeSpec {
-        scene,
-        start_index: 0,
-        start: Pose2::new(-2.576058, 6.557301, 83.31325f32.to_radians()),
-        blend: BlendMode::Variance,
-        user: UserSpec::parse("hard-left@exit", Some(Some(0.0)), None, None).unwrap(),
-        seed: 6454484906101101356,
-        assist: AssistConfig {
-            mode: BlendMode::Variance,
-            model: Some(model),
-            guard: false,
-            monitor: false,
-            ..AssistConfig::default()
-        },
-        config: Default::default(),
-    };
+    let spec = clutter_stress_episode(
+        12,
+        (-2.576058, 6.557301, 83.31325),
+        "hard-left@exit",
+        6454484906101101356,
+        false,
+        Default::default(),
+    );
     let (mut backing, mut forward, mut blended) = (0usize, 0.0f32, 0usize);
     let (m, _) = blendchair::eval::episode::run_episode_observed(
         &spec,
@@ -442,29 +450,17 @@ fn the_back_up_reverses_under_a_blend_with_a_pushing_user() {
 /// chair touches nothing.
 #[test]
 fn a_box_the_chair_stands_against_is_kept_in_the_map() {
-    use blendchair::scene::generate::{Family, generate};
-    let g = generate(Family::Clutter, 13, 428).unwrap();
-    let scene = Arc::new(Scene::parse(&g.text, &g.info.file).unwrap());
-    let model = Arc::new(blendchair::learning::load_model("assets/model.json", None).unwrap());
     let run = |hold_radius_m: f32| {
         let mut config = blendchair::config::Config::default();
         config.perception.occupancy.hold_radius_m = hold_radius_m;
-        let spec = EpisodeSpec {
-            scene: scene.clone(),
-            start_index: 0,
-            start: Pose2::new(7.0932174, 3.0524335, (-18.815918f32).to_radians()),
-            blend: BlendMode::Variance,
-            user: UserSpec::parse("hard-right@exit", Some(Some(0.0)), None, None).unwrap(),
-            seed: 10376555319824216416,
-            assist: AssistConfig {
-                mode: BlendMode::Variance,
-                model: Some(model.clone()),
-                guard: true,
-                monitor: true,
-                ..AssistConfig::default()
-            },
-            config: Arc::new(config),
-        };
+        let spec = clutter_stress_episode(
+            428,
+            (7.0932174, 3.0524335, -18.815918),
+            "hard-right@exit",
+            10376555319824216416,
+            true,
+            config,
+        );
         run_episode(&spec, &EpisodeParams::default()).0
     };
     let held = run(1.15);
