@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use blendchair::error::write_atomically;
 use blendchair::learning::cv::{CvParams, cross_validate};
-use blendchair::learning::{LearningError, demo, gmm};
+use blendchair::learning::{Form, LearningError, demo, gmm};
 
 /// Arguments of `blendchair cv`.
 #[derive(clap::Args, Debug)]
@@ -29,6 +29,22 @@ pub struct CvArgs {
     /// Leave out the candidates whose K is chosen by BIC (faster).
     #[arg(long)]
     pub no_bic: bool,
+    /// Score only these learning forms (comma-separated names, e.g. `signed,spread`);
+    /// default every form.
+    #[arg(long, value_name = "F,F", value_delimiter = ',')]
+    pub forms: Vec<Form>,
+    /// The spread forms' pooling half-width along the path, m (default
+    /// `learning::spread::SPREAD_WINDOW_M`).
+    #[arg(long, value_name = "M", value_parser = positive_length)]
+    pub spread_window: Option<f64>,
+}
+
+/// A positive, finite length in m.
+fn positive_length(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("expected a positive length in m, got `{s}`")),
+    }
 }
 
 /// Runs `blendchair cv`.
@@ -43,6 +59,12 @@ pub fn run(args: &CvArgs) -> anyhow::Result<()> {
     };
     if args.no_bic {
         params.bic = None;
+    }
+    if !args.forms.is_empty() {
+        params.forms = args.forms.clone();
+    }
+    if let Some(w) = args.spread_window {
+        params.spread_window_m = w;
     }
     let table = cross_validate(&demos, &params).map_err(|e| match e {
         LearningError::Input(input) => anyhow::Error::new(input),

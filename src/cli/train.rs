@@ -23,8 +23,9 @@ pub struct TrainArgs {
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub seed: u64,
     /// The learning form: paper, total-variance, floored-paper, floored-total, signed,
-    /// signed-semi, proximity, mirrored, mirrored-proximity (default: the cross-validation
-    /// winner, see `blendchair cv`).
+    /// signed-semi, proximity, mirrored, mirrored-proximity, spread, proximity-spread,
+    /// mirrored-spread, mirrored-proximity-spread (default: the cross-validation winner, see
+    /// `blendchair cv`).
     #[arg(long, value_name = "FORM", default_value_t = Form::DEFAULT)]
     pub form: Form,
     /// Also fit demonstrations whose recording did not finish (by default they are skipped

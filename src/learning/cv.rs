@@ -35,6 +35,7 @@ use super::form::{FitSpace, Form, Representation};
 use super::gmm::{self, EmParams};
 use super::gmr::{CovarianceMode, Gmr};
 use super::signed::{self, SignedMixture};
+use super::spread;
 use super::variance::VarianceModel;
 use super::{AUTO_COMPONENTS, LearningError, form_em_params};
 
@@ -59,6 +60,9 @@ pub struct CvParams {
     pub forms: Vec<Form>,
     /// Whether to add the diagnostic rows (the split GMMs' full conditional mixtures).
     pub diagnostics: bool,
+    /// The spread forms' pooling half-width along the path, m. Default
+    /// [`SPREAD_WINDOW_M`](super::spread::SPREAD_WINDOW_M).
+    pub spread_window_m: f64,
 }
 
 impl Default for CvParams {
@@ -70,6 +74,7 @@ impl Default for CvParams {
             bic: Some(AUTO_COMPONENTS),
             forms: Form::ALL.to_vec(),
             diagnostics: true,
+            spread_window_m: super::spread::SPREAD_WINDOW_M,
         }
     }
 }
@@ -120,6 +125,9 @@ pub struct CvTable {
     pub rows: Vec<CvRow>,
 }
 
+/// The 6-D fits of one fold for every fixed K, and the BIC choice.
+type SplitFits = (Vec<gmm::Gmm>, Option<gmm::Gmm>);
+
 /// The signed fits of one fold for every fixed K, and the BIC choice.
 type SignedFits = (Vec<SignedMixture>, Option<SignedMixture>);
 
@@ -131,6 +139,8 @@ struct FoldFits {
     floored: Option<(Vec<gmm::Gmm>, Option<gmm::Gmm>)>,
     /// 5-D fits, one per distinct signed fit of the forms (inputs, mirror images).
     signed: Vec<(FitSpace, SignedFits)>,
+    /// 6-D spread fits, one per spread form.
+    spread: Vec<(FitSpace, SplitFits)>,
 }
 
 impl CvParams {
@@ -217,6 +227,19 @@ pub fn cross_validate(demos: &[Demo], params: &CvParams) -> Result<CvTable, Lear
         params.forms.iter().filter_map(|f| f.signed_fit()).collect();
     signed_fits.sort();
     signed_fits.dedup();
+    let spread_forms: Vec<Form> = params
+        .forms
+        .iter()
+        .copied()
+        .filter(|f| f.spread_fit().is_some())
+        .collect();
+    let window_ok = params.spread_window_m.is_finite() && params.spread_window_m > 0.0;
+    if !spread_forms.is_empty() && !window_ok {
+        return Err(LearningError::InvalidParameter(format!(
+            "the spread window must be a positive length in m, got {}",
+            params.spread_window_m
+        )));
+    }
 
     let per_fold: Vec<Result<(Vec<CvRow>, usize), LearningError>> = folds
         .par_iter()
@@ -267,6 +290,29 @@ pub fn cross_validate(demos: &[Demo], params: &CvParams) -> Result<CvTable, Lear
                         ))
                     })
                     .collect::<Result<Vec<_>, LearningError>>()?,
+                spread: {
+                    let spreads = if spread_forms.is_empty() {
+                        Vec::new()
+                    } else {
+                        spread::spread_samples(&train, params.spread_window_m)
+                    };
+                    spread_forms
+                        .iter()
+                        .map(|&form| {
+                            let fit = form.spread_fit().expect("a spread form");
+                            let s6 = spread::fit_samples(&spreads, fit);
+                            Ok((
+                                fit,
+                                fit_split(
+                                    &s6,
+                                    &form_em_params(form, &params.em),
+                                    &ks,
+                                    &params.bic,
+                                )?,
+                            ))
+                        })
+                        .collect::<Result<Vec<_>, LearningError>>()?
+                },
             };
             let rows = score_fold(&fits, &train_s, &test_s, params)?;
             Ok((rows, test_s.len()))
@@ -384,6 +430,19 @@ fn score_fold(
                         .filter(|f| f.signed_fit() == fit)
                         .collect();
                     (VarianceModel::signed(m, form)?, forms)
+                }
+                Representation::Spread => {
+                    let fit = form.spread_fit();
+                    let (_, (a, b)) = fits
+                        .spread
+                        .iter()
+                        .find(|(f, _)| Some(*f) == fit)
+                        .expect("fitted for this form");
+                    let g = match fixed {
+                        Some(i) => &a[i],
+                        None => b.as_ref().expect("BIC fit"),
+                    };
+                    (VarianceModel::spread(g, form)?, vec![form])
                 }
             };
             let names: Vec<&str> = forms.iter().map(|f| f.name()).collect();
@@ -534,11 +593,12 @@ mod tests {
         };
         let t = cross_validate(&demos, &params).unwrap();
         assert_eq!(t.folds.len(), 3);
-        // Baseline, 8 rows of forms (4 split; signed and signed-semi share a fit and a row;
-        // proximity, mirrored, mirrored-proximity) × 3 rules (K = 3, K = 2 — the repeated 3
-        // is dropped — and BIC), 2 diagnostics.
-        assert_eq!(t.rows.len(), 1 + 8 * 3 + 2);
+        // Baseline, 12 rows of forms (4 split; signed and signed-semi share a fit and a row;
+        // proximity, mirrored, mirrored-proximity; the 4 spread forms) × 3 rules (K = 3,
+        // K = 2 — the repeated 3 is dropped — and BIC), 2 diagnostics.
+        assert_eq!(t.rows.len(), 1 + 12 * 3 + 2);
         assert!(t.rows.iter().any(|r| r.name == "mirrored-proximity, K=3"));
+        assert!(t.rows.iter().any(|r| r.name == "mirrored-spread, K=3"));
         assert!(t.rows.iter().any(|r| r.rule == "K=2"));
         for r in &t.rows {
             assert_eq!(r.scores.len(), 3);

@@ -20,6 +20,10 @@
 //! | [`Form::Proximity`] | 5-D on (1/d_l, 1/d_f, 1/d_r, v_x, ω) ([`InputSpace::Proximity`]), floored | std of max(±ω, 0) |
 //! | [`Form::Mirrored`] | as `signed`, on the demonstrations and their mirror images | std of max(±ω, 0) |
 //! | [`Form::MirroredProximity`] | as `proximity`, on the demonstrations and their mirror images | std of max(±ω, 0) |
+//! | [`Form::Spread`] | 6-D on (d_l, d_f, d_r, v_x, s_l, s_r), s the demonstrated one-sided spread of ω at the place ([`crate::learning::spread`]), floored | GMR's conditional mean of (s_l, s_r) |
+//! | [`Form::ProximitySpread`] | as `spread`, on the proximities 1/d | the same |
+//! | [`Form::MirroredSpread`] | as `spread`, on the demonstrations and their mirror images | the same |
+//! | [`Form::MirroredProximitySpread`] | as `proximity-spread`, with mirror images | the same |
 //!
 //! **Proximity.** Within one component the conditional variance of ω is constant, so σ
 //! changes only where components hand over, and in distances the places where the spread
@@ -185,6 +189,15 @@ pub enum Form {
     Mirrored,
     /// [`Form::Proximity`] fitted to the demonstrations and their mirror images.
     MirroredProximity,
+    /// The 6-D GMM of the inputs and the demonstrated one-sided spreads (s_l, s_r) of ω at
+    /// each place; σ_l, σ_r are their GMR conditional means ([`crate::learning::spread`]).
+    Spread,
+    /// [`Form::Spread`] on the proximities of the distance features.
+    ProximitySpread,
+    /// [`Form::Spread`] fitted to the demonstrations and their mirror images.
+    MirroredSpread,
+    /// [`Form::ProximitySpread`] fitted to the demonstrations and their mirror images.
+    MirroredProximitySpread,
 }
 
 /// Which space a form's GMM lives in.
@@ -194,11 +207,13 @@ pub enum Representation {
     Split,
     /// 5-D: (d_l, d_f, d_r, v_x, ω).
     Signed,
+    /// 6-D: (d_l, d_f, d_r, v_x, s_l, s_r), the one-sided spreads of ω at the place.
+    Spread,
 }
 
 impl Form {
     /// Every form, in the order of the module docs' table.
-    pub const ALL: [Form; 9] = [
+    pub const ALL: [Form; 13] = [
         Form::Paper,
         Form::TotalVariance,
         Form::FlooredPaper,
@@ -208,11 +223,15 @@ impl Form {
         Form::Proximity,
         Form::Mirrored,
         Form::MirroredProximity,
+        Form::Spread,
+        Form::ProximitySpread,
+        Form::MirroredSpread,
+        Form::MirroredProximitySpread,
     ];
 
     /// The default form of `train` and of the library's [`crate::learning::train_model`]:
     /// the winner of leave-one-scene-out cross-validation on the shipped demonstrations.
-    pub const DEFAULT: Form = Form::Signed;
+    pub const DEFAULT: Form = Form::MirroredSpread;
 
     /// The name used on the command line and in model files.
     pub fn name(self) -> &'static str {
@@ -226,6 +245,10 @@ impl Form {
             Form::Proximity => "proximity",
             Form::Mirrored => "mirrored",
             Form::MirroredProximity => "mirrored-proximity",
+            Form::Spread => "spread",
+            Form::ProximitySpread => "proximity-spread",
+            Form::MirroredSpread => "mirrored-spread",
+            Form::MirroredProximitySpread => "mirrored-proximity-spread",
         }
     }
 
@@ -235,6 +258,10 @@ impl Form {
             Form::Paper | Form::TotalVariance | Form::FlooredPaper | Form::FlooredTotal => {
                 Representation::Split
             }
+            Form::Spread
+            | Form::ProximitySpread
+            | Form::MirroredSpread
+            | Form::MirroredProximitySpread => Representation::Spread,
             _ => Representation::Signed,
         }
     }
@@ -251,15 +278,31 @@ impl Form {
         Some(FitSpace { inputs, mirrored })
     }
 
+    /// For a spread form, what its GMM is fitted to; `None` otherwise.
+    pub fn spread_fit(self) -> Option<FitSpace> {
+        let (inputs, mirrored) = match self {
+            Form::Spread => (InputSpace::Distance, false),
+            Form::ProximitySpread => (InputSpace::Proximity, false),
+            Form::MirroredSpread => (InputSpace::Distance, true),
+            Form::MirroredProximitySpread => (InputSpace::Proximity, true),
+            _ => return None,
+        };
+        Some(FitSpace { inputs, mirrored })
+    }
+
     /// The coordinates the form's GMM sees for the distance features (a split form: the
     /// distances).
     pub fn inputs(self) -> InputSpace {
-        self.signed_fit().map_or(InputSpace::Distance, |f| f.inputs)
+        self.signed_fit()
+            .or(self.spread_fit())
+            .map_or(InputSpace::Distance, |f| f.inputs)
     }
 
     /// Whether the form is fitted to the demonstrations' mirror images too.
     pub fn mirrored(self) -> bool {
-        self.signed_fit().is_some_and(|f| f.mirrored)
+        self.signed_fit()
+            .or(self.spread_fit())
+            .is_some_and(|f| f.mirrored)
     }
 
     /// Whether the fit floors the angular-speed variances at [`OMEGA_RESOLUTION`]² and the
@@ -290,8 +333,21 @@ impl Form {
                     Representation::Split =>
                         "a split (ω_l, ω_r) model reads as paper, total-variance, floored-paper or floored-total",
                     Representation::Signed => "a signed-ω model reads as signed or signed-semi",
+                    Representation::Spread => "a spread model reads only as its own form",
                 }
             ));
+        }
+        if self.representation() == Representation::Spread {
+            // One reading per fit: σ is the regression's mean, there is nothing to choose.
+            return if self == reading {
+                Ok(self)
+            } else {
+                Err(format!(
+                    "a `{}` model cannot be read as `{}`: a spread model reads only as its own form",
+                    self.name(),
+                    reading.name()
+                ))
+            };
         }
         if self.signed_fit() != reading.signed_fit() {
             let same: Vec<&str> = Form::ALL

@@ -20,11 +20,13 @@
 //! **Forms.** In the paper's 6-D space every sample lies on ω_l = 0 or ω_r = 0 and EM
 //! collapses components onto those planes (see [`form`]). The learning *forms* are the
 //! alternatives: the paper's printed form and its total-variance reading, the same split
-//! space with a physical floor on the output variances ([`form::OMEGA_RESOLUTION`]), and a
+//! space with a physical floor on the output variances ([`form::OMEGA_RESOLUTION`]), a
 //! 5-D signed-ω form ([`signed`]) whose σ_l, σ_r are one-sided spreads of the conditional
-//! mixture of ω. [`cv`] compares them by leave-one-scene-out cross-validation of
-//! log p(ω | d_l, d_f, d_r, v_x) (`blendchair cv`); the winner, [`form::Form::DEFAULT`]
-//! (`signed`), is the default of `train` and is what `assets/model.json` holds, while
+//! mixture of ω, and the spread forms ([`spread`]), which regress the one-sided spread the
+//! demonstrations show at each place. [`cv`] compares them by leave-one-scene-out
+//! cross-validation of log p(ω | d_l, d_f, d_r, v_x) (`blendchair cv`); the winner,
+//! [`form::Form::DEFAULT`] (`mirrored-spread`), is the default of `train` and is what
+//! `assets/model.json` holds, while
 //! `assets/model-paper.json` keeps the paper's form. The controller queries any form
 //! through one type, [`variance::VarianceModel`].
 //!
@@ -51,6 +53,7 @@ pub mod gmm;
 pub mod gmr;
 pub mod model;
 pub mod signed;
+pub mod spread;
 pub mod synthetic;
 mod table;
 pub mod variance;
@@ -256,7 +259,8 @@ pub fn train_model_from(
 
 /// The EM settings of `form`: `params` with the floors of a floored form on the diagonal —
 /// the angular-speed resolution ([`form::OMEGA_RESOLUTION`]²) on the outputs and the inputs'
-/// resolutions ([`form::INPUT_RESOLUTION`]²) on the inputs.
+/// resolutions ([`form::INPUT_RESOLUTION`]²) on the inputs (a spread form: the same floors, on
+/// the spreads and on its input space's resolutions).
 pub fn form_em_params(form: Form, params: &gmm::EmParams) -> gmm::EmParams {
     match (form.representation(), form.floored()) {
         (form::Representation::Signed, _) => {
@@ -273,6 +277,16 @@ pub fn form_em_params(form: Form, params: &gmm::EmParams) -> gmm::EmParams {
             p
         }
         (form::Representation::Split, false) => params.clone(),
+        (form::Representation::Spread, _) => {
+            let mut p = params.clone();
+            for j in OUTPUT_INDICES {
+                p.variance_floor[j] = form::OMEGA_RESOLUTION * form::OMEGA_RESOLUTION;
+            }
+            for (j, r) in INPUT_INDICES.iter().zip(form.inputs().resolutions()) {
+                p.variance_floor[*j] = r * r;
+            }
+            p
+        }
     }
 }
 
@@ -309,6 +323,7 @@ pub fn train_form_from(
             demos: demos.iter().map(|d| d.name.clone()).collect(),
             omega_variance_floor: params.variance_floor[OUTPUT_INDICES[0]],
             input_variance_floor: INPUT_INDICES.map(|j| params.variance_floor[j]).to_vec(),
+            spread_window_m: None,
         }
     };
     let (model, fitted, variance, bic_scores) = match form.representation() {
@@ -350,6 +365,29 @@ pub fn train_form_from(
             );
             let variance = VarianceModel::signed(&mixture, form)?;
             let model = model::ModelFile::from_signed(&mixture, form, Some(training));
+            (model, fitted, variance, bic_scores)
+        }
+        form::Representation::Spread => {
+            let fit = form.spread_fit().expect("a spread form has a spread fit");
+            let s6 =
+                spread::fit_samples(&spread::spread_samples(demos, spread::SPREAD_WINDOW_M), fit);
+            let (fitted, bic_scores) = match components {
+                Components::Fixed(k) => {
+                    let fitted = gmm::fit(&s6, &fixed(k))?;
+                    let score = (fitted.k(), fitted.bic(&s6));
+                    (fitted, vec![score])
+                }
+                Components::Auto => gmm::fit_auto_k(&s6, AUTO_COMPONENTS, &params)?,
+            };
+            let mut training = info(
+                &fitted,
+                fitted.k(),
+                fitted.log_likelihood(&s6),
+                fitted.bic(&s6),
+            );
+            training.spread_window_m = Some(spread::SPREAD_WINDOW_M);
+            let variance = VarianceModel::spread(&fitted, form)?;
+            let model = model::ModelFile::from_spread(&fitted, form, Some(training));
             (model, fitted, variance, bic_scores)
         }
     };

@@ -113,6 +113,10 @@ pub struct TrainingInfo {
     /// EM's M-step; empty (older files) or 0 for none.
     #[serde(default)]
     pub input_variance_floor: Vec<f64>,
+    /// A spread form's pooling half-width along the path, m
+    /// ([`SPREAD_WINDOW_M`](super::spread::SPREAD_WINDOW_M)); absent for the other forms.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spread_window_m: Option<f64>,
 }
 
 /// The JSON model file. Build one with [`ModelFile::from_gmm`]; read one with
@@ -193,6 +197,17 @@ impl ModelFile {
         }
     }
 
+    /// The model file of a 6-D spread mixture read as spread form `form`.
+    pub fn from_spread(gmm: &Gmm, form: Form, training: Option<TrainingInfo>) -> Self {
+        Self {
+            feature_names: super::spread::feature_names(form.inputs())
+                .iter()
+                .map(|s| s.to_string())
+                .collect(),
+            ..Self::from_split(gmm, form, training)
+        }
+    }
+
     /// The form of the file: its `form`, or the paper's for a version-1 file.
     pub fn effective_form(&self) -> Form {
         self.form.unwrap_or(Form::Paper)
@@ -210,6 +225,9 @@ impl ModelFile {
             None => own,
         };
         let built = match self.checked()? {
+            Checked::Split(g) if form.representation() == Representation::Spread => {
+                VarianceModel::spread(&g, form)
+            }
             Checked::Split(g) => VarianceModel::split(&g, form),
             Checked::Signed(m) => VarianceModel::signed(&m, form),
         };
@@ -326,10 +344,11 @@ impl ModelFile {
         };
         let signed = form.representation() == Representation::Signed;
         let signed_names = super::signed::feature_names(form.inputs());
-        let (names, outputs, dim): (&[&str], &[usize], usize) = if signed {
-            (&signed_names, &[SIGNED_OUTPUT_INDEX], SIGNED_DIM)
-        } else {
-            (&FEATURE_NAMES, &OUTPUT_INDICES, DIM)
+        let spread_names = super::spread::feature_names(form.inputs());
+        let (names, outputs, dim): (&[&str], &[usize], usize) = match form.representation() {
+            Representation::Signed => (&signed_names, &[SIGNED_OUTPUT_INDEX], SIGNED_DIM),
+            Representation::Split => (&FEATURE_NAMES, &OUTPUT_INDICES, DIM),
+            Representation::Spread => (&spread_names, &OUTPUT_INDICES, DIM),
         };
         if self.feature_names != names {
             return err(

@@ -2,7 +2,8 @@
 //! learning form ([`crate::learning::form`]).
 //!
 //! A split form (paper, total-variance, floored-*) is a [`Gmr`] over the 6-D mixture; a
-//! signed form (signed, signed-semi) a [`SignedGmr`] over the 5-D one. Either answers
+//! signed form (signed, signed-semi) a [`SignedGmr`] over the 5-D one, a spread form a
+//! [`SpreadGmr`] over the 6-D mixture of the one-sided spreads. Each answers
 //! [`VarianceModel::sigma`] — (σ_l, σ_r) for inputs (d_l, d_f, d_r, v_x) — without
 //! allocating, every control tick, and [`VarianceModel::query`] adds the conditional means of
 //! (ω_l, ω_r). [`VarianceModel::omega_log_density`] is the predictive density of the signed
@@ -16,6 +17,7 @@ use super::form::{Form, Representation};
 use super::gmm::Gmm;
 use super::gmr::{Gmr, GmrOutput};
 use super::signed::{SignedGmr, SignedMixture, reading_of};
+use super::spread::SpreadGmr;
 
 /// The learned variance model the variance blender queries.
 #[derive(Debug, Clone, PartialEq)]
@@ -31,6 +33,13 @@ pub enum VarianceModel {
     Signed {
         /// The regression (its reading is the form's).
         gmr: SignedGmr,
+        /// The form.
+        form: Form,
+    },
+    /// A spread form: GMR of the one-sided spreads (s_l, s_r) on the inputs.
+    Spread {
+        /// The regression.
+        gmr: SpreadGmr,
         /// The form.
         form: Form,
     },
@@ -59,10 +68,25 @@ impl VarianceModel {
         })
     }
 
+    /// A spread-form model of a 6-D spread mixture; `form` must be a spread form.
+    pub fn spread(gmm: &Gmm, form: Form) -> Result<Self, LearningError> {
+        if form.spread_fit().is_none() {
+            return Err(LearningError::InvalidParameter(format!(
+                "`{form}` is not a spread form"
+            )));
+        }
+        Ok(VarianceModel::Spread {
+            gmr: SpreadGmr::new(gmm, form.inputs(), form.mirrored())?,
+            form,
+        })
+    }
+
     /// The form this model is read as.
     pub fn form(&self) -> Form {
         match self {
-            VarianceModel::Split { form, .. } | VarianceModel::Signed { form, .. } => *form,
+            VarianceModel::Split { form, .. }
+            | VarianceModel::Signed { form, .. }
+            | VarianceModel::Spread { form, .. } => *form,
         }
     }
 
@@ -76,6 +100,7 @@ impl VarianceModel {
         match self {
             VarianceModel::Split { gmr, .. } => gmr.k(),
             VarianceModel::Signed { gmr, .. } => gmr.k(),
+            VarianceModel::Spread { gmr, .. } => gmr.k(),
         }
     }
 
@@ -92,6 +117,7 @@ impl VarianceModel {
         match self {
             VarianceModel::Split { gmr, .. } => gmr.query(input),
             VarianceModel::Signed { gmr, .. } => gmr.query(input),
+            VarianceModel::Spread { gmr, .. } => gmr.query(input),
         }
     }
 
@@ -102,11 +128,13 @@ impl VarianceModel {
 
     /// ln p(ω | x) of the signed angular speed: for a signed form the conditional mixture,
     /// for a split form the Gaussian its reading reports, projected onto ω_l − ω_r (see
-    /// [`Gmr::omega_log_density`]).
+    /// [`Gmr::omega_log_density`]), for a spread form the split normal of its σ (see
+    /// [`SpreadGmr::log_density`]).
     pub fn omega_log_density(&self, x: [f64; 4], omega: f64) -> f64 {
         match self {
             VarianceModel::Split { gmr, .. } => gmr.omega_log_density(x, omega, false),
             VarianceModel::Signed { gmr, .. } => gmr.log_density(x, omega),
+            VarianceModel::Spread { gmr, .. } => gmr.log_density(x, omega),
         }
     }
 }

@@ -331,6 +331,7 @@ fn fit_version(
         bic: None,
         forms: vec![form],
         diagnostics: false,
+        ..CvParams::default()
     };
     let held_out = cross_validate(demos, &params)
         .ok()

@@ -340,7 +340,10 @@ fn clutter_stress_episode(
 ) -> EpisodeSpec {
     use blendchair::scene::generate::{Family, generate};
     let g = generate(Family::Clutter, 13, index).unwrap();
-    let model = Arc::new(blendchair::learning::load_model("assets/model.json", None).unwrap());
+    // The stress survey that found these episodes ran the model shipped then (the `signed`
+    // form, K = 3); they keep it, so each replays the episode as it was found.
+    let model =
+        Arc::new(blendchair::learning::load_model("tests/data/model-signed.json", None).unwrap());
     EpisodeSpec {
         scene: Arc::new(Scene::parse(&g.text, &g.info.file).unwrap()),
         start_index: 0,

@@ -1,6 +1,6 @@
 //! Issue 12: the learned variance follows the task, not the sign of ω. The acceptance
-//! criteria on the shipped model (`assets/model.json`, the cross-validation winner), the
-//! model file's forms, and the runtime interface.
+//! criteria on the shipped model (`assets/model.json`, the cross-validation winner:
+//! `mirrored-spread`, K = 3), the model file's forms, and the runtime interface.
 
 use std::sync::LazyLock;
 
@@ -74,7 +74,7 @@ fn the_shipped_model_is_the_default_form_and_the_paper_form_ships_beside_it() {
 }
 
 #[test]
-#[ignore = "issue 12, open: on the demonstrations re-recorded with the per-side teacher (½(3x − x³) narrowing) and exits × speeds, the shipped signed K = 3 model is flat along the sweep (σ_l 0.332–0.330, σ_r 0.330–0.331): ρ = −1.00 (left) and +1.00 (right), σ_near/σ_far = 1.01 and 1.00 at 0.3 m. The data do narrow there (std of max(ω, 0) toward a wall 0.3–0.6 m away with the other side ≥ 1 m at 0.2–0.4 m/s: 0.21 left, 0.17–0.23 right, against 0.41–0.44 in the open), but 6.6 % of the samples have one side under 0.6 m and the other open, and K = 3 spends its components on the doorway, the cap d_l = 3 m and the rest, while every larger K loses held-out likelihood (cv); run with --ignored"]
+#[ignore = "issue 12, open: the shipped mirrored-spread K = 3 model narrows toward either wall (σ on that side 0.305 at 0.1 m, 0.342 at 0.3 m, 0.564 at 1.5 m; Spearman ρ = 1.00 on both sides) but not by half: σ_near/σ_far = 0.765 on both sides at 0.3 m (0.342 against 0.446 rad/s), the regression being linear in d within a component while the demonstrated spread drops steeply only in the last 0.3 m (std of max(±ω, 0) toward a wall 0.3–0.6 m away with the other side ≥ 1 m: 0.17–0.23 against 0.41–0.44 in the open); run with --ignored"]
 fn sigma_on_each_side_grows_with_that_sides_clearance() {
     for side in 0..2 {
         let (d, s) = sweep(&MODEL, side);
@@ -97,7 +97,6 @@ fn sigma_on_each_side_grows_with_that_sides_clearance() {
 }
 
 #[test]
-#[ignore = "issue 12, open: σ_l in the doorway narrows (0.0314 at 0.6 m/s vs 0.0356 at 0.3) but σ_r does not (0.0364 vs 0.0342); the sides differ by 4 % and 14 %. The demonstrations narrow there now (ω std with both sides < 0.3 m: 0.062 at 0.25–0.35 m/s, 0.049 at 0.55–0.65 m/s; were 0.038 and 0.045), but one K = 3 component holds the whole doorway at both speeds; run with --ignored"]
 fn in_the_doorway_sigma_narrows_with_speed_and_is_the_same_both_ways() {
     let slow = MODEL.sigma([DOOR, open(), DOOR, SLOW]);
     let fast = MODEL.sigma([DOOR, open(), DOOR, MODERATE]);
@@ -165,7 +164,6 @@ fn max_relative_change(a: &VarianceModel, b: &VarianceModel) -> f64 {
 }
 
 #[test]
-#[ignore = "issue 12, open: with 48 EM restarts every seed reaches the same family of optima (log-likelihood −11,599 to −11,847 for seeds 0–5; with the former 4 restarts seeds ended 6,000 nats apart), but σ on the grid still moves by 64.4, 24.6, 50.7, 35.6 and 54.7 % for seeds 1–5: near-equal optima of the K = 3 signed fit that differ where the demonstrations are sparse; run with --ignored"]
 fn retraining_with_five_seeds_moves_sigma_by_less_than_ten_percent() {
     let file = ModelFile::load(SHIPPED).unwrap();
     let k = file.priors.len();
@@ -266,16 +264,28 @@ fn every_form_trains_saves_loads_and_answers() {
             (Representation::Split, _) => Form::TotalVariance,
             (Representation::Signed, f) if f == Form::Signed.signed_fit() => Form::SignedSemi,
             (Representation::Signed, _) => form,
+            (Representation::Spread, _) => form,
         };
         assert!(load_model(&path, Some(other)).is_ok());
         if form.signed_fit().is_some() && form.signed_fit() != Form::Signed.signed_fit() {
             let e = load_model(&path, Some(Form::Signed)).unwrap_err();
             assert_eq!(e.place, "form", "{e}");
         }
+        // A spread model reads only as its own form, even as another spread form.
+        if form.spread_fit().is_some() {
+            let sibling = if form == Form::Spread {
+                Form::MirroredSpread
+            } else {
+                Form::Spread
+            };
+            let e = load_model(&path, Some(sibling)).unwrap_err();
+            assert_eq!(e.place, "form", "{e}");
+        }
         // …but never as the other representation.
         let wrong = match form.representation() {
             Representation::Split => Form::Signed,
             Representation::Signed => Form::Paper,
+            Representation::Spread => Form::Signed,
         };
         let e = load_model(&path, Some(wrong)).unwrap_err();
         assert!(
@@ -313,7 +323,14 @@ fn a_version_1_file_loads_as_the_papers_form() {
 #[test]
 fn malformed_signed_model_files_are_refused_with_file_and_place() {
     let dir = tempfile::tempdir().unwrap();
-    let good = serde_json::to_value(ModelFile::load(SHIPPED).unwrap()).unwrap();
+    let signed = train_form_from(
+        &blendchair::learning::synthetic::demos(4, 80, 2),
+        Form::Signed,
+        Components::Fixed(3),
+        &gmm::EmParams::default(),
+    )
+    .unwrap();
+    let good = serde_json::to_value(&signed.model).unwrap();
     let refuse = |name: &str, mutate: &dyn Fn(&mut serde_json::Value)| {
         let mut v = good.clone();
         mutate(&mut v);
@@ -374,7 +391,24 @@ fn the_run_command_reads_a_model_as_another_form_or_refuses_with_exit_2() {
             .output()
             .unwrap()
     };
-    assert!(run(&["--sigma-form", "signed-semi"]).status.success());
+    let dir = tempfile::tempdir().unwrap();
+    let signed = dir.path().join("signed.json");
+    train_form_from(
+        &blendchair::learning::synthetic::demos(4, 80, 2),
+        Form::Signed,
+        Components::Fixed(3),
+        &gmm::EmParams::default(),
+    )
+    .unwrap()
+    .model
+    .save(&signed)
+    .unwrap();
+    let signed = signed.to_str().unwrap();
+    assert!(
+        run(&["--model", signed, "--sigma-form", "signed-semi"])
+            .status
+            .success()
+    );
     assert!(
         run(&["--model", SHIPPED_PAPER, "--sigma-form", "total-variance"])
             .status
@@ -452,4 +486,43 @@ fn the_mirrored_proximity_form_narrows_toward_either_wall_and_is_seed_stable() {
     }
     let change = max_relative_change(&m, &fit(2));
     assert!(change < 0.10, "seed 2: σ moves by {:.1} %", 100.0 * change);
+}
+
+#[test]
+fn the_default_form_wins_leave_one_scene_out_cross_validation_at_the_papers_k() {
+    // The rule of `Form::DEFAULT`: the best held-out ln p(ω | x) at K = 3 among the forms
+    // that were the earlier winners (signed, floored-total) and the spread forms.
+    let params = CvParams {
+        fixed_k: 3,
+        more_ks: vec![],
+        bic: None,
+        forms: vec![
+            Form::Signed,
+            Form::FlooredTotal,
+            Form::Spread,
+            Form::MirroredSpread,
+        ],
+        diagnostics: false,
+        ..CvParams::default()
+    };
+    let table = cross_validate(&DEMOS, &params).unwrap();
+    let w = table.winner().unwrap();
+    assert!(w.forms.contains(&Form::DEFAULT), "{}", table.to_text());
+    assert_eq!(w.ks, vec![3; 4], "{}", table.to_text());
+}
+
+#[test]
+fn a_spread_model_file_with_another_layout_is_refused_with_its_place() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut v = serde_json::to_value(ModelFile::load(SHIPPED).unwrap()).unwrap();
+    assert_eq!(
+        v["feature_names"],
+        serde_json::json!(["d_l", "d_f", "d_r", "v_x", "s_l", "s_r"])
+    );
+    v["feature_names"] = serde_json::json!(blendchair::learning::FEATURE_NAMES);
+    let path = dir.path().join("bad.json");
+    std::fs::write(&path, serde_json::to_string(&v).unwrap()).unwrap();
+    let e = load_model(&path, None).unwrap_err();
+    assert_eq!(e.place, "feature_names", "{e}");
+    assert!(e.to_string().contains("s_l"), "{e}");
 }

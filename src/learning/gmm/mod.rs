@@ -73,12 +73,16 @@ pub struct EmParams {
     /// Capped at the number of distinct samples.
     pub components: usize,
     /// Number of independent k-means++ initialisations; the fit with the highest
-    /// log-likelihood is kept (scikit-learn's `n_init`). Default 48: on the shipped
+    /// log-likelihood is kept (scikit-learn's `n_init`). Default 100: on the shipped
     /// demonstrations (signed form, K = 3) the optimum EM reaches depends on where it starts
     /// — with 4 restarts six seeds ended 6,000 nats apart (−12,237 to −18,442), with 16 still
     /// 6,200 apart, with 48 within 450 (−12,191 to −12,639; the best solutions put a
-    /// component on the features' cap, d_l = 3 m, which few initialisations find). Screening
-    /// keeps that cheap.
+    /// component on the features' cap, d_l = 3 m, which few initialisations find). The
+    /// mirrored spread form (K = 3) needs more: with 48 restarts seeds 2–4 of 0–5 ended at
+    /// −16,084 or −14,531 against −12,959 (even when every restart ran to convergence), with
+    /// 100 restarts 15 of seeds 0–15 reached −12,959 (seed 12: −16,084), with 120 or more
+    /// (screening 10 or 20) every seed of 0–5 did. Screening keeps that cheap (a 6,670-sample
+    /// fit in about 0.45 s here).
     pub restarts: usize,
     /// Seed of the random stream (`ChaCha8Rng`) that drives the initialisations. Default 0.
     pub seed: u64,
@@ -112,7 +116,7 @@ impl Default for EmParams {
     fn default() -> Self {
         Self {
             components: 3,
-            restarts: 48,
+            restarts: 100,
             seed: 0,
             kmeans_iterations: 5,
             screening_iterations: 20,
