@@ -434,7 +434,18 @@ mod tests {
                 f.signed_fit().is_some(),
                 f.representation() == Representation::Signed
             );
+            assert_eq!(
+                f.spread_fit().is_some(),
+                f.representation() == Representation::Spread
+            );
         }
+        // A spread model reads only as itself.
+        assert!(Form::MirroredSpread.read_as(Form::Spread).is_err());
+        assert!(Form::Spread.read_as(Form::Signed).is_err());
+        assert_eq!(
+            Form::MirroredSpread.read_as(Form::MirroredSpread),
+            Ok(Form::MirroredSpread)
+        );
     }
 
     #[test]

@@ -130,6 +130,9 @@ pub struct Costmap {
     detail: Vec<u16>,
     /// Squared distance to the nearest lethal cell centre, in cells².
     dist2: Vec<f32>,
+    /// Its square root, cells: the planner's footprint clearance reads it a few hundred
+    /// thousand times per costmap revision ([`crate::planner::dwa::FootprintClearance`]).
+    dist: Vec<f32>,
     /// Cost by squared cell distance, for distances up to the inflation radius.
     lut: Vec<u8>,
     scratch_f: Vec<f32>,
@@ -163,6 +166,7 @@ impl Costmap {
             costs: Vec::new(),
             detail: Vec::new(),
             dist2: Vec::new(),
+            dist: Vec::new(),
             lut: Vec::new(),
             scratch_f: Vec::new(),
             scratch_v: Vec::new(),
@@ -263,6 +267,8 @@ impl Costmap {
                 NO_INFORMATION
             };
         }
+        self.dist.clear();
+        self.dist.extend(self.dist2.iter().map(|d2| d2.sqrt()));
         self.revision = NEXT_REVISION.fetch_add(1, Ordering::Relaxed);
     }
 
@@ -321,6 +327,12 @@ impl Costmap {
         &self.dist2
     }
 
+    /// Distances from each cell centre to the nearest lethal cell centre, in cells (the
+    /// square roots of [`Self::distances_squared`]), row-major.
+    pub fn distances(&self) -> &[f32] {
+        &self.dist
+    }
+
     /// [`Self::distance_to_lethal`] by storage index.
     pub fn distance_to_lethal_index(&self, i: usize) -> f32 {
         self.dist2[i].sqrt() * self.geom.resolution
@@ -363,6 +375,35 @@ pub fn inflation_cost(d: f32, inscribed_radius: f32, params: &CostmapParams) -> 
     } else {
         FREE
     }
+}
+
+/// The exact squared Euclidean distance (cells², centre to centre) from every cell of a
+/// `w × h` row-major grid to the nearest cell `i` with `seed(i)`; infinity everywhere when
+/// there is none. The same two separable passes as [`Costmap::update`]'s lethal distances.
+pub(crate) fn squared_distance_transform(
+    w: usize,
+    h: usize,
+    seed: impl Fn(usize) -> bool,
+) -> Vec<f32> {
+    let mut d2: Vec<f32> = (0..w * h)
+        .map(|i| if seed(i) { 0.0 } else { f32::INFINITY })
+        .collect();
+    let m = w.max(h);
+    let (mut g, mut v, mut z) = (vec![0.0f32; m], vec![0usize; m], vec![0.0f32; m + 1]);
+    let mut col = vec![0.0f32; h];
+    for x in 0..w {
+        for (y, c) in col.iter_mut().enumerate() {
+            *c = d2[y * w + x];
+        }
+        edt_1d(&mut col, &mut g, &mut v, &mut z);
+        for (y, c) in col.iter().enumerate() {
+            d2[y * w + x] = *c;
+        }
+    }
+    for y in 0..h {
+        edt_1d(&mut d2[y * w..(y + 1) * w], &mut g, &mut v, &mut z);
+    }
+    d2
 }
 
 /// In-place 1-D squared distance transform of sampled function `f` (0 at seeds, infinity

@@ -65,6 +65,11 @@ pub struct FootprintChecker {
     detail: Vec<u16>,
     /// Squared distance from each cell centre to the nearest lethal cell centre, cells².
     dist2: Vec<f32>,
+    /// The same to the nearest unknown cell centre (the first tier of
+    /// [`Self::enters_unknown_at`]).
+    unknown_dist2: Vec<f32>,
+    /// The footprint's circumscribed radius, cells.
+    circumscribed: f32,
     /// Half extents of the padded footprint.
     pub(crate) half: Vec2,
     /// Half the spacing of the three covering circles.
@@ -126,6 +131,10 @@ impl FootprintChecker {
                 Vec::new()
             },
             dist2: costmap.distances_squared().to_vec(),
+            unknown_dist2: crate::perception::costmap::squared_distance_transform(w, h, |i| {
+                costs[i] == NO_INFORMATION
+            }),
+            circumscribed: half_extents.length() * inv,
             half: half_extents,
             cover_half_step: half_extents.x / 3.0,
             clear_all2: circumscribed * circumscribed,
@@ -175,7 +184,20 @@ impl FootprintChecker {
     /// Whether the footprint at a position and unit heading overlaps a cell never observed
     /// (cost `NO_INFORMATION`) or reaches off the window.
     pub fn enters_unknown_at(&self, p: Vec2, heading: Vec2) -> bool {
-        let u = self.geom.to_cell_units(p);
+        let g = &self.geom;
+        let u = g.to_cell_units(p);
+        // First tier, exact as the lethal one in `collides_at`: a footprint whose
+        // circumscribed circle lies on the window and whose cell is farther than that circle
+        // plus a cell diagonal from every unknown cell overlaps none (the scan below would
+        // find nothing). Most poses of a rollout in observed space end here.
+        let (w, h) = (g.size.x as f32, g.size.y as f32);
+        let r = self.circumscribed + 1e-3;
+        if u.x - r >= 0.0 && u.y - r >= 0.0 && u.x + r < w && u.y + r < h {
+            let (cx, cy) = (floor_i32(u.x), floor_i32(u.y));
+            if self.unknown_dist2[(cy * g.size.x as i32 + cx) as usize] > self.clear_all2 {
+                return false;
+            }
+        }
         self.overlaps(&self.next_unknown, None, u, heading)
             .unwrap_or(true)
     }
@@ -361,7 +383,9 @@ impl FootprintClearance {
     /// cell return `cap` without sampling.
     pub fn clearance_at(&self, costmap: &Costmap, p: Vec2, heading: Vec2, cap: f32) -> f32 {
         let g = costmap.geometry();
-        let d2 = costmap.distances_squared();
+        // The distances themselves (cells), computed once per costmap update: the same
+        // square roots as taking them here, without four per outline sample.
+        let d = costmap.distances();
         let (w, h) = (g.size.x as i32, g.size.y as i32);
         let res = g.resolution;
         let u = g.to_cell_units(p);
@@ -369,7 +393,7 @@ impl FootprintClearance {
         if cx >= 0 && cy >= 0 && cx < w && cy < h {
             // Every point of the rectangle is within the circumscribed radius of the centre,
             // and the centre within a half cell diagonal of its cell's centre.
-            let lower = d2[(cy * w + cx) as usize].sqrt() * res
+            let lower = d[(cy * w + cx) as usize] * res
                 - self.circumscribed
                 - std::f32::consts::FRAC_1_SQRT_2 * res;
             if lower >= cap {
@@ -378,7 +402,7 @@ impl FootprintClearance {
         }
         let dist = |x: i32, y: i32| -> f32 {
             let (x, y) = (x.clamp(0, w - 1), y.clamp(0, h - 1));
-            d2[(y * w + x) as usize].sqrt()
+            d[(y * w + x) as usize]
         };
         let inv = 1.0 / res;
         let (fwd, left) = (heading * inv, heading.perp() * inv);
@@ -678,6 +702,65 @@ mod tests {
             if brute { hits += 1 } else { misses += 1 }
         }
         assert!(hits > 300 && misses > 300, "{hits} hits, {misses} misses");
+    }
+
+    /// The unknown check's first tier (the distance to the nearest unknown cell) changes no
+    /// answer: against the row scan alone, on a window observed only in a sector in front of
+    /// the sensor, at poses inside, across and off the observed region.
+    #[test]
+    fn the_unknown_check_agrees_with_its_scan_alone() {
+        use glam::Vec3;
+        let mut grid = OccupancyGrid::new(OccupancyParams::default(), Vec2::ZERO).unwrap();
+        // A fan of returns 2.2 m ahead over ±50°, from the window's centre: the cells along
+        // the rays are observed free, the arc occupied, the rest never observed.
+        let fan: Vec<Vec3> = (0..400)
+            .map(|i| {
+                let a = -0.87 + 1.74 * i as f32 / 399.0;
+                Vec3::new(2.2 * a.cos() - 0.4, 2.2 * a.sin(), 0.5)
+            })
+            .collect();
+        for _ in 0..3 {
+            grid.integrate_depth_detailed(Vec2::new(-0.4, 0.0), &fan, &[], None);
+        }
+        let costmap =
+            Costmap::from_grid(&grid, CostmapParams::default(), &ChairParams::default()).unwrap();
+        let half = ChairParams::default().half_extents() + Vec2::splat(0.02);
+        let checker = FootprintChecker::new(&costmap, half);
+        let g = *costmap.geometry();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let (mut blind, mut seen, mut tier) = (0, 0, 0);
+        for _ in 0..6000 {
+            let p = Vec2::new(rng.random_range(-3.2..3.2), rng.random_range(-3.2..3.2));
+            let h = Vec2::from_angle(rng.random_range(-3.2f32..3.2));
+            let u = g.to_cell_units(p);
+            let scan = checker
+                .overlaps(&checker.next_unknown, None, u, h)
+                .unwrap_or(true);
+            assert_eq!(
+                checker.enters_unknown_at(p, h),
+                scan,
+                "pose {p}, heading {h}"
+            );
+            if scan {
+                blind += 1
+            } else {
+                seen += 1
+            }
+            let (cx, cy) = (floor_i32(u.x), floor_i32(u.y));
+            let r = checker.circumscribed + 1e-3;
+            if u.x - r >= 0.0
+                && u.y - r >= 0.0
+                && u.x + r < g.size.x as f32
+                && u.y + r < g.size.y as f32
+                && checker.unknown_dist2[(cy * g.size.x as i32 + cx) as usize] > checker.clear_all2
+            {
+                tier += 1;
+            }
+        }
+        assert!(
+            blind > 500 && seen > 200 && tier > 100,
+            "{blind} blind, {seen} seen, {tier} by the tier"
+        );
     }
 
     /// With sub-cell detail, a lethal cell collides exactly where one of its recorded
