@@ -266,18 +266,10 @@ pub fn form_em_params(form: Form, params: &gmm::EmParams) -> gmm::EmParams {
         (form::Representation::Signed, _) => {
             signed::signed_em_params(params, form::OMEGA_RESOLUTION, form.inputs().resolutions())
         }
-        (form::Representation::Split, true) => {
-            let mut p = params.clone();
-            for j in OUTPUT_INDICES {
-                p.variance_floor[j] = form::OMEGA_RESOLUTION * form::OMEGA_RESOLUTION;
-            }
-            for (j, r) in INPUT_INDICES.iter().zip(form::INPUT_RESOLUTION) {
-                p.variance_floor[*j] = r * r;
-            }
-            p
-        }
-        (form::Representation::Split, false) => params.clone(),
-        (form::Representation::Spread, _) => {
+        // The floored split forms and the spread forms: the angular-speed resolution on the
+        // two outputs, the input space's resolutions on the inputs (a split form's inputs
+        // are the distances).
+        (form::Representation::Split, true) | (form::Representation::Spread, _) => {
             let mut p = params.clone();
             for j in OUTPUT_INDICES {
                 p.variance_floor[j] = form::OMEGA_RESOLUTION * form::OMEGA_RESOLUTION;
@@ -287,6 +279,7 @@ pub fn form_em_params(form: Form, params: &gmm::EmParams) -> gmm::EmParams {
             }
             p
         }
+        (form::Representation::Split, false) => params.clone(),
     }
 }
 

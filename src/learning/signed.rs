@@ -98,22 +98,38 @@ pub fn feature_names(inputs: InputSpace) -> [&'static str; SIGNED_DIM] {
 /// The mirror image of a 6-D sample: the reflection about the chair's heading swaps the
 /// sides (d_l ↔ d_r, ω_l ↔ ω_r, i.e. ω → −ω) and keeps d_f and v_x.
 pub fn mirror(s: &gmm::Sample) -> gmm::Sample {
-    [s[2], s[1], s[0], s[3], s[5], s[4]]
+    MIRROR.map(|j| s[j])
+}
+
+/// The permutation of the six learning dimensions that the reflection about the chair's
+/// heading makes: d_l ↔ d_r and the two outputs swap (ω_l ↔ ω_r, or s_l ↔ s_r in the spread
+/// layout); d_f and v_x stay.
+pub const MIRROR: [usize; 6] = [2, 1, 0, 3, 5, 4];
+
+/// The 6-D `samples` and, when `fit` is mirrored, their mirror images after them, with the
+/// inputs mapped into the fit's space and the outputs (columns 4, 5) kept: what the signed
+/// and the spread fits are fitted to, before a signed fit folds its two outputs into ω.
+pub fn fit_space_samples(
+    samples: &[gmm::Sample],
+    fit: FitSpace,
+) -> impl Iterator<Item = gmm::Sample> + '_ {
+    let mirrored = fit.mirrored.then(|| samples.iter().map(mirror));
+    samples
+        .iter()
+        .copied()
+        .chain(mirrored.into_iter().flatten())
+        .map(move |s| {
+            let x = fit.inputs.apply([s[0], s[1], s[2], s[3]]);
+            [x[0], x[1], x[2], x[3], s[4], s[5]]
+        })
 }
 
 /// The 5-D samples a signed fit `fit` is fitted to: the demonstrated 6-D `samples` (and,
 /// when mirrored, their mirror images after them), signed, with the inputs mapped into the
 /// fit's space.
 pub fn fit_samples(samples: &[gmm::Sample], fit: FitSpace) -> Vec<SignedSample> {
-    let mirrored = fit.mirrored.then(|| samples.iter().map(mirror));
-    samples
-        .iter()
-        .copied()
-        .chain(mirrored.into_iter().flatten())
-        .map(|s| {
-            let x = fit.inputs.apply([s[0], s[1], s[2], s[3]]);
-            [x[0], x[1], x[2], x[3], s[4] - s[5]]
-        })
+    fit_space_samples(samples, fit)
+        .map(|s| [s[0], s[1], s[2], s[3], s[4] - s[5]])
         .collect()
 }
 

@@ -138,24 +138,11 @@ pub fn spread_samples(demos: &[Demo], window_m: f64) -> Vec<gmm::Sample> {
 /// The 6-D samples a spread fit `fit` is fitted to: the spread `samples` (and, when
 /// mirrored, their mirror images after them) with the inputs mapped into the fit's space.
 pub fn fit_samples(samples: &[gmm::Sample], fit: FitSpace) -> Vec<gmm::Sample> {
-    let mirrored = fit.mirrored.then(|| samples.iter().map(signed::mirror));
-    samples
-        .iter()
-        .copied()
-        .chain(mirrored.into_iter().flatten())
-        .map(|s| {
-            let x = fit.inputs.apply([s[0], s[1], s[2], s[3]]);
-            [x[0], x[1], x[2], x[3], s[4], s[5]]
-        })
-        .collect()
+    signed::fit_space_samples(samples, fit).collect()
 }
 
-/// The permutation of the six spread dimensions that the reflection about the chair's heading
-/// makes: d_l ↔ d_r and s_l ↔ s_r (d_f and v_x stay).
-const MIRROR: [usize; 6] = [2, 1, 0, 3, 5, 4];
-
 /// The mixture together with its mirror image: each component and its reflection
-/// ([`MIRROR`]), each with half its prior. A mixture fitted to mirrored demonstrations and
+/// ([`signed::MIRROR`]: d_l ↔ d_r, s_l ↔ s_r), each with half its prior. A mixture fitted to mirrored demonstrations and
 /// its mirror image fit those (symmetric) data equally well, and so does their average — at
 /// least as well as either, by Jensen's inequality — which is symmetric by construction, so
 /// σ_l and σ_r swap exactly when the place is mirrored and two EM runs that found twin optima
@@ -171,8 +158,8 @@ pub fn symmetrised(gmm: &Gmm) -> Result<Gmm, LearningError> {
         means.push(m);
         covs.push(cov);
         priors.push(0.5 * gmm.priors()[c]);
-        means.push(MIRROR.map(|j| m[j]));
-        covs.push(MIRROR.map(|r| MIRROR.map(|s| cov[r][s])));
+        means.push(signed::MIRROR.map(|j| m[j]));
+        covs.push(signed::MIRROR.map(|r| signed::MIRROR.map(|s| cov[r][s])));
     }
     Gmm::new(priors, means, covs)
 }

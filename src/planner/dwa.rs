@@ -66,8 +66,9 @@ pub struct FootprintChecker {
     /// Squared distance from each cell centre to the nearest lethal cell centre, cells².
     dist2: Vec<f32>,
     /// The same to the nearest unknown cell centre (the first tier of
-    /// [`Self::enters_unknown_at`]).
-    unknown_dist2: Vec<f32>,
+    /// [`Self::enters_unknown_at`]), computed on its first call: the safety layers' checkers
+    /// never ask.
+    unknown_dist2: std::sync::OnceLock<Vec<f32>>,
     /// The footprint's circumscribed radius, cells.
     circumscribed: f32,
     /// Half extents of the padded footprint.
@@ -131,9 +132,7 @@ impl FootprintChecker {
                 Vec::new()
             },
             dist2: costmap.distances_squared().to_vec(),
-            unknown_dist2: crate::perception::costmap::squared_distance_transform(w, h, |i| {
-                costs[i] == NO_INFORMATION
-            }),
+            unknown_dist2: std::sync::OnceLock::new(),
             circumscribed: half_extents.length() * inv,
             half: half_extents,
             cover_half_step: half_extents.x / 3.0,
@@ -194,12 +193,24 @@ impl FootprintChecker {
         let r = self.circumscribed + 1e-3;
         if u.x - r >= 0.0 && u.y - r >= 0.0 && u.x + r < w && u.y + r < h {
             let (cx, cy) = (floor_i32(u.x), floor_i32(u.y));
-            if self.unknown_dist2[(cy * g.size.x as i32 + cx) as usize] > self.clear_all2 {
+            if self.unknown_distances2()[(cy * g.size.x as i32 + cx) as usize] > self.clear_all2 {
                 return false;
             }
         }
         self.overlaps(&self.next_unknown, None, u, heading)
             .unwrap_or(true)
+    }
+
+    /// [`Self::unknown_dist2`], computed once. A cell is unknown where its "next unknown
+    /// cell" entry is its own column.
+    fn unknown_distances2(&self) -> &[f32] {
+        self.unknown_dist2.get_or_init(|| {
+            let w = self.geom.size.x as usize;
+            let h = self.geom.size.y as usize;
+            crate::perception::costmap::squared_distance_transform(w, h, |i| {
+                self.next_unknown[i] as usize == i % w
+            })
+        })
     }
 
     /// Whether the footprint centred at `u` (cell units) overlaps a cell flagged in `table`
@@ -752,7 +763,8 @@ mod tests {
                 && u.y - r >= 0.0
                 && u.x + r < g.size.x as f32
                 && u.y + r < g.size.y as f32
-                && checker.unknown_dist2[(cy * g.size.x as i32 + cx) as usize] > checker.clear_all2
+                && checker.unknown_distances2()[(cy * g.size.x as i32 + cx) as usize]
+                    > checker.clear_all2
             {
                 tier += 1;
             }
