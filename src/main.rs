@@ -59,6 +59,17 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // Like any Unix filter, end quietly when the reader of stdout goes away (`… | head`):
+    // Rust's runtime ignores SIGPIPE, so every `println!` after the reader closed panicked
+    // with exit code 101. Not for the ROS 2 nodes, whose sockets must see EPIPE as an error.
+    #[cfg(unix)]
+    if !matches!(cli.command, Command::Ros2(_)) {
+        // SAFETY: `signal` with SIG_DFL installs no handler code; it is called before any
+        // other thread exists.
+        unsafe {
+            libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+        }
+    }
     let result = match &cli.command {
         // Refused before the campaign runs, not after.
         Command::Evaluate(a) if a.frames && !cfg!(feature = "render") => Err(cli::MissingFeature {

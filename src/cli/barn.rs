@@ -28,8 +28,90 @@ pub struct BarnArgs {
     /// Write no failure maps.
     #[arg(long)]
     pub no_figures: bool,
+    /// Also run shared control in clutter: each world with every user of `--users`, each
+    /// blender of `--blend` mixing the user with the planner toward the goal; `shared.csv`
+    /// (the evaluation's metrics rows, `scene` = `world_N`) and a section of `summary.md`.
+    #[arg(long)]
+    pub shared: bool,
+    /// Blenders of the shared-control runs (`user`: the user alone, the reference).
+    #[arg(long, num_args = 1.., default_values = ["variance", "constant", "distance", "user"])]
+    pub blend: Vec<String>,
+    /// Users of the shared-control runs, each asking for assistance from the start. BARN's
+    /// worlds have no doorway, so the stress users hold the stick over `@always`.
+    #[arg(long, num_args = 1.., default_values = ["cooperative", "tremor", "hard-left@always", "hard-right@always"])]
+    pub users: Vec<String>,
+    /// The variance blender's model.
+    #[arg(long, default_value = "assets/model.json")]
+    pub model: PathBuf,
+    /// Demonstrations, for the constant-σ blender's σ (their overall ω spread).
+    #[arg(long, default_value = "assets/demos")]
+    pub demos: PathBuf,
+    /// Shared-control runs with the safety guard on (default off: the paper's method).
+    #[arg(long)]
+    pub guard: bool,
+    /// Shared-control runs with the collision monitor on (default off).
+    #[arg(long)]
+    pub monitor: bool,
     #[command(flatten)]
     pub config: super::ConfigArg,
+}
+
+/// The shared-control matrix the flags describe (checked before anything runs).
+fn shared_matrix(
+    args: &BarnArgs,
+    config: &blendchair::config::Config,
+) -> anyhow::Result<barn::SharedMatrix> {
+    use blendchair::blend::BlendMode;
+    use blendchair::input::{HumanStyle, StressTiming, UserKind, UserSpec};
+    let blends = args
+        .blend
+        .iter()
+        .map(|b| BlendMode::parse(b).map_err(|m| InputError::value("--blend", m)))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut users = Vec::new();
+    for u in &args.users {
+        let spec = UserSpec::parse(u, Some(Some(0.0)), None, None)?;
+        if matches!(
+            spec.kind,
+            UserKind::Human(HumanStyle::Stress {
+                timing: StressTiming::During(_),
+                ..
+            })
+        ) {
+            return Err(InputError::value(
+                "--users",
+                format!(
+                    "`{u}`: BARN's worlds have no doorway, so a stress timing of a traversal phase never holds the stick over; use @always"
+                ),
+            )
+            .into());
+        }
+        if matches!(spec.kind, UserKind::Replay(_) | UserKind::Waypoints(_)) {
+            return Err(InputError::value(
+                "--users",
+                format!(
+                    "`{u}` needs per-world input; BARN's runs take scripted or human-like users"
+                ),
+            )
+            .into());
+        }
+        users.push(spec);
+    }
+    let mut assist = crate::cli::run::assist_config("variance", &args.model, "detector", None)?;
+    config.assist.apply(&mut assist);
+    let demos = blendchair::learning::demo::load_demo_dir(&args.demos)?;
+    if let Some(spread) =
+        blendchair::eval::stats::omega_spread(&blendchair::learning::demo::samples(&demos))
+    {
+        assist.blend.constant_sigma = spread as f32;
+    }
+    assist.guard = args.guard;
+    assist.monitor = args.monitor;
+    Ok(barn::SharedMatrix {
+        blends,
+        users,
+        assist,
+    })
 }
 
 pub fn run(args: &BarnArgs) -> anyhow::Result<()> {
@@ -42,6 +124,11 @@ pub fn run(args: &BarnArgs) -> anyhow::Result<()> {
     let robot = args.config.robot()?;
     let config = args.config.load()?;
     let protocol = BarnProtocol::default();
+    let matrix = if args.shared {
+        Some(shared_matrix(args, &config)?)
+    } else {
+        None
+    };
     let found = barn::find_worlds(&args.worlds, &args.paths, args.limit)?;
     let t0 = Instant::now();
     let worlds = found
@@ -80,7 +167,25 @@ pub fn run(args: &BarnArgs) -> anyhow::Result<()> {
                 .with_context(|| format!("writing {}", png.display()))?;
         }
     }
-    let md = barn::summary_markdown(&runs, robot.name(), config.chair.width);
+    let mut md = barn::summary_markdown(&runs, robot.name(), config.chair.width);
+    if let Some(matrix) = &matrix {
+        let shared = barn::run_shared(
+            &worlds,
+            matrix,
+            &protocol,
+            &std::sync::Arc::new(config.clone()),
+        );
+        let rows: Vec<_> = shared.iter().map(|r| r.metrics.clone()).collect();
+        let path = args.out.join("shared.csv");
+        blendchair::eval::report::write_metrics(&path, &rows)
+            .with_context(|| format!("writing {}", path.display()))?;
+        md.push_str(&barn::shared_markdown(
+            &barn::shared_cells(&shared, matrix),
+            robot.name(),
+            matrix.assist.guard,
+            matrix.assist.monitor,
+        ));
+    }
     let summary = args.out.join("summary.md");
     blendchair::error::write_atomically(&summary, md.as_bytes())
         .with_context(|| format!("writing {}", summary.display()))?;

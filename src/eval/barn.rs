@@ -25,10 +25,12 @@ use rayon::prelude::*;
 use crate::blend::BlendMode;
 use crate::config::Config;
 use crate::error::InputError;
+use crate::eval::episode::{Arrival, EpisodeMetrics, EpisodeSpec, Failure, run_episode_to};
+use crate::eval::stats::{Interval, mean_ci, proportion_ci};
 use crate::geom::Pose2;
 use crate::input::UserSpec;
 use crate::scene::{Footprint, Scene, SolidKind, StartPose, gazebo};
-use crate::sim::{DoorwaySource, Sim, SimConfig};
+use crate::sim::{AssistConfig, DoorwaySource, Sim, SimConfig};
 
 /// The protocol's numbers (BARN's `run.py`, as `../shared/barn/README.md` states them).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -370,16 +372,22 @@ pub fn load_world(
 /// field reaches it through the costmap window's edge).
 pub fn sim_config(protocol: &BarnProtocol, config: &Config, seed: u64) -> SimConfig {
     let mut s = config.sim_config();
+    s.assist.mode = BlendMode::Planner;
+    s.assist.model = None;
+    aim_at_goal(protocol, &mut s.assist);
+    s.seed = seed;
+    s
+}
+
+/// Gives `assist` the protocol's goal instead of a doorway ([`DoorwaySource::Goal`], heading
+/// along the start-to-goal line) and widens the planner's goal range to reach it.
+pub fn aim_at_goal(protocol: &BarnProtocol, assist: &mut AssistConfig) {
     let goal = protocol.goal();
     let start = Vec2::new(protocol.start.0, protocol.start.1);
     let heading = (goal - start).to_angle();
-    s.assist.mode = BlendMode::Planner;
-    s.assist.model = None;
-    s.assist.doorway_source = DoorwaySource::Goal(Pose2::new(goal.x, goal.y, heading));
+    assist.doorway_source = DoorwaySource::Goal(Pose2::new(goal.x, goal.y, heading));
     let reach = start.distance(goal) + 2.0;
-    s.assist.planner.max_goal_distance = s.assist.planner.max_goal_distance.max(reach);
-    s.seed = seed;
-    s
+    assist.planner.max_goal_distance = assist.planner.max_goal_distance.max(reach);
 }
 
 /// Runs one world once.
@@ -583,6 +591,234 @@ pub fn summary_markdown(runs: &[BarnRun], robot: &str, width_m: f32) -> String {
          same conditions: here a depth camera and side IR sensors instead of a 270° lidar, \
          this project's planner and costmap, rapier2d physics in the plane.\n",
     );
+    md
+}
+
+/// Shared control in clutter (beyond BARN's protocol): the same worlds and start, a user
+/// model driving and asking for assistance from the start, each blender mixing it with the
+/// planner toward the protocol's goal (given, as in the planner-only runs, instead of a
+/// detected doorway). The runs are the evaluation's episodes ([`crate::eval::episode`]):
+/// collisions are counted over the whole run (the chair drives on after a contact, each
+/// collision attributed to whoever drove), with authority, β and the failure class; a run
+/// ends reached at BARN's 1 m from the goal, stuck, or at BARN's 100 s.
+#[derive(Debug, Clone)]
+pub struct SharedMatrix {
+    /// The blenders compared.
+    pub blends: Vec<BlendMode>,
+    /// The user models (each asking for assistance from the start).
+    pub users: Vec<UserSpec>,
+    /// The assistance: the model, the constant σ, guard, monitor and every parameter; its
+    /// mode and goal are set per run.
+    pub assist: AssistConfig,
+}
+
+/// One shared-control run.
+#[derive(Debug, Clone)]
+pub struct SharedRun {
+    /// BARN's index of the world.
+    pub world: u32,
+    /// The episode's metrics row (`scene` is `world_N`).
+    pub metrics: EpisodeMetrics,
+}
+
+/// The seed of world `world`'s runs with user `user` (an index into the matrix's users):
+/// the same for every blender, so the blenders meet the same user draws.
+pub fn shared_seed(world: u32, user: usize) -> u64 {
+    u64::from(world) * 1_000 + 500 + user as u64
+}
+
+/// Runs the matrix on every world (worlds × users × blenders, side by side with rayon);
+/// results in (world, user, blender) order whatever the threads.
+pub fn run_shared(
+    worlds: &[BarnWorld],
+    matrix: &SharedMatrix,
+    protocol: &BarnProtocol,
+    config: &Arc<Config>,
+) -> Vec<SharedRun> {
+    let mut jobs = Vec::new();
+    for (w, world) in worlds.iter().enumerate() {
+        for (u, user) in matrix.users.iter().enumerate() {
+            for &blend in &matrix.blends {
+                let mut assist = AssistConfig {
+                    mode: blend,
+                    ..matrix.assist.clone()
+                };
+                aim_at_goal(protocol, &mut assist);
+                let spec = EpisodeSpec {
+                    scene: world.scene.clone(),
+                    start_index: 0,
+                    start: Pose2::new(protocol.start.0, protocol.start.1, protocol.start.2),
+                    blend,
+                    user: user.clone(),
+                    seed: shared_seed(world.index, u),
+                    assist,
+                    config: config.clone(),
+                };
+                jobs.push((w, spec));
+            }
+        }
+    }
+    let params = crate::config::EpisodeParams {
+        timeout: protocol.timeout_s,
+        ..config.evaluation
+    };
+    let arrival = Arrival {
+        at: protocol.goal(),
+        radius: protocol.goal_radius,
+    };
+    jobs.into_par_iter()
+        .map(|(w, spec)| {
+            let mut metrics = run_episode_to(&spec, &params, arrival);
+            metrics.scene = format!("world_{}", worlds[w].index);
+            // The user alone has no assistance to find a goal: not reaching it is running
+            // out of time, not "no doorway".
+            if spec.blend == BlendMode::User && metrics.failure == Some(Failure::NoDoorway) {
+                metrics.failure = Some(Failure::Timeout);
+            }
+            SharedRun {
+                world: worlds[w].index,
+                metrics,
+            }
+        })
+        .collect()
+}
+
+/// One (blender, user) cell of the shared-control summary.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SharedCell {
+    pub blend: String,
+    pub user: String,
+    /// Runs that ran (a run that failed to start is counted in `errors`).
+    pub runs: usize,
+    pub errors: usize,
+    /// Reached within 1 m with no collision on the way.
+    pub success: Option<Interval>,
+    /// Runs with at least one collision, whoever drove.
+    pub collided: Option<Interval>,
+    /// Runs with a collision while the planner or a blend drove (not the user alone).
+    pub collided_assisted: Option<Interval>,
+    /// Collisions per run.
+    pub collisions_per_run: f64,
+    /// Mean authority over the runs that have one (the user disagreed with the planner).
+    pub authority: Option<Interval>,
+    /// Mean β over the runs that blended.
+    pub mean_beta: Option<f64>,
+    /// Failure classes and their counts, by name.
+    pub failures: Vec<(String, usize)>,
+}
+
+/// The summary's cells, in the matrix's (blender, user) order.
+pub fn shared_cells(runs: &[SharedRun], matrix: &SharedMatrix) -> Vec<SharedCell> {
+    let mut cells = Vec::new();
+    for &blend in &matrix.blends {
+        for user in &matrix.users {
+            let (b, u) = (blend.name().to_string(), user.name());
+            let all: Vec<&EpisodeMetrics> = runs
+                .iter()
+                .map(|r| &r.metrics)
+                .filter(|m| m.blend == b && m.user == u)
+                .collect();
+            let ran: Vec<&&EpisodeMetrics> = all.iter().filter(|m| m.error.is_empty()).collect();
+            let seed = 16;
+            let mut failures: Vec<(String, usize)> = Vec::new();
+            for m in &ran {
+                if let Some(f) = m.failure {
+                    match failures.iter_mut().find(|(n, _)| n == f.name()) {
+                        Some(e) => e.1 += 1,
+                        None => failures.push((f.name().to_string(), 1)),
+                    }
+                }
+            }
+            failures.sort();
+            let betas: Vec<f64> = ran
+                .iter()
+                .map(|m| f64::from(m.mean_beta))
+                .filter(|x| x.is_finite())
+                .collect();
+            cells.push(SharedCell {
+                runs: ran.len(),
+                errors: all.len() - ran.len(),
+                success: proportion_ci(ran.iter().map(|m| m.success), seed),
+                collided: proportion_ci(ran.iter().map(|m| m.collisions > 0), seed),
+                collided_assisted: proportion_ci(
+                    ran.iter()
+                        .map(|m| m.collisions_planner + m.collisions_blend > 0),
+                    seed,
+                ),
+                collisions_per_run: if ran.is_empty() {
+                    f64::NAN
+                } else {
+                    ran.iter().map(|m| m.collisions as f64).sum::<f64>() / ran.len() as f64
+                },
+                authority: mean_ci(ran.iter().filter_map(|m| m.authority.map(f64::from)), seed),
+                mean_beta: (!betas.is_empty())
+                    .then(|| betas.iter().sum::<f64>() / betas.len() as f64),
+                failures,
+                blend: b,
+                user: u,
+            });
+        }
+    }
+    cells
+}
+
+/// The shared-control summary as Markdown (a section after the planner-only summary).
+pub fn shared_markdown(cells: &[SharedCell], robot: &str, guard: bool, monitor: bool) -> String {
+    let on = |b: bool| if b { "on" } else { "off" };
+    let mut md = format!(
+        "\n## Shared control in clutter: robot `{robot}`, guard {}, collision monitor {}\n\n\
+         Each world from BARN's start, the user asking for assistance from the start, the \
+         blender mixing the user with the planner toward BARN's goal (given). A run ends \
+         reached within 1 m of the goal, stuck, or at 100 s; collisions are counted over the \
+         whole run (the robot drives on after a contact) and attributed to whoever drove. \
+         Success = reached with no collision. 95 % bootstrap intervals; a rate of 0 has the \
+         one-sided upper bound 3/n beside it. Authority = mean |ω_exec − ω_P| / |ω_H − ω_P| \
+         over the ticks the user disagrees with the planner (1 = the user's turn executed).\n\n\
+         | blender | user | runs | success | runs with a collision | … while planner or blend drove | collisions per run | authority | mean β | failures |\n\
+         |---|---|---|---|---|---|---|---|---|---|\n",
+        on(guard),
+        on(monitor)
+    );
+    let rate = |i: &Option<Interval>| match i {
+        Some(i) if i.estimate == 0.0 => {
+            format!("0 (≤ {:.3})", Interval::rule_of_three(i.n))
+        }
+        Some(i) => format!("{:.3} [{:.3}, {:.3}]", i.estimate, i.lo, i.hi),
+        None => "—".into(),
+    };
+    for c in cells {
+        let failures = if c.failures.is_empty() {
+            "—".to_string()
+        } else {
+            c.failures
+                .iter()
+                .map(|(n, k)| format!("{n} {k}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        md.push_str(&format!(
+            "| {} | {} | {}{} | {} | {} | {} | {:.2} | {} | {} | {} |\n",
+            c.blend,
+            c.user,
+            c.runs,
+            if c.errors > 0 {
+                format!(" ({} failed to start)", c.errors)
+            } else {
+                String::new()
+            },
+            rate(&c.success),
+            rate(&c.collided),
+            rate(&c.collided_assisted),
+            c.collisions_per_run,
+            c.authority
+                .map(|a| format!("{:.3} [{:.3}, {:.3}]", a.estimate, a.lo, a.hi))
+                .unwrap_or_else(|| "—".into()),
+            c.mean_beta
+                .map(|b| format!("{b:.3}"))
+                .unwrap_or_else(|| "—".into()),
+            failures
+        ));
+    }
     md
 }
 

@@ -255,8 +255,25 @@ pub fn run_episode_observed(
     p: &EpisodeParams,
     observe: &mut dyn FnMut(&Sim),
 ) -> (EpisodeMetrics, Trace) {
-    let (m, trace, _) = run(spec, p, observe, false);
+    let (m, trace, _) = run(spec, p, observe, false, None);
     (m, trace)
+}
+
+/// Where an episode with a given goal ends, reached: the chair's centre within `radius` of
+/// `at` (BARN's rule, [`crate::eval::barn`]), whoever drives — the `user` blender runs no
+/// planner, so its assistance never reports the goal reached.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Arrival {
+    /// The goal's position, world frame, m.
+    pub at: glam::Vec2,
+    /// How near counts as arrived, m.
+    pub radius: f32,
+}
+
+/// [`run_episode`] that also ends, reached, on `arrival` (as well as on the assistance's
+/// own goal reached).
+pub fn run_episode_to(spec: &EpisodeSpec, p: &EpisodeParams, arrival: Arrival) -> EpisodeMetrics {
+    run(spec, p, &mut |_| {}, false, Some(arrival)).0
 }
 
 /// [`run_episode_observed`], also returning the per-tick log (what `run --log` writes; empty
@@ -266,7 +283,7 @@ pub fn run_episode_logged(
     p: &EpisodeParams,
     observe: &mut dyn FnMut(&Sim),
 ) -> (EpisodeMetrics, Trace, RunLog) {
-    let (m, trace, log) = run(spec, p, observe, true);
+    let (m, trace, log) = run(spec, p, observe, true, None);
     (m, trace, log.unwrap_or_default())
 }
 
@@ -275,6 +292,7 @@ fn run(
     p: &EpisodeParams,
     observe: &mut dyn FnMut(&Sim),
     keep_log: bool,
+    arrival: Option<Arrival>,
 ) -> (EpisodeMetrics, Trace, Option<RunLog>) {
     let mut m = EpisodeMetrics {
         guard: spec.assist.guard,
@@ -318,19 +336,28 @@ fn run(
         }
     };
     // The episode ends the tick the goal is reached (assistance then hands back to the user)
-    // or the chair is stuck (it stays stopped until the button is released).
+    // or the chair is stuck (it stays stopped until the button is released), or on the
+    // arrival given.
+    let arrived =
+        |sim: &Sim| arrival.is_some_and(|a| sim.pose().position().distance(a.at) <= a.radius);
     while sim.time() < p.timeout
         && !goal_reached(&sim)
+        && !arrived(&sim)
         && sim.assistance().state != AssistState::Stuck
     {
         sim.step();
         observe(&sim);
     }
     let summary = RunSummary::from_sim(&sim);
-    m.reached_goal = summary.reached_goal();
+    let arrived = arrived(&sim);
+    m.reached_goal = summary.reached_goal() || arrived;
     m.collisions = summary.collisions.len();
     m.success = m.reached_goal && m.collisions == 0;
-    m.time_s = summary.time_s();
+    m.time_s = if arrived && !summary.reached_goal() {
+        sim.time()
+    } else {
+        summary.time_s()
+    };
     m.min_clearance_m = summary.min_clearance_m;
     m.path_length_m = summary.distance_m;
     let truth = spec.scene.truth;

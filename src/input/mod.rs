@@ -66,6 +66,10 @@ pub struct UserObservation<'a> {
     pub scene: &'a Scene,
     /// Whether assistance is active.
     pub assisting: bool,
+    /// Where the user is heading when the scene has no doorway: the goal given to the
+    /// assistance ([`crate::sim::DoorwaySource::Goal`], e.g. BARN's), which a person
+    /// driving there knows. `None` otherwise.
+    pub destination: Option<glam::Vec2>,
 }
 
 /// An input source.

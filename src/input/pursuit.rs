@@ -106,7 +106,8 @@ pub fn follow_path(path: &[Vec2], obs: &UserObservation) -> (f32, f32) {
 }
 
 /// Start → [`DOORWAY_PATH_APPROACH`] before the doorway → its centre →
-/// [`DOORWAY_PATH_EXIT`] past it; straight ahead where the scene has no target doorway.
+/// [`DOORWAY_PATH_EXIT`] past it; where the scene has no target doorway, straight at the
+/// observation's destination if it has one, else [`STRAIGHT_PATH_LENGTH`] straight ahead.
 pub fn doorway_path(obs: &UserObservation) -> Vec<Vec2> {
     match obs.scene.truth {
         Some(d) => vec![
@@ -115,10 +116,13 @@ pub fn doorway_path(obs: &UserObservation) -> Vec<Vec2> {
             d.center,
             d.center + d.normal * DOORWAY_PATH_EXIT,
         ],
-        None => vec![
-            obs.pose.position(),
-            obs.pose.position() + obs.pose.forward() * STRAIGHT_PATH_LENGTH,
-        ],
+        None => match obs.destination {
+            Some(g) => vec![obs.pose.position(), g],
+            None => vec![
+                obs.pose.position(),
+                obs.pose.position() + obs.pose.forward() * STRAIGHT_PATH_LENGTH,
+            ],
+        },
     }
 }
 

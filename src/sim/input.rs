@@ -32,14 +32,20 @@ pub fn read_user_input(
     clock: Res<SimClock>,
     scene: Res<SceneRes>,
     chair: Single<(&ChairPose, &ChairVelocity), With<Chair>>,
+    assist: Option<Res<super::AssistConfig>>,
 ) {
     let (pose, vel) = *chair;
+    let destination = assist.and_then(|a| match a.doorway_source {
+        super::DoorwaySource::Goal(g) => Some(g.position()),
+        _ => None,
+    });
     let obs = UserObservation {
         t: clock.time(),
         pose: pose.0,
         velocity: (vel.0.v, vel.0.omega),
         scene: &scene.0,
         assisting: false,
+        destination,
     };
     let c = input.0.command(&obs);
     *cmd = if c.is_usable() {

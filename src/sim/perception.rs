@@ -176,8 +176,8 @@ pub fn update_costmap(
             std::mem::take(&mut p.cloud),
             std::mem::take(&mut p.detail_cloud),
         );
-        p.grid
-            .integrate_depth_detailed(origin, &cloud, &detail, hold);
+        let origin = origin.extend(p.config.depth.mount_z_m);
+        p.grid.integrate_depth_from(origin, &cloud, &detail, hold);
         (p.cloud, p.detail_cloud) = (cloud, detail);
     }
     p.grid.clear_footprint(pose, config.chair.half_extents());
@@ -221,7 +221,7 @@ pub fn integrate_ir(
             })
         })
         .collect();
-    perception.grid.integrate_ir(&rays);
+    perception.grid.integrate_ir_at(&rays, p.height);
 }
 
 /// Perceive (control rate): the features d_l, d_f, d_r.

@@ -380,3 +380,96 @@ fn a_bad_robot_or_missing_path_is_refused() {
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("sim_seconds"), "{out}");
 }
+
+#[test]
+fn shared_control_in_clutter_runs_each_user_with_each_blender_toward_the_goal() {
+    let dir = tempfile::tempdir().unwrap();
+    // The start-to-goal line runs through the 1.2 m gap: a cooperative user driving
+    // straight at the goal passes it alone.
+    barn_fixture(dir.path(), 3, 1.2);
+    let out = dir.path().join("out");
+    let (code, stdout, err) = blendchair(&[
+        "barn",
+        "--worlds",
+        dir.path().join("worlds").to_str().unwrap(),
+        "--paths",
+        dir.path().join("paths").to_str().unwrap(),
+        "--robot",
+        "jackal",
+        "--no-figures",
+        "--shared",
+        "--blend",
+        "user",
+        "variance",
+        "--users",
+        "cooperative",
+        "hard-left@always",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("## Shared control in clutter"), "{stdout}");
+    let mut rows = csv::Reader::from_path(out.join("shared.csv")).unwrap();
+    let rows: Vec<csv::StringRecord> = rows.records().map(Result::unwrap).collect();
+    let header = csv::Reader::from_path(out.join("shared.csv"))
+        .unwrap()
+        .headers()
+        .unwrap()
+        .clone();
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let get = |r: &csv::StringRecord, name: &str| r[col(name)].to_string();
+    // Worlds × users × blenders, in (user, blender) order.
+    let cells: Vec<(String, String, String)> = rows
+        .iter()
+        .map(|r| (get(r, "scene"), get(r, "user"), get(r, "blend")))
+        .collect();
+    let want: Vec<(String, String, String)> = [
+        ("cooperative", "user"),
+        ("cooperative", "variance"),
+        ("hard-left@always", "user"),
+        ("hard-left@always", "variance"),
+    ]
+    .iter()
+    .map(|(u, b)| ("world_3".into(), u.to_string(), b.to_string()))
+    .collect();
+    assert_eq!(cells, want);
+    // The cooperative user alone arrives within BARN's 1 m (no planner reports it).
+    let alone = &rows[0];
+    assert_eq!(get(alone, "success"), "true", "{alone:?}");
+    let t: f32 = get(alone, "time_s").parse().unwrap();
+    assert!(t > 5.0 && t < 100.0, "{t}");
+    assert_eq!(get(alone, "failure"), "");
+    // Held hard over, the user alone circles at the start until BARN's 100 s: a timeout,
+    // not "no doorway".
+    let circling = &rows[2];
+    assert_eq!(get(circling, "success"), "false");
+    assert_eq!(get(circling, "failure"), "timeout", "{circling:?}");
+    // Blended runs measure authority while the hard-over user disagrees with the planner.
+    let blended = &rows[3];
+    let a: f32 = get(blended, "authority").parse().unwrap();
+    assert!((0.0..=1.0).contains(&a), "{blended:?}");
+    assert!(get(blended, "doorway_found") == "true", "{blended:?}");
+    let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    for row in [
+        "| user | cooperative | 1 |",
+        "| variance | hard-left@always | 1 |",
+    ] {
+        assert!(md.contains(row), "{row} in {md}");
+    }
+    // A stress timing of a doorway phase would never hold the stick over in BARN.
+    let (code, _, err) = blendchair(&[
+        "barn",
+        "--worlds",
+        dir.path().join("worlds").to_str().unwrap(),
+        "--paths",
+        dir.path().join("paths").to_str().unwrap(),
+        "--shared",
+        "--users",
+        "hard-left@exit",
+        "--out",
+        dir.path().join("refused").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--users") && err.contains("@always"), "{err}");
+    assert!(!dir.path().join("refused").exists());
+}

@@ -564,3 +564,25 @@ fn ros2_commands_without_the_feature_exit_2_naming_it() {
         assert!(err.contains("`ros2` feature"), "{err}");
     }
 }
+
+/// `blendchair … | head` ends quietly when the reader closes the pipe: the process is ended
+/// by SIGPIPE as any Unix filter is, not by a panic (exit code 101, "Broken pipe" on stderr).
+#[cfg(unix)]
+#[test]
+fn a_closed_stdout_ends_the_command_quietly() {
+    use std::os::unix::process::ExitStatusExt;
+    use std::process::Stdio;
+    // The reader is gone before the first line is written.
+    let (reader, writer) = std::io::pipe().expect("a pipe");
+    drop(reader);
+    let out = Command::new(env!("CARGO_BIN_EXE_blendchair"))
+        .args(["config", "defaults"])
+        .stdout(writer)
+        .stderr(Stdio::piped())
+        .output()
+        .expect("runs");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert_ne!(out.status.code(), Some(101), "{err}");
+    assert_eq!(out.status.signal(), Some(libc::SIGPIPE), "{:?}", out.status);
+}

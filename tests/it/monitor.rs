@@ -442,20 +442,22 @@ fn the_back_up_reverses_under_a_blend_with_a_pushing_user() {
     assert_eq!(m.collisions, 0, "{m:?}");
 }
 
-/// What no sensor can re-observe beside the chair is kept (`occupancy.hold_radius_m` 1.15 m;
-/// off by default, because it costs planner-only success).
+/// What no sensor can re-observe beside the chair is kept.
 /// `clutter-13-0428` (generated, seed 13) from the stress survey's start 0 and seed, the
 /// variance blender with guard and monitor on and a user who pushes forward and hard right:
 /// for 20 s the planner turns in place against a box ahead and to the right, which the camera
-/// no longer sees (nearer than its minimum range) and sees over toward the wall behind. Without
-/// the hold zone the box decayed and was erased from the map, the guard passed blends that
-/// crept forward a few millimetres at a time, and the chair touched it at 26.91 s. With it the
-/// chair touches nothing.
+/// no longer sees (nearer than its minimum range) and sees over toward the wall behind. With
+/// neither height-aware clearing nor the hold zone the box was erased from the map, the guard
+/// passed blends that crept forward a few millimetres at a time, and the chair touched it at
+/// 26.91 s. Either keeps it: the hold zone (`occupancy.hold_radius_m` 1.15 m, off by default
+/// because it costs planner-only success) or height-aware clearing (on by default: the rays
+/// pass over the box's top and leave it).
 #[test]
 fn a_box_the_chair_stands_against_is_kept_in_the_map() {
-    let run = |hold_radius_m: f32| {
+    let run = |hold_radius_m: f32, height_aware: bool| {
         let mut config = blendchair::config::Config::default();
         config.perception.occupancy.hold_radius_m = hold_radius_m;
+        config.perception.occupancy.height_aware_clearing = height_aware;
         let spec = clutter_stress_episode(
             428,
             (7.0932174, 3.0524335, -18.815918),
@@ -466,12 +468,16 @@ fn a_box_the_chair_stands_against_is_kept_in_the_map() {
         );
         run_episode(&spec, &EpisodeParams::default()).0
     };
-    let held = run(1.15);
+    let default = blendchair::config::Config::default().perception.occupancy;
+    assert!(default.height_aware_clearing && default.hold_radius_m == 0.0);
+    let height_aware = run(0.0, true);
+    assert_eq!(height_aware.collisions, 0, "{height_aware:?}");
+    let held = run(1.15, false);
     assert_eq!(held.collisions, 0, "{held:?}");
-    let forgotten = run(0.0);
+    let forgotten = run(0.0, false);
     assert!(
         forgotten.collisions > 0,
-        "without the hold zone the chair crept into the box it forgot: {forgotten:?}"
+        "with neither the chair crept into the box it forgot: {forgotten:?}"
     );
 }
 

@@ -96,6 +96,7 @@ fn first_tick(scene: &Scene, speed: TeachSpeed) -> TeachTick {
         velocity: (0.0, 0.0),
         scene,
         assisting: false,
+        destination: None,
     };
     teacher.command(&obs);
     teacher.last_tick().expect("the teacher is driving")

@@ -24,6 +24,15 @@
 //!   would; this keeps a decimated Kinect scan well under a millisecond. A cell both hit
 //!   and crossed in the same scan counts as hit (hits win), so a low box seen over by a
 //!   ray to the wall behind it stays marked.
+//! - **Height-aware clearing** ([`OccupancyParams::height_aware_clearing`], on by default):
+//!   a cell with occupied evidence keeps the height of the highest hit it holds (its
+//!   *top*); a ray from a sensor of known height ([`OccupancyGrid::integrate_depth_from`],
+//!   [`OccupancyGrid::integrate_ir_at`]) that passes over the cell more than
+//!   [`OVER_TOP_MARGIN_M`] above that top clears nothing there — it would have hit the
+//!   obstacle had the obstacle reached its height, so it says nothing of the column below
+//!   it. Without it the camera (1.1 m up, 0.8 m minimum range) erased a 1 m post the moment
+//!   the post entered its blind zone: the rays to the clutter behind passed over its top,
+//!   and the planner drove the chair into it (BARN, 17 of 100 worlds collided).
 //! - An IR ray with a range marks its hit cell and clears before it; an out-of-range ray
 //!   (`range: None`) clears up to `ir_clearing_range` (default: its max range), marks
 //!   nothing.
@@ -92,6 +101,20 @@ pub const DETAIL_SUBCELLS: u32 = 4;
 /// detail 0 (nothing recorded) means the same to its readers.
 pub const DETAIL_FULL: u16 = u16::MAX;
 
+/// How far above a cell's top a ray must pass to leave the cell as it is, m
+/// ([`OccupancyParams::height_aware_clearing`]): the costmap's 5 cm voxel filter puts a hit
+/// up to a voxel below the surface it came from, and the ray's height at the cell is taken
+/// at the cell centre's projection onto it.
+pub const OVER_TOP_MARGIN_M: f32 = 0.05;
+
+/// Reach buckets per azimuth bin for height-aware clearing (0.25 m each at the camera's 4 m):
+/// one ray per bin is traced, to its farthest point, but a cell it crosses counts as passed
+/// at the height of the lowest of the bin's rays known to reach past it — those ending in
+/// a bucket that starts at or beyond the cell. Without them the traced ray, usually one to
+/// the clutter far behind at about the camera's height, stood for the floor rays of the
+/// same bearing too, and cells beside posts were never cleared.
+const REACH_BUCKETS: usize = 16;
+
 /// The bit of the sub-cell holding cell-unit position `u` (`u` inside the cell `c`).
 fn detail_bit(u: Vec2, c: UVec2) -> u16 {
     let n = DETAIL_SUBCELLS as f32;
@@ -154,8 +177,17 @@ pub struct OccupancyGrid {
     scan_detail: Vec<u16>,
     detail_stamp: Vec<u32>,
     scratch_detail: Vec<u16>,
-    /// Per azimuth bin: (scan stamp, farthest squared distance, its end point).
-    bins: Vec<(u32, f32, Vec2)>,
+    /// Per cell: the height of the highest hit it holds while it has occupied evidence
+    /// (log-odds > 0), metres; +∞ where a hit's height was not known (see
+    /// [`OccupancyParams::height_aware_clearing`]).
+    top: Vec<f32>,
+    scratch_top: Vec<f32>,
+    /// Per azimuth bin: (scan stamp, farthest squared distance, its end point, the end's
+    /// height).
+    bins: Vec<(u32, f32, Vec2, f32)>,
+    /// Per azimuth bin and reach bucket ([`REACH_BUCKETS`]): the least slope (dz per metre)
+    /// of the scan's rays in the bin ending in that bucket (height-aware clearing).
+    slopes: Vec<f32>,
     touched: Vec<u32>,
     scratch_log_odds: Vec<f32>,
     scratch_known: Vec<bool>,
@@ -182,7 +214,10 @@ impl OccupancyGrid {
             scan_detail: vec![0; len],
             detail_stamp: vec![0; len],
             scratch_detail: vec![0; len],
-            bins: vec![(0, 0.0, Vec2::ZERO); azimuth_bins(&params)],
+            top: vec![f32::INFINITY; len],
+            scratch_top: vec![f32::INFINITY; len],
+            bins: vec![(0, 0.0, Vec2::ZERO, 0.0); azimuth_bins(&params)],
+            slopes: vec![f32::INFINITY; azimuth_bins(&params) * REACH_BUCKETS],
             touched: Vec::new(),
             scratch_log_odds: vec![0.0; len],
             scratch_known: vec![false; len],
@@ -219,14 +254,16 @@ impl OccupancyGrid {
             return;
         }
         let (w, h) = (self.geom.size.x as i32, self.geom.size.y as i32);
-        let (lo, kn, de) = (
+        let (lo, kn, de, to) = (
             &mut self.scratch_log_odds,
             &mut self.scratch_known,
             &mut self.scratch_detail,
+            &mut self.scratch_top,
         );
         lo.fill(0.0);
         kn.fill(false);
         de.fill(0);
+        to.fill(f32::INFINITY);
         if shift.x.abs() < w && shift.y.abs() < h {
             // New cell (x, y) is old cell (x + shift.x, y + shift.y).
             let x0 = 0.max(-shift.x);
@@ -238,11 +275,13 @@ impl OccupancyGrid {
                 lo[dst..dst + n].copy_from_slice(&self.log_odds[src..src + n]);
                 kn[dst..dst + n].copy_from_slice(&self.known[src..src + n]);
                 de[dst..dst + n].copy_from_slice(&self.detail[src..src + n]);
+                to[dst..dst + n].copy_from_slice(&self.top[src..src + n]);
             }
         }
         std::mem::swap(&mut self.log_odds, &mut self.scratch_log_odds);
         std::mem::swap(&mut self.known, &mut self.scratch_known);
         std::mem::swap(&mut self.detail, &mut self.scratch_detail);
+        std::mem::swap(&mut self.top, &mut self.scratch_top);
         // Stamps now refer to other cells, but they only ever match the current scan's
         // number, and the next scan gets a new one.
         self.geom.origin_cell = new_origin;
@@ -261,14 +300,17 @@ impl OccupancyGrid {
         self.scan
     }
 
-    /// Marks cell `i` hit in `scan`, its detail widened by `bits` ([`DETAIL_FULL`] when the
-    /// hit's place in the cell is not known).
-    fn mark(&mut self, i: usize, scan: u32, bits: u16, stats: &mut ScanStats) {
+    /// Marks cell `i` hit in `scan` at height `z` (+∞ when not known), its detail widened by
+    /// `bits` ([`DETAIL_FULL`] when the hit's place in the cell is not known).
+    fn mark(&mut self, i: usize, scan: u32, bits: u16, z: f32, stats: &mut ScanStats) {
         self.detail[i] |= if self.params.sub_cell_detail {
             bits
         } else {
             DETAIL_FULL
         };
+        // The cell's top: the highest hit since it last had no occupied evidence.
+        let fresh = !self.known[i] || self.log_odds[i] <= 0.0;
+        self.top[i] = if fresh { z } else { self.top[i].max(z) };
         if self.hit_stamp[i] != scan {
             self.hit_stamp[i] = scan;
             let l = if self.known[i] { self.log_odds[i] } else { 0.0 };
@@ -297,22 +339,28 @@ impl OccupancyGrid {
         }
     }
 
+    /// Clears the cells on the segment from `a` to `b`; `height` gives the lowest height
+    /// (m) at which the scan's rays passed over a floor-plan point, where known, for
+    /// [`OccupancyParams::height_aware_clearing`].
     fn clear_along(
         &mut self,
         a: Vec2,
         b: Vec2,
+        height: Option<&dyn Fn(Vec2) -> f32>,
         include_last: bool,
         scan: u32,
         stats: &mut ScanStats,
     ) {
-        self.clear_along_except(a, b, include_last, scan, stats, |_| false);
+        self.clear_along_except(a, b, height, include_last, scan, stats, |_| false);
     }
 
     /// [`Self::clear_along`], leaving the cells `held` says to keep as they are.
+    #[allow(clippy::too_many_arguments)]
     fn clear_along_except(
         &mut self,
         a: Vec2,
         b: Vec2,
+        height: Option<&dyn Fn(Vec2) -> f32>,
         include_last: bool,
         scan: u32,
         stats: &mut ScanStats,
@@ -321,14 +369,31 @@ impl OccupancyGrid {
         let miss = self.params.miss_log_odds;
         let lo = self.params.min_log_odds;
         let geom = self.geom;
-        let (log_odds, known, hit_stamp, clear_stamp) = (
+        let height = height.filter(|_| self.params.height_aware_clearing);
+        let (log_odds, known, hit_stamp, clear_stamp, top) = (
             &mut self.log_odds,
             &mut self.known,
             &self.hit_stamp,
             &mut self.clear_stamp,
+            &self.top,
         );
+        let (w, res) = (geom.size.x as usize, geom.resolution);
+        let origin = geom.origin_cell.as_vec2() * res;
+        // Whether the rays passed over what cell `i` holds: their lowest height over its
+        // centre above the cell's top by more than the margin.
+        let passes_over = |i: usize, top: f32| -> bool {
+            let Some(height) = height else {
+                return false;
+            };
+            let c = origin + (Vec2::new((i % w) as f32, (i / w) as f32) + 0.5) * res;
+            height(c) > top + OVER_TOP_MARGIN_M
+        };
         traverse_segment(&geom, a, b, include_last, |i| {
-            if hit_stamp[i] != scan && clear_stamp[i] != scan && !held(i) {
+            if hit_stamp[i] != scan
+                && clear_stamp[i] != scan
+                && !held(i)
+                && !(known[i] && log_odds[i] > 0.0 && passes_over(i, top[i]))
+            {
                 clear_stamp[i] = scan;
                 let l = if known[i] { log_odds[i] } else { 0.0 };
                 log_odds[i] = (l + miss).max(lo);
@@ -357,6 +422,32 @@ impl OccupancyGrid {
     pub fn integrate_depth_detailed(
         &mut self,
         origin: Vec2,
+        points: &[Vec3],
+        detail: &[Vec3],
+        hold: Option<(Vec2, f32)>,
+    ) -> ScanStats {
+        self.integrate_depth_scan(origin, None, points, detail, hold)
+    }
+
+    /// [`Self::integrate_depth_detailed`] from a sensor at height `origin.z` above the
+    /// floor: each clearing ray knows its height along the way, and does not clear a cell
+    /// it passed over — above the highest hit that cell holds (see
+    /// [`OccupancyParams::height_aware_clearing`]).
+    pub fn integrate_depth_from(
+        &mut self,
+        origin: Vec3,
+        points: &[Vec3],
+        detail: &[Vec3],
+        hold: Option<(Vec2, f32)>,
+    ) -> ScanStats {
+        let z = origin.z.is_finite().then_some(origin.z);
+        self.integrate_depth_scan(origin.truncate(), z, points, detail, hold)
+    }
+
+    fn integrate_depth_scan(
+        &mut self,
+        origin: Vec2,
+        origin_z: Option<f32>,
         points: &[Vec3],
         detail: &[Vec3],
         hold: Option<(Vec2, f32)>,
@@ -409,7 +500,7 @@ impl OccupancyGrid {
                 } else {
                     DETAIL_FULL
                 };
-                self.mark(i, scan, bits, &mut stats);
+                self.mark(i, scan, bits, q.z, &mut stats);
             }
         }
         // Clearing: one ray per azimuth bin, to the bin's farthest point. Bins are narrow
@@ -417,6 +508,7 @@ impl OccupancyGrid {
         // in a bin would cross the same cells, and the hits of this scan are protected,
         // so this clears what tracing every point would, at a fraction of the cost.
         let bins = self.bins.len();
+        let bucket = p.depth_max_range / REACH_BUCKETS as f32;
         for q in points {
             if !q.is_finite() || q.z > p.obstacle_max_z {
                 continue;
@@ -429,35 +521,87 @@ impl OccupancyGrid {
             if len2 < 1e-12 {
                 continue;
             }
-            let (end, len2) = if len2 > range2 {
-                (origin + d * (p.depth_max_range / len2.sqrt()), range2)
+            let z0 = origin_z.unwrap_or(0.0);
+            let (end, len2, z) = if len2 > range2 {
+                let f = p.depth_max_range / len2.sqrt();
+                (origin + d * f, range2, z0 + (q.z - z0) * f)
             } else {
-                (q.truncate(), len2)
+                (q.truncate(), len2, q.z)
             };
             let b = ((pseudo_angle(d) * 0.25 * bins as f32) as usize).min(bins - 1);
             let slot = &mut self.bins[b];
             if slot.0 != scan {
-                *slot = (scan, len2, end);
+                *slot = (scan, len2, end, z);
                 self.touched.push(b as u32);
+                if origin_z.is_some() {
+                    self.slopes[b * REACH_BUCKETS..(b + 1) * REACH_BUCKETS].fill(f32::INFINITY);
+                }
             } else if len2 > slot.1 {
                 slot.1 = len2;
                 slot.2 = end;
+                slot.3 = z;
+            }
+            if origin_z.is_some() {
+                // The ray's slope, kept per reach bucket (the least in each).
+                let len = len2.sqrt();
+                let k = ((len / bucket) as usize).min(REACH_BUCKETS - 1);
+                let s = &mut self.slopes[b * REACH_BUCKETS + k];
+                *s = s.min((z - z0) / len.max(1e-6));
             }
         }
         let touched = std::mem::take(&mut self.touched);
         let held = self.hold_test(hold);
+        let mut slopes = std::mem::take(&mut self.slopes);
         for &b in &touched {
-            let end = self.bins[b as usize].2;
-            self.clear_along_except(origin, end, true, scan, &mut stats, &held);
+            let (_, len2, end, z) = self.bins[b as usize];
+            let Some(z0) = origin_z else {
+                self.clear_along_except(origin, end, None, true, scan, &mut stats, &held);
+                continue;
+            };
+            // The least slope of the bin's rays reaching at least each bucket's start.
+            let table = &mut slopes[b as usize * REACH_BUCKETS..(b as usize + 1) * REACH_BUCKETS];
+            for k in (0..REACH_BUCKETS - 1).rev() {
+                table[k] = table[k].min(table[k + 1]);
+            }
+            let table: &[f32] = table;
+            let (len, slope) = (len2.sqrt(), 0.0);
+            let slope = if len > 1e-6 { (z - z0) / len } else { slope };
+            // The lowest ray over a point at distance r: the traced one (which reaches every
+            // cell it crosses), or any of the bin's rays that reach past r — those of the
+            // buckets starting at or beyond it.
+            let lowest = |c: Vec2| {
+                let r = c.distance(origin);
+                let k = (r / bucket).ceil() as usize;
+                let s = if k < REACH_BUCKETS {
+                    slope.min(table[k])
+                } else {
+                    slope
+                };
+                z0 + s * r
+            };
+            self.clear_along_except(origin, end, Some(&lowest), true, scan, &mut stats, &held);
         }
+        self.slopes = slopes;
         self.touched = touched;
         self.touched.clear();
         self.revision += 1;
         stats
     }
 
-    /// Fuses one set of IR readings.
+    /// Fuses one set of IR readings (at a height not known: their hits can be cleared by
+    /// any ray, and they clear whatever they pass).
     pub fn integrate_ir(&mut self, rays: &[IrRay]) -> ScanStats {
+        self.integrate_ir_scan(rays, None)
+    }
+
+    /// [`Self::integrate_ir`] for beams level at `height` above the floor (m): their hits
+    /// hold that height as the cell's top, and they pass over nothing lower (see
+    /// [`OccupancyParams::height_aware_clearing`]).
+    pub fn integrate_ir_at(&mut self, rays: &[IrRay], height: f32) -> ScanStats {
+        self.integrate_ir_scan(rays, height.is_finite().then_some(height))
+    }
+
+    fn integrate_ir_scan(&mut self, rays: &[IrRay], height: Option<f32>) -> ScanStats {
         let mut stats = ScanStats::default();
         let scan = self.next_scan();
         let valid = |r: &IrRay| -> Option<(Vec2, Vec2)> {
@@ -480,17 +624,19 @@ impl OccupancyGrid {
                     if let Some(c) = self.geom.cell_of(hit) {
                         let i = self.geom.index(c);
                         let bits = self.ir_detail(o, dir, range, c);
-                        self.mark(i, scan, bits, &mut stats);
+                        self.mark(i, scan, bits, height.unwrap_or(f32::INFINITY), &mut stats);
                     }
                 }
                 _ => stats.ignored += 1,
             }
         }
+        let level_at = |_: Vec2| height.unwrap_or(0.0);
+        let level: Option<&dyn Fn(Vec2) -> f32> = height.map(|_| &level_at as &dyn Fn(Vec2) -> f32);
         for r in rays {
             let Some((o, dir)) = valid(r) else { continue };
             match r.range {
                 Some(range) if range <= r.max_range => {
-                    self.clear_along(o, o + dir * range, false, scan, &mut stats)
+                    self.clear_along(o, o + dir * range, level, false, scan, &mut stats)
                 }
                 _ => {
                     let reach = self
@@ -498,7 +644,7 @@ impl OccupancyGrid {
                         .ir_clearing_range
                         .unwrap_or(r.max_range)
                         .min(r.max_range);
-                    self.clear_along(o, o + dir * reach, true, scan, &mut stats);
+                    self.clear_along(o, o + dir * reach, level, true, scan, &mut stats);
                 }
             }
         }

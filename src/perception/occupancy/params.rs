@@ -50,6 +50,11 @@ pub struct OccupancyParams {
     /// crept into it), but planner-only success 284 → 262 of 300 (21 more "stuck": what the
     /// rays would have cleared in a doorway the chair is in stays). So it is off by default.
     pub hold_radius_m: f32,
+    /// A ray of known height does not clear a cell it passes over above the highest hit the
+    /// cell holds (see the module documentation, "height-aware clearing"). Off: every ray
+    /// clears every cell it crosses on the floor plan, as in costmap_2d's 2-D obstacle
+    /// layer.
+    pub height_aware_clearing: bool,
     /// Depth points farther than this (horizontally) from the sensor neither mark nor clear
     /// beyond it, metres (the Kinect's 4 m maximum range).
     pub depth_max_range: f32,
@@ -88,6 +93,7 @@ impl Default for OccupancyParams {
             decay_half_life: 4.0,
             forget_log_odds: 0.1,
             hold_radius_m: 0.0,
+            height_aware_clearing: true,
             depth_max_range: 4.0,
             clear_from_floor_points: true,
             ir_clearing_range: None,

@@ -384,3 +384,96 @@ fn a_box_beside_the_chair_is_neither_forgotten_nor_erased_by_rays_passing_over_i
     );
     assert_eq!(grid.state_at(far_box.truncate()), Some(CellState::Unknown));
 }
+
+/// BARN (issue 16): a 1 m post the camera (1.1 m up) saw at 2 m, now within its 0.8 m blind
+/// zone, with rays to clutter behind it passing over its top. They leave it in the map; with
+/// the 2-D rule (`height_aware_clearing: false`) they erased it, and the planner drove into
+/// it. A ray that passes the post's cell *below* its top (toward the floor beyond) does
+/// clear it: nothing was there to stop it.
+#[test]
+fn a_ray_passing_over_a_posts_top_leaves_it_and_one_passing_below_clears_it() {
+    let camera = Vec3::new(0.0, 0.025, 1.1);
+    let post = Vec3::new(1.025, 0.025, 0.95);
+    // Beyond the post, on the same bearing: clutter 3 m out at 1.15 m (the ray passes the
+    // post at about 1.12 m), and a floor point 1.5 m out (passing it at about 0.35 m).
+    let high = Vec3::new(3.025, 0.025, 1.15);
+    let floor = Vec3::new(1.525, 0.025, 0.0);
+    let run = |height_aware: bool, beyond: Vec3| {
+        let p = OccupancyParams {
+            height_aware_clearing: height_aware,
+            ..OccupancyParams::default()
+        };
+        let mut grid = OccupancyGrid::new(p, Vec2::ZERO).unwrap();
+        for _ in 0..5 {
+            grid.integrate_depth_from(camera, &[post], &[], None);
+        }
+        assert_eq!(grid.state_at(post.truncate()), Some(CellState::Occupied));
+        for _ in 0..20 {
+            grid.integrate_depth_from(camera, &[beyond], &[], None);
+        }
+        grid.state_at(post.truncate())
+    };
+    assert_eq!(
+        run(true, high),
+        Some(CellState::Occupied),
+        "passed over: kept"
+    );
+    assert_eq!(
+        run(false, high),
+        Some(CellState::Free),
+        "the 2-D rule erases it"
+    );
+    assert_eq!(
+        run(true, floor),
+        Some(CellState::Free),
+        "passed below: cleared"
+    );
+    // Without the sensor's height (`integrate_depth_detailed`) rays clear as before.
+    let mut grid = OccupancyGrid::new(OccupancyParams::default(), Vec2::ZERO).unwrap();
+    for _ in 0..5 {
+        grid.integrate_depth_detailed(camera.truncate(), &[post], &[], None);
+    }
+    for _ in 0..20 {
+        grid.integrate_depth_detailed(camera.truncate(), &[high], &[], None);
+    }
+    assert_eq!(grid.state_at(post.truncate()), Some(CellState::Free));
+}
+
+/// IR beams at their mount height: a low box one of them marked keeps that height as its
+/// top, so the camera's rays over it leave it, while the same beam at its own height,
+/// finding nothing there any more, clears it.
+#[test]
+fn an_ir_hit_holds_the_beams_height_against_rays_over_it() {
+    let mut grid = OccupancyGrid::new(OccupancyParams::default(), Vec2::ZERO).unwrap();
+    let ir_height = 0.3;
+    let hit = IrRay {
+        origin: Vec2::new(0.0, 0.025),
+        direction: Vec2::X,
+        range: Some(0.6),
+        max_range: 1.5,
+    };
+    for _ in 0..5 {
+        grid.integrate_ir_at(&[hit], ir_height);
+    }
+    let at = Vec2::new(0.61, 0.025);
+    assert_eq!(grid.state_at(at), Some(CellState::Occupied));
+    // The camera's rays to a wall 3 m out pass over it at about 1.1 m.
+    let camera = Vec3::new(-0.5, 0.025, 1.1);
+    for _ in 0..20 {
+        grid.integrate_depth_from(camera, &[Vec3::new(2.525, 0.025, 1.1)], &[], None);
+    }
+    assert_eq!(
+        grid.state_at(at),
+        Some(CellState::Occupied),
+        "seen over: kept"
+    );
+    let gone = IrRay { range: None, ..hit };
+    for _ in 0..20 {
+        grid.integrate_ir_at(&[gone], ir_height);
+    }
+    assert_eq!(
+        grid.state_at(at),
+        Some(CellState::Free),
+        "the beam clears it"
+    );
+}
