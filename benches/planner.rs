@@ -7,6 +7,8 @@
 //!   cycle): the field and the footprint tables are rebuilt too.
 //! - `costmap_update_and_cycle`: the costmap's inflation plus that cycle.
 //! - `field_only`: the Dijkstra field alone.
+//! - `cycle_cached_exhaustive`: `cycle_cached` with every target's rollout run in order
+//!   (`LocalPlanner::set_exhaustive`): what bounding out targets by their end's score saves.
 
 use std::hint::black_box;
 
@@ -44,6 +46,15 @@ fn bench(c: &mut Criterion) {
     );
     c.bench_function("planner/cycle_cached", |b| {
         b.iter(|| black_box(planner.plan(black_box(&costmap), black_box(pose), vel, goal)))
+    });
+    let mut exhaustive = LocalPlanner::new(PlannerParams::default(), ChairParams::default());
+    exhaustive.set_exhaustive(true);
+    assert_eq!(
+        exhaustive.plan(&costmap, pose, vel, goal),
+        planner.plan(&costmap, pose, vel, goal)
+    );
+    c.bench_function("planner/cycle_cached_exhaustive", |b| {
+        b.iter(|| black_box(exhaustive.plan(black_box(&costmap), black_box(pose), vel, goal)))
     });
     let d = PlannerParams::default();
     let fp = FieldParams {

@@ -520,6 +520,109 @@ pub struct RolloutLimits {
     pub side_margin: f32,
 }
 
+/// A rollout's kinematics, one checked pose at a time: [`rollout`] and [`rollout_end`]
+/// step the same way, so the end pose of a rollout that runs its whole horizon is the same
+/// to the bit in both.
+struct Stepper {
+    dt: f32,
+    steps: usize,
+    k: usize,
+    v: f32,
+    w: f32,
+    target: (f32, f32),
+    turn_time: f32,
+    linear_accel: f32,
+    linear_decel: f32,
+    angular_accel: f32,
+    pos: Vec2,
+    heading: Vec2,
+    theta: f32,
+}
+
+impl Stepper {
+    fn new(
+        start: Pose2,
+        vel: (f32, f32),
+        target: (f32, f32),
+        turn_time: f32,
+        lim: &RolloutLimits,
+    ) -> Self {
+        let rate =
+            vel.0.abs().max(target.0.abs()) + vel.1.abs().max(target.1.abs()) * lim.circumscribed;
+        let dt = if rate > 1e-6 {
+            (lim.max_displacement / rate).min(lim.max_step)
+        } else {
+            lim.max_step
+        };
+        let steps = ((lim.horizon / dt).ceil() as usize).max(1);
+        Self {
+            dt: lim.horizon / steps as f32,
+            steps,
+            k: 0,
+            v: vel.0,
+            w: vel.1,
+            target,
+            turn_time,
+            linear_accel: lim.linear_accel,
+            linear_decel: lim.linear_decel,
+            angular_accel: lim.angular_accel,
+            pos: start.position(),
+            heading: Vec2::from_angle(start.theta),
+            theta: start.theta,
+        }
+    }
+
+    /// Advances one step; false once the horizon is run.
+    #[inline]
+    fn step(&mut self) -> bool {
+        if self.k >= self.steps {
+            return false;
+        }
+        let dt = self.dt;
+        let wt = if (self.k as f32 + 0.5) * dt < self.turn_time {
+            self.target.1
+        } else {
+            0.0
+        };
+        let (v0, w0) = (self.v, self.w);
+        self.v = approach(
+            self.v,
+            self.target.0,
+            self.linear_accel,
+            self.linear_decel,
+            dt,
+        );
+        self.w = approach(self.w, wt, self.angular_accel, self.angular_accel, dt);
+        // Unicycle step with the mean speeds over the step and the midpoint heading
+        // (exact for the piecewise-linear velocity ramps).
+        let turn = 0.5 * (w0 + self.w) * dt;
+        self.pos += rotate_small(self.heading, 0.5 * turn) * (0.5 * (v0 + self.v) * dt);
+        self.heading = rotate_small(self.heading, turn);
+        self.theta += turn;
+        self.k += 1;
+        true
+    }
+
+    fn pose(&self) -> Pose2 {
+        Pose2::new(self.pos.x, self.pos.y, crate::geom::wrap_angle(self.theta))
+    }
+}
+
+/// Where [`rollout`] of the same arguments ends when nothing stops it (bit-identical), at
+/// the cost of the kinematics alone: the planner scores a rollout's end before it checks
+/// the way there.
+pub fn rollout_end(
+    start: Pose2,
+    vel: (f32, f32),
+    target: (f32, f32),
+    turn_time: f32,
+    lim: &RolloutLimits,
+) -> Pose2 {
+    let mut s = Stepper::new(start, vel, target, turn_time, lim);
+    while s.step() {}
+    s.pose()
+}
+
 /// Simulates a target (v, ω) from the current state, ramping under the acceleration
 /// limits, checking the footprint at every step; stops at the first collision. After
 /// `turn_time` seconds the angular target becomes 0 ("turn, then go straight"), so a
@@ -535,19 +638,8 @@ pub fn rollout(
     turn_time: f32,
     lim: &RolloutLimits,
 ) -> Rollout {
-    let rate =
-        vel.0.abs().max(target.0.abs()) + vel.1.abs().max(target.1.abs()) * lim.circumscribed;
-    let dt = if rate > 1e-6 {
-        (lim.max_displacement / rate).min(lim.max_step)
-    } else {
-        lim.max_step
-    };
-    let steps = ((lim.horizon / dt).ceil() as usize).max(1);
-    let dt = lim.horizon / steps as f32;
-    let (mut v, mut w) = vel;
-    let mut pos = start.position();
-    let mut theta = start.theta;
-    let mut heading = Vec2::from_angle(theta);
+    let mut stepper = Stepper::new(start, vel, target, turn_time, lim);
+    let steps = stepper.steps;
     let mut unknown = 0usize;
     let inscribed = costmap.inscribed_radius();
     let cap = (costmap.params().inflation_radius - inscribed).max(0.0);
@@ -559,21 +651,8 @@ pub fn rollout(
     let mut blind = false;
     let mut ir_confirmed = true;
     let (frame, half) = (Vec2::from_angle(start.theta), checker.half);
-    for k in 0..steps {
-        let wt = if (k as f32 + 0.5) * dt < turn_time {
-            target.1
-        } else {
-            0.0
-        };
-        let (v0, w0) = (v, w);
-        v = approach(v, target.0, lim.linear_accel, lim.linear_decel, dt);
-        w = approach(w, wt, lim.angular_accel, lim.angular_accel, dt);
-        // Unicycle step with the mean speeds over the step and the midpoint heading
-        // (exact for the piecewise-linear velocity ramps).
-        let turn = 0.5 * (w0 + w) * dt;
-        pos += rotate_small(heading, 0.5 * turn) * (0.5 * (v0 + v) * dt);
-        heading = rotate_small(heading, turn);
-        theta += turn;
+    while stepper.step() {
+        let (pos, heading) = (stepper.pos, stepper.heading);
         let u = geom.to_cell_units(pos);
         let (cx, cy) = (floor_i32(u.x), floor_i32(u.y));
         if !(cx >= 0 && cy >= 0 && cx < gw && cy < gh)
@@ -606,10 +685,9 @@ pub fn rollout(
             }
         }
     }
-    let pose = Pose2::new(pos.x, pos.y, crate::geom::wrap_angle(theta));
     Rollout {
         target,
-        end: pose,
+        end: stepper.pose(),
         // The costmap's own cost of a circle this far from the lethal cells; none beyond
         // the inflation radius.
         max_cost: if min_clearance >= cap {

@@ -30,6 +30,15 @@
 //!    after one control period, which lies inside the dynamic window. No admissible
 //!    rollout is [`PlannerStatus::NoFeasibleTrajectory`].
 //!
+//!    The checks cost most of a cycle, and most targets cannot win, so each target's end
+//!    pose is found first from the kinematics alone ([`dwa::rollout_end`], bit-identical
+//!    to the checked rollout's end) and scored without the two terms that depend on the
+//!    way there (obstacle cost and unknown fraction, never negative): a lower bound of its
+//!    score. Targets are checked best bound first, and once the best score found is below
+//!    the next bound the rest are skipped. The choice is the same as checking every target
+//!    in order and keeping the first of the lowest score
+//!    ([`LocalPlanner::set_exhaustive`] does that, for the test that holds them equal).
+//!
 //! **Unknown space** ([`UnknownSweepParams`]): a rollout whose footprint enters cells never
 //! observed is *blind*; it is admitted only with targets within the creep speeds and, when
 //! it turns, only while the side IR beams confirm the space beside the chair
@@ -67,7 +76,9 @@ pub use params::{PlannerParams, SideClearance, SideLine, UnknownSweepParams};
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
 
-use self::dwa::{FootprintChecker, FootprintClearance, RolloutLimits, approach, rollout};
+use self::dwa::{
+    FootprintChecker, FootprintClearance, RolloutLimits, approach, rollout, rollout_end,
+};
 use self::path::{FieldError, FieldParams, NavField, polyline_distance};
 use crate::chair::ChairParams;
 use crate::geom::{Pose2, wrap_angle};
@@ -138,6 +149,11 @@ pub struct LocalPlanner {
     latched_goal: Option<Pose2>,
     field_builds: u64,
     side: SideClearance,
+    /// Check every target's rollout, in order, without the score bound (for the test that
+    /// the bound changes no choice, and for benchmarks of what it saves).
+    exhaustive: bool,
+    /// Rollouts the score bound skipped, over every cycle so far.
+    skipped: u64,
 }
 
 impl LocalPlanner {
@@ -152,7 +168,21 @@ impl LocalPlanner {
             latched_goal: None,
             field_builds: 0,
             side: SideClearance::NONE,
+            exhaustive: false,
+            skipped: 0,
         }
+    }
+
+    /// How many targets' rollouts the score bound skipped, over every cycle so far.
+    pub fn rollouts_skipped(&self) -> usize {
+        self.skipped as usize
+    }
+
+    /// Runs every target's rollout in order instead of bounding out the targets whose end
+    /// alone scores worse than the best found: the same choice, slower (a test holds them
+    /// equal; benchmarks measure the difference).
+    pub fn set_exhaustive(&mut self, exhaustive: bool) {
+        self.exhaustive = exhaustive;
     }
 
     /// The parameters.
@@ -394,7 +424,29 @@ impl LocalPlanner {
             w_targets.extend([-w_creep, w_creep]);
         }
         let clearance = FootprintClearance::new(self.chair.half_extents(), geom.resolution);
-        let mut best: Option<(f32, (f32, f32))> = None;
+        // The score of a rollout's end: everything but the obstacle and unknown terms,
+        // which depend on the way there. Both are never negative, so this is a lower bound
+        // of the full score in floating point too (adding a non-negative number never
+        // rounds below where it started).
+        let end_score = |end: Pose2| -> Option<f32> {
+            let progress = field.value_at(end.position());
+            if !progress.is_finite() {
+                return None;
+            }
+            let fwd_point = end.position() + end.forward() * p.forward_point_distance;
+            Some(
+                p.progress_weight * progress
+                    + p.path_weight * polyline_distance(end.position(), &near)
+                    + p.align_weight * polyline_distance(fwd_point, &near),
+            )
+        };
+        let heading_term = |end: Pose2| -> Option<f32> {
+            (end.position().distance(goal_xy) < p.final_approach_distance)
+                .then(|| p.heading_weight * wrap_angle(end.theta - goal.theta).abs())
+        };
+        // Every target (v, ω, turn time), in the order that breaks ties, with the bound of
+        // its score from its end pose alone (the kinematics, without any check).
+        let mut candidates: Vec<(f32, usize, (f32, f32), f32)> = Vec::new();
         for &vt in &v_targets {
             for &wt in &w_targets {
                 // The plain arc, and for a turning target also "turn, then straight".
@@ -402,45 +454,72 @@ impl LocalPlanner {
                     if turn < p.sim_time && wt == 0.0 {
                         continue;
                     }
-                    let r = rollout(
-                        &cache.checker,
-                        &clearance,
-                        costmap,
-                        pose,
-                        velocity,
-                        (vt, wt),
-                        turn,
-                        &lim,
-                    );
-                    if r.collided || (r.blind && !self.blind_admitted(vt, wt, r.ir_confirmed)) {
+                    let index = candidates.len();
+                    let end = rollout_end(pose, velocity, (vt, wt), turn, &lim);
+                    // A target whose end has no finite cost-to-go is never chosen.
+                    let Some(mut bound) = end_score(end) else {
                         continue;
+                    };
+                    if let Some(h) = heading_term(end) {
+                        bound += h;
                     }
-                    let allowed = p.max_speed
-                        - (p.max_speed - p.slow_speed) * (r.max_cost as f32 / 252.0).min(1.0);
-                    if vt.abs() > allowed + 1e-4 {
-                        continue;
-                    }
-                    let progress = field.value_at(r.end.position());
-                    if !progress.is_finite() {
-                        continue;
-                    }
-                    let fwd_point = r.end.position() + r.end.forward() * p.forward_point_distance;
-                    let mut score = p.progress_weight * progress
-                        + p.path_weight * polyline_distance(r.end.position(), &near)
-                        + p.align_weight * polyline_distance(fwd_point, &near)
-                        + p.obstacle_weight * (r.max_cost as f32 / 252.0)
-                        + p.unknown_weight * r.unknown_fraction;
-                    if r.end.position().distance(goal_xy) < p.final_approach_distance {
-                        score += p.heading_weight * wrap_angle(r.end.theta - goal.theta).abs();
-                    }
-                    if best.is_none_or(|(b, _)| score < b) {
-                        best = Some((score, (vt, wt)));
-                    }
+                    candidates.push((bound, index, (vt, wt), turn));
                 }
             }
         }
+        // Best first, so that the rest are mostly bounded out before their rollouts run:
+        // a target whose bound is above the best score found (or equal to it, with a later
+        // index) cannot win. The choice is the same as checking every target in order and
+        // keeping the first of the lowest score (a test holds them equal).
+        let prune = !self.exhaustive && p.obstacle_weight >= 0.0 && p.unknown_weight >= 0.0;
+        if prune {
+            candidates.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        }
+        let mut best: Option<(f32, usize, (f32, f32))> = None;
+        for (k, &(bound, index, (vt, wt), turn)) in candidates.iter().enumerate() {
+            if prune && let Some((b, bi, _)) = best {
+                if bound > b {
+                    self.skipped += (candidates.len() - k) as u64;
+                    break;
+                }
+                if bound == b && index > bi {
+                    self.skipped += 1;
+                    continue;
+                }
+            }
+            let r = rollout(
+                &cache.checker,
+                &clearance,
+                costmap,
+                pose,
+                velocity,
+                (vt, wt),
+                turn,
+                &lim,
+            );
+            if r.collided || (r.blind && !self.blind_admitted(vt, wt, r.ir_confirmed)) {
+                continue;
+            }
+            let allowed =
+                p.max_speed - (p.max_speed - p.slow_speed) * (r.max_cost as f32 / 252.0).min(1.0);
+            if vt.abs() > allowed + 1e-4 {
+                continue;
+            }
+            let Some(end) = end_score(r.end) else {
+                continue;
+            };
+            let mut score = end
+                + p.obstacle_weight * (r.max_cost as f32 / 252.0)
+                + p.unknown_weight * r.unknown_fraction;
+            if let Some(h) = heading_term(r.end) {
+                score += h;
+            }
+            if best.is_none_or(|(b, bi, _)| score < b || (score == b && index < bi)) {
+                best = Some((score, index, (vt, wt)));
+            }
+        }
         self.path = path;
-        let Some((_, (vt, wt))) = best else {
+        let Some((_, _, (vt, wt))) = best else {
             return PlanOutput::stop(PlannerStatus::NoFeasibleTrajectory);
         };
         let dt = p.control_period();

@@ -521,3 +521,96 @@ fn backing_up_is_clear_only_over_observed_floor_short_of_the_wall() {
     planner.plan(&unseen, start, (0.0, 0.0), goal);
     assert!(!planner.reverse_is_clear(&unseen, start, 0.3));
 }
+
+/// The planner scores each target's end before it checks the way there, and skips the
+/// targets whose end alone scores worse than the best found (issue 15). That changes no
+/// choice: on every shipped scene, from seeded poses and speeds around the door, on the
+/// truth grid and on a sensed one with unknown space (blind rollouts), the bounded planner
+/// commands exactly what checking every target in order commands.
+#[test]
+fn bounding_out_targets_by_their_end_changes_no_choice() {
+    use rand::{Rng, SeedableRng};
+    let chair = ChairParams::default();
+    let camera = SyntheticCamera {
+        cols: 160,
+        rows: 120,
+        ..Default::default()
+    };
+    let ir = SyntheticIr::default();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(15);
+    let (mut cycles, mut moving, mut bounded_out) = (0, 0, 0);
+    let mut statuses = std::collections::BTreeMap::new();
+    for name in [
+        "open_doorway",
+        "wall_left",
+        "wall_right",
+        "hallway",
+        "narrow_gap",
+        "closed_door",
+    ] {
+        let scene = Scene::load(format!("scenes/{name}.ron")).unwrap();
+        let goal = scene
+            .truth
+            .map(|d| {
+                Pose2::new(
+                    d.center.x + d.normal.x,
+                    d.center.y + d.normal.y,
+                    d.normal.to_angle(),
+                )
+            })
+            .unwrap_or(Pose2::new(0.0, 4.0, std::f32::consts::FRAC_PI_2));
+        for _ in 0..12 {
+            let pose = Pose2::new(
+                rng.random_range(-0.5..0.5),
+                rng.random_range(0.8..2.4),
+                rng.random_range(0.9..2.2),
+            );
+            let vel = (rng.random_range(-0.1..0.6), rng.random_range(-0.6..0.6));
+            for sensed in [false, true] {
+                let grid = if sensed {
+                    let mut g =
+                        OccupancyGrid::new(OccupancyParams::default(), pose.position()).unwrap();
+                    g.integrate_depth(camera.origin(pose), &camera.points(&scene, pose));
+                    g.integrate_ir(&ir.rays(&scene, pose, &chair));
+                    g.clear_footprint(pose, chair.half_extents());
+                    g
+                } else {
+                    OccupancyGrid::from_scene(&scene, pose.position(), OccupancyParams::default())
+                        .unwrap()
+                };
+                let costmap = Costmap::from_grid(&grid, CostmapParams::default(), &chair).unwrap();
+                let mut side = SideClearance::default();
+                for r in ir.rays(&scene, pose, &chair) {
+                    let x = pose.inverse_transform_point(r.origin).x;
+                    if pose.forward().perp_dot(r.direction) > 0.0 {
+                        side.left.add(x, r.range);
+                    } else {
+                        side.right.add(x, r.range);
+                    }
+                }
+                let mut bounded = LocalPlanner::new(PlannerParams::default(), chair);
+                let mut exhaustive = LocalPlanner::new(PlannerParams::default(), chair);
+                exhaustive.set_exhaustive(true);
+                bounded.set_side_clearance(side);
+                exhaustive.set_side_clearance(side);
+                let a = bounded.plan(&costmap, pose, vel, goal);
+                let b = exhaustive.plan(&costmap, pose, vel, goal);
+                assert_eq!(
+                    (a.status, a.v.to_bits(), a.omega.to_bits()),
+                    (b.status, b.v.to_bits(), b.omega.to_bits()),
+                    "{name} at {pose:?}, {vel:?}, sensed {sensed}: {a:?} vs {b:?}"
+                );
+                cycles += 1;
+                moving += usize::from(a.status == PlannerStatus::Driving);
+                *statuses.entry(format!("{:?}", a.status)).or_insert(0) += 1;
+                bounded_out += bounded.rollouts_skipped();
+            }
+        }
+    }
+    // The comparison means something: most cycles drove, and the bound skipped rollouts.
+    assert!(
+        moving * 2 > cycles,
+        "{moving} of {cycles} cycles drove: {statuses:?}"
+    );
+    assert!(bounded_out > 0);
+}
