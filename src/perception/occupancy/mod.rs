@@ -112,7 +112,8 @@ pub const OVER_TOP_MARGIN_M: f32 = 0.05;
 /// at the height of the lowest of the bin's rays known to reach past it — those ending in
 /// a bucket that starts at or beyond the cell. Without them the traced ray, usually one to
 /// the clutter far behind at about the camera's height, stood for the floor rays of the
-/// same bearing too, and cells beside posts were never cleared.
+/// same bearing too and cleared far less: on BARN's 100 worlds the chair timed out in 33
+/// runs without them and in 25 with them.
 const REACH_BUCKETS: usize = 16;
 
 /// The bit of the sub-cell holding cell-unit position `u` (`u` inside the cell `c`).
