@@ -100,11 +100,7 @@ fn shared_matrix(
     let mut assist = crate::cli::run::assist_config("variance", &args.model, "detector", None)?;
     config.assist.apply(&mut assist);
     let demos = blendchair::learning::demo::load_demo_dir(&args.demos)?;
-    if let Some(spread) =
-        blendchair::eval::stats::omega_spread(&blendchair::learning::demo::samples(&demos))
-    {
-        assist.blend.constant_sigma = spread as f32;
-    }
+    crate::cli::run::set_constant_sigma(&mut assist, &demos);
     assist.guard = args.guard;
     assist.monitor = args.monitor;
     Ok(barn::SharedMatrix {

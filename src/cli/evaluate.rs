@@ -288,9 +288,7 @@ fn campaign_trained(args: &EvaluateArgs, train: bool) -> anyhow::Result<Campaign
     params.assist.apply(&mut assist);
     let model = assist.model.clone().expect("variance has a model");
     let demos = demo::load_demo_dir(&args.demos)?;
-    if let Some(spread) = blendchair::eval::stats::omega_spread(&demo::samples(&demos)) {
-        assist.blend.constant_sigma = spread as f32;
-    }
+    crate::cli::run::set_constant_sigma(&mut assist, &demos);
     for (name, values) in [
         ("--sigma-multipliers", &args.sigma_multipliers),
         ("--gains", &args.gains),

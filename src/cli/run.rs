@@ -88,6 +88,18 @@ pub fn assist_config(
     })
 }
 
+/// Sets the constant-σ blender's σ to the demonstrations' overall ω spread (the ablation's
+/// definition; left as it is when they hold no samples).
+pub fn set_constant_sigma(
+    assist: &mut blendchair::sim::AssistConfig,
+    demos: &[blendchair::learning::demo::Demo],
+) {
+    use blendchair::learning::demo;
+    if let Some(spread) = blendchair::eval::stats::omega_spread(&demo::samples(demos)) {
+        assist.blend.constant_sigma = spread as f32;
+    }
+}
+
 pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     let scene = Arc::new(Scene::load(&args.scene)?);
     for w in &scene.import_warnings {

@@ -409,13 +409,9 @@ fn shared_control_in_clutter_runs_each_user_with_each_blender_toward_the_goal() 
     ]);
     assert_eq!(code, 0, "{err}");
     assert!(stdout.contains("## Shared control in clutter"), "{stdout}");
-    let mut rows = csv::Reader::from_path(out.join("shared.csv")).unwrap();
-    let rows: Vec<csv::StringRecord> = rows.records().map(Result::unwrap).collect();
-    let header = csv::Reader::from_path(out.join("shared.csv"))
-        .unwrap()
-        .headers()
-        .unwrap()
-        .clone();
+    let mut reader = csv::Reader::from_path(out.join("shared.csv")).unwrap();
+    let header = reader.headers().unwrap().clone();
+    let rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
     let col = |name: &str| header.iter().position(|h| h == name).unwrap();
     let get = |r: &csv::StringRecord, name: &str| r[col(name)].to_string();
     // Worlds × users × blenders, in (user, blender) order.

@@ -97,34 +97,38 @@ enum Grid {
 }
 
 /// Drives the planner-only chair from `start` toward `goal` for at most `max_time` s.
-fn simulate(scene: &Scene, start: Pose2, goal: Pose2, max_time: f32, kind: Grid) -> Outcome {
-    let chair = ChairParams::default();
+/// As the simulation's perception does, with the depth camera at a quarter of its
+/// resolution: depth, IR, and the cells under the chair cleared (footprint clearing).
+fn sense(grid: &mut OccupancyGrid, scene: &Scene, pose: Pose2, chair: &ChairParams) {
     let camera = SyntheticCamera {
         cols: 160,
         rows: 120,
         ..Default::default()
     };
     let ir = SyntheticIr::default();
-    // As the simulation's perception does: depth, IR, and the cells under the chair
-    // cleared (footprint clearing).
-    let sense = |grid: &mut OccupancyGrid, pose: Pose2| {
-        grid.integrate_depth(camera.origin(pose), &camera.points(scene, pose));
-        grid.integrate_ir(&ir.rays(scene, pose, &chair));
-        grid.clear_footprint(pose, chair.half_extents());
-    };
-    // What the side IR beams see, for the planner's blind rollouts.
-    let side = |pose: Pose2| {
-        let mut s = SideClearance::default();
-        for r in ir.rays(scene, pose, &chair) {
-            let x = pose.inverse_transform_point(r.origin).x;
-            if pose.forward().perp_dot(r.direction) > 0.0 {
-                s.left.add(x, r.range);
-            } else {
-                s.right.add(x, r.range);
-            }
+    grid.integrate_depth(camera.origin(pose), &camera.points(scene, pose));
+    grid.integrate_ir(&ir.rays(scene, pose, chair));
+    grid.clear_footprint(pose, chair.half_extents());
+}
+
+/// What the side IR beams see at `pose`, for the planner's blind rollouts.
+fn side_clearance(scene: &Scene, pose: Pose2, chair: &ChairParams) -> SideClearance {
+    let mut s = SideClearance::default();
+    for r in SyntheticIr::default().rays(scene, pose, chair) {
+        let x = pose.inverse_transform_point(r.origin).x;
+        if pose.forward().perp_dot(r.direction) > 0.0 {
+            s.left.add(x, r.range);
+        } else {
+            s.right.add(x, r.range);
         }
-        s
-    };
+    }
+    s
+}
+
+fn simulate(scene: &Scene, start: Pose2, goal: Pose2, max_time: f32, kind: Grid) -> Outcome {
+    let chair = ChairParams::default();
+    let sense = |grid: &mut OccupancyGrid, pose: Pose2| sense(grid, scene, pose, &chair);
+    let side = |pose: Pose2| side_clearance(scene, pose, &chair);
     let mut grid = match kind {
         Grid::Truth => {
             OccupancyGrid::from_scene(scene, start.position(), OccupancyParams::default()).unwrap()
@@ -531,12 +535,6 @@ fn backing_up_is_clear_only_over_observed_floor_short_of_the_wall() {
 fn bounding_out_targets_by_their_end_changes_no_choice() {
     use rand::{Rng, SeedableRng};
     let chair = ChairParams::default();
-    let camera = SyntheticCamera {
-        cols: 160,
-        rows: 120,
-        ..Default::default()
-    };
-    let ir = SyntheticIr::default();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(15);
     let (mut cycles, mut moving, mut bounded_out) = (0, 0, 0);
     let mut statuses = std::collections::BTreeMap::new();
@@ -570,24 +568,14 @@ fn bounding_out_targets_by_their_end_changes_no_choice() {
                 let grid = if sensed {
                     let mut g =
                         OccupancyGrid::new(OccupancyParams::default(), pose.position()).unwrap();
-                    g.integrate_depth(camera.origin(pose), &camera.points(&scene, pose));
-                    g.integrate_ir(&ir.rays(&scene, pose, &chair));
-                    g.clear_footprint(pose, chair.half_extents());
+                    sense(&mut g, &scene, pose, &chair);
                     g
                 } else {
                     OccupancyGrid::from_scene(&scene, pose.position(), OccupancyParams::default())
                         .unwrap()
                 };
                 let costmap = Costmap::from_grid(&grid, CostmapParams::default(), &chair).unwrap();
-                let mut side = SideClearance::default();
-                for r in ir.rays(&scene, pose, &chair) {
-                    let x = pose.inverse_transform_point(r.origin).x;
-                    if pose.forward().perp_dot(r.direction) > 0.0 {
-                        side.left.add(x, r.range);
-                    } else {
-                        side.right.add(x, r.range);
-                    }
-                }
+                let side = side_clearance(&scene, pose, &chair);
                 let mut bounded = LocalPlanner::new(PlannerParams::default(), chair);
                 let mut exhaustive = LocalPlanner::new(PlannerParams::default(), chair);
                 exhaustive.set_exhaustive(true);

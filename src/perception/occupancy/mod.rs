@@ -378,16 +378,10 @@ impl OccupancyGrid {
             &mut self.clear_stamp,
             &self.top,
         );
-        let (w, res) = (geom.size.x as usize, geom.resolution);
-        let origin = geom.origin_cell.as_vec2() * res;
         // Whether the rays passed over what cell `i` holds: their lowest height over its
         // centre above the cell's top by more than the margin.
         let passes_over = |i: usize, top: f32| -> bool {
-            let Some(height) = height else {
-                return false;
-            };
-            let c = origin + (Vec2::new((i % w) as f32, (i / w) as f32) + 0.5) * res;
-            height(c) > top + OVER_TOP_MARGIN_M
+            height.is_some_and(|h| h(geom.cell_center(geom.cell(i))) > top + OVER_TOP_MARGIN_M)
         };
         traverse_segment(&geom, a, b, include_last, |i| {
             if hit_stamp[i] != scan
@@ -565,8 +559,8 @@ impl OccupancyGrid {
                 table[k] = table[k].min(table[k + 1]);
             }
             let table: &[f32] = table;
-            let (len, slope) = (len2.sqrt(), 0.0);
-            let slope = if len > 1e-6 { (z - z0) / len } else { slope };
+            let len = len2.sqrt();
+            let slope = if len > 1e-6 { (z - z0) / len } else { 0.0 };
             // The lowest ray over a point at distance r: the traced one (which reaches every
             // cell it crosses), or any of the bin's rays that reach past r — those of the
             // buckets starting at or beyond it.
