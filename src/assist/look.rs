@@ -316,6 +316,10 @@ pub fn sweep_check(
                 match grid.state_at(p) {
                     Some(CellState::Free) => {}
                     Some(CellState::Unknown) if outside <= params.blind_margin_m => {}
+                    // No sensor confirms a suspect cell ([`OccupancyGrid::is_suspect`]).
+                    Some(CellState::Unknown) if grid.is_suspect_at(p) == Some(true) => {
+                        return Sweep::Refused;
+                    }
                     Some(CellState::Unknown) => {
                         let admitted = ir.is_some_and(|v| {
                             let q = v.pose.inverse_transform_point(p);

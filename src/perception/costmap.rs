@@ -128,6 +128,9 @@ pub struct Costmap {
     /// The grid's sub-cell detail of every cell ([`OccupancyGrid::detail`]), for the
     /// footprint check of lethal cells.
     detail: Vec<u16>,
+    /// The grid's suspect cells ([`OccupancyGrid::is_suspect`]): unknown (cost
+    /// `NO_INFORMATION`), and no sensor may confirm a blind sweep into them.
+    suspect: Vec<bool>,
     /// Squared distance to the nearest lethal cell centre, in cells².
     dist2: Vec<f32>,
     /// Its square root, cells: the planner's footprint clearance reads it a few hundred
@@ -165,6 +168,7 @@ impl Costmap {
             geom,
             costs: Vec::new(),
             detail: Vec::new(),
+            suspect: Vec::new(),
             dist2: Vec::new(),
             dist: Vec::new(),
             lut: Vec::new(),
@@ -220,6 +224,8 @@ impl Costmap {
         let (log_odds, known) = grid.raw();
         self.detail.clear();
         self.detail.extend_from_slice(grid.detail());
+        self.suspect.clear();
+        self.suspect.extend(grid.suspects());
         for i in 0..w * h {
             let lethal = known[i] && log_odds[i] >= lethal_l;
             self.dist2[i] = if lethal { 0.0 } else { f32::INFINITY };
@@ -313,6 +319,12 @@ impl Costmap {
     /// [`super::occupancy::DETAIL_FULL`] for all of it).
     pub fn detail(&self) -> &[u16] {
         &self.detail
+    }
+
+    /// Per cell (row-major): whether the grid suspects it ([`OccupancyGrid::is_suspect`]);
+    /// empty before the first update.
+    pub fn suspect(&self) -> &[bool] {
+        &self.suspect
     }
 
     /// Distance from a cell's centre to the nearest lethal cell's centre, metres

@@ -26,6 +26,8 @@
 //! never observed (cost [`NO_INFORMATION`], or off the window): a rollout that does is
 //! *blind* ([`Rollout::blind`]), and the planner admits it only at creep speed while the
 //! side IR confirm the space beside the chair ([`super::params::UnknownSweepParams`]).
+//! They confirm nothing that the grid suspects ([`FootprintChecker::enters_suspect_at`]:
+//! unknown cells under a depth ray that came back "too near").
 //!
 //! **Obstacle cost of the swept footprint** ([`FootprintClearance`]). The costmap's inflated
 //! cost of a cell is the cost of the chair's *inscribed circle* centred there: a function
@@ -59,6 +61,8 @@ pub struct FootprintChecker {
     next_lethal: Vec<u16>,
     /// The same for unknown (`NO_INFORMATION`) cells.
     next_unknown: Vec<u16>,
+    /// The same for suspect cells ([`Costmap::suspect`]); empty when there are none.
+    next_suspect: Vec<u16>,
     /// The costmap's sub-cell detail of every cell (0 or `DETAIL_FULL`: solid throughout);
     /// empty when every lethal cell is tested whole ([`Self::whole_cells`], or a costmap
     /// without detail).
@@ -118,6 +122,22 @@ impl FootprintChecker {
                 next_unknown[y * w + x] = next_u;
             }
         }
+        let suspect = costmap.suspect();
+        let next_suspect = if suspect.len() == w * h && suspect.iter().any(|&s| s) {
+            let mut next_s = vec![0u16; w * h];
+            for y in 0..h {
+                let mut next = w as u16;
+                for x in (0..w).rev() {
+                    if suspect[y * w + x] {
+                        next = x as u16;
+                    }
+                    next_s[y * w + x] = next;
+                }
+            }
+            next_s
+        } else {
+            Vec::new()
+        };
         let slack = std::f32::consts::SQRT_2;
         let inv = 1.0 / geom.resolution;
         let circumscribed = half_extents.length() * inv + slack;
@@ -126,6 +146,7 @@ impl FootprintChecker {
             geom,
             next_lethal,
             next_unknown,
+            next_suspect,
             detail: if sub_cells && costmap.detail().len() == w * h {
                 costmap.detail().to_vec()
             } else {
@@ -199,6 +220,21 @@ impl FootprintChecker {
         }
         self.overlaps(&self.next_unknown, None, u, heading)
             .unwrap_or(true)
+    }
+
+    /// Whether the footprint at a position and unit heading overlaps a suspect cell
+    /// ([`Costmap::suspect`]: unknown, and a "too near" depth ray says something stands
+    /// there or on its way to it).
+    pub fn enters_suspect_at(&self, p: Vec2, heading: Vec2) -> bool {
+        !self.next_suspect.is_empty()
+            && self
+                .overlaps(
+                    &self.next_suspect,
+                    None,
+                    self.geom.to_cell_units(p),
+                    heading,
+                )
+                .unwrap_or(false)
     }
 
     /// [`Self::unknown_dist2`], computed once. A cell is unknown where its "next unknown
@@ -669,6 +705,11 @@ pub fn rollout(
             if !blind && checker.enters_unknown_at(pos, heading) {
                 blind = true;
             }
+            // No sensor confirms a sweep into a suspect cell: the side IR look sideways, and
+            // the camera's ray there came back too near.
+            if blind && ir_confirmed && checker.enters_suspect_at(pos, heading) {
+                ir_confirmed = false;
+            }
             for (sx, sy) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
                 let q = pos + heading * (sx * half.x) + heading.perp() * (sy * half.y)
                     - start.position();
@@ -1071,8 +1112,14 @@ mod tests {
     /// beam on the jamb (0.23 m), the right front and middle beams on the far room (1.2 m),
     /// nothing on the left.
     fn doorway_creep(target: (f32, f32)) -> Rollout {
+        doorway_creep_on(
+            OccupancyGrid::new(OccupancyParams::default(), Vec2::ZERO).unwrap(),
+            target,
+        )
+    }
+
+    fn doorway_creep_on(grid: OccupancyGrid, target: (f32, f32)) -> Rollout {
         let chair = ChairParams::default();
-        let grid = OccupancyGrid::new(OccupancyParams::default(), Vec2::ZERO).unwrap();
         let costmap = Costmap::from_grid(&grid, CostmapParams::default(), &chair).unwrap();
         let checker = FootprintChecker::new(&costmap, chair.half_extents() + Vec2::splat(0.02));
         let clear = FootprintClearance::new(chair.half_extents(), 0.05);
@@ -1118,6 +1165,23 @@ mod tests {
         let r = doorway_creep((0.15, 0.0));
         assert!(!r.collided && r.blind, "{r:?}");
         assert!(r.ir_confirmed, "{r:?}");
+    }
+
+    #[test]
+    fn a_straight_creep_into_cells_a_too_near_ray_suspects_is_not_confirmed() {
+        // The same creep, with a "too near" depth ray over the cells ahead of the chair
+        // (heading 1.4 rad): the side beams, which look sideways, cannot confirm them.
+        let p = OccupancyParams {
+            mark_too_near: true,
+            ..OccupancyParams::default()
+        };
+        let mut grid = OccupancyGrid::new(p, Vec2::ZERO).unwrap();
+        let ahead = Vec2::from_angle(1.4);
+        let camera = (ahead * 0.35).extend(1.1);
+        grid.integrate_too_near(&[(camera, (ahead * 1.1).extend(0.9))]);
+        let r = doorway_creep_on(grid, (0.15, 0.0));
+        assert!(!r.collided && r.blind, "{r:?}");
+        assert!(!r.ir_confirmed, "{r:?}");
     }
 
     #[test]

@@ -441,7 +441,10 @@ pub fn side_clearance(ir: &crate::sensors::ir::IrParams, readings: &IrReadings) 
         };
         match r {
             IrReading::Range(x) => s.add(mount.x, Some(*x)),
-            IrReading::TooNear => s.add(mount.x, Some(ir.min_range)),
+            // Something nearer than the minimum range, how near not known: nothing beyond
+            // the side is confirmed there (taken at the minimum range, a post 2 cm off the
+            // Jackal's side left a turn toward it 5 cm of room; BARN world 298).
+            IrReading::TooNear => s.add(mount.x, Some(0.0)),
             IrReading::NoReturn => s.add(mount.x, None),
             IrReading::Invalid => s.lose(),
         }
@@ -799,5 +802,36 @@ impl Sim {
             last_doorway: track.last_doorway,
             backing_up: planner.backups.is_active(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sensors::ir::{IrParams, IrReading};
+
+    /// A "too near" side reading (something within the IR's 0.1 m minimum range, how near
+    /// not known) confirms nothing beyond the chair's side there; a range confirms up to it.
+    #[test]
+    fn a_too_near_side_reading_confirms_nothing_beyond_the_side() {
+        let ir = IrParams::default();
+        let half_width = 0.325;
+        let reading = |front_left: IrReading| {
+            let mut r = vec![IrReading::NoReturn; ir.mounts.len()];
+            r[0] = front_left;
+            side_clearance(&ir, &IrReadings(r))
+        };
+        assert!(
+            ir.mounts[0].yaw > 0.0 && ir.mounts[0].x > 0.0,
+            "the left front beam"
+        );
+        let x = ir.mounts[0].x;
+        // 3 cm beyond the side, with a 2 cm margin.
+        let (y, margin) = (half_width + 0.03, 0.02);
+        assert!(reading(IrReading::Range(0.3)).admits(x, y, half_width, margin));
+        assert!(!reading(IrReading::TooNear).admits(x, y, half_width, margin));
+        assert!(!reading(IrReading::Invalid).admits(x, y, half_width, margin));
+        // Inside the side, nothing needs confirming.
+        assert!(reading(IrReading::TooNear).admits(x, half_width - 0.05, half_width, margin));
     }
 }

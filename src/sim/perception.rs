@@ -179,9 +179,50 @@ pub fn update_costmap(
         let origin = origin.extend(p.config.depth.mount_z_m);
         p.grid.integrate_depth_from(origin, &cloud, &detail, hold);
         (p.cloud, p.detail_cloud) = (cloud, detail);
+        if p.config.occupancy.mark_too_near {
+            let stretches = too_near_stretches(frame, pose, &p.config.occupancy);
+            p.grid.integrate_too_near(&stretches);
+        }
     }
     p.grid.clear_footprint(pose, config.chair.half_extents());
     p.costmap.update(&p.grid);
+}
+
+/// The "too near" rays of a frame taken at `pose`, as world-frame stretches from the
+/// camera to each ray's point at the minimum range, for
+/// [`crate::perception::OccupancyGrid::integrate_too_near`]: per image column, the one
+/// that stays inside the obstacle band and reaches farthest over the floor (the column's
+/// rays share an azimuth, so it covers the cells the others would).
+fn too_near_stretches(
+    frame: &crate::pointcloud::PointCloud,
+    pose: crate::geom::Pose2,
+    occupancy: &crate::perception::OccupancyParams,
+) -> Vec<(Vec3, Vec3)> {
+    let cam = &frame.camera;
+    let (w, h) = (frame.width, frame.height);
+    let band = occupancy.obstacle_min_z..=occupancy.obstacle_max_z;
+    let mut out = Vec::new();
+    for u in 0..w {
+        let mut best: Option<(f32, Vec3)> = None;
+        for v in 0..h {
+            if frame.status[(v * w + u) as usize] != crate::pointcloud::PixelStatus::TooNear {
+                continue;
+            }
+            let end = cam.origin + cam.ray(u, v) * cam.min_range;
+            if !(band.contains(&end.z) && band.contains(&cam.origin.z)) {
+                continue;
+            }
+            let reach = end.truncate().distance_squared(cam.origin.truncate());
+            if best.is_none_or(|(r, _)| reach > r) {
+                best = Some((reach, end));
+            }
+        }
+        if let Some((_, end)) = best {
+            let world = |q: Vec3| pose.transform_point(q.truncate()).extend(q.z);
+            out.push((world(cam.origin), world(end)));
+        }
+    }
+    out
 }
 
 /// Perceive (IR rate): fuse the IR readings into the grid. Lost samples are skipped; a

@@ -183,6 +183,11 @@ pub struct OccupancyGrid {
     /// [`OccupancyParams::height_aware_clearing`]).
     top: Vec<f32>,
     scratch_top: Vec<f32>,
+    /// Per cell: how strongly a "too near" depth ray suspects something stands on it while it
+    /// is unknown (see [`Self::integrate_too_near`]); it decays like evidence, and means
+    /// nothing once the cell is observed.
+    suspect: Vec<f32>,
+    scratch_suspect: Vec<f32>,
     /// Per azimuth bin: (scan stamp, farthest squared distance, its end point, the end's
     /// height).
     bins: Vec<(u32, f32, Vec2, f32)>,
@@ -217,6 +222,8 @@ impl OccupancyGrid {
             scratch_detail: vec![0; len],
             top: vec![f32::INFINITY; len],
             scratch_top: vec![f32::INFINITY; len],
+            suspect: vec![0.0; len],
+            scratch_suspect: vec![0.0; len],
             bins: vec![(0, 0.0, Vec2::ZERO, 0.0); azimuth_bins(&params)],
             slopes: vec![f32::INFINITY; azimuth_bins(&params) * REACH_BUCKETS],
             touched: Vec::new(),
@@ -255,16 +262,18 @@ impl OccupancyGrid {
             return;
         }
         let (w, h) = (self.geom.size.x as i32, self.geom.size.y as i32);
-        let (lo, kn, de, to) = (
+        let (lo, kn, de, to, su) = (
             &mut self.scratch_log_odds,
             &mut self.scratch_known,
             &mut self.scratch_detail,
             &mut self.scratch_top,
+            &mut self.scratch_suspect,
         );
         lo.fill(0.0);
         kn.fill(false);
         de.fill(0);
         to.fill(f32::INFINITY);
+        su.fill(0.0);
         if shift.x.abs() < w && shift.y.abs() < h {
             // New cell (x, y) is old cell (x + shift.x, y + shift.y).
             let x0 = 0.max(-shift.x);
@@ -277,12 +286,14 @@ impl OccupancyGrid {
                 kn[dst..dst + n].copy_from_slice(&self.known[src..src + n]);
                 de[dst..dst + n].copy_from_slice(&self.detail[src..src + n]);
                 to[dst..dst + n].copy_from_slice(&self.top[src..src + n]);
+                su[dst..dst + n].copy_from_slice(&self.suspect[src..src + n]);
             }
         }
         std::mem::swap(&mut self.log_odds, &mut self.scratch_log_odds);
         std::mem::swap(&mut self.known, &mut self.scratch_known);
         std::mem::swap(&mut self.detail, &mut self.scratch_detail);
         std::mem::swap(&mut self.top, &mut self.scratch_top);
+        std::mem::swap(&mut self.suspect, &mut self.scratch_suspect);
         // Stamps now refer to other cells, but they only ever match the current scan's
         // number, and the next scan gets a new one.
         self.geom.origin_cell = new_origin;
@@ -583,6 +594,67 @@ impl OccupancyGrid {
         stats
     }
 
+    /// Fuses the depth rays that returned "too near": each `(a, b)` is a ray's stretch from
+    /// the sensor (`a`, world frame, z above the floor) to its point at the minimum range
+    /// (`b`), on which something stands, where exactly not known. A stretch that leaves the
+    /// obstacle band (where the floor, or something too high to hit, may be what it met) is
+    /// skipped, and so is one that crosses an occupied cell (what it met is in the map
+    /// already: a wall beside the chair, seen before or by the IR). The unknown cells under
+    /// the others become *suspect* ([`Self::is_suspect`]): still unknown to everything else,
+    /// but no sensor may confirm a blind sweep into them (the planner's
+    /// [`crate::planner::UnknownSweepParams`]). A suspicion decays as evidence does and ends
+    /// when the cell is observed. Nothing is done with
+    /// [`OccupancyParams::mark_too_near`] off.
+    pub fn integrate_too_near(&mut self, stretches: &[(Vec3, Vec3)]) -> ScanStats {
+        let mut stats = ScanStats::default();
+        if !self.params.mark_too_near {
+            stats.ignored = stretches.len();
+            return stats;
+        }
+        let (lo, hi) = (self.params.obstacle_min_z, self.params.obstacle_max_z);
+        let geom = self.geom;
+        let mut cells = Vec::new();
+        for &(a, b) in stretches {
+            if !(a.is_finite() && b.is_finite()) {
+                stats.rejected += 1;
+                continue;
+            }
+            if a.z.min(b.z) < lo || a.z.max(b.z) > hi {
+                stats.ignored += 1;
+                continue;
+            }
+            cells.clear();
+            traverse_segment(&geom, a.truncate(), b.truncate(), true, |i| cells.push(i));
+            // An occupied cell on the stretch explains the return: nothing is suspected.
+            if cells
+                .iter()
+                .any(|&i| self.state_index(i) == CellState::Occupied)
+            {
+                stats.ignored += 1;
+                continue;
+            }
+            for &i in cells.iter().filter(|&&i| !self.known[i]) {
+                if self.suspect[i] <= 0.0 {
+                    stats.marked_cells += 1;
+                }
+                self.suspect[i] = self.params.hit_log_odds;
+            }
+        }
+        self.revision += 1;
+        stats
+    }
+
+    /// Whether cell `c` is unknown and suspected ([`Self::integrate_too_near`]).
+    pub fn is_suspect(&self, c: UVec2) -> bool {
+        let i = self.geom.index(c);
+        !self.known[i] && self.suspect[i] > 0.0
+    }
+
+    /// [`Self::is_suspect`] of the cell holding `p`; `None` off the window.
+    pub fn is_suspect_at(&self, p: Vec2) -> Option<bool> {
+        self.geom.cell_of(p).map(|c| self.is_suspect(c))
+    }
+
     /// Fuses one set of IR readings (at a height not known: their hits can be cleared by
     /// any ray, and they clear whatever they pass).
     pub fn integrate_ir(&mut self, rays: &[IrRay]) -> ScanStats {
@@ -749,6 +821,12 @@ impl OccupancyGrid {
                 }
             }
         }
+        for s in self.suspect.iter_mut().filter(|s| **s > 0.0) {
+            *s *= factor;
+            if *s < forget {
+                *s = 0.0;
+            }
+        }
         self.revision += 1;
     }
 
@@ -757,6 +835,7 @@ impl OccupancyGrid {
         self.log_odds.fill(0.0);
         self.known.fill(false);
         self.detail.fill(0);
+        self.suspect.fill(0.0);
         self.revision += 1;
     }
 
@@ -813,6 +892,15 @@ impl OccupancyGrid {
     /// log-odds is meaningful only where its known flag is set.
     pub fn raw(&self) -> (&[f32], &[bool]) {
         (&self.log_odds, &self.known)
+    }
+
+    /// Per cell (row-major, like [`Self::raw`]): whether it is unknown and suspected
+    /// ([`Self::is_suspect`]).
+    pub fn suspects(&self) -> impl Iterator<Item = bool> + '_ {
+        self.known
+            .iter()
+            .zip(&self.suspect)
+            .map(|(&k, &s)| !k && s > 0.0)
     }
 
     /// The log-odds of a cell (0 for unknown cells).

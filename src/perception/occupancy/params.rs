@@ -55,6 +55,16 @@ pub struct OccupancyParams {
     /// clears every cell it crosses on the floor plan, as in costmap_2d's 2-D obstacle
     /// layer.
     pub height_aware_clearing: bool,
+    /// Whether a depth pixel that returned "too near" makes the never-observed cells under
+    /// its ray's first minimum range *suspect* ([`super::OccupancyGrid::integrate_too_near`]).
+    /// Such a pixel says that something stands on that stretch of the ray (where the ray
+    /// stays inside the obstacle band, the floor cannot be what it met), where exactly not
+    /// known. A suspect cell stays unknown to everything else (costmap, features, detector);
+    /// the planner's blind-sweep rule and the look-around just take no confirmation from
+    /// the side IR for a sweep into it. Off: too-near pixels are dropped, as costmap_2d
+    /// drops NaN points, and a post beside the robot's front that the camera sees only
+    /// inside its 0.8 m minimum range is crept into (BARN world 270, the Jackal).
+    pub mark_too_near: bool,
     /// Depth points farther than this (horizontally) from the sensor neither mark nor clear
     /// beyond it, metres (the Kinect's 4 m maximum range).
     pub depth_max_range: f32,
@@ -94,6 +104,7 @@ impl Default for OccupancyParams {
             forget_log_odds: 0.1,
             hold_radius_m: 0.0,
             height_aware_clearing: true,
+            mark_too_near: false,
             depth_max_range: 4.0,
             clear_from_floor_points: true,
             ir_clearing_range: None,

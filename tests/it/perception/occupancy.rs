@@ -477,3 +477,125 @@ fn an_ir_hit_holds_the_beams_height_against_rays_over_it() {
         "the beam clears it"
     );
 }
+
+/// A depth ray that returned "too near" (issue 16, BARN world 270): something stands on
+/// its first minimum range, where exactly not known. The never-observed cells under it
+/// become suspect (still unknown); a cell observed free is not suspected, a stretch that
+/// leaves the obstacle band (it may have met the floor) or crosses an occupied cell (that
+/// explains it) suspects nothing, observing a cell ends its suspicion, and with
+/// `mark_too_near` off nothing is suspected.
+#[test]
+fn a_too_near_ray_suspects_the_unobserved_cells_under_it_and_nothing_else() {
+    let camera = Vec3::new(0.0, 0.025, 0.35);
+    // Level, 0.8 m: inside the band (0.05–1.35 m) all the way.
+    let level = (camera, Vec3::new(0.8, 0.025, 0.35));
+    // Down to the floor within its minimum range: the floor may be what it met.
+    let to_floor = (camera, Vec3::new(0.0, 0.8, 0.0));
+    let run = |mark: bool, seen_free: bool| {
+        let p = OccupancyParams {
+            mark_too_near: mark,
+            ..OccupancyParams::default()
+        };
+        let mut grid = OccupancyGrid::new(p, Vec2::ZERO).unwrap();
+        if seen_free {
+            // A floor point 0.45 m out on the same bearing clears the stretch up to it.
+            grid.integrate_depth_from(camera, &[Vec3::new(0.45, 0.025, 0.0)], &[], None);
+        }
+        let stats = grid.integrate_too_near(&[level, to_floor]);
+        (grid, stats)
+    };
+    let suspect = |g: &OccupancyGrid, x: f32, y: f32| g.is_suspect_at(Vec2::new(x, y)).unwrap();
+    let (grid, stats) = run(true, false);
+    assert_eq!(stats.ignored, 1, "the stretch to the floor is skipped");
+    for x in [0.1f32, 0.4, 0.75] {
+        assert!(suspect(&grid, x, 0.025), "x = {x}");
+        assert_eq!(grid.state_at(Vec2::new(x, 0.025)), Some(CellState::Unknown));
+    }
+    assert!(!suspect(&grid, 0.025, 0.5), "under the floor stretch");
+    assert!(!suspect(&grid, 1.0, 0.025), "beyond the minimum range");
+    assert_eq!(
+        grid.occupied_cells().count(),
+        0,
+        "nothing is marked occupied"
+    );
+    let (grid, _) = run(true, true);
+    assert!(!suspect(&grid, 0.2, 0.025), "observed free");
+    assert!(suspect(&grid, 0.7, 0.025));
+    // An occupied cell on the stretch (a post seen before, 0.6 m out) explains the return.
+    let on = OccupancyParams {
+        mark_too_near: true,
+        ..OccupancyParams::default()
+    };
+    let mut grid = OccupancyGrid::new(on, Vec2::ZERO).unwrap();
+    let post = Vec3::new(0.625, 0.025, 0.3);
+    for _ in 0..3 {
+        grid.integrate_depth_from(Vec3::new(-1.0, 0.025, 0.35), &[post], &[], None);
+    }
+    let stats = grid.integrate_too_near(&[level]);
+    assert_eq!((stats.marked_cells, stats.ignored), (0, 1));
+    assert!(!suspect(&grid, 0.775, 0.025));
+    let (grid, stats) = run(false, false);
+    assert_eq!(stats.marked_cells, 0);
+    assert!(!suspect(&grid, 0.4, 0.025));
+    // Observing a cell ends its suspicion; an unobserved one's fades as evidence does.
+    let (mut grid, _) = run(true, false);
+    grid.integrate_depth_from(camera, &[Vec3::new(0.3, 0.025, 0.0)], &[], None);
+    assert!(!suspect(&grid, 0.2, 0.025) && suspect(&grid, 0.6, 0.025));
+    grid.decay(60.0);
+    assert!(!suspect(&grid, 0.6, 0.025), "forgotten");
+}
+
+/// The same in the simulation (issue 16, BARN world 270): a Jackal whose camera (0.35 m
+/// up, 0.8 m minimum range) has a post just inside the edge of its view, 0.4 m away, and
+/// nothing else to see. The post's pixels are "too near": with `mark_too_near` the unknown
+/// cells toward it are suspect after the first costmap update, and only those; without,
+/// nothing is, and the planner's blind-sweep rule would let the robot creep into it.
+#[test]
+fn a_post_inside_the_cameras_minimum_range_is_suspected_in_the_simulation() {
+    use blendchair::config::robot::Robot;
+    use blendchair::input::UserSpec;
+    use blendchair::sim::Sim;
+    use std::sync::Arc;
+    let text = r#"(version: 1, name: "post", walls: [],
+        obstacles: [Cylinder(center: (0.55, -0.25), radius: 0.075, height: 0.5)],
+        start: (x: 0.0, y: 0.0, theta_deg: 0.0))"#;
+    let jackal = Robot::Jackal.config();
+    let file: SceneFile = ron::from_str(text).unwrap();
+    let scene = Arc::new(Scene::from_file(file, &jackal.chair).unwrap());
+    let run = |mark: bool| {
+        let mut config = jackal.clone();
+        config.perception.occupancy.mark_too_near = mark;
+        let s = config.sim_config();
+        let user = UserSpec::parse("idle", None, None, None)
+            .unwrap()
+            .build_with(&s.chair, s.rates.control_hz, &config.users)
+            .unwrap();
+        let mut sim = Sim::new(scene.clone(), s, user).unwrap();
+        sim.run_for(0.5);
+        let grid = &sim.perception().unwrap().grid;
+        let g = *grid.geometry();
+        (0..g.len())
+            .map(|i| g.cell(i))
+            .filter(|&c| grid.is_suspect(c))
+            .map(|c| g.cell_center(c))
+            .collect::<Vec<_>>()
+    };
+    let suspects = run(true);
+    let post = Vec2::new(0.55, -0.25);
+    assert!(
+        suspects.iter().any(|q| q.distance(post) <= 0.075 + 0.05),
+        "the post's edge is suspect: {suspects:?}"
+    );
+    // Every suspect cell lies in the wedge from the camera (x = 0.2) toward the post,
+    // within the minimum range (0.8 m of optical depth: 0.91 m along the edge of the
+    // 57° view) and a cell.
+    let camera = Vec2::new(0.2, 0.0);
+    for q in &suspects {
+        let bearing = (*q - camera).to_angle().to_degrees();
+        assert!(
+            (-48.0..=-20.0).contains(&bearing) && q.distance(camera) <= 0.97,
+            "a suspect cell off the post's bearings at {q} ({bearing:.1}°)"
+        );
+    }
+    assert!(run(false).is_empty());
+}
