@@ -224,8 +224,12 @@ impl Costmap {
         let (log_odds, known) = grid.raw();
         self.detail.clear();
         self.detail.extend_from_slice(grid.detail());
+        // Only a grid that takes too-near rays has suspect cells; otherwise the list stays
+        // empty and costs nothing per update.
         self.suspect.clear();
-        self.suspect.extend(grid.suspects());
+        if grid.params().mark_too_near {
+            self.suspect.extend(grid.suspects());
+        }
         for i in 0..w * h {
             let lethal = known[i] && log_odds[i] >= lethal_l;
             self.dist2[i] = if lethal { 0.0 } else { f32::INFINITY };

@@ -199,13 +199,12 @@ fn too_near_stretches(
     occupancy: &crate::perception::OccupancyParams,
 ) -> Vec<(Vec3, Vec3)> {
     let cam = &frame.camera;
-    let (w, h) = (frame.width, frame.height);
     let band = occupancy.obstacle_min_z..=occupancy.obstacle_max_z;
     let mut out = Vec::new();
-    for u in 0..w {
+    for u in 0..frame.width {
         let mut best: Option<(f32, Vec3)> = None;
-        for v in 0..h {
-            if frame.status[(v * w + u) as usize] != crate::pointcloud::PixelStatus::TooNear {
+        for v in 0..frame.height {
+            if frame.status[frame.index(u, v)] != crate::pointcloud::PixelStatus::TooNear {
                 continue;
             }
             let end = cam.origin + cam.ray(u, v) * cam.min_range;

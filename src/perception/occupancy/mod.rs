@@ -646,7 +646,10 @@ impl OccupancyGrid {
 
     /// Whether cell `c` is unknown and suspected ([`Self::integrate_too_near`]).
     pub fn is_suspect(&self, c: UVec2) -> bool {
-        let i = self.geom.index(c);
+        self.suspect_index(self.geom.index(c))
+    }
+
+    fn suspect_index(&self, i: usize) -> bool {
         !self.known[i] && self.suspect[i] > 0.0
     }
 
@@ -821,10 +824,15 @@ impl OccupancyGrid {
                 }
             }
         }
-        for s in self.suspect.iter_mut().filter(|s| **s > 0.0) {
-            *s *= factor;
-            if *s < forget {
-                *s = 0.0;
+        // A suspicion ends once its cell is observed (so none comes back if the cell is
+        // forgotten again) and otherwise fades as evidence does.
+        for (s, &k) in self.suspect.iter_mut().zip(&self.known) {
+            if *s > 0.0 {
+                *s = if k || *s * factor < forget {
+                    0.0
+                } else {
+                    *s * factor
+                };
             }
         }
         self.revision += 1;
@@ -897,10 +905,7 @@ impl OccupancyGrid {
     /// Per cell (row-major, like [`Self::raw`]): whether it is unknown and suspected
     /// ([`Self::is_suspect`]).
     pub fn suspects(&self) -> impl Iterator<Item = bool> + '_ {
-        self.known
-            .iter()
-            .zip(&self.suspect)
-            .map(|(&k, &s)| !k && s > 0.0)
+        (0..self.suspect.len()).map(|i| self.suspect_index(i))
     }
 
     /// The log-odds of a cell (0 for unknown cells).
