@@ -46,7 +46,14 @@
 //!   evidence (a voxel centroid alone, an IR reading nearer than the minimum range) is
 //!   [`DETAIL_FULL`]: solid throughout, as every cell was before. Detail only adds sub-cells
 //!   while the cell is known (a superset is conservative) and is dropped when it is
-//!   forgotten. The footprint check (`planner::dwa`) reads it; nothing else does.
+//!   forgotten. The footprint check (`planner::dwa`) reads it, and so does clearing:
+//! - **Clearing through the detail** ([`OccupancyParams::clear_through_detail`], on by
+//!   default): a ray clears a cell with occupied evidence and recorded sub-cells only where
+//!   it crosses one of those sub-cells; one that crosses the cell only through its free part
+//!   (beside a jamb's corner, a post's edge) says nothing of where the hits fell. Without
+//!   it, rays passing a jamb's corner on the hallway side erased the corner's cell, and a
+//!   guarded stress run (issue 13, `hallway-13-0138`) met the jamb where the map, the
+//!   monitor and the guard held nothing. A cell solid throughout is cleared by any ray.
 //! - [`OccupancyGrid::decay`] pulls every known cell's log-odds toward 0 (probability 0.5)
 //!   with half-life `decay_half_life`, and a cell whose evidence falls below
 //!   `forget_log_odds` becomes unknown again. With the defaults (4 s half-life, log-odds
@@ -117,6 +124,36 @@ pub const OVER_TOP_MARGIN_M: f32 = 0.05;
 const REACH_BUCKETS: usize = 16;
 
 /// The bit of the sub-cell holding cell-unit position `u` (`u` inside the cell `c`).
+/// Whether the segment from `a` to `b` (cell units) crosses one of the sub-cells `bits`
+/// records of cell `c` (a slab test against each sub-cell's square).
+fn segment_crosses_subcells(a: Vec2, b: Vec2, c: UVec2, bits: u16) -> bool {
+    let n = DETAIL_SUBCELLS;
+    let q = 1.0 / n as f32;
+    let d = b - a;
+    let mut rest = bits;
+    while rest != 0 {
+        let k = rest.trailing_zeros();
+        rest &= rest - 1;
+        let lo = c.as_vec2() + Vec2::new((k % n) as f32, (k / n) as f32) * q;
+        let hi = lo + Vec2::splat(q);
+        let (mut t0, mut t1) = (0.0f32, 1.0f32);
+        let mut inside = true;
+        for (p, dd, l, h) in [(a.x, d.x, lo.x, hi.x), (a.y, d.y, lo.y, hi.y)] {
+            if dd.abs() < 1e-9 {
+                inside &= p >= l && p <= h;
+            } else {
+                let (s0, s1) = ((l - p) / dd, (h - p) / dd);
+                t0 = t0.max(s0.min(s1));
+                t1 = t1.min(s0.max(s1));
+            }
+        }
+        if inside && t0 <= t1 {
+            return true;
+        }
+    }
+    false
+}
+
 fn detail_bit(u: Vec2, c: UVec2) -> u16 {
     let n = DETAIL_SUBCELLS as f32;
     let sx = (((u.x - c.x as f32) * n) as u32).min(DETAIL_SUBCELLS - 1);
@@ -382,13 +419,25 @@ impl OccupancyGrid {
         let lo = self.params.min_log_odds;
         let geom = self.geom;
         let height = height.filter(|_| self.params.height_aware_clearing);
-        let (log_odds, known, hit_stamp, clear_stamp, top) = (
+        let (log_odds, known, hit_stamp, clear_stamp, top, detail) = (
             &mut self.log_odds,
             &mut self.known,
             &self.hit_stamp,
             &mut self.clear_stamp,
             &self.top,
+            &self.detail,
         );
+        let through_detail = self.params.clear_through_detail && self.params.sub_cell_detail;
+        let (ua, ub) = (geom.to_cell_units(a), geom.to_cell_units(b));
+        // Whether the segment misses every recorded sub-cell of cell `i` (only asked of a
+        // cell with occupied evidence).
+        let misses_detail = |i: usize| -> bool {
+            let bits = detail[i];
+            through_detail
+                && bits != 0
+                && bits != DETAIL_FULL
+                && !segment_crosses_subcells(ua, ub, geom.cell(i), bits)
+        };
         // Whether the rays passed over what cell `i` holds: their lowest height over its
         // centre above the cell's top by more than the margin.
         let passes_over = |i: usize, top: f32| -> bool {
@@ -398,7 +447,7 @@ impl OccupancyGrid {
             if hit_stamp[i] != scan
                 && clear_stamp[i] != scan
                 && !held(i)
-                && !(known[i] && log_odds[i] > 0.0 && passes_over(i, top[i]))
+                && !(known[i] && log_odds[i] > 0.0 && (passes_over(i, top[i]) || misses_detail(i)))
             {
                 clear_stamp[i] = scan;
                 let l = if known[i] { log_odds[i] } else { 0.0 };

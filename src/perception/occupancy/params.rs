@@ -65,6 +65,13 @@ pub struct OccupancyParams {
     /// drops NaN points, and a post beside the robot's front that the camera sees only
     /// inside its 0.8 m minimum range is crept into (BARN world 270, the Jackal).
     pub mark_too_near: bool,
+    /// A ray does not clear a cell with occupied evidence and recorded sub-cells unless it
+    /// crosses one of those sub-cells ([`super::OccupancyGrid::detail`]): a ray that passes
+    /// through the free part of a cell a wall's corner or a post's edge reaches into says
+    /// nothing of the part its hits fell in. Off: a ray clears every cell it crosses, as in
+    /// costmap_2d (a side beam grazing a jamb's corner erased the corner's cell, and the
+    /// chair's corner met the jamb 1 cm from where the map still held it).
+    pub clear_through_detail: bool,
     /// Depth points farther than this (horizontally) from the sensor neither mark nor clear
     /// beyond it, metres (the Kinect's 4 m maximum range).
     pub depth_max_range: f32,
@@ -105,6 +112,7 @@ impl Default for OccupancyParams {
             hold_radius_m: 0.0,
             height_aware_clearing: true,
             mark_too_near: false,
+            clear_through_detail: true,
             depth_max_range: 4.0,
             clear_from_floor_points: true,
             ir_clearing_range: None,

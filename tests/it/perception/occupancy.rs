@@ -599,3 +599,59 @@ fn a_post_inside_the_cameras_minimum_range_is_suspected_in_the_simulation() {
     }
     assert!(run(false).is_empty());
 }
+
+/// Issue 13, guarded stress runs (`hallway-13-0138`): a side beam passing a jamb's corner
+/// 1 cm away crossed the corner's cell through its free part and erased it; the chair's
+/// corner then met the jamb where the map held nothing. A ray clears a cell with occupied
+/// evidence only where it crosses the sub-cells its hits fell in
+/// (`OccupancyParams::clear_through_detail`); off, it clears any cell it crosses.
+#[test]
+fn a_ray_through_the_free_part_of_a_cell_leaves_the_hits_recorded_in_it() {
+    // The hit of a beam along +x at y = 0.0187 records sub-cells 1 and 2 of sub-row 1 of
+    // the cell [1.00, 1.05) × [0, 0.05) (see the test above).
+    let hit = IrRay {
+        origin: Vec2::new(0.0, 0.0187),
+        direction: Vec2::X,
+        range: Some(1.035),
+        max_range: 1.5,
+    };
+    let at = Vec2::new(1.02, 0.02);
+    // Beams that see nothing within range: one along sub-row 3 (y = 0.045), beside the
+    // hits, and one along the first beam's own line, through them.
+    let beside = IrRay {
+        origin: Vec2::new(0.0, 0.045),
+        range: None,
+        ..hit
+    };
+    let through = IrRay { range: None, ..hit };
+    for (on, ray, kept) in [
+        (true, beside, true),
+        (true, through, false),
+        (false, beside, false),
+    ] {
+        let p = OccupancyParams {
+            clear_through_detail: on,
+            ..OccupancyParams::default()
+        };
+        let mut grid = OccupancyGrid::new(p, Vec2::ZERO).unwrap();
+        for _ in 0..3 {
+            grid.integrate_ir(&[hit]);
+        }
+        assert_eq!(grid.state_at(at), Some(CellState::Occupied));
+        for _ in 0..20 {
+            grid.integrate_ir(&[ray]);
+        }
+        let state = grid.state_at(at);
+        assert_eq!(
+            state == Some(CellState::Occupied),
+            kept,
+            "rule {on}, beam at y = {}: {state:?}",
+            ray.origin.y
+        );
+        // The beam beside the hits still clears the cells before and after the hit's cell.
+        assert_eq!(
+            grid.state_at(Vec2::new(0.52, ray.origin.y)),
+            Some(CellState::Free)
+        );
+    }
+}
