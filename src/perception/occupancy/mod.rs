@@ -47,13 +47,15 @@
 //!   [`DETAIL_FULL`]: solid throughout, as every cell was before. Detail only adds sub-cells
 //!   while the cell is known (a superset is conservative) and is dropped when it is
 //!   forgotten. The footprint check (`planner::dwa`) reads it, and so does clearing:
-//! - **Clearing through the detail** ([`OccupancyParams::clear_through_detail`], on by
+//! - **Clearing through the detail** ([`OccupancyParams::clear_through_detail`], off by
 //!   default): a ray clears a cell with occupied evidence and recorded sub-cells only where
 //!   it crosses one of those sub-cells; one that crosses the cell only through its free part
 //!   (beside a jamb's corner, a post's edge) says nothing of where the hits fell. Without
 //!   it, rays passing a jamb's corner on the hallway side erased the corner's cell, and a
 //!   guarded stress run (issue 13, `hallway-13-0138`) met the jamb where the map, the
-//!   monitor and the guard held nothing. A cell solid throughout is cleared by any ray.
+//!   monitor and the guard held nothing. A cell solid throughout is cleared by any ray. It
+//!   is off because the collision monitor, on whole cells, then stops the chair at the kept
+//!   edges of doors it must pass (see the parameter).
 //! - [`OccupancyGrid::decay`] pulls every known cell's log-odds toward 0 (probability 0.5)
 //!   with half-life `decay_half_life`, and a cell whose evidence falls below
 //!   `forget_log_odds` becomes unknown again. With the defaults (4 s half-life, log-odds

@@ -68,9 +68,13 @@ pub struct OccupancyParams {
     /// A ray does not clear a cell with occupied evidence and recorded sub-cells unless it
     /// crosses one of those sub-cells ([`super::OccupancyGrid::detail`]): a ray that passes
     /// through the free part of a cell a wall's corner or a post's edge reaches into says
-    /// nothing of the part its hits fell in. Off: a ray clears every cell it crosses, as in
-    /// costmap_2d (a side beam grazing a jamb's corner erased the corner's cell, and the
-    /// chair's corner met the jamb 1 cm from where the map still held it).
+    /// nothing of the part its hits fell in. Off (the default): a ray clears every cell it
+    /// crosses, as in costmap_2d — rays beside a jamb's corner erased the corner's cell, and
+    /// a guarded stress run met the jamb there (issue 13, `hallway-13-0138`). On, no run
+    /// measured collides (BARN, both robots; the seed-13 layouts), but the kept edges are
+    /// whole lethal cells to the collision monitor, which then stops the chair in a 0.812 m
+    /// door at 48° to the grid that the suite requires it to pass (`room-13-0176`), and in
+    /// BARN gaps over 1 m wide (README, BARN).
     pub clear_through_detail: bool,
     /// Depth points farther than this (horizontally) from the sensor neither mark nor clear
     /// beyond it, metres (the Kinect's 4 m maximum range).
@@ -112,7 +116,7 @@ impl Default for OccupancyParams {
             hold_radius_m: 0.0,
             height_aware_clearing: true,
             mark_too_near: false,
-            clear_through_detail: true,
+            clear_through_detail: false,
             depth_max_range: 4.0,
             clear_from_floor_points: true,
             ir_clearing_range: None,
