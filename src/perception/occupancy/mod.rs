@@ -125,7 +125,6 @@ pub const OVER_TOP_MARGIN_M: f32 = 0.05;
 /// runs without them and in 25 with them.
 const REACH_BUCKETS: usize = 16;
 
-/// The bit of the sub-cell holding cell-unit position `u` (`u` inside the cell `c`).
 /// Whether the segment from `a` to `b` (cell units) crosses one of the sub-cells `bits`
 /// records of cell `c` (a slab test against each sub-cell's square).
 fn segment_crosses_subcells(a: Vec2, b: Vec2, c: UVec2, bits: u16) -> bool {
@@ -156,6 +155,7 @@ fn segment_crosses_subcells(a: Vec2, b: Vec2, c: UVec2, bits: u16) -> bool {
     false
 }
 
+/// The bit of the sub-cell holding cell-unit position `u` (`u` inside the cell `c`).
 fn detail_bit(u: Vec2, c: UVec2) -> u16 {
     let n = DETAIL_SUBCELLS as f32;
     let sx = (((u.x - c.x as f32) * n) as u32).min(DETAIL_SUBCELLS - 1);

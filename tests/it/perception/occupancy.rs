@@ -608,7 +608,8 @@ fn a_post_inside_the_cameras_minimum_range_is_suspected_in_the_simulation() {
 #[test]
 fn a_ray_through_the_free_part_of_a_cell_leaves_the_hits_recorded_in_it() {
     // The hit of a beam along +x at y = 0.0187 records sub-cells 1 and 2 of sub-row 1 of
-    // the cell [1.00, 1.05) × [0, 0.05) (see the test above).
+    // the cell [1.00, 1.05) × [0, 0.05) (see
+    // `an_ir_hit_records_the_last_stretch_of_its_beam_and_a_too_near_one_the_whole_cell`).
     let hit = IrRay {
         origin: Vec2::new(0.0, 0.0187),
         direction: Vec2::X,
