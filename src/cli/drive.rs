@@ -18,7 +18,10 @@
 //! recorded demonstration from its start pose, instead of live input; L / D-pad up replays
 //! the last demonstration kept in the window. F12 / R1 saves the frame as a PNG in
 //! `--screenshots DIR`. `--frames N` closes the window after N frames and prints timing (the
-//! CI smoke test under `xvfb-run`).
+//! CI smoke test under `xvfb-run`): the frame rate over the intervals between frame starts,
+//! and over those a background retrain ran in (`live::fixed_step::FrameRate`), and the wall
+//! time of a frame's work. The loop is capped at `FRAME_RATE_CAP_HZ` (60 Hz) on a fixed
+//! grid of deadlines (`live::fixed_step::next_frame_deadline`).
 //!
 //! Needs the `live` cargo feature (on by default); without it the command exits with code 2.
 
@@ -268,13 +271,19 @@ mod window {
         } else {
             0.0
         };
+        let fps = app.rate.overall().map_or(0.0, |(_, f)| f);
+        let retraining = match app.rate.while_retraining() {
+            Some((n, f)) => format!("; {f:.1} fps over the {n} frame intervals a retrain ran in"),
+            None => String::new(),
+        };
         println!(
-            "drove {} for {:.2} s simulated in {:.2} s wall: {} frames ({:.1} fps, {:.2} ms per frame of work) on {}",
+            "drove {} for {:.2} s simulated in {:.2} s wall: {} frames ({:.1} fps{}, {:.2} ms per frame of work) on {}",
             app.session.scene().name(),
             app.session.sim().time(),
             wall,
             app.frames,
-            app.frames as f64 / wall.max(1e-9),
+            fps,
+            retraining,
             frame_ms,
             app.adapter
         );
@@ -315,6 +324,7 @@ mod window {
         frames: u64,
         max_frames: Option<u64>,
         frame_time_total: Duration,
+        rate: blendchair::live::fixed_step::FrameRate,
         started: Option<Instant>,
         adapter: String,
         error: Option<anyhow::Error>,
@@ -364,6 +374,7 @@ mod window {
                 frames: 0,
                 max_frames: args.frames,
                 frame_time_total: Duration::ZERO,
+                rate: Default::default(),
                 started: None,
                 adapter: String::new(),
                 error: None,
@@ -452,6 +463,8 @@ mod window {
             self.started.get_or_insert(now);
             let elapsed = self.last.map_or(Duration::ZERO, |t| now - t);
             self.last = Some(now);
+            self.rate
+                .frame(now, self.session.retrainer().is_some_and(|r| r.busy()));
             #[cfg(feature = "gamepad")]
             self.read_pad(event_loop);
             self.session.advance(elapsed);
@@ -592,7 +605,11 @@ mod window {
         fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
             let now = Instant::now();
             if now >= self.next_frame {
-                self.next_frame = now + Duration::from_secs_f64(1.0 / FRAME_RATE_CAP_HZ);
+                self.next_frame = blendchair::live::fixed_step::next_frame_deadline(
+                    self.next_frame,
+                    now,
+                    Duration::from_secs_f64(1.0 / FRAME_RATE_CAP_HZ),
+                );
                 if let Some(g) = &self.gfx {
                     g.window.request_redraw();
                 }

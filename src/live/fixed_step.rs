@@ -7,7 +7,7 @@
 //! [`FixedStep::max_delta`] (Bevy's `Time<Virtual>::max_delta`): a stalled window (a drag,
 //! a debugger, a slow first frame) never fast-forwards the chair.
 
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// The simulation's default physics step, 100 Hz (10 ms).
 pub const DEFAULT_TIMESTEP: Duration = Duration::from_millis(10);
@@ -110,11 +110,105 @@ impl FixedStep {
     }
 }
 
+/// The deadline of the frame after the one due at `due`, woken at `now` (≥ `due`), for a
+/// frame-rate cap of one frame per `period`: one period after `due`, so that the event
+/// loop's wake-up latency does not add to every period (counted from `now`, the live loop
+/// ran at 59.4 fps under a 60 Hz cap on an idle machine); one period after `now` once a
+/// whole period late, so that a slow frame is not followed by a burst of quick ones.
+pub fn next_frame_deadline(due: Instant, now: Instant, period: Duration) -> Instant {
+    let next = due + period;
+    if next > now { next } else { now + period }
+}
+
+/// Frame intervals counted as the live loop's frame rate: over the whole run, and over the
+/// intervals during which a background retrain ran (issue 14 asks for the rate *while* a
+/// retrain runs; averaged over a whole session the few seconds of retraining vanish). A
+/// rate is intervals per second between frame starts, so N frames give N − 1 intervals.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct FrameRate {
+    last: Option<(Instant, bool)>,
+    all: (u64, Duration),
+    busy: (u64, Duration),
+}
+
+impl FrameRate {
+    /// A frame started at `now`; `busy`: a retrain is running. The interval since the last
+    /// frame counts as "while retraining" when a retrain ran at either end of it.
+    pub fn frame(&mut self, now: Instant, busy: bool) {
+        if let Some((t, was_busy)) = self.last {
+            let d = now.saturating_duration_since(t);
+            self.all.0 += 1;
+            self.all.1 += d;
+            if busy || was_busy {
+                self.busy.0 += 1;
+                self.busy.1 += d;
+            }
+        }
+        self.last = Some((now, busy));
+    }
+
+    /// Frames per second over every interval, with their count; `None` before two frames.
+    pub fn overall(&self) -> Option<(u64, f64)> {
+        rate(self.all)
+    }
+
+    /// Frames per second over the intervals during which a retrain ran, with their count.
+    pub fn while_retraining(&self) -> Option<(u64, f64)> {
+        rate(self.busy)
+    }
+}
+
+fn rate((n, d): (u64, Duration)) -> Option<(u64, f64)> {
+    (n > 0 && !d.is_zero()).then(|| (n, n as f64 / d.as_secs_f64()))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     const MS: fn(u64) -> Duration = Duration::from_millis;
+
+    #[test]
+    fn frame_rates_count_intervals_and_those_a_retrain_ran_in() {
+        let t0 = Instant::now();
+        let mut r = FrameRate::default();
+        assert_eq!(r.overall(), None);
+        // Ten frames 10 ms apart, a retrain running at frames 4–6, then ten 20 ms apart.
+        let mut t = t0;
+        for k in 0..10 {
+            r.frame(t, (4..=6).contains(&k));
+            t += MS(10);
+        }
+        for _ in 0..10 {
+            r.frame(t, false);
+            t += MS(20);
+        }
+        let (n, fps) = r.overall().unwrap();
+        assert_eq!(n, 19);
+        assert!((fps - 19.0 / 0.28).abs() < 1e-6, "{fps}");
+        // Intervals 3→4, 4→5, 5→6 and 6→7 touch the retrain.
+        let (n, fps) = r.while_retraining().unwrap();
+        assert_eq!(n, 4);
+        assert!((fps - 100.0).abs() < 1e-6, "{fps}");
+    }
+
+    #[test]
+    fn frame_deadlines_keep_the_cap_s_rate_whatever_the_wake_up_latency() {
+        let (t0, period) = (Instant::now(), MS(16));
+        // Woken 1–3 ms late every frame: the deadlines stay on the 16 ms grid.
+        let mut due = t0;
+        for k in 1..=100u32 {
+            let now = due + MS(u64::from(k % 3) + 1);
+            due = next_frame_deadline(due, now, period);
+            assert_eq!(due, t0 + period * k);
+        }
+        // A frame a whole period late (or more): the next one a period after waking, no
+        // burst to catch up.
+        let now = due + MS(40);
+        assert_eq!(next_frame_deadline(due, now, period), now + period);
+        let now = due + period;
+        assert_eq!(next_frame_deadline(due, now, period), now + period);
+    }
 
     #[test]
     fn expend_hands_out_whole_steps() {

@@ -84,6 +84,39 @@ impl Canvas {
         );
     }
 
+    /// The cells of a grid window, each in the colour `color_of(storage index)` gives it
+    /// (`None`: not drawn), as one rectangle per run of equal colour along a row. A window
+    /// of 25,600 cells drawn a rectangle each made ~150,000 vertices a frame (3.7 MB,
+    /// reallocated every frame, and as many tiny quads for the software rasteriser); the
+    /// runs cover the same pixels with a fraction of them.
+    pub fn cell_runs(
+        &mut self,
+        geometry: &crate::perception::grid::GridGeometry,
+        color_of: impl Fn(usize) -> Option<Rgba>,
+    ) {
+        let (w, h, r) = (
+            geometry.size.x as usize,
+            geometry.size.y as usize,
+            geometry.resolution,
+        );
+        let origin = geometry.origin();
+        for y in 0..h {
+            let (y0, y1) = (origin.y + y as f32 * r, origin.y + (y + 1) as f32 * r);
+            let mut run: Option<(usize, Rgba)> = None;
+            for x in 0..=w {
+                let color = if x < w { color_of(y * w + x) } else { None };
+                if let Some((start, rc)) = run {
+                    if color == Some(rc) {
+                        continue;
+                    }
+                    let (x0, x1) = (origin.x + start as f32 * r, origin.x + x as f32 * r);
+                    self.rect(Vec2::new(x0, y0), Vec2::new(x1, y1), rc);
+                }
+                run = color.map(|c| (x, c));
+            }
+        }
+    }
+
     /// A filled circle, world coordinates, with segments enough for a smooth edge.
     pub fn circle(&mut self, center: Vec2, radius: f32, color: Rgba) {
         let r_px = radius / self.mpp();
@@ -219,34 +252,21 @@ pub fn build_vertices(
 
     if style.perception {
         if let Some(g) = &frame.grid {
-            let r = g.geometry.resolution;
-            for (i, s) in g.cells.iter().enumerate() {
-                if *s == CellState::Free {
-                    let center = g.geometry.cell_center(g.geometry.cell(i));
-                    c.rect(center - r * 0.5, center + r * 0.5, pal.free);
-                }
-            }
+            c.cell_runs(&g.geometry, |i| {
+                (g.cells[i] == CellState::Free).then_some(pal.free)
+            });
         }
         if let Some(m) = &frame.costmap {
-            let r = m.geometry.resolution;
-            for (i, &cost) in m.costs.iter().enumerate() {
-                let color = match cost {
-                    0 | NO_INFORMATION => continue,
-                    LETHAL => pal.occupied,
-                    k => inflated_color(k, pal.inflated_low, pal.inflated_high),
-                };
-                let center = m.geometry.cell_center(m.geometry.cell(i));
-                c.rect(center - r * 0.5, center + r * 0.5, color);
-            }
+            c.cell_runs(&m.geometry, |i| match m.costs[i] {
+                0 | NO_INFORMATION => None,
+                LETHAL => Some(pal.occupied),
+                k => Some(inflated_color(k, pal.inflated_low, pal.inflated_high)),
+            });
         }
         if let Some(g) = &frame.grid {
-            let r = g.geometry.resolution;
-            for (i, s) in g.cells.iter().enumerate() {
-                if *s == CellState::Occupied {
-                    let center = g.geometry.cell_center(g.geometry.cell(i));
-                    c.rect(center - r * 0.5, center + r * 0.5, pal.occupied);
-                }
-            }
+            c.cell_runs(&g.geometry, |i| {
+                (g.cells[i] == CellState::Occupied).then_some(pal.occupied)
+            });
         }
     }
 
@@ -494,6 +514,55 @@ mod tests {
         assert!((cam.pixel_to_world(px, size) - Vec2::new(2.0, 2.5)).length() < 1e-6);
         c.polygon(&[Vec2::ZERO, Vec2::X, Vec2::ONE, Vec2::Y], [1.0; 4]);
         assert_eq!(c.vertices.len(), 6);
+    }
+
+    #[test]
+    fn grid_cells_are_drawn_as_one_rectangle_per_run_covering_exactly_them() {
+        use crate::perception::grid::GridGeometry;
+        let cam = Camera {
+            center: Vec2::ZERO,
+            meters_per_pixel: 0.01,
+        };
+        let g = GridGeometry::centered(Vec2::ZERO, UVec2::new(6, 3), 0.1);
+        let (a, b) = ([1.0, 0.0, 0.0, 1.0], [0.0, 0.0, 1.0, 1.0]);
+        // Row 0: a a . b b a; row 1: nothing; row 2: a a a a a a.
+        let colours = [
+            [Some(a), Some(a), None, Some(b), Some(b), Some(a)],
+            [None; 6],
+            [Some(a); 6],
+        ];
+        let mut c = Canvas::new(cam, UVec2::new(100, 100));
+        c.cell_runs(&g, |i| colours[i / 6][i % 6]);
+        // Four runs, two triangles each.
+        assert_eq!(c.vertices.len(), 4 * 6);
+        // Each run's rectangle spans exactly its cells (clip units: 0.5 m each way).
+        let to_world = |v: &Vertex| Vec2::new(v.position[0], v.position[1]) * 0.5;
+        let mut runs: Vec<(Vec2, Vec2, Rgba)> = c
+            .vertices
+            .chunks(6)
+            .map(|q| {
+                let (lo, hi) = q.iter().fold(
+                    (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY)),
+                    |(lo, hi), v| (lo.min(to_world(v)), hi.max(to_world(v))),
+                );
+                assert!(q.iter().all(|v| v.color == q[0].color));
+                (lo, hi, q[0].color)
+            })
+            .collect();
+        runs.sort_by(|p, q| (p.0.y, p.0.x).partial_cmp(&(q.0.y, q.0.x)).unwrap());
+        let o = g.origin();
+        let cell = |x: f32, y: f32| o + Vec2::new(x, y) * 0.1;
+        let want = [
+            (cell(0.0, 0.0), cell(2.0, 1.0), a),
+            (cell(3.0, 0.0), cell(5.0, 1.0), b),
+            (cell(5.0, 0.0), cell(6.0, 1.0), a),
+            (cell(0.0, 2.0), cell(6.0, 3.0), a),
+        ];
+        for (got, want) in runs.iter().zip(want) {
+            assert!((got.0 - want.0).length() < 1e-5, "{got:?} {want:?}");
+            assert!((got.1 - want.1).length() < 1e-5, "{got:?} {want:?}");
+            assert_eq!(got.2, want.2);
+        }
     }
 
     #[test]
