@@ -20,8 +20,10 @@
 //! `--screenshots DIR`. `--frames N` closes the window after N frames and prints timing (the
 //! CI smoke test under `xvfb-run`): the frame rate over the intervals between frame starts,
 //! and over those a background retrain ran in (`live::fixed_step::FrameRate`), and the wall
-//! time of a frame's work. The loop is capped at `FRAME_RATE_CAP_HZ` (60 Hz) on a fixed
-//! grid of deadlines (`live::fixed_step::next_frame_deadline`).
+//! time of the window thread's work per frame (simulating, the snapshot, handing it over;
+//! a thread of its own draws and presents it meanwhile). The loop is capped at
+//! `FRAME_RATE_CAP_HZ` (60 Hz) on a fixed grid of deadlines
+//! (`live::fixed_step::next_frame_deadline`).
 //!
 //! Needs the `live` cargo feature (on by default); without it the command exits with code 2.
 
@@ -299,15 +301,151 @@ mod window {
         }
     }
 
-    /// The window, its surface and the renderer.
+    /// The window, the thread that presents to it, and the screenshot renderer.
     struct Gfx {
         window: Arc<Window>,
+        /// The GPU context (its device and queue are shared with the presenter).
         gpu: Gpu,
-        surface: wgpu::Surface<'static>,
-        config: wgpu::SurfaceConfiguration,
-        renderer: SceneRenderer,
+        /// The surface's size in pixels.
+        size: UVec2,
+        presenter: Presenter,
         /// Draws screenshots (made at the first one, remade when the window's size changed).
         shots: Option<OffscreenRenderer>,
+    }
+
+    /// What the presenting thread is asked to do.
+    enum Present {
+        /// Draw this frame and present it.
+        Frame(Box<FrameInput>, Camera, UVec2),
+        /// The window was resized: reconfigure the surface.
+        Resize(u32, u32),
+    }
+
+    /// Pipelined presentation (Bevy's pipelined rendering, in small): a thread of its own
+    /// owns the surface and draws and presents each frame's snapshot while the window's
+    /// thread advances the simulation for the next one. On the software adapter a frame's
+    /// drawing and presenting take 8–10 ms and a doorway detection 4–10 ms at 2 Hz; done
+    /// one after the other in one thread, every detection frame missed the 60 Hz deadline
+    /// (57.4 fps while retraining with assistance on); on two cores they now overlap. At
+    /// most one frame waits in the channel, so the picture is never more than a frame behind.
+    struct Presenter {
+        tx: Option<std::sync::mpsc::SyncSender<Present>>,
+        thread: Option<std::thread::JoinHandle<()>>,
+        /// The presenting thread's failure, for the window's thread to report.
+        error: Arc<std::sync::Mutex<Option<anyhow::Error>>>,
+    }
+
+    impl Presenter {
+        fn spawn(
+            window: Arc<Window>,
+            gpu: Gpu,
+            surface: wgpu::Surface<'static>,
+            mut config: wgpu::SurfaceConfiguration,
+            mut renderer: SceneRenderer,
+        ) -> anyhow::Result<Self> {
+            let (tx, rx) = std::sync::mpsc::sync_channel::<Present>(1);
+            let error = Arc::new(std::sync::Mutex::new(None));
+            let slot = error.clone();
+            let thread = std::thread::Builder::new()
+                .name("blendchair present".into())
+                .spawn(move || {
+                    for m in rx {
+                        let r = match m {
+                            Present::Resize(w, h) => {
+                                config.width = w;
+                                config.height = h;
+                                surface.configure(&gpu.device, &config);
+                                Ok(())
+                            }
+                            Present::Frame(frame, camera, size) => present(
+                                &window,
+                                &gpu,
+                                &surface,
+                                &config,
+                                &mut renderer,
+                                &frame,
+                                &camera,
+                                size,
+                            ),
+                        };
+                        if let Err(e) = r {
+                            slot.lock()
+                                .unwrap_or_else(|p| p.into_inner())
+                                .get_or_insert(e);
+                            return;
+                        }
+                    }
+                })
+                .context("starting the presenting thread")?;
+            Ok(Self {
+                tx: Some(tx),
+                thread: Some(thread),
+                error,
+            })
+        }
+
+        /// Hands a message to the presenting thread (waiting while it is a frame behind);
+        /// its failure if it has stopped.
+        fn send(&self, m: Present) -> anyhow::Result<()> {
+            if let Some(e) = self.error.lock().unwrap_or_else(|p| p.into_inner()).take() {
+                return Err(e);
+            }
+            let sent = self.tx.as_ref().is_some_and(|tx| tx.send(m).is_ok());
+            if sent {
+                Ok(())
+            } else {
+                Err(self
+                    .error
+                    .lock()
+                    .unwrap_or_else(|p| p.into_inner())
+                    .take()
+                    .unwrap_or_else(|| anyhow!("the presenting thread stopped")))
+            }
+        }
+    }
+
+    impl Drop for Presenter {
+        /// Lets the presenting thread finish the frame in hand, then stops it.
+        fn drop(&mut self) {
+            self.tx = None;
+            if let Some(t) = self.thread.take() {
+                let _ = t.join();
+            }
+        }
+    }
+
+    /// Draws one frame into the surface's next texture and presents it.
+    #[allow(clippy::too_many_arguments)]
+    fn present(
+        window: &Window,
+        gpu: &Gpu,
+        surface: &wgpu::Surface<'static>,
+        config: &wgpu::SurfaceConfiguration,
+        renderer: &mut SceneRenderer,
+        frame: &FrameInput,
+        camera: &Camera,
+        size: UVec2,
+    ) -> anyhow::Result<()> {
+        let texture = match surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(t)
+            | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
+            wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => {
+                return Ok(());
+            }
+            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+                surface.configure(&gpu.device, config);
+                return Ok(());
+            }
+            other => return Err(anyhow!("the window's surface failed: {other:?}")),
+        };
+        let view = texture
+            .texture
+            .create_view(&wgpu::TextureViewDescriptor::default());
+        let cmd = renderer.draw(gpu, &view, size, camera, frame);
+        gpu.queue.submit([cmd]);
+        window.pre_present_notify();
+        gpu.queue.present(texture);
+        Ok(())
     }
 
     /// The window loop's state around the session.
@@ -432,12 +570,19 @@ mod window {
             surface.configure(&gpu.device, &config);
             let renderer = SceneRenderer::new(&gpu.device, config.format, Style::default());
             self.adapter = gpu.describe();
+            let size = UVec2::new(config.width, config.height);
+            let shared = Gpu {
+                instance: gpu.instance.clone(),
+                adapter: gpu.adapter.clone(),
+                device: gpu.device.clone(),
+                queue: gpu.queue.clone(),
+            };
+            let presenter = Presenter::spawn(window.clone(), shared, surface, config, renderer)?;
             Ok(Gfx {
                 window,
                 gpu,
-                surface,
-                config,
-                renderer,
+                size,
+                presenter,
                 shots: None,
             })
         }
@@ -499,7 +644,7 @@ mod window {
         fn screenshot(&mut self) -> anyhow::Result<RgbaImage> {
             let frame = self.frame_input();
             let g = self.gfx.as_mut().ok_or_else(|| anyhow!("no window yet"))?;
-            let size = UVec2::new(g.config.width, g.config.height);
+            let size = g.size;
             if g.shots.as_ref().is_none_or(|s| s.size() != size) {
                 let gpu = Gpu {
                     instance: g.gpu.instance.clone(),
@@ -531,28 +676,9 @@ mod window {
             let Some(g) = self.gfx.as_mut() else {
                 return Ok(());
             };
-            let texture = match g.surface.get_current_texture() {
-                wgpu::CurrentSurfaceTexture::Success(t)
-                | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
-                wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => {
-                    return Ok(());
-                }
-                wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
-                    g.surface.configure(&g.gpu.device, &g.config);
-                    return Ok(());
-                }
-                other => return Err(anyhow!("the window's surface failed: {other:?}")),
-            };
-            let view = texture
-                .texture
-                .create_view(&wgpu::TextureViewDescriptor::default());
-            let size = UVec2::new(g.config.width, g.config.height);
-            let camera = Camera::fit_scene(self.session.scene(), size);
-            let cmd = g.renderer.draw(&g.gpu, &view, size, &camera, &frame);
-            g.gpu.queue.submit([cmd]);
-            g.window.pre_present_notify();
-            g.gpu.queue.present(texture);
-            Ok(())
+            let camera = Camera::fit_scene(self.session.scene(), g.size);
+            g.presenter
+                .send(Present::Frame(Box::new(frame), camera, g.size))
         }
     }
 
@@ -583,9 +709,10 @@ mod window {
                         && s.width > 0
                         && s.height > 0
                     {
-                        g.config.width = s.width;
-                        g.config.height = s.height;
-                        g.surface.configure(&g.gpu.device, &g.config);
+                        g.size = UVec2::new(s.width, s.height);
+                        if let Err(e) = g.presenter.send(Present::Resize(s.width, s.height)) {
+                            self.fail(event_loop, e);
+                        }
                     }
                 }
                 WindowEvent::Focused(false) => self.session.release_keys(),

@@ -57,12 +57,7 @@ pub fn diff_results(a: &Path, b: &Path) -> Result<ResultDiff, InputError> {
 }
 
 fn provenance(dir: &Path) -> Result<Provenance, InputError> {
-    let m = manifest::read(dir).ok_or_else(|| {
-        InputError::new(
-            dir.join(MANIFEST_FILE),
-            "no readable manifest: the folder holds no finished evaluation",
-        )
-    })?;
+    let m = manifest::read_checked(dir)?;
     m.provenance.ok_or_else(|| {
         InputError::new(
             dir.join(MANIFEST_FILE),

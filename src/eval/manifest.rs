@@ -8,6 +8,7 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::error::InputError;
 use serde::{Deserialize, Serialize};
 
 /// The manifest's file name inside the output folder.
@@ -82,8 +83,39 @@ pub fn write(
     Ok(m)
 }
 
-/// Reads `dir`'s manifest: `None` when the folder holds no finished run.
+/// Reads `dir`'s manifest: `None` when the folder holds no finished run (or a manifest that
+/// cannot be read; [`read_checked`] says why).
 pub fn read(dir: &Path) -> Option<Manifest> {
-    let text = std::fs::read_to_string(dir.join(MANIFEST_FILE)).ok()?;
-    serde_json::from_str(&text).ok()
+    read_checked(dir).ok()
+}
+
+/// Reads `dir`'s manifest, or says why it cannot: no manifest (an unfinished run, or not an
+/// evaluation folder), or one that does not parse — with serde's line and column, and for
+/// an unknown field the likely cause (written by a newer blendchair: the manifest rejects
+/// fields it does not know, so that nothing recorded is silently dropped).
+pub fn read_checked(dir: &Path) -> Result<Manifest, InputError> {
+    let path = dir.join(MANIFEST_FILE);
+    let text = std::fs::read_to_string(&path).map_err(|e| {
+        let why = if e.kind() == std::io::ErrorKind::NotFound {
+            "no manifest: the folder holds no finished evaluation".to_string()
+        } else {
+            format!("cannot read the manifest: {e}")
+        };
+        InputError::new(&path, why)
+    })?;
+    serde_json::from_str(&text).map_err(|e| {
+        let full = e.to_string();
+        let place = format!(" at line {} column {}", e.line(), e.column());
+        let what = full.strip_suffix(&place).unwrap_or(&full);
+        let hint = if what.contains("unknown field") {
+            " (written by a newer blendchair? this one does not know that field)"
+        } else {
+            ""
+        };
+        InputError::at(
+            &path,
+            format!("line {}, column {}", e.line(), e.column()),
+            format!("not a manifest this blendchair can read: {what}{hint}"),
+        )
+    })
 }

@@ -297,14 +297,17 @@ fn count_scenes<'a>(demos: impl Iterator<Item = &'a Demo>) -> BTreeMap<String, u
 }
 
 /// Runs `fit` as a background job that never takes the window's frames: at the lowest
-/// scheduling priority the OS grants a normal thread (niceness 19 on Linux, through the
-/// maintained `thread-priority` crate) and on one thread of its own (a one-thread rayon pool,
-/// so the held-out score's cross-validation does not spread over every core). On the 2-core
-/// machine the window's frames fell from 59.4 to 52.7 per second while retrains ran on the
-/// global pool at normal priority (issue 14). A priority the OS refuses leaves the job at
+/// scheduling priority the OS grants (on Linux the `SCHED_IDLE` policy, which any normal
+/// thread that wakes preempts at once; elsewhere the lowest priority of a normal thread,
+/// through the maintained `thread-priority` crate) and on one thread of its own (a one-thread
+/// rayon pool, so the held-out score's cross-validation does not spread over every core). On
+/// the 2-core machine the window's frames fell from 59.4 to 52.7 per second while retrains ran
+/// on the global pool at normal priority (issue 14); at niceness 19 a woken frame thread
+/// still waited out the retrain's time slice (59.4 fps against 59.8 with no retrain, with
+/// assistance on). A policy the OS refuses falls back to the lowest priority, and that to
 /// normal priority; a pool that cannot be built runs it on this thread.
 fn fit_in_background<T: Send>(fit: impl FnOnce() -> T + Send) -> T {
-    let _ = thread_priority::set_current_thread_priority(thread_priority::ThreadPriority::Min);
+    lower_this_thread();
     match rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .thread_name(|_| "retrain-fit".into())
@@ -313,6 +316,29 @@ fn fit_in_background<T: Send>(fit: impl FnOnce() -> T + Send) -> T {
         Ok(pool) => pool.install(fit),
         Err(_) => fit(),
     }
+}
+
+/// Puts the calling thread (and the threads it then starts, which inherit it) at the lowest
+/// priority: `SCHED_IDLE` on Linux, else the lowest normal priority.
+fn lower_this_thread() {
+    use thread_priority::{ThreadPriority, set_current_thread_priority};
+    #[cfg(target_os = "linux")]
+    {
+        use thread_priority::{
+            NormalThreadSchedulePolicy, ThreadSchedulePolicy, set_thread_priority_and_policy,
+            thread_native_id,
+        };
+        if set_thread_priority_and_policy(
+            thread_native_id(),
+            ThreadPriority::Min,
+            ThreadSchedulePolicy::Normal(NormalThreadSchedulePolicy::Idle),
+        )
+        .is_ok()
+        {
+            return;
+        }
+    }
+    let _ = set_current_thread_priority(ThreadPriority::Min);
 }
 
 /// Fits one version (number set by the caller) and scores it held-out.

@@ -64,6 +64,11 @@ pub fn glyph(c: char) -> [u8; GLYPH_H] {
         '!' => [0x04, 0x04, 0x04, 0x04, 0x04, 0, 0x04],
         '?' => [0x0E, 0x11, 0x01, 0x02, 0x04, 0, 0x04],
         '\'' => [0x04, 0x04, 0, 0, 0, 0, 0],
+        // The HUD's "retraining…", "held-out a → b" and "2 scenes × 5" (each drawn as an
+        // unknown box before).
+        '…' => [0, 0, 0, 0, 0, 0, 0x15],
+        '→' => [0, 0x04, 0x02, 0x1F, 0x02, 0x04, 0],
+        '×' => [0, 0x11, 0x0A, 0x04, 0x0A, 0x11, 0],
         _ => [0x1F, 0x11, 0x11, 0x11, 0x11, 0x11, 0x1F],
     }
 }
@@ -74,7 +79,7 @@ mod tests {
 
     #[test]
     fn glyphs_fit_five_columns_and_differ() {
-        let chars = "ABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789.,:-+=/_%()<>!?'";
+        let chars = "ABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789.,:-+=/_%()<>!?'…→×";
         let mut seen = std::collections::HashSet::new();
         for c in chars.chars() {
             let g = glyph(c);

@@ -507,6 +507,33 @@ fn evaluate_diff_names_the_one_parameter_that_differs() {
     ]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("no finished evaluation"), "{err}");
+    // A manifest this blendchair cannot read (a configuration field a newer one wrote): the
+    // error says where and why, and the manifest is left as it was.
+    let newer = dir.path().join("newer");
+    std::fs::create_dir_all(&newer).unwrap();
+    std::fs::copy(a.join("metrics.csv"), newer.join("metrics.csv")).unwrap();
+    let text = std::fs::read_to_string(a.join("manifest.json")).unwrap();
+    assert_eq!(text.matches("\"config\": {").count(), 1, "{text}");
+    let text = text.replacen("\"config\": {", "\"config\": {\"from_the_future\": 1,", 1);
+    std::fs::write(newer.join("manifest.json"), &text).unwrap();
+    let (code, _, err) = blendchair(&[
+        "evaluate",
+        "diff",
+        a.to_str().unwrap(),
+        newer.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("manifest.json")
+            && err.contains("line ")
+            && err.contains("unknown field `from_the_future`")
+            && err.contains("newer blendchair"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(newer.join("manifest.json")).unwrap(),
+        text
+    );
 }
 
 #[test]
