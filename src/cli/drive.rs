@@ -325,9 +325,10 @@ mod window {
     /// owns the surface and draws and presents each frame's snapshot while the window's
     /// thread advances the simulation for the next one. On the software adapter a frame's
     /// drawing and presenting take 8–10 ms and a doorway detection 4–10 ms at 2 Hz; done
-    /// one after the other in one thread, every detection frame missed the 60 Hz deadline
-    /// (57.4 fps while retraining with assistance on); on two cores they now overlap. At
-    /// most one frame waits in the channel, so the picture is never more than a frame behind.
+    /// one after the other in one thread, frames with a detection could not make the 60 Hz
+    /// deadline (57.4 fps while retraining with assistance on, 59.1–59.4 presented apart);
+    /// on two cores the two now overlap. At most one frame waits in the channel, so the
+    /// picture is never more than a frame behind.
     struct Presenter {
         tx: Option<std::sync::mpsc::SyncSender<Present>>,
         thread: Option<std::thread::JoinHandle<()>>,

@@ -91,8 +91,8 @@ pub fn read(dir: &Path) -> Option<Manifest> {
 
 /// Reads `dir`'s manifest, or says why it cannot: no manifest (an unfinished run, or not an
 /// evaluation folder), or one that does not parse — with serde's line and column, and for
-/// an unknown field the likely cause (written by a newer blendchair: the manifest rejects
-/// fields it does not know, so that nothing recorded is silently dropped).
+/// an unknown field the likely cause (written by a newer blendchair: the recorded
+/// configuration rejects fields it does not know, so that no setting is silently dropped).
 pub fn read_checked(dir: &Path) -> Result<Manifest, InputError> {
     let path = dir.join(MANIFEST_FILE);
     let text = std::fs::read_to_string(&path).map_err(|e| {

@@ -302,10 +302,10 @@ fn count_scenes<'a>(demos: impl Iterator<Item = &'a Demo>) -> BTreeMap<String, u
 /// through the maintained `thread-priority` crate) and on one thread of its own (a one-thread
 /// rayon pool, so the held-out score's cross-validation does not spread over every core). On
 /// the 2-core machine the window's frames fell from 59.4 to 52.7 per second while retrains ran
-/// on the global pool at normal priority (issue 14); at niceness 19 a woken frame thread
-/// still waited out the retrain's time slice (59.4 fps against 59.8 with no retrain, with
-/// assistance on). A policy the OS refuses falls back to the lowest priority, and that to
-/// normal priority; a pool that cannot be built runs it on this thread.
+/// on the global pool at normal priority (issue 14). With assistance on, the window held
+/// 59.2–59.7 fps while retraining under `SCHED_IDLE` and 59.1–59.4 at niceness 19 (a few runs
+/// each; 59.8 with no retrain). A policy the OS refuses falls back to the lowest priority,
+/// and that to normal priority; a pool that cannot be built runs it on this thread.
 fn fit_in_background<T: Send>(fit: impl FnOnce() -> T + Send) -> T {
     lower_this_thread();
     match rayon::ThreadPoolBuilder::new()

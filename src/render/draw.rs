@@ -85,10 +85,9 @@ impl Canvas {
     }
 
     /// The cells of a grid window, each in the colour `color_of(storage index)` gives it
-    /// (`None`: not drawn), as one rectangle per run of equal colour along a row. A window
-    /// of 25,600 cells drawn a rectangle each made ~150,000 vertices a frame (3.7 MB,
-    /// reallocated every frame, and as many tiny quads for the software rasteriser); the
-    /// runs cover the same pixels with a fraction of them.
+    /// (`None`: not drawn), as one rectangle per run of equal colour along a row: the same
+    /// pixels as a rectangle per cell, with fewer vertices to build every frame and fewer
+    /// tiny quads for a software rasteriser.
     pub fn cell_runs(
         &mut self,
         geometry: &crate::perception::grid::GridGeometry,
