@@ -572,13 +572,8 @@ mod window {
             let renderer = SceneRenderer::new(&gpu.device, config.format, Style::default());
             self.adapter = gpu.describe();
             let size = UVec2::new(config.width, config.height);
-            let shared = Gpu {
-                instance: gpu.instance.clone(),
-                adapter: gpu.adapter.clone(),
-                device: gpu.device.clone(),
-                queue: gpu.queue.clone(),
-            };
-            let presenter = Presenter::spawn(window.clone(), shared, surface, config, renderer)?;
+            let presenter =
+                Presenter::spawn(window.clone(), gpu.clone(), surface, config, renderer)?;
             Ok(Gfx {
                 window,
                 gpu,
@@ -647,14 +642,8 @@ mod window {
             let g = self.gfx.as_mut().ok_or_else(|| anyhow!("no window yet"))?;
             let size = g.size;
             if g.shots.as_ref().is_none_or(|s| s.size() != size) {
-                let gpu = Gpu {
-                    instance: g.gpu.instance.clone(),
-                    adapter: g.gpu.adapter.clone(),
-                    device: g.gpu.device.clone(),
-                    queue: g.gpu.queue.clone(),
-                };
                 g.shots = Some(OffscreenRenderer::with_gpu(
-                    gpu,
+                    g.gpu.clone(),
                     size.x,
                     size.y,
                     Style::default(),

@@ -6,7 +6,9 @@ use glam::UVec2;
 use super::draw::{self, Vertex};
 use super::{Camera, FrameInput, RenderError, Style};
 
-/// A GPU context: instance, adapter, device and queue.
+/// A GPU context: instance, adapter, device and queue. A clone shares them (wgpu's handles
+/// are reference-counted): the window's presenting thread and its screenshots use one device.
+#[derive(Clone)]
 pub struct Gpu {
     pub instance: wgpu::Instance,
     pub adapter: wgpu::Adapter,
