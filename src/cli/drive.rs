@@ -21,9 +21,9 @@
 //! CI smoke test under `xvfb-run`): the frame rate over the intervals between frame starts,
 //! and over those a background retrain ran in (`live::fixed_step::FrameRate`), and the wall
 //! time of the window thread's work per frame (simulating, the snapshot, handing it over;
-//! a thread of its own draws and presents it meanwhile). The loop is capped at
-//! `FRAME_RATE_CAP_HZ` (60 Hz) on a fixed grid of deadlines
-//! (`live::fixed_step::next_frame_deadline`).
+//! a thread of its own draws and presents it meanwhile). The loop is capped at `--max-fps`
+//! (`FRAME_RATE_CAP_HZ`, 60 Hz, by default) on a fixed grid of deadlines that a slow frame
+//! catches up on (`live::fixed_step::next_frame_deadline`).
 //!
 //! Needs the `live` cargo feature (on by default); without it the command exits with code 2.
 
@@ -93,6 +93,10 @@ pub struct DriveArgs {
     /// Close after this many frames and print timing (smoke tests).
     #[arg(long)]
     pub frames: Option<u64>,
+    /// The frame-rate cap, frames per second (a cap above the display's rate measures the
+    /// loop's headroom).
+    #[arg(long, value_name = "HZ", default_value_t = FRAME_RATE_CAP_HZ, value_parser = parse_max_fps)]
+    pub max_fps: f64,
     /// Seed for sensor noise.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -104,6 +108,21 @@ pub struct DriveArgs {
     pub height: u32,
     #[command(flatten)]
     pub config: super::ConfigArg,
+}
+
+/// The live loop's default frame-rate cap, Hz: 60, a common display's refresh rate.
+pub const FRAME_RATE_CAP_HZ: f64 = 60.0;
+
+/// `--max-fps`: a finite rate of 1–1000 frames per second.
+fn parse_max_fps(s: &str) -> Result<f64, String> {
+    let hz: f64 = s
+        .parse()
+        .map_err(|e| format!("expected frames per second, a number: {e}"))?;
+    if hz.is_finite() && (1.0..=1000.0).contains(&hz) {
+        Ok(hz)
+    } else {
+        Err(format!("expected 1 to 1000 frames per second, got {s}"))
+    }
 }
 
 /// Drives in a window until it closes; without the `live` feature, a
@@ -207,9 +226,6 @@ mod window {
             .collect()
     }
 
-    /// The frame-rate cap of the live loop, Hz.
-    pub const FRAME_RATE_CAP_HZ: f64 = 60.0;
-
     /// Opens the window and drives until it closes, then prints timing.
     pub fn run(args: &DriveArgs) -> anyhow::Result<()> {
         let scene = Arc::new(Scene::load(&args.scene)?);
@@ -275,11 +291,11 @@ mod window {
         };
         let fps = app.rate.overall().map_or(0.0, |(_, f)| f);
         let retraining = match app.rate.while_retraining() {
-            Some((n, f)) => format!("; {f:.1} fps over the {n} frame intervals a retrain ran in"),
+            Some((n, f)) => format!("; {f:.2} fps over the {n} frame intervals a retrain ran in"),
             None => String::new(),
         };
         println!(
-            "drove {} for {:.2} s simulated in {:.2} s wall: {} frames ({:.1} fps{}, {:.2} ms per frame of work) on {}",
+            "drove {} for {:.2} s simulated in {:.2} s wall: {} frames ({:.2} fps{}, {:.2} ms per frame of work) on {}",
             app.session.scene().name(),
             app.session.sim().time(),
             wall,
@@ -460,6 +476,8 @@ mod window {
         size: UVec2,
         last: Option<Instant>,
         next_frame: Instant,
+        /// One frame per this period at most (`--max-fps`).
+        frame_period: Duration,
         frames: u64,
         max_frames: Option<u64>,
         frame_time_total: Duration,
@@ -510,6 +528,7 @@ mod window {
                 size: UVec2::new(args.width, args.height),
                 last: None,
                 next_frame: Instant::now(),
+                frame_period: Duration::from_secs_f64(1.0 / args.max_fps),
                 frames: 0,
                 max_frames: args.frames,
                 frame_time_total: Duration::ZERO,
@@ -725,7 +744,7 @@ mod window {
                 self.next_frame = blendchair::live::fixed_step::next_frame_deadline(
                     self.next_frame,
                     now,
-                    Duration::from_secs_f64(1.0 / FRAME_RATE_CAP_HZ),
+                    self.frame_period,
                 );
                 if let Some(g) = &self.gfx {
                     g.window.request_redraw();

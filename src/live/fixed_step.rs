@@ -110,14 +110,27 @@ impl FixedStep {
     }
 }
 
+/// How many periods late a frame may start and still keep the cap's grid of deadlines
+/// (so that the frames after it catch up), for [`next_frame_deadline`]: 3. A frame that
+/// starts later than that re-anchors the grid at its wake-up instead, so a real stall (a
+/// drag, a debugger, a swapped-out page) is not followed by a long burst of quick frames.
+/// With a grid that was re-anchored after any whole period of lateness, the live loop lost
+/// a frame at each slow one: 59.4–59.7 fps while a retrain ran, under a 60 Hz cap.
+pub const FRAME_CATCH_UP_PERIODS: u32 = 3;
+
 /// The deadline of the frame after the one due at `due`, woken at `now` (≥ `due`), for a
-/// frame-rate cap of one frame per `period`: one period after `due`, so that the event
-/// loop's wake-up latency does not add to every period (counted from `now`, the live loop
-/// ran at 59.4 fps under a 60 Hz cap on an idle machine); one period after `now` once a
-/// whole period late, so that a slow frame is not followed by a burst of quick ones.
+/// frame-rate cap of one frame per `period`: one period after `due`, so that neither the
+/// event loop's wake-up latency nor a slow frame lowers the rate (counted from `now`, the
+/// live loop ran at 59.4 fps under a 60 Hz cap on an idle machine) — a deadline already
+/// past means the next frame starts at once, until the loop is back on its grid; one
+/// period after `now` once more than [`FRAME_CATCH_UP_PERIODS`] periods late, so that a
+/// stall is followed by at most that many quick frames.
 pub fn next_frame_deadline(due: Instant, now: Instant, period: Duration) -> Instant {
-    let next = due + period;
-    if next > now { next } else { now + period }
+    if now.saturating_duration_since(due) > period * FRAME_CATCH_UP_PERIODS {
+        now + period
+    } else {
+        due + period
+    }
 }
 
 /// Frame intervals counted as the live loop's frame rate: over the whole run, and over the
@@ -202,12 +215,46 @@ mod tests {
             due = next_frame_deadline(due, now, period);
             assert_eq!(due, t0 + period * k);
         }
-        // A frame a whole period late (or more): the next one a period after waking, no
-        // burst to catch up.
-        let now = due + MS(40);
+        // A frame a whole period late, or up to the catch-up bound: the grid is kept, so the
+        // next frames start at once until the loop is back on it (no frame lost).
+        let now = due + period + MS(5);
+        assert_eq!(next_frame_deadline(due, now, period), due + period);
+        let late = due + period * FRAME_CATCH_UP_PERIODS;
+        assert_eq!(next_frame_deadline(due, late, period), due + period);
+        // Later than that (a stall): a period after waking, no long burst to catch up.
+        let now = late + MS(1);
         assert_eq!(next_frame_deadline(due, now, period), now + period);
-        let now = due + period;
-        assert_eq!(next_frame_deadline(due, now, period), now + period);
+    }
+
+    #[test]
+    fn a_slow_frame_is_caught_up_so_the_cap_s_rate_holds() {
+        // Frames take 10 ms of work, every tenth 40 ms (a detection and a retrain at once):
+        // frames start at their deadline or when the previous one ends, whichever is later.
+        let (t0, period) = (Instant::now(), Duration::from_nanos(16_666_667));
+        let (mut due, mut start) = (t0, t0);
+        let mut r = FrameRate::default();
+        for k in 0..600u32 {
+            r.frame(start, false);
+            let work = MS(if k % 10 == 9 { 40 } else { 10 });
+            let end = start + work;
+            due = next_frame_deadline(due, start, period);
+            start = end.max(due);
+        }
+        let (_, fps) = r.overall().unwrap();
+        assert!((fps - 60.0).abs() < 0.05, "{fps}");
+        // Re-anchored after each whole period of lateness (the rule before), the same frames
+        // ran at 55 fps.
+        let (mut due, mut start) = (t0, t0);
+        let mut r = FrameRate::default();
+        for k in 0..600u32 {
+            r.frame(start, false);
+            let end = start + MS(if k % 10 == 9 { 40 } else { 10 });
+            let next = due + period;
+            due = if next > start { next } else { start + period };
+            start = end.max(due);
+        }
+        let (_, before) = r.overall().unwrap();
+        assert!(before < 58.0, "{before}");
     }
 
     #[test]

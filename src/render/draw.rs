@@ -116,6 +116,28 @@ impl Canvas {
         }
     }
 
+    /// Squares of `px` pixels centred on `points` (world), one per whole pixel a point's
+    /// centre rounds to, none off the canvas: a depth cloud projected to the floor puts many
+    /// points on one spot (one per voxel of height), and a software rasteriser pays for
+    /// every tiny quad. The picture is the same to within half a pixel.
+    pub fn points(&mut self, points: &[Vec2], px: f32, color: Rgba) {
+        let (w, h) = (self.size.x as f32, self.size.y as f32);
+        let half = px * 0.5;
+        let mut keys: Vec<(i32, i32)> = points
+            .iter()
+            .filter(|q| q.is_finite())
+            .map(|q| self.camera.world_to_pixel(*q, self.size).round())
+            .filter(|p| p.x >= -half && p.y >= -half && p.x <= w + half && p.y <= h + half)
+            .map(|p| (p.x as i32, p.y as i32))
+            .collect();
+        keys.sort_unstable();
+        keys.dedup();
+        for (x, y) in keys {
+            let c = Vec2::new(x as f32, y as f32);
+            self.rect_px(c - half, c + half, color);
+        }
+    }
+
     /// A filled circle, world coordinates, with segments enough for a smooth edge.
     pub fn circle(&mut self, center: Vec2, radius: f32, color: Rgba) {
         let r_px = radius / self.mpp();
@@ -304,12 +326,7 @@ pub fn build_vertices(
     }
 
     if style.cloud {
-        let half = style.point_px * 0.5 * c.mpp();
-        for q in &frame.cloud {
-            if q.is_finite() {
-                c.rect(*q - half, *q + half, pal.cloud);
-            }
-        }
+        c.points(&frame.cloud, style.point_px, pal.cloud);
     }
 
     if style.ir {
@@ -513,6 +530,58 @@ mod tests {
         assert!((cam.pixel_to_world(px, size) - Vec2::new(2.0, 2.5)).length() < 1e-6);
         c.polygon(&[Vec2::ZERO, Vec2::X, Vec2::ONE, Vec2::Y], [1.0; 4]);
         assert_eq!(c.vertices.len(), 6);
+    }
+
+    #[test]
+    fn cloud_points_are_drawn_once_per_pixel_and_only_on_the_canvas() {
+        let cam = Camera {
+            center: Vec2::ZERO,
+            meters_per_pixel: 0.01,
+        };
+        let size = UVec2::new(200, 100);
+        let mut c = Canvas::new(cam, size);
+        // Three points on one pixel (a wall's voxels at three heights), one 2 px away, one
+        // off the canvas, one not a number.
+        let pts = [
+            Vec2::new(0.301, 0.2),
+            Vec2::new(0.302, 0.2),
+            Vec2::new(0.299, 0.2),
+            Vec2::new(0.32, 0.2),
+            Vec2::new(5.0, 0.0),
+            Vec2::NAN,
+        ];
+        c.points(&pts, 3.0, [1.0; 4]);
+        assert_eq!(
+            c.vertices.len(),
+            2 * 6,
+            "one square per pixel on the canvas"
+        );
+        // Each square is 3 px wide and holds its point.
+        for (k, q) in [pts[0], pts[3]].into_iter().enumerate() {
+            let quad = &c.vertices[k * 6..k * 6 + 6];
+            let px = cam.world_to_pixel(q, size);
+            let clip = c.pixel_clip(px);
+            let xs: Vec<f32> = quad.iter().map(|v| v.position[0]).collect();
+            let ys: Vec<f32> = quad.iter().map(|v| v.position[1]).collect();
+            let (x0, x1) = (
+                xs.iter().copied().fold(f32::MAX, f32::min),
+                xs.iter().copied().fold(f32::MIN, f32::max),
+            );
+            let (y0, y1) = (
+                ys.iter().copied().fold(f32::MAX, f32::min),
+                ys.iter().copied().fold(f32::MIN, f32::max),
+            );
+            assert!(
+                (x0..=x1).contains(&clip[0]) && (y0..=y1).contains(&clip[1]),
+                "{k}"
+            );
+            assert!(
+                ((x1 - x0) * 100.0 - 3.0).abs() < 1e-3,
+                "{}",
+                (x1 - x0) * 100.0
+            );
+            assert!(((y1 - y0) * 50.0 - 3.0).abs() < 1e-3);
+        }
     }
 
     #[test]

@@ -290,6 +290,30 @@ fn a_live_recorded_demonstration_trains() {
     assert_trains_from_one_demo(dir.path(), rows);
 }
 
+/// A frame-rate cap that is not a rate is refused before any window opens: exit code 2 and
+/// the option named.
+#[test]
+fn drive_refuses_a_frame_rate_cap_that_is_not_a_rate() {
+    for bad in ["0", "0.5", "nan", "inf", "1001", "fast"] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_blendchair"))
+            .args([
+                "drive",
+                "--scene",
+                "scenes/open_doorway.ron",
+                "--max-fps",
+                bad,
+            ])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{bad}: {err}");
+        assert!(
+            err.contains("--max-fps") && err.contains("frames per second"),
+            "{bad}: {err}"
+        );
+    }
+}
+
 /// The live window under a display (CI: `xvfb-run -a cargo test --test it render::window -- --ignored`).
 #[cfg(feature = "live")]
 #[test]
