@@ -444,6 +444,7 @@ impl Config {
         p.costmap
             .validate()
             .map_err(|e| named("perception.costmap", e))?;
+        p.lidar.validate().map_err(at("perception.lidar"))?;
         if p.costmap_decimation == 0 || p.costmap_decimation > p.depth.width.min(p.depth.height) {
             return Err((
                 "perception.costmap_decimation".into(),

@@ -85,6 +85,11 @@ fn jackal(c: &mut Config) {
     d.mount_x_m = 0.20;
     d.mount_z_m = 0.35;
     c.ir.height = 0.2;
+    // BARN's Jackal carries a planar laser scanner (a Hokuyo UTM-30LX, 270°) on the front
+    // of its top plate: placed here, but not fitted (`perception.lidar.enabled`), so the
+    // preset keeps the chair's sensor suite (see `crate::sensors::lidar` for what fitting
+    // it does on BARN's worlds).
+    c.perception.lidar.x = 0.12;
     let half_w = ch.width * 0.5;
     let half = std::f32::consts::FRAC_PI_2;
     c.ir.mounts = [0.2f32, 0.0, -0.2]

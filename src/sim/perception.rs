@@ -1,7 +1,8 @@
 //! The perception plugin: the rolling occupancy grid, the inflated costmap and the
 //! features d_l, d_f, d_r, fed by the sensing plugin's frames.
 //!
-//! Phase `Perceive`: [`integrate_ir`] (IR rate) → [`update_costmap`] (costmap rate: the
+//! Phase `Perceive`: [`integrate_ir`] (IR rate) → [`integrate_lidar`] (scanner rate, only
+//! with the laser scanner fitted) → [`update_costmap`] (costmap rate: the
 //! voxel-filtered [`CostmapFrame`] is fused, with its unfiltered points as the grid's
 //! sub-cell detail; old evidence decays, the cells under the chair's footprint are
 //! cleared, the costmap is re-inflated, like move_base's local costmap at 5 Hz) →
@@ -13,7 +14,7 @@ use glam::{Vec2, Vec3};
 
 use super::components::*;
 use super::plugin::{SimBuilder, SimPlugin};
-use super::sensing::CostmapFrame;
+use super::sensing::{CostmapFrame, LidarScan};
 use super::{SimConfig, SimError, SimSystems, every};
 use crate::chair::ChairParams;
 use crate::perception::costmap::{Costmap, CostmapParams};
@@ -21,6 +22,7 @@ use crate::perception::features::{self, FeatureParams};
 use crate::perception::occupancy::{IrRay, OccupancyGrid, OccupancyParams};
 use crate::sensors::depth::{self, DepthCameraParams};
 use crate::sensors::ir::IrReading;
+use crate::sensors::lidar::LidarParams;
 
 /// Perception configuration.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
@@ -41,6 +43,8 @@ pub struct PerceptionConfig {
     pub occupancy: OccupancyParams,
     pub costmap: CostmapParams,
     pub features: FeatureParams,
+    /// A planar laser scanner feeding the grid (off by default; the Jackal preset's).
+    pub lidar: LidarParams,
 }
 
 impl Default for PerceptionConfig {
@@ -61,6 +65,7 @@ impl Default for PerceptionConfig {
             occupancy,
             costmap: CostmapParams::default(),
             features: FeatureParams::default(),
+            lidar: LidarParams::default(),
         }
     }
 }
@@ -92,6 +97,7 @@ impl Perception {
             .depth
             .validate()
             .map_err(|e| SimError::Config(e.to_string()))?;
+        config.lidar.validate().map_err(SimError::Config)?;
         let grid = OccupancyGrid::new(config.occupancy, center)
             .map_err(|e| SimError::Config(e.to_string()))?;
         let mut costmap =
@@ -119,6 +125,7 @@ impl SimPlugin for PerceptionPlugin {
         let (chair, p) = (config.chair, config.perception.clone());
         let (ir_hz, control_hz, costmap_hz) =
             (config.ir.rate_hz, config.rates.control_hz, p.costmap_hz);
+        let lidar = p.lidar;
         let perception = Perception::new(p, &chair, self.center)?;
         sim.insert_resource(perception).add_systems(
             SimSystems::Perceive,
@@ -129,6 +136,15 @@ impl SimPlugin for PerceptionPlugin {
             )
                 .chain(),
         );
+        if lidar.enabled {
+            sim.add_systems(
+                SimSystems::Perceive,
+                integrate_lidar
+                    .run_if(every(lidar.rate_hz))
+                    .after(integrate_ir)
+                    .before(update_costmap),
+            );
+        }
         Ok(())
     }
 }
@@ -262,6 +278,41 @@ pub fn integrate_ir(
         })
         .collect();
     perception.grid.integrate_ir_at(&rays, p.height);
+}
+
+/// Perceive (scanner rate, with [`LidarParams::enabled`]): fuse the laser scan into the grid
+/// as the IR beams are fused (a hit marks its cell at the scan's height; "too near" marks
+/// the minimum range), clearing what the beams pass only with [`LidarParams::clearing`].
+pub fn integrate_lidar(mut perception: ResMut<Perception>, scan: Res<LidarScan>) {
+    let p = perception.config.lidar;
+    let rays: Vec<IrRay> = scan
+        .readings
+        .iter()
+        .enumerate()
+        .filter_map(|(i, r)| {
+            let (mut origin, direction) = p.ray(i, scan.pose);
+            let range = match r {
+                IrReading::Range(x) => Some(*x),
+                IrReading::TooNear => {
+                    origin += direction * p.min_range;
+                    Some(0.0)
+                }
+                IrReading::NoReturn => None,
+                IrReading::Invalid => return None,
+            };
+            Some(IrRay {
+                origin,
+                direction,
+                range,
+                max_range: p.max_range,
+            })
+        })
+        .collect();
+    if p.clearing {
+        perception.grid.integrate_ir_at(&rays, p.height);
+    } else {
+        perception.grid.mark_ir_hits_at(&rays, p.height);
+    }
 }
 
 /// Perceive (control rate): the features d_l, d_f, d_r.

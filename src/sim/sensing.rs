@@ -21,6 +21,7 @@ use crate::geom::Pose2;
 use crate::input::UserCommand;
 use crate::sensors::depth::{self, DepthCameraParams, PointCloud};
 use crate::sensors::ir::{self, IrReading};
+use crate::sensors::lidar;
 use rand::RngCore;
 
 /// The depth camera at its two resolutions.
@@ -50,7 +51,22 @@ pub struct DetectorFrame {
     pub columns: Range<u32>,
 }
 
-/// Adds the IR sensors and, with perception on, the depth camera.
+/// The latest laser scan ([`crate::sensors::lidar`]), with the pose it was taken at;
+/// present only with the scanner fitted.
+#[derive(Resource, Debug, Default)]
+pub struct LidarScan {
+    /// One reading per beam, beam 0 first.
+    pub readings: Vec<IrReading>,
+    pub pose: Pose2,
+}
+
+/// The laser scanner's noise stream (derived from the run's seed; a stream of its own, so
+/// fitting the scanner changes no other sensor's draws).
+#[derive(Resource)]
+pub struct LidarRng(pub rand_chacha::ChaCha8Rng);
+
+/// Adds the IR sensors and, with perception on, the depth camera (and the laser scanner
+/// where one is fitted).
 pub struct SensingPlugin;
 
 impl SimPlugin for SensingPlugin {
@@ -71,6 +87,16 @@ impl SimPlugin for SensingPlugin {
                 ..p.depth
             },
         };
+        if p.lidar.enabled {
+            use rand::SeedableRng;
+            let seed = config.seed.wrapping_mul(0x9E37_79B9).wrapping_add(3);
+            sim.insert_resource(LidarScan::default())
+                .insert_resource(LidarRng(rand_chacha::ChaCha8Rng::seed_from_u64(seed)))
+                .add_systems(
+                    SimSystems::Sense,
+                    sense_lidar.run_if(every(p.lidar.rate_hz)),
+                );
+        }
         sim.insert_resource(cameras)
             .insert_resource(CostmapFrame::default())
             .add_systems(
@@ -114,6 +140,29 @@ pub fn sense_ir(
         let truth = physics.cast_ray(origin, dir, p.max_range * 1.2, &keep);
         *r = ir::measure(truth, p, &mut rng.0);
     }
+}
+
+/// Sense (scanner rate): one laser scan by ray casts against the solids spanning the scan
+/// plane's height.
+pub fn sense_lidar(
+    physics: Res<Physics>,
+    config: Res<SimConfig>,
+    scene: Res<SceneRes>,
+    mut rng: ResMut<LidarRng>,
+    mut scan: ResMut<LidarScan>,
+    chair: Single<&ChairPose, With<Chair>>,
+) {
+    let p = &config.perception.lidar;
+    let pose = chair.0;
+    let keep = |i: usize| scene.0.solids[i].spans_height(p.height);
+    let n = p.beams as usize;
+    scan.pose = pose;
+    scan.readings.clear();
+    scan.readings.extend((0..n).map(|i| {
+        let (origin, dir) = p.ray(i, pose);
+        let truth = physics.cast_ray(origin, dir, p.max_range * 1.2, &keep);
+        lidar::measure(truth, p, &mut rng.0)
+    }));
 }
 
 /// Sense (costmap rate): the decimated depth frame, unless the camera is dropped out.

@@ -2,10 +2,13 @@
 //! presets and the BARN protocol (`blendchair barn`) on small hand-written worlds.
 
 use std::path::Path;
+use std::sync::Arc;
 
 use blendchair::chair::ChairParams;
 use blendchair::scene::gazebo::{import_world, load_world};
 use blendchair::scene::{Footprint, Obstacle, Scene, StartPose};
+use blendchair::sim::Sim;
+use glam::Vec2;
 
 use crate::cli::blendchair;
 
@@ -468,4 +471,36 @@ fn shared_control_in_clutter_runs_each_user_with_each_blender_toward_the_goal() 
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("--users") && err.contains("@always"), "{err}");
     assert!(!dir.path().join("refused").exists());
+}
+
+/// A post just ahead of the Jackal's front-right corner (BARN world 270's collision): neither
+/// the depth camera (0.8 m minimum range, 57°) nor the side IR beams (straight out from the
+/// sides) see it; the planar laser scanner, when fitted, marks it in the grid.
+#[test]
+fn only_the_laser_scanner_sees_a_post_just_ahead_of_a_front_corner() {
+    let text = "(version: 1, name: \"post\", obstacles: [Cylinder(center: (0.36, -0.25), radius: 0.075, height: 0.5)], start: (x: -1.0, y: 0.0, theta_deg: 0.0))";
+    // The scene's start is checked against the chair; the Jackal starts at the origin.
+    let scene = Arc::new(Scene::parse(text, "post.ron").unwrap());
+    let post = Vec2::new(0.36, -0.25);
+    let marked = |lidar: bool| {
+        let mut config = blendchair::config::robot::Robot::Jackal.config();
+        config.perception.lidar.enabled = lidar;
+        config.validate().unwrap();
+        let mut s = config.sim_config();
+        s.assist.mode = blendchair::blend::BlendMode::User;
+        s.start = Some(blendchair::geom::Pose2::new(0.0, 0.0, 0.0));
+        let user = blendchair::input::UserSpec::parse("idle", None, None, None)
+            .unwrap()
+            .build()
+            .unwrap();
+        let mut sim = Sim::new(scene.clone(), s, user).unwrap();
+        sim.run_for(0.5);
+        assert!(sim.collisions().is_empty());
+        let grid = &sim.perception().unwrap().grid;
+        grid.occupied_points()
+            .filter(|p| p.distance(post) < 0.075 + 0.05)
+            .count()
+    };
+    assert_eq!(marked(false), 0, "the chair's sensor suite does not see it");
+    assert!(marked(true) >= 2, "the scan marks the post's face");
 }

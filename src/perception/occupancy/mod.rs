@@ -712,17 +712,28 @@ impl OccupancyGrid {
     /// Fuses one set of IR readings (at a height not known: their hits can be cleared by
     /// any ray, and they clear whatever they pass).
     pub fn integrate_ir(&mut self, rays: &[IrRay]) -> ScanStats {
-        self.integrate_ir_scan(rays, None)
+        self.integrate_ir_scan(rays, None, true)
     }
 
     /// [`Self::integrate_ir`] for beams level at `height` above the floor (m): their hits
     /// hold that height as the cell's top, and they pass over nothing lower (see
     /// [`OccupancyParams::height_aware_clearing`]).
     pub fn integrate_ir_at(&mut self, rays: &[IrRay], height: f32) -> ScanStats {
-        self.integrate_ir_scan(rays, height.is_finite().then_some(height))
+        self.integrate_ir_scan(rays, height.is_finite().then_some(height), true)
     }
 
-    fn integrate_ir_scan(&mut self, rays: &[IrRay], height: Option<f32>) -> ScanStats {
+    /// [`Self::integrate_ir_at`] without clearing: each beam marks its hit and clears
+    /// nothing it passes (a laser scan, [`crate::sensors::lidar::LidarParams::clearing`]).
+    pub fn mark_ir_hits_at(&mut self, rays: &[IrRay], height: f32) -> ScanStats {
+        self.integrate_ir_scan(rays, height.is_finite().then_some(height), false)
+    }
+
+    fn integrate_ir_scan(
+        &mut self,
+        rays: &[IrRay],
+        height: Option<f32>,
+        clearing: bool,
+    ) -> ScanStats {
         let mut stats = ScanStats::default();
         let scan = self.next_scan();
         let valid = |r: &IrRay| -> Option<(Vec2, Vec2)> {
@@ -753,7 +764,7 @@ impl OccupancyGrid {
         }
         let level_at = |_: Vec2| height.unwrap_or(0.0);
         let level: Option<&dyn Fn(Vec2) -> f32> = height.map(|_| &level_at as &dyn Fn(Vec2) -> f32);
-        for r in rays {
+        for r in rays.iter().filter(|_| clearing) {
             let Some((o, dir)) = valid(r) else { continue };
             match r.range {
                 Some(range) if range <= r.max_range => {
