@@ -8,7 +8,8 @@
 //!   in per-dimension standardised units, refined by a few Lloyd iterations; the initial
 //!   mixture is the hard-assignment estimate of the resulting clusters.
 //! - **Restarts**: [`EmParams::restarts`] initialisations from the same random stream. Each
-//!   runs [`EmParams::screening_iterations`] EM iterations; the one with the highest
+//!   runs [`EmParams::screening_iterations`] EM iterations (the restarts side by side on
+//!   rayon's threads, with the same result on any number of them); the one with the highest
 //!   log-likelihood then runs to convergence ("small EM" screening, which costs a fraction
 //!   of running every restart to the end).
 //! - **E-step** in the log domain: responsibilities by log-sum-exp, so far-away points
@@ -194,17 +195,33 @@ pub fn fit(samples: &[Sample], params: &EmParams) -> Result<Gmm, LearningError> 
     } else {
         params.screening_iterations
     };
-    for _ in 0..params.restarts {
-        let mut centres = kmeans_pp(&data, params.components, &w, &mut rng, &mut d2);
-        let assign = lloyd(&data, &blocks, &mut centres, &w, params.kmeans_iterations);
-        let init = initial_params(&data, &centres, &assign, &stats, &params.variance_floor);
-        let k = init.priors.len();
-        lane_acc.resize(k, estep::LaneAcc::ZERO);
-        scratch.resize(k, estep::Scratch::ZERO);
-        let mut run = Run::new(init);
-        run.advance(&ctx, screen, &mut lane_acc[..k], &mut scratch[..k]);
-        runs.push(run);
+    // The initialisations draw from the one random stream in order; the screenings, which
+    // draw nothing, run side by side (rayon: 84 % of a fit is the E-step of the screening
+    // iterations). Each restart's screening depends on its initialisation alone and the
+    // runs are collected in restart order, so the fit is the same on any number of threads.
+    let inits: Vec<_> = (0..params.restarts)
+        .map(|_| {
+            let mut centres = kmeans_pp(&data, params.components, &w, &mut rng, &mut d2);
+            let assign = lloyd(&data, &blocks, &mut centres, &w, params.kmeans_iterations);
+            initial_params(&data, &centres, &assign, &stats, &params.variance_floor)
+        })
+        .collect();
+    {
+        use rayon::prelude::*;
+        runs.par_extend(inits.into_par_iter().map_init(
+            || (Vec::new(), Vec::new()),
+            |(lane_acc, scratch), init| {
+                let k = init.priors.len();
+                lane_acc.resize(k, estep::LaneAcc::ZERO);
+                scratch.resize(k, estep::Scratch::ZERO);
+                let mut run = Run::new(init);
+                run.advance(&ctx, screen, &mut lane_acc[..k], &mut scratch[..k]);
+                run
+            },
+        ));
     }
+    lane_acc.resize(params.components, estep::LaneAcc::ZERO);
+    scratch.resize(params.components, estep::Scratch::ZERO);
     let best_restart = (0..runs.len())
         .filter(|&r| runs[r].usable())
         .max_by(|&a, &b| runs[a].log_likelihood.total_cmp(&runs[b].log_likelihood))
