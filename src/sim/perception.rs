@@ -43,7 +43,8 @@ pub struct PerceptionConfig {
     pub occupancy: OccupancyParams,
     pub costmap: CostmapParams,
     pub features: FeatureParams,
-    /// A planar laser scanner feeding the grid (off by default; the Jackal preset's).
+    /// A planar laser scanner feeding the grid (off by default and in both presets; BARN's
+    /// Jackal carries one).
     pub lidar: LidarParams,
 }
 

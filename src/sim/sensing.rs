@@ -5,7 +5,9 @@
 //! costmap reads (costmap rate) into [`CostmapFrame`], then [`capture_detector_frame`]
 //! renders the full-resolution frame into [`DetectorFrame`] on the control ticks where the
 //! doorway detector will run. `Perceive` and `Detect` read these and capture nothing. The
-//! two captures draw from one noise stream, always in this order.
+//! two captures draw from one noise stream, always in this order. With a laser scanner
+//! fitted ([`crate::sensors::lidar`], off by default), [`sense_lidar`] takes a scan into
+//! [`LidarScan`] at its rate, from a noise stream of its own.
 
 use std::ops::Range;
 
