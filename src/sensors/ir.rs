@@ -140,20 +140,39 @@ pub fn measure(true_range: Option<f32>, p: &IrParams, rng: &mut impl Rng) -> IrR
     if rng.random::<f32>() < p.dropout_probability {
         return IrReading::Invalid;
     }
+    range_reading(
+        true_range,
+        p.min_range,
+        p.max_range,
+        |r| noise_sigma(r, p),
+        rng,
+    )
+}
+
+/// A range beam's reading of the true distance to the first surface (None: nothing within
+/// range), with Gaussian noise of standard deviation `sigma(r)`: [`IrReading::TooNear`]
+/// under `min_range`, [`IrReading::NoReturn`] when the noisy range is beyond `max_range`
+/// (the IR sensors' and the laser scanner's model).
+pub fn range_reading(
+    true_range: Option<f32>,
+    min_range: f32,
+    max_range: f32,
+    sigma: impl Fn(f32) -> f32,
+    rng: &mut impl Rng,
+) -> IrReading {
     let Some(r) = true_range.filter(|r| r.is_finite()) else {
         return IrReading::NoReturn;
     };
-    if r < p.min_range {
+    if r < min_range {
         return IrReading::TooNear;
     }
-    let sigma = p.noise_base + p.noise_per_m * r;
-    let noisy = r + Normal::new(0.0, sigma)
+    let noisy = r + Normal::new(0.0, sigma(r))
         .map(|n| n.sample(rng))
         .unwrap_or(0.0);
-    if noisy > p.max_range {
+    if noisy > max_range {
         IrReading::NoReturn
     } else {
-        IrReading::Range(noisy.max(p.min_range))
+        IrReading::Range(noisy.max(min_range))
     }
 }
 

@@ -21,7 +21,6 @@
 
 use glam::Vec2;
 use rand::Rng;
-use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
 use crate::geom::Pose2;
@@ -141,20 +140,7 @@ impl LidarParams {
 /// `max_range`) into a noisy reading: [`IrReading::TooNear`] under `min_range`,
 /// [`IrReading::NoReturn`] beyond `max_range`.
 pub fn measure(true_range: Option<f32>, p: &LidarParams, rng: &mut impl Rng) -> IrReading {
-    let Some(r) = true_range.filter(|r| r.is_finite()) else {
-        return IrReading::NoReturn;
-    };
-    if r < p.min_range {
-        return IrReading::TooNear;
-    }
-    let noisy = r + Normal::new(0.0, p.noise)
-        .map(|n| n.sample(rng))
-        .unwrap_or(0.0);
-    if noisy > p.max_range {
-        IrReading::NoReturn
-    } else {
-        IrReading::Range(noisy.max(p.min_range))
-    }
+    crate::sensors::ir::range_reading(true_range, p.min_range, p.max_range, |_| p.noise, rng)
 }
 
 #[cfg(test)]

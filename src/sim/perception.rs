@@ -255,30 +255,41 @@ pub fn integrate_ir(
         .iter()
         .enumerate()
         .filter_map(|(i, r)| {
-            let (mut origin, direction) = p.ray(i, pose.0);
-            let range = match r {
-                IrReading::Range(x) => Some(*x),
-                // Something is nearer than the minimum range, somewhere on the beam's first
-                // `min_range`: marked at the minimum range, and nothing before it is cleared
-                // (the beam starts there, with range 0). Clearing up to the minimum range
-                // erased the face of a jamb 2 cm beside the chair, which the guard and the
-                // planner then took for free space (issue 13).
-                IrReading::TooNear => {
-                    origin += direction * p.min_range;
-                    Some(0.0)
-                }
-                IrReading::NoReturn => None,
-                IrReading::Invalid => return None,
-            };
-            Some(IrRay {
-                origin,
-                direction,
-                range,
-                max_range: p.max_range,
-            })
+            let (origin, direction) = p.ray(i, pose.0);
+            beam_ray(origin, direction, r, p.min_range, p.max_range)
         })
         .collect();
     perception.grid.integrate_ir_at(&rays, p.height);
+}
+
+/// The grid's ray of one range beam's reading (IR or laser); `None` for a lost reading.
+fn beam_ray(
+    mut origin: Vec2,
+    direction: Vec2,
+    reading: &IrReading,
+    min_range: f32,
+    max_range: f32,
+) -> Option<IrRay> {
+    let range = match reading {
+        IrReading::Range(x) => Some(*x),
+        // Something is nearer than the minimum range, somewhere on the beam's first
+        // `min_range`: marked at the minimum range, and nothing before it is cleared (the
+        // beam starts there, with range 0). Clearing up to the minimum range erased the face
+        // of a jamb 2 cm beside the chair, which the guard and the planner then took for
+        // free space (issue 13).
+        IrReading::TooNear => {
+            origin += direction * min_range;
+            Some(0.0)
+        }
+        IrReading::NoReturn => None,
+        IrReading::Invalid => return None,
+    };
+    Some(IrRay {
+        origin,
+        direction,
+        range,
+        max_range,
+    })
 }
 
 /// Perceive (scanner rate, with [`LidarParams::enabled`]): fuse the laser scan into the grid
@@ -291,22 +302,8 @@ pub fn integrate_lidar(mut perception: ResMut<Perception>, scan: Res<LidarScan>)
         .iter()
         .enumerate()
         .filter_map(|(i, r)| {
-            let (mut origin, direction) = p.ray(i, scan.pose);
-            let range = match r {
-                IrReading::Range(x) => Some(*x),
-                IrReading::TooNear => {
-                    origin += direction * p.min_range;
-                    Some(0.0)
-                }
-                IrReading::NoReturn => None,
-                IrReading::Invalid => return None,
-            };
-            Some(IrRay {
-                origin,
-                direction,
-                range,
-                max_range: p.max_range,
-            })
+            let (origin, direction) = p.ray(i, scan.pose);
+            beam_ray(origin, direction, r, p.min_range, p.max_range)
         })
         .collect();
     if p.clearing {
