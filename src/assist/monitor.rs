@@ -11,6 +11,11 @@
 //!   (the speed falls in proportion to the distance left);
 //! - otherwise [`MonitorAction::Pass`].
 //!
+//! With a laser scanner fitted for it (`perception.lidar.monitor`), the latest scan's hit
+//! points count as obstacles too, each a point with [`MonitorParams::scan_padding_m`] of
+//! margin (a point already inside that margin at the current pose counts only against the
+//! bare footprint, so a robot stopped close beside a post can still move away from it).
+//!
 //! Where the footprint already overlaps a lethal cell at the current pose (the 5 cm grid
 //! is coarser than the chair's clearance in a tight doorway), the costmap cannot tell a
 //! closing command from an opening one, so lethal cells count only from the first pose
@@ -48,6 +53,13 @@ pub struct MonitorParams {
     /// m (0.2 m: half the 0.4 m spacing of the side beams, so a wall beside the chair is
     /// covered end to end).
     pub ir_wall_half_m: f32,
+    /// Margin around the footprint for the laser scan's hit points, m (0: the planner
+    /// checks them against the bare footprint too, and [`Self::stop_within_s`] is the
+    /// margin — at the 0.15 m/s creep, 4.5 cm, over the scanner's 1 cm noise). With 2 cm
+    /// (its noise, twice) the monitor stopped the Jackal, planning on the bare footprint,
+    /// in 22 of BARN's 100 worlds it passes (success 0.69, measured with the monitor alone
+    /// reading the scan).
+    pub scan_padding_m: f32,
 }
 
 impl Default for MonitorParams {
@@ -58,6 +70,7 @@ impl Default for MonitorParams {
             stop_within_s: 0.3,
             ir_padding_m: 0.025,
             ir_wall_half_m: 0.2,
+            scan_padding_m: 0.0,
         }
     }
 }
@@ -117,6 +130,9 @@ pub struct MonitorInputs<'a> {
     pub costmap: Option<&'a Costmap>,
     /// The latest IR hit points, world frame.
     pub ir_points: &'a [Vec2],
+    /// The latest laser scan's hit points, world frame (empty without a scanner fitted for
+    /// the monitor).
+    pub scan_points: &'a [Vec2],
     /// Half the chair's footprint, m.
     pub half_extents: Vec2,
     pub pose: Pose2,
@@ -182,6 +198,29 @@ impl CollisionMonitor {
                 })
             })
         };
+        // The scan's points within reach of the projection, each with its margin.
+        // (The footprint stays within its circumradius of the centre, which moves at most
+        // |v| · horizon.)
+        let reach = x.half_extents.length() + p.scan_padding_m + command.v.abs() * p.horizon_s;
+        let inside = |q: Pose2, pt: Vec2, half: Vec2| {
+            let l = q.inverse_transform_point(pt);
+            l.x.abs() <= half.x && l.y.abs() <= half.y
+        };
+        let padded = x.half_extents + Vec2::splat(p.scan_padding_m);
+        let scan: Vec<(Vec2, Vec2)> = x
+            .scan_points
+            .iter()
+            .filter(|pt| pt.distance(x.pose.position()) <= reach)
+            .map(|&pt| {
+                let half = if inside(x.pose, pt, padded) {
+                    x.half_extents
+                } else {
+                    padded
+                };
+                (pt, half)
+            })
+            .collect();
+        let scan_hit = |q: Pose2| scan.iter().any(|&(pt, half)| inside(q, pt, half));
         let mut lethal_counts = !checker.collides(x.pose);
         let steps = (p.horizon_s / p.step_s).ceil().max(1.0) as usize;
         let mut q = x.pose;
@@ -189,7 +228,7 @@ impl CollisionMonitor {
         for k in 1..=steps {
             q = integrate(q, command.v, command.omega, p.step_s);
             let on_lethal = checker.collides(q);
-            if (lethal_counts && on_lethal) || ir_hit(q) {
+            if (lethal_counts && on_lethal) || ir_hit(q) || scan_hit(q) {
                 contact = Some(k as f32 * p.step_s);
                 break;
             }
@@ -234,6 +273,7 @@ mod tests {
         MonitorInputs {
             costmap: Some(costmap),
             ir_points: ir,
+            scan_points: &[],
             half_extents: ChairParams::default().half_extents(),
             pose,
             touching: false,
@@ -314,5 +354,34 @@ mod tests {
                 cause: StopCause::NoCostmap
             }
         ));
+    }
+
+    #[test]
+    fn a_scan_point_the_costmap_lacks_stops_a_drive_into_it_but_not_a_drive_away() {
+        let c = costmap();
+        let mut m = CollisionMonitor::new(MonitorParams::default());
+        let pose = Pose2::new(-2.0, 0.0, 0.0);
+        // A post 0.1 m ahead of the front-right corner (0.525, -0.325), that no IR beam
+        // and no lethal cell shows.
+        let scan = [Vec2::new(-2.0 + 0.625, -0.3)];
+        let mut x = inputs(&c, pose, &[]);
+        x.scan_points = &scan;
+        let ahead = m.check(&x, Twist::new(0.5, 0.0));
+        assert!(
+            matches!(
+                ahead,
+                MonitorAction::Stop {
+                    cause: StopCause::Predicted { .. }
+                }
+            ),
+            "{ahead:?}"
+        );
+        assert_eq!(m.check(&x, Twist::new(-0.3, 0.0)), MonitorAction::Pass);
+        x.scan_points = &[];
+        assert_eq!(
+            m.check(&x, Twist::new(0.5, 0.0)),
+            MonitorAction::Pass,
+            "without the scan nothing is in the way"
+        );
     }
 }

@@ -163,7 +163,7 @@ pub fn run(args: &BarnArgs) -> anyhow::Result<()> {
                 .with_context(|| format!("writing {}", png.display()))?;
         }
     }
-    let mut md = barn::summary_markdown(&runs, robot.name(), config.chair.width);
+    let mut md = barn::summary_markdown(&runs, robot.name(), &config);
     if let Some(matrix) = &matrix {
         let shared = barn::run_shared(
             &worlds,

@@ -86,10 +86,12 @@ fn jackal(c: &mut Config) {
     d.mount_z_m = 0.35;
     c.ir.height = 0.2;
     // BARN's Jackal carries a planar laser scanner (a Hokuyo UTM-30LX, 270°) on the front
-    // of its top plate: placed here, but not fitted (`perception.lidar.enabled`), so the
-    // preset keeps the chair's sensor suite (see `crate::sensors::lidar` for what fitting
-    // it does on BARN's worlds).
+    // of its top plate: fitted here, its hits checked as exact points by the planner and
+    // the collision monitor but not fused into the grid (`perception.lidar.grid`; see
+    // `crate::sensors::lidar` for why, measured on BARN's worlds).
     c.perception.lidar.x = 0.12;
+    c.perception.lidar.enabled = true;
+    c.perception.lidar.grid = false;
     let half_w = ch.width * 0.5;
     let half = std::f32::consts::FRAC_PI_2;
     c.ir.mounts = [0.2f32, 0.0, -0.2]

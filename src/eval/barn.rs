@@ -12,7 +12,8 @@
 //! instead, and both are reported, labelled ([`metric`]).
 //!
 //! What differs from BARN here, and is said with every result: the robot senses with this
-//! project's Kinect-like depth camera and side IR sensors, not the Jackal's 270° lidar; the
+//! project's Kinect-like depth camera and side IR sensors (the Jackal preset adds its 270°
+//! laser scan, checked as points rather than fused into the costmap); the
 //! planner is this project's dynamic-window planner on its own costmap, not move_base's
 //! DWA; physics is rapier2d in the plane, not Gazebo's ODE.
 
@@ -550,7 +551,8 @@ pub fn results_csv(runs: &[BarnRun]) -> std::io::Result<Vec<u8>> {
 }
 
 /// The summary as Markdown: all runs, and the runs on worlds passable for the robot.
-pub fn summary_markdown(runs: &[BarnRun], robot: &str, width_m: f32) -> String {
+pub fn summary_markdown(runs: &[BarnRun], robot: &str, config: &Config) -> String {
+    let width_m = config.chair.width;
     let all = BarnSummary::of(runs);
     let passable = BarnSummary::of(runs.iter().filter(|r| r.passable));
     let mut worlds: Vec<(u32, bool)> = runs.iter().map(|r| (r.world, r.passable)).collect();
@@ -585,12 +587,21 @@ pub fn summary_markdown(runs: &[BarnRun], robot: &str, width_m: f32) -> String {
     );
     md.push_str(&row("all", &all));
     md.push_str(&row("passable worlds", &passable));
-    md.push_str(
+    let lidar = &config.perception.lidar;
+    let sensors = match (lidar.enabled, lidar.grid, lidar.points) {
+        (false, ..) => "a depth camera and side IR sensors instead of a 270° lidar",
+        (true, false, true) => {
+            "a depth camera and side IR sensors, and a 270° laser scan whose hits the planner \
+             and the collision monitor check as points (not fused into the costmap)"
+        }
+        (true, ..) => "a depth camera and side IR sensors beside a 270° laser scan",
+    };
+    md.push_str(&format!(
         "\nFor comparison (BARN's README): move_base + DWA, 50 worlds × 10 runs: success \
          0.88, collision 0.048, timeout 0.072, mean time 33.5 s, metric 0.1693. Not the \
-         same conditions: here a depth camera and side IR sensors instead of a 270° lidar, \
-         this project's planner and costmap, rapier2d physics in the plane.\n",
-    );
+         same conditions: here {sensors}, this project's planner and costmap, rapier2d \
+         physics in the plane.\n",
+    ));
     md
 }
 

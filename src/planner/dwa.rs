@@ -659,6 +659,43 @@ pub fn rollout_end(
     s.pose()
 }
 
+/// Whether the rollout of the same arguments as [`rollout_end`] brings the footprint
+/// (half extents `half`, unpadded) over any of `points` (world frame; a laser scan's hits)
+/// within its horizon. A point the footprint already covers at the start is not counted
+/// (that is contact, the physics' to report): the way out of it stays open. Exact points
+/// rather than grid cells: a scan's posts quantised to the costmap's 5 cm cells close the
+/// gaps a BARN robot passes with a few centimetres to spare.
+pub fn hits_points(
+    start: Pose2,
+    vel: (f32, f32),
+    target: (f32, f32),
+    turn_time: f32,
+    lim: &RolloutLimits,
+    half: Vec2,
+    points: &[Vec2],
+) -> bool {
+    let inside = |pos: Vec2, heading: Vec2, pt: Vec2| {
+        let d = pt - pos;
+        heading.dot(d).abs() <= half.x && heading.perp().dot(d).abs() <= half.y
+    };
+    let start_heading = Vec2::from_angle(start.theta);
+    let live: Vec<Vec2> = points
+        .iter()
+        .copied()
+        .filter(|&pt| !inside(start.position(), start_heading, pt))
+        .collect();
+    if live.is_empty() {
+        return false;
+    }
+    let mut s = Stepper::new(start, vel, target, turn_time, lim);
+    while s.step() {
+        if live.iter().any(|&pt| inside(s.pos, s.heading, pt)) {
+            return true;
+        }
+    }
+    false
+}
+
 /// Simulates a target (v, ω) from the current state, ramping under the acceleration
 /// limits, checking the footprint at every step; stops at the first collision. After
 /// `turn_time` seconds the angular target becomes 0 ("turn, then go straight"), so a
@@ -1261,5 +1298,51 @@ mod tests {
             "{:?}",
             r.end
         );
+    }
+
+    #[test]
+    fn a_scan_point_ahead_of_a_corner_stops_the_rollouts_that_reach_it_and_not_the_others() {
+        let lim = RolloutLimits {
+            linear_accel: 1.0,
+            linear_decel: 2.0,
+            angular_accel: 3.0,
+            horizon: 1.5,
+            max_step: 0.1,
+            max_displacement: 0.075,
+            circumscribed: 0.62,
+            check_unknown: false,
+            side: crate::planner::SideClearance::NONE,
+            side_half_width: 0.325,
+            side_margin: 0.05,
+        };
+        let half = ChairParams::default().half_extents();
+        let start = Pose2::new(0.0, 0.0, 0.0);
+        // 0.2 m ahead of the front-right corner: straight on reaches it, a left turn in
+        // place swings the front away from it, and reversing leaves it.
+        let post = [Vec2::new(half.x + 0.2, -half.y + 0.05)];
+        let hits = |target, turn| hits_points(start, (0.0, 0.0), target, turn, &lim, half, &post);
+        assert!(hits((0.5, 0.0), 1.5));
+        assert!(!hits((0.0, 0.6), 1.5));
+        assert!(!hits((-0.2, 0.0), 1.5));
+        // A point the footprint already covers is contact, not a reason to refuse the way out.
+        let under = [Vec2::new(half.x - 0.01, 0.0)];
+        assert!(!hits_points(
+            start,
+            (0.0, 0.0),
+            (-0.2, 0.0),
+            1.5,
+            &lim,
+            half,
+            &under
+        ));
+        assert!(!hits_points(
+            start,
+            (0.0, 0.0),
+            (0.5, 0.0),
+            1.5,
+            &lim,
+            half,
+            &[]
+        ));
     }
 }

@@ -149,6 +149,8 @@ pub struct LocalPlanner {
     latched_goal: Option<Pose2>,
     field_builds: u64,
     side: SideClearance,
+    /// The latest laser scan's hits, checked as exact points ([`Self::set_scan_points`]).
+    scan: Vec<Vec2>,
     /// Check every target's rollout, in order, without the score bound (for the test that
     /// the bound changes no choice, and for benchmarks of what it saves).
     exhaustive: bool,
@@ -168,6 +170,7 @@ impl LocalPlanner {
             latched_goal: None,
             field_builds: 0,
             side: SideClearance::NONE,
+            scan: Vec::new(),
             exhaustive: false,
             skipped: 0,
         }
@@ -204,6 +207,13 @@ impl LocalPlanner {
     /// ([`UnknownSweepParams`]); [`SideClearance::NONE`] (the default) confirms nothing.
     pub fn set_side_clearance(&mut self, side: SideClearance) {
         self.side = side;
+    }
+
+    /// The latest laser scan's hit points (world frame), for the next cycles: a rollout
+    /// whose bare footprint comes over one is refused ([`dwa::hits_points`]). Empty (the
+    /// default) without a scanner fitted for it (`perception.lidar.points`).
+    pub fn set_scan_points(&mut self, points: Vec<Vec2>) {
+        self.scan = points;
     }
 
     /// The cost-to-go (cost-weighted metres along the Dijkstra field) from a point to the
@@ -424,6 +434,16 @@ impl LocalPlanner {
             w_targets.extend([-w_creep, w_creep]);
         }
         let clearance = FootprintClearance::new(self.chair.half_extents(), geom.resolution);
+        // The scan's points any rollout can reach (the footprint stays within its
+        // circumradius of a centre that moves at most the top speed × the horizon).
+        let reach = self.chair.half_extents().length()
+            + v_hi.abs().max(v_lo.abs()).max(velocity.0.abs()) * p.sim_time;
+        let scan: Vec<Vec2> = self
+            .scan
+            .iter()
+            .copied()
+            .filter(|q| q.distance(pose.position()) <= reach)
+            .collect();
         // The score of a rollout's end: everything but the obstacle and unknown terms,
         // which depend on the way there. Both are never negative, so this is a lower bound
         // of the full score in floating point too (adding a non-negative number never
@@ -498,6 +518,19 @@ impl LocalPlanner {
                 &lim,
             );
             if r.collided || (r.blind && !self.blind_admitted(vt, wt, r.ir_confirmed)) {
+                continue;
+            }
+            if !scan.is_empty()
+                && dwa::hits_points(
+                    pose,
+                    velocity,
+                    (vt, wt),
+                    turn,
+                    &lim,
+                    self.chair.half_extents(),
+                    &scan,
+                )
+            {
                 continue;
             }
             let allowed =

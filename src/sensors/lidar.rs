@@ -1,20 +1,29 @@
 //! A planar laser scanner (a 2-D lidar), off by default (`perception.lidar.enabled`): the
 //! paper's chair has none, BARN's Jackal carries one (a Hokuyo UTM-30LX: 270° field of
-//! view, 0.1–30 m; the Jackal preset places it, 0.12 m ahead of the centre, but does not fit
-//! it). Its beams only feed the occupancy grid (each marks its hit; clearing the cells it
-//! passes, as the IR beams do, is [`LidarParams::clearing`], off); nothing else reads them.
+//! view, 0.1–30 m), and the Jackal preset fits it, 0.12 m ahead of the centre. Its hits are
+//! used two ways, each a switch:
+//! - [`LidarParams::points`] (on): the planner refuses a rollout whose bare footprint comes
+//!   over a hit of the latest scan ([`crate::planner::dwa::hits_points`]) and the collision
+//!   monitor checks every executed command against them ([`crate::assist::monitor`]);
+//! - [`LidarParams::grid`] (on; off in the Jackal preset): each beam marks its hit in the
+//!   occupancy grid (clearing the cells it passes, as the IR beams do, is
+//!   [`LidarParams::clearing`], off), and so reaches the costmap.
 //!
 //! Why: the depth camera sees nothing nearer than 0.8 m nor outside its 57°, and the side IR
 //! beams look straight out from the sides, so a post just ahead of a front corner is seen by
 //! no sensor of the chair's suite (BARN world 270: a post 0.14 m ahead of the Jackal's
 //! front-right IR beam, 0.29–0.57 m from the camera, hit at creep speed). The scanner's fan
-//! covers that corner. Measured on BARN's 100 shared worlds (Jackal, planner only): without
-//! it 0.92 success, 0.01 collision (world 270), 0.07 timeout; fitted, 0.61, 0.00, 0.39 —
-//! world 270 times out instead of colliding, and 32 more worlds time out (world 4, looked
-//! at: the robot stops with "no feasible trajectory" 6 cm from a post in a gap the scan
-//! shows on both sides; with 5 cm cells and 2 cm of footprint padding no rollout is left);
-//! fitted with clearing on, 0.54, 0.00, 0.46. So it is not fitted by default: the planner
-//! is not yet fit for what the scanner shows.
+//! covers that corner. Measured on BARN's 100 shared worlds (Jackal, planner only, one run
+//! each; success / collision / timeout): without the scanner 0.92 / 0.01 / 0.07 (world 270
+//! collides); fused into the grid, 0.61 / 0.00 / 0.39 (32 more worlds stuck with "no
+//! feasible trajectory", e.g. world 4 6 cm from a post in a gap the scan shows on both
+//! sides: with 5 cm cells and 2 cm of footprint padding no rollout is left); with clearing
+//! too, 0.54 / 0.00 / 0.46; as points for the monitor alone, 0.91 / 0.00 / 0.09 (the planner,
+//! blind to them, keeps turning into a post the monitor stops it short of); **as points for
+//! the planner and the monitor, 0.92 / 0.00 / 0.08** (three runs a world: 0.910 / 0.000 /
+//! 0.090, against 0.897 / 0.013 / 0.090 without the scanner). Points are exact where cells
+//! are not: the Jackal passes BARN's posts with a few centimetres to spare, which a 5 cm
+//! cell closes.
 //!
 //! The robot's own body does not occlude a beam here (the real scanner stands on the front
 //! of the top plate, above the body's sides).
@@ -58,6 +67,15 @@ pub struct LidarParams {
     /// touching it and clears them (on BARN's worlds the fitted Jackal then timed out in 46
     /// of 100 worlds, against 39 without clearing).
     pub clearing: bool,
+    /// Whether the scan's hits are fused into the occupancy grid (true, the default), and so
+    /// reach the costmap, the planner and the features.
+    pub grid: bool,
+    /// Whether the latest scan's hits are checked as exact points (true, the default): the
+    /// planner refuses a rollout whose footprint comes over one
+    /// ([`crate::planner::LocalPlanner::set_scan_points`]) and the collision monitor checks
+    /// every executed command against them ([`crate::assist::monitor`]). The Jackal preset
+    /// fits the scanner for this alone (see the module documentation).
+    pub points: bool,
 }
 
 impl Default for LidarParams {
@@ -74,6 +92,8 @@ impl Default for LidarParams {
             rate_hz: 10.0,
             noise: 0.01,
             clearing: false,
+            grid: true,
+            points: true,
         }
     }
 }
@@ -125,6 +145,24 @@ impl LidarParams {
     pub fn beam_yaw(&self, i: usize) -> f32 {
         let n = self.beams.max(2) as f32;
         -0.5 * self.fov + self.fov * i as f32 / (n - 1.0)
+    }
+
+    /// The world-frame points a scan's beams hit (a "too near" reading at the minimum
+    /// range; no return, none).
+    pub fn hit_points(&self, readings: &[IrReading], pose: Pose2) -> Vec<Vec2> {
+        readings
+            .iter()
+            .enumerate()
+            .filter_map(|(i, r)| {
+                let range = match *r {
+                    IrReading::Range(x) => x,
+                    IrReading::TooNear => self.min_range,
+                    IrReading::NoReturn | IrReading::Invalid => return None,
+                };
+                let (origin, dir) = self.ray(i, pose);
+                Some(origin + dir * range)
+            })
+            .collect()
     }
 
     /// The world-frame ray (origin, unit direction) of beam `i` for a chair pose.

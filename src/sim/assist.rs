@@ -28,8 +28,8 @@ use glam::Vec2;
 use super::components::*;
 use super::perception::Perception;
 use super::plugin::{SimBuilder, SimPlugin};
-use super::sensing::DetectorFrame;
 use super::sensing::in_camera_view;
+use super::sensing::{DetectorFrame, LidarScan};
 use super::{Sim, SimClock, SimConfig, SimError, SimSystems, every};
 use crate::assist::{
     ArbiterInputs, AssistEvent, AssistMachine, AssistReason, AssistState, BackUps,
@@ -465,6 +465,7 @@ pub fn plan_to_goal(
     perception: Res<Perception>,
     clock: Res<SimClock>,
     telemetry: Res<BlendTelemetry>,
+    scan: Option<Res<LidarScan>>,
     chair: Single<(&ChairPose, &ChairVelocity, &IrReadings), With<Chair>>,
 ) {
     let m = &mut status.0;
@@ -538,6 +539,11 @@ pub fn plan_to_goal(
     let p = &mut *planner;
     p.planner
         .set_side_clearance(side_clearance(&sim_config.ir, ir));
+    let lidar = &sim_config.perception.lidar;
+    p.planner.set_scan_points(match &scan {
+        Some(s) if lidar.points => lidar.hit_points(&s.readings, s.pose),
+        _ => Vec::new(),
+    });
     let velocity = (vel.0.v, vel.0.omega);
     let target = match p.adapted {
         Some((tracked, adapted)) if tracked == goal => adapted,
@@ -643,6 +649,7 @@ pub fn blend_commands(
     features: Res<SensedFeatures>,
     cmd: Res<UserCommand>,
     perception: Option<Res<Perception>>,
+    scan: Option<Res<LidarScan>>,
     chair: Single<(&ChairPose, &ChairVelocity, &IrReadings, &mut DriveCommand), With<Chair>>,
 ) {
     let (pose, vel, ir, mut drive) = chair.into_inner();
@@ -714,10 +721,16 @@ pub fn blend_commands(
                     Some(origin + dir * range)
                 })
                 .collect();
+        let lidar = &sim_config.perception.lidar;
+        let scan_points = match &scan {
+            Some(s) if lidar.points => lidar.hit_points(&s.readings, s.pose),
+            _ => Vec::new(),
+        };
         let action = monitor.0.check(
             &MonitorInputs {
                 costmap: perception.as_ref().map(|p| &p.costmap),
                 ir_points: &ir_points,
+                scan_points: &scan_points,
                 half_extents: chair_params.half_extents(),
                 pose: pose.0,
                 touching: collisions.is_some_and(|c| !c.touching.is_empty()),

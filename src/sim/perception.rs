@@ -137,7 +137,7 @@ impl SimPlugin for PerceptionPlugin {
             )
                 .chain(),
         );
-        if lidar.enabled {
+        if lidar.enabled && lidar.grid {
             sim.add_systems(
                 SimSystems::Perceive,
                 integrate_lidar

@@ -475,16 +475,15 @@ fn shared_control_in_clutter_runs_each_user_with_each_blender_toward_the_goal() 
 
 /// A post just ahead of the Jackal's front-right corner (BARN world 270's collision): neither
 /// the depth camera (0.8 m minimum range, 57°) nor the side IR beams (straight out from the
-/// sides) see it; the planar laser scanner, when fitted, marks it in the grid.
+/// sides) see it; the planar laser scanner, when fitted to the grid, marks it there.
 #[test]
 fn only_the_laser_scanner_sees_a_post_just_ahead_of_a_front_corner() {
-    let text = "(version: 1, name: \"post\", obstacles: [Cylinder(center: (0.36, -0.25), radius: 0.075, height: 0.5)], start: (x: -1.0, y: 0.0, theta_deg: 0.0))";
-    // The scene's start is checked against the chair; the Jackal starts at the origin.
-    let scene = Arc::new(Scene::parse(text, "post.ron").unwrap());
+    let scene = Arc::new(Scene::parse(POST, "post.ron").unwrap());
     let post = Vec2::new(0.36, -0.25);
     let marked = |lidar: bool| {
         let mut config = blendchair::config::robot::Robot::Jackal.config();
         config.perception.lidar.enabled = lidar;
+        config.perception.lidar.grid = true;
         config.validate().unwrap();
         let mut s = config.sim_config();
         s.assist.mode = blendchair::blend::BlendMode::User;
@@ -504,3 +503,61 @@ fn only_the_laser_scanner_sees_a_post_just_ahead_of_a_front_corner() {
     assert_eq!(marked(false), 0, "the chair's sensor suite does not see it");
     assert!(marked(true) >= 2, "the scan marks the post's face");
 }
+
+/// The post of [`only_the_laser_scanner_sees_a_post_just_ahead_of_a_front_corner`], just
+/// inside the Jackal's side line on its way to a goal straight ahead (BARN world 270's
+/// collision, end to end): without the scanner the planner creeps into it; with the preset's
+/// scanner (its hits checked as points by the planner and the collision monitor, not fused
+/// into the grid) no command that reaches it is executed. (Here, with nothing around ever
+/// seen, the way round is unknown space the planner only creeps into while the side IR
+/// confirm it, and the monitor stops the creep round the post: the robot waits, stuck, short
+/// of it. In BARN world 270 it goes on to the goal.)
+#[test]
+fn the_jackal_s_scan_points_keep_it_off_a_post_no_other_sensor_sees() {
+    use blendchair::geom::Pose2;
+    let scene = Arc::new(Scene::parse(POST, "post.ron").unwrap());
+    let goal = Pose2::new(2.5, 0.0, 0.0);
+    let drive = |lidar: bool| {
+        let mut config = blendchair::config::robot::Robot::Jackal.config();
+        assert!(
+            config.perception.lidar.enabled
+                && config.perception.lidar.points
+                && !config.perception.lidar.grid,
+            "the preset fits the scanner for its points alone"
+        );
+        config.perception.lidar.enabled = lidar;
+        config.validate().unwrap();
+        let mut s = config.sim_config();
+        s.assist.mode = blendchair::blend::BlendMode::Planner;
+        s.assist.model = None;
+        s.assist.doorway_source = blendchair::sim::DoorwaySource::Goal(goal);
+        s.start = Some(Pose2::new(0.0, 0.0, 0.0));
+        let user = blendchair::input::UserSpec::parse("idle", None, None, None)
+            .unwrap()
+            .build()
+            .unwrap();
+        let mut sim = Sim::new(scene.clone(), s, user).unwrap();
+        let mut commanded = false;
+        while sim.time() < 10.0 {
+            sim.step();
+            let plan = sim.assistance().plan;
+            commanded |= plan.is_some_and(|p| p.v > 0.0);
+            if !sim.collisions().is_empty() {
+                return (Some(sim.time()), commanded);
+            }
+        }
+        (None, commanded)
+    };
+    let (hit, _) = drive(false);
+    assert!(
+        hit.is_some(),
+        "without the scanner the Jackal creeps into the post"
+    );
+    let (hit, commanded) = drive(true);
+    assert_eq!(hit, None, "with it, the post is never touched");
+    assert!(commanded, "the planner did try to move");
+}
+
+/// One post, 0.075 m in radius, 0.36 m ahead and 0.25 m right of the origin (where the
+/// Jackal starts: the scene's own start is checked against the chair's larger footprint).
+const POST: &str = "(version: 1, name: \"post\", obstacles: [Cylinder(center: (0.36, -0.25), radius: 0.075, height: 0.5)], start: (x: -1.0, y: 0.0, theta_deg: 0.0))";
