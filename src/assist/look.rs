@@ -3,7 +3,10 @@
 //! [`LookParams::max_angle_deg`] from its heading at the request, then right up to the same
 //! angle on the other side, then back to that heading — while the detector keeps looking.
 //! A doorway found ends it (the caller switches to the goal); the button released ends it;
-//! when the sweep is over without a doorway the caller reports "no doorway".
+//! when the sweep is over without a doorway the caller reports "no doorway", and with the
+//! button still held the user drives alone — with [`LookParams::max_looks`] above 1
+//! (off by default), until the chair has been driven [`LookParams::relook_after_m`] from
+//! there, when it looks again.
 //!
 //! A turn is made only where it is known to be safe: before each step the footprint swept
 //! over the next [`LookParams::check_ahead_deg`] is sampled on the occupancy grid, and every
@@ -71,6 +74,23 @@ pub struct LookParams {
     pub stall_s: f32,
     /// The least turn that counts as turning within `stall_s`, degrees.
     pub stall_deg: f32,
+    /// Most look-arounds per request, the first included (1, the default: never again).
+    /// After one that found nothing the user drives alone, the button still held; with
+    /// more, once the chair has been driven [`Self::relook_after_m`] from where that look
+    /// ended the next is made, so a door beside a corridor that the first look, close to
+    /// the wall, could not turn far enough to see comes into a later one's view. Measured
+    /// with 3 on issue 13's 300 generated layouts (planner only, monitor on): 285
+    /// successes against 283 (`clutter-13-0004` and `corridor-13-0073` now pass), but 2
+    /// episodes collide against none — in `hallway-13-0042` the second look, begun where
+    /// the user had driven the chair 0.16 m from a wall, turns a corner into it, and in
+    /// `corridor-13-0137` the user, driving on after it, turns a front corner into a wall
+    /// nothing had seen (the collision monitor keeps whole lethal cells and does not
+    /// refuse unknown ones). So it ships off.
+    pub max_looks: u32,
+    /// How far the chair must have been driven from where the last look-around ended
+    /// before the next, m (1.0 m: a door's width and a bit more, so the bearing of a door
+    /// beside the chair has changed by tens of degrees).
+    pub relook_after_m: f32,
 }
 
 impl Default for LookParams {
@@ -87,6 +107,8 @@ impl Default for LookParams {
             blind_margin_m: 0.15,
             stall_s: 1.0,
             stall_deg: 1.0,
+            max_looks: 1,
+            relook_after_m: 1.0,
         }
     }
 }

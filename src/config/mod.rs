@@ -726,9 +726,16 @@ fn validate_look(l: &LookParams) -> Result<(), (String, String)> {
             ("stall_s", l.stall_s),
         ],
     )?;
+    if l.max_looks == 0 {
+        return Err((
+            "assist.look.max_looks".into(),
+            "must be at least 1 (the first look-around; `enabled: false` turns them off)".into(),
+        ));
+    }
     non_negative(
         "assist.look",
         &[
+            ("relook_after_m", l.relook_after_m),
             ("slow_down_deg", l.slow_down_deg),
             ("check_ahead_deg", l.check_ahead_deg),
             ("blind_margin_m", l.blind_margin_m),

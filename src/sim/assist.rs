@@ -175,6 +175,10 @@ impl DoorwayTrack {
 pub struct LookState {
     pub look: Option<LookAround>,
     pub outcome: Option<LookOutcome>,
+    /// Look-arounds begun since the request.
+    pub looks: u32,
+    /// Where the chair stood when the last look-around ended.
+    pub ended_at: Option<Vec2>,
 }
 
 /// The local planner and its latest output.
@@ -382,11 +386,23 @@ pub fn detect_doorway(
                     // Nothing found since the request: look around (once per request)
                     // before saying "no doorway".
                     let never_found = tracked == TrackStatus::NotFound && m.goal().is_none();
+                    // Driven far enough from where the last look found nothing: look again.
+                    let relook = config.look.enabled
+                        && never_found
+                        && look.look.is_none()
+                        && look.looks < config.look.max_looks
+                        && look.ended_at.is_some_and(|p| {
+                            p.distance(pose.position()) >= config.look.relook_after_m
+                        });
+                    if relook {
+                        look.outcome = None;
+                    }
                     if out_of_view {
                         m.step(AssistEvent::GoalHeld);
                     } else if never_found && config.look.enabled && look.outcome.is_none() {
                         if look.look.is_none() {
                             look.look = Some(LookAround::new(pose));
+                            look.looks += 1;
                         }
                         m.step(AssistEvent::Look(AssistReason::LookingAround {
                             max_deg: config.look.max_angle_deg,
@@ -522,6 +538,7 @@ pub fn plan_to_goal(
             LookStep::Finished(outcome) => {
                 look.look = None;
                 look.outcome = Some(outcome);
+                look.ended_at = Some(pose.0.position());
                 0.0
             }
         };

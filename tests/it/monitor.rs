@@ -522,3 +522,53 @@ fn a_narrow_door_at_45_degrees_to_the_grid_is_passed_on_the_sub_cells_it_was_see
     assert!(sub.success, "sub-cells: {sub:?}");
     assert_eq!(sub.collisions, 0);
 }
+
+/// Looking again (`assist.look.max_looks`, off by default; issue 13). `corridor-13-0073`
+/// (generated, seed 13: a 0.97 m door in the left wall of a 1.77 m corridor, 33° off the
+/// heading at the request) from the survey's start 0 and seed, planner only with the
+/// monitor on: the chair starts 0.2 m from the right wall, so the first look-around cannot
+/// turn far enough to see the door, and with one look the user drives on alone ("no
+/// doorway"). With three, the look made after the user has driven the chair a metre finds
+/// it, and the planner takes the chair through.
+#[test]
+fn a_door_the_first_look_could_not_turn_to_is_found_by_looking_again_further_on() {
+    use blendchair::assist::look::LookParams;
+    use blendchair::eval::episode::Failure;
+    use blendchair::scene::generate::{Family, generate};
+    let g = generate(Family::Corridor, 13, 73).unwrap();
+    let scene = Arc::new(Scene::parse(&g.text, &g.info.file).unwrap());
+    let run = |max_looks: u32| {
+        let spec = EpisodeSpec {
+            scene: scene.clone(),
+            start_index: 0,
+            start: Pose2::new(-1.9805816, 8.987814, (-166.91365f32).to_radians()),
+            blend: BlendMode::Planner,
+            user: UserSpec::parse("cooperative", Some(Some(0.0)), None, None).unwrap(),
+            seed: 18181476339180762993,
+            assist: AssistConfig {
+                guard: false,
+                monitor: true,
+                look: LookParams {
+                    max_looks,
+                    ..LookParams::default()
+                },
+                ..AssistConfig::default()
+            },
+            config: Arc::new(blendchair::config::Config::default()),
+        };
+        run_episode(&spec, &EpisodeParams::default()).0
+    };
+    assert_eq!(LookParams::default().max_looks, 1);
+    let once = run(1);
+    assert_eq!(
+        (once.success, once.failure, once.doorway_found),
+        (false, Some(Failure::NoDoorway), false),
+        "one look: {once:?}"
+    );
+    let again = run(3);
+    assert!(
+        again.success && again.doorway_found,
+        "three looks: {again:?}"
+    );
+    assert_eq!(again.collisions, 0);
+}
