@@ -476,6 +476,9 @@ mod window {
         size: UVec2,
         last: Option<Instant>,
         next_frame: Instant,
+        /// The cap asked for the next redraw (in `about_to_wait`); a redraw the window
+        /// system asks for is drawn but not counted in `rate`.
+        paced: bool,
         /// One frame per this period at most (`--max-fps`).
         frame_period: Duration,
         frames: u64,
@@ -528,6 +531,7 @@ mod window {
                 size: UVec2::new(args.width, args.height),
                 last: None,
                 next_frame: Instant::now(),
+                paced: false,
                 frame_period: Duration::from_secs_f64(1.0 / args.max_fps),
                 frames: 0,
                 max_frames: args.frames,
@@ -623,8 +627,13 @@ mod window {
             self.started.get_or_insert(now);
             let elapsed = self.last.map_or(Duration::ZERO, |t| now - t);
             self.last = Some(now);
-            self.rate
-                .frame(now, self.session.retrainer().is_some_and(|r| r.busy()));
+            // Only the frames the cap paced count toward the rate: a redraw the window
+            // system asks for (the window first shown, or exposed) comes between two of them,
+            // and counted it made a short `--frames` run read up to 0.2 fps above the cap.
+            if std::mem::take(&mut self.paced) {
+                self.rate
+                    .frame(now, self.session.retrainer().is_some_and(|r| r.busy()));
+            }
             #[cfg(feature = "gamepad")]
             self.read_pad(event_loop);
             self.session.advance(elapsed);
@@ -698,6 +707,9 @@ mod window {
             }
             match self.create_gfx(event_loop) {
                 Ok(g) => {
+                    // The cap's grid starts at the first frame, not at the loop's
+                    // creation (the window and the GPU take a while).
+                    self.next_frame = Instant::now();
                     g.window.request_redraw();
                     self.gfx = Some(g);
                 }
@@ -748,6 +760,7 @@ mod window {
                 );
                 if let Some(g) = &self.gfx {
                     g.window.request_redraw();
+                    self.paced = true;
                 }
             }
             event_loop.set_control_flow(ControlFlow::WaitUntil(self.next_frame));

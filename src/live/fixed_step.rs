@@ -231,29 +231,25 @@ mod tests {
         // Frames take 10 ms of work, every tenth 40 ms (a detection and a retrain at once):
         // frames start at their deadline or when the previous one ends, whichever is later.
         let (t0, period) = (Instant::now(), Duration::from_nanos(16_666_667));
-        let (mut due, mut start) = (t0, t0);
-        let mut r = FrameRate::default();
-        for k in 0..600u32 {
-            r.frame(start, false);
-            let work = MS(if k % 10 == 9 { 40 } else { 10 });
-            let end = start + work;
-            due = next_frame_deadline(due, start, period);
-            start = end.max(due);
-        }
-        let (_, fps) = r.overall().unwrap();
+        let fps_under = |rule: &dyn Fn(Instant, Instant) -> Instant| {
+            let (mut due, mut start) = (t0, t0);
+            let mut r = FrameRate::default();
+            for k in 0..600u32 {
+                r.frame(start, false);
+                let end = start + MS(if k % 10 == 9 { 40 } else { 10 });
+                due = rule(due, start);
+                start = end.max(due);
+            }
+            r.overall().unwrap().1
+        };
+        let fps = fps_under(&|due, now| next_frame_deadline(due, now, period));
         assert!((fps - 60.0).abs() < 0.05, "{fps}");
         // Re-anchored after each whole period of lateness (the rule before), the same frames
         // ran at 55 fps.
-        let (mut due, mut start) = (t0, t0);
-        let mut r = FrameRate::default();
-        for k in 0..600u32 {
-            r.frame(start, false);
-            let end = start + MS(if k % 10 == 9 { 40 } else { 10 });
+        let before = fps_under(&|due, now| {
             let next = due + period;
-            due = if next > start { next } else { start + period };
-            start = end.max(due);
-        }
-        let (_, before) = r.overall().unwrap();
+            if next > now { next } else { now + period }
+        });
         assert!(before < 58.0, "{before}");
     }
 
