@@ -2,6 +2,8 @@
 //! no doorway is in view, the chair turns in place — first left up to
 //! [`LookParams::max_angle_deg`] from its heading at the request, then right up to the same
 //! angle on the other side, then back to that heading — while the detector keeps looking.
+//! A chair still moving when the look is asked for is stopped first, and the look begins
+//! where it comes to rest (`sim::assist::plan_to_goal`).
 //! A doorway found ends it (the caller switches to the goal); the button released ends it;
 //! when the sweep is over without a doorway the caller reports "no doorway", and with the
 //! button still held the user drives alone — with [`LookParams::max_looks`] above 1

@@ -11,7 +11,7 @@
 //!   (the speed falls in proportion to the distance left);
 //! - otherwise [`MonitorAction::Pass`].
 //!
-//! With a laser scanner fitted for it (`perception.lidar.monitor`), the latest scan's hit
+//! With a laser scanner fitted for it (`perception.lidar.points`), the latest scan's hit
 //! points count as obstacles too, each a point with [`MonitorParams::scan_padding_m`] of
 //! margin (a point already inside that margin at the current pose counts only against the
 //! bare footprint, so a robot stopped close beside a post can still move away from it).

@@ -491,6 +491,13 @@ pub fn plan_to_goal(
         let half = sim_config.chair.half_extents();
         let (grid, costmap) = (&perception.grid, &perception.costmap);
         let step = match look.look.as_mut() {
+            // Not at rest (the button pressed while driving): stop first, and begin the look
+            // where the chair comes to rest — the footprint it stands on is what the sweep
+            // check takes as free. Turning at once, the chair rolled on while it turned.
+            Some(l) if vel.0.v.abs() > MOVING_SPEED => {
+                *l = LookAround::new(pose.0);
+                LookStep::Turn(0.0)
+            }
             Some(l) => {
                 l.watch(clock.time(), pose.0.theta, &config.look);
                 let stood = l.start();

@@ -104,6 +104,56 @@ fn a_closed_door_gives_no_goal_and_the_chair_stays() {
     );
 }
 
+/// The button pressed while driving: the look-around first stops the chair and begins where
+/// it comes to rest (the footprint it stands on is what the sweep check takes as free), never
+/// turning while the chair still rolls on.
+#[test]
+fn a_look_around_asked_for_while_driving_stops_first_and_turns_only_at_rest() {
+    let scene = Arc::new(Scene::load("scenes/closed_door.ron").unwrap());
+    let user = UserSpec::parse("straight", Some(Some(1.0)), None, None)
+        .unwrap()
+        .build()
+        .unwrap();
+    let mut s = sim(scene, BlendMode::Planner, DoorwaySource::Detector, user);
+    let mut began: Option<(f32, glam::Vec2)> = None;
+    let mut rest: Option<glam::Vec2> = None;
+    let mut turned = 0.0f32;
+    while s.time() < 12.0 {
+        s.step();
+        if s.assistance().state != AssistState::Looking {
+            if began.is_some() {
+                break;
+            }
+            continue;
+        }
+        let (theta0, _) = *began.get_or_insert((s.pose().theta, s.pose().position()));
+        let moving = s.velocity().v.abs() > blendchair::sim::assist::MOVING_SPEED;
+        let dtheta = blendchair::geom::wrap_angle(s.pose().theta - theta0).abs();
+        if moving && rest.is_none() {
+            assert!(
+                dtheta < 0.01,
+                "turned {dtheta} rad while still moving at {} m/s",
+                s.velocity().v
+            );
+        } else {
+            let p = *rest.get_or_insert(s.pose().position());
+            assert!(
+                s.pose().position().distance(p) < 0.01,
+                "driven after coming to rest"
+            );
+            turned = turned.max(dtheta);
+        }
+    }
+    let (_, at) = began.expect("the look-around began");
+    let rest = rest.expect("the chair came to rest");
+    assert!(
+        rest.distance(at) > 0.02,
+        "it was moving when the look began"
+    );
+    assert!(turned > 0.3, "and then it looked around: {turned} rad");
+    assert!(s.collisions().is_empty());
+}
+
 #[test]
 fn a_blocked_doorway_stops_the_planner_safely() {
     let text = std::fs::read_to_string("scenes/open_doorway.ron")
