@@ -87,7 +87,9 @@ pub struct LookParams {
     /// the user had driven the chair 0.16 m from a wall, turns a corner into it, and in
     /// `corridor-13-0137` the user, driving on after it, turns a front corner into a wall
     /// nothing had seen (the collision monitor keeps whole lethal cells and does not
-    /// refuse unknown ones). So it ships off.
+    /// refuse unknown ones). So it ships off. Measured again once a look begins only at
+    /// rest (below): 285 successes and no colliding episode on the same 300 — not yet
+    /// measured on the stress users, so still off.
     pub max_looks: u32,
     /// How far the chair must have been driven from where the last look-around ended
     /// before the next, m (1.0 m: a door's width and a bit more, so the bearing of a door
