@@ -1230,6 +1230,23 @@ mod tests {
         assert!(!r.ir_confirmed, "{r:?}");
     }
 
+    /// The chair's limits for the rollout tests: 1.5 s horizon, 0.1 s steps.
+    fn test_limits(check_unknown: bool) -> RolloutLimits {
+        RolloutLimits {
+            linear_accel: 1.0,
+            linear_decel: 2.0,
+            angular_accel: 3.0,
+            horizon: 1.5,
+            max_step: 0.1,
+            max_displacement: 0.075,
+            circumscribed: 0.62,
+            check_unknown,
+            side: crate::planner::SideClearance::NONE,
+            side_half_width: 0.325,
+            side_margin: 0.05,
+        }
+    }
+
     #[test]
     fn rollout_respects_the_acceleration_limits_and_turns_then_goes_straight() {
         let scene = Scene::parse(SCENE, "test.ron").unwrap();
@@ -1239,19 +1256,7 @@ mod tests {
             Costmap::from_grid(&grid, CostmapParams::default(), &ChairParams::default()).unwrap();
         let checker = FootprintChecker::new(&costmap, ChairParams::default().half_extents());
         let clear = FootprintClearance::new(ChairParams::default().half_extents(), 0.05);
-        let lim = RolloutLimits {
-            linear_accel: 1.0,
-            linear_decel: 2.0,
-            angular_accel: 3.0,
-            horizon: 1.5,
-            max_step: 0.1,
-            max_displacement: 0.075,
-            circumscribed: 0.62,
-            check_unknown: true,
-            side: crate::planner::SideClearance::NONE,
-            side_half_width: 0.325,
-            side_margin: 0.05,
-        };
+        let lim = test_limits(true);
         // From rest, target 0.5 m/s straight: 0.5 s ramp (0.125 m) then 1 s at 0.5 m/s.
         let start = Pose2::new(-0.2, -0.3, 0.0);
         let r = rollout(
@@ -1302,19 +1307,7 @@ mod tests {
 
     #[test]
     fn a_scan_point_ahead_of_a_corner_stops_the_rollouts_that_reach_it_and_not_the_others() {
-        let lim = RolloutLimits {
-            linear_accel: 1.0,
-            linear_decel: 2.0,
-            angular_accel: 3.0,
-            horizon: 1.5,
-            max_step: 0.1,
-            max_displacement: 0.075,
-            circumscribed: 0.62,
-            check_unknown: false,
-            side: crate::planner::SideClearance::NONE,
-            side_half_width: 0.325,
-            side_margin: 0.05,
-        };
+        let lim = test_limits(false);
         let half = ChairParams::default().half_extents();
         let start = Pose2::new(0.0, 0.0, 0.0);
         // 0.2 m ahead of the front-right corner: straight on reaches it, a left turn in

@@ -565,7 +565,7 @@ pub fn plan_to_goal(
         .set_side_clearance(side_clearance(&sim_config.ir, ir));
     let lidar = &sim_config.perception.lidar;
     p.planner.set_scan_points(match &scan {
-        Some(s) if lidar.points => lidar.hit_points(&s.readings, s.pose),
+        Some(s) if lidar.points => s.points.clone(),
         _ => Vec::new(),
     });
     let velocity = (vel.0.v, vel.0.omega);
@@ -746,15 +746,15 @@ pub fn blend_commands(
                 })
                 .collect();
         let lidar = &sim_config.perception.lidar;
-        let scan_points = match &scan {
-            Some(s) if lidar.points => lidar.hit_points(&s.readings, s.pose),
-            _ => Vec::new(),
+        let scan_points: &[Vec2] = match &scan {
+            Some(s) if lidar.points => &s.points,
+            _ => &[],
         };
         let action = monitor.0.check(
             &MonitorInputs {
                 costmap: perception.as_ref().map(|p| &p.costmap),
                 ir_points: &ir_points,
-                scan_points: &scan_points,
+                scan_points,
                 half_extents: chair_params.half_extents(),
                 pose: pose.0,
                 touching: collisions.is_some_and(|c| !c.touching.is_empty()),

@@ -60,6 +60,9 @@ pub struct LidarScan {
     /// One reading per beam, beam 0 first.
     pub readings: Vec<IrReading>,
     pub pose: Pose2,
+    /// The world-frame points the beams hit ([`lidar::LidarParams::hit_points`]), computed
+    /// once per scan for the planner and the collision monitor.
+    pub points: Vec<glam::Vec2>,
 }
 
 /// The laser scanner's noise stream (derived from the run's seed; a stream of its own, so
@@ -165,6 +168,7 @@ pub fn sense_lidar(
         let truth = physics.cast_ray(origin, dir, p.max_range * 1.2, &keep);
         lidar::measure(truth, p, &mut rng.0)
     }));
+    scan.points = p.hit_points(&scan.readings, pose);
 }
 
 /// Sense (costmap rate): the decimated depth frame, unless the camera is dropped out.
