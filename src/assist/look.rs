@@ -6,9 +6,9 @@
 //! where it comes to rest (`sim::assist::plan_to_goal`).
 //! A doorway found ends it (the caller switches to the goal); the button released ends it;
 //! when the sweep is over without a doorway the caller reports "no doorway", and with the
-//! button still held the user drives alone — with [`LookParams::max_looks`] above 1
-//! (off by default), until the chair has been driven [`LookParams::relook_after_m`] from
-//! there, when it looks again.
+//! button still held the user drives alone — until the chair has been driven
+//! [`LookParams::relook_after_m`] from there, when it looks again, up to
+//! [`LookParams::max_looks`] looks (3) per request.
 //!
 //! A turn is made only where it is known to be safe: before each step the footprint swept
 //! over the next [`LookParams::check_ahead_deg`] is sampled on the occupancy grid, and every
@@ -18,16 +18,18 @@
 //! on the chair can look), or — farther out — unknown but confirmed by the side IR beams,
 //! as the planner admits a blind turn ([`Sweep::IrConfirmed`]; the turn is then made at the
 //! planner's creep rate). Where it is not, that side's turn ends there (reported as
-//! refused) and the sweep goes on to the other side.
+//! refused) and the sweep goes on to the other side. Where an IR reading that would
+//! decide it was lost (a dropout), the chair holds still until the next reading instead
+//! ([`Sweep::Unread`]).
 //!
 //! Without the IR rule the sweep ended about 20° either side at most requests: beside the
 //! chair nothing is observed before it turns (the camera sees nothing nearer than 0.8 m or
 //! outside its 57°), and the 0.15 m blind margin is used up by then. That left doors 25–45°
 //! off the heading undetected (the detection survey's 85 %).
 //!
-//! Plain logic: [`LookAround::step`] takes the heading and a predicate saying whether a
-//! turn between two headings may be made ([`sweep_check`] for the real check), and gives
-//! the command.
+//! Plain logic: [`LookAround::step`] takes the heading and a check saying whether a turn
+//! between two headings may be made ([`sweep_check`] for the real check), and gives the
+//! command.
 
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
@@ -76,20 +78,18 @@ pub struct LookParams {
     pub stall_s: f32,
     /// The least turn that counts as turning within `stall_s`, degrees.
     pub stall_deg: f32,
-    /// Most look-arounds per request, the first included (1, the default: never again).
-    /// After one that found nothing the user drives alone, the button still held; with
-    /// more, once the chair has been driven [`Self::relook_after_m`] from where that look
-    /// ended the next is made, so a door beside a corridor that the first look, close to
-    /// the wall, could not turn far enough to see comes into a later one's view. Measured
-    /// with 3 on issue 13's 300 generated layouts (planner only, monitor on): 285
-    /// successes against 283 (`clutter-13-0004` and `corridor-13-0073` now pass), but 2
-    /// episodes collide against none — in `hallway-13-0042` the second look, begun where
-    /// the user had driven the chair 0.16 m from a wall, turns a corner into it, and in
-    /// `corridor-13-0137` the user, driving on after it, turns a front corner into a wall
-    /// nothing had seen (the collision monitor keeps whole lethal cells and does not
-    /// refuse unknown ones). So it ships off. Measured again once a look begins only at
-    /// rest (below): 285 successes and no colliding episode on the same 300 — not yet
-    /// measured on the stress users, so still off.
+    /// Most look-arounds per request, the first included (3, the default; 1: never again).
+    /// After one that found nothing the user drives alone, the button still held; once the
+    /// chair has been driven [`Self::relook_after_m`] from where that look ended the next
+    /// is made, so a door beside a corridor that the first look, close to the wall, could
+    /// not turn far enough to see comes into a later one's view. Measured on issue 13's 300
+    /// generated layouts (seed 13, planner only, monitor on), 1 against 3: 286 against 288
+    /// successes (`clutter-13-0004` and `corridor-13-0073` gained, none lost), no colliding
+    /// episode either way; variance blending with the exit stress users, guard and monitor
+    /// on (600 episodes): 345 against 346 successes, the same one colliding episode
+    /// (`hallway-13-0138`, which collides with one look too). Shipped off until both were
+    /// measured: first measured, it collided twice, because a look began while the chair
+    /// still rolled (now it begins at rest, `sim::assist::plan_to_goal`).
     pub max_looks: u32,
     /// How far the chair must have been driven from where the last look-around ended
     /// before the next, m (1.0 m: a door's width and a bit more, so the bearing of a door
@@ -111,7 +111,7 @@ impl Default for LookParams {
             blind_margin_m: 0.15,
             stall_s: 1.0,
             stall_deg: 1.0,
-            max_looks: 1,
+            max_looks: 3,
             relook_after_m: 1.0,
         }
     }
@@ -220,11 +220,14 @@ impl LookAround {
     }
 
     /// The command for a chair at `heading` (world, radians); `free(from, to)` says whether
-    /// turning in place from heading `from` to `to` sweeps only known-free cells.
+    /// turning in place from heading `from` to `to` sweeps only known-free cells
+    /// ([`sweep_check`] for the real check): [`Sweep::Refused`] ends that direction,
+    /// [`Sweep::Unread`] holds the chair still (a zero turn) for this cycle, any other
+    /// turns.
     pub fn step(
         &mut self,
         heading: f32,
-        free: impl Fn(f32, f32) -> bool,
+        free: impl Fn(f32, f32) -> Sweep,
         params: &LookParams,
     ) -> LookStep {
         let max = params.max_angle_deg.max(0.0).to_radians();
@@ -247,12 +250,16 @@ impl LookAround {
             }
             let dir = remaining.signum();
             let check_to = offset + dir * ahead.min(remaining.abs());
-            if !free(heading, self.start.theta + check_to) {
-                if self.phase != LookPhase::Return {
-                    self.refused = true;
+            match free(heading, self.start.theta + check_to) {
+                Sweep::Refused => {
+                    if self.phase != LookPhase::Return {
+                        self.refused = true;
+                    }
+                    self.phase = next;
+                    continue;
                 }
-                self.phase = next;
-                continue;
+                Sweep::Unread => return LookStep::Turn(0.0),
+                Sweep::KnownFree | Sweep::IrConfirmed => {}
             }
             let slow = params.slow_down_deg.max(1e-3).to_radians();
             let rate = params.turn_rate_rad_s.max(0.0) * (remaining.abs() / slow).min(1.0);
@@ -274,6 +281,15 @@ pub enum Sweep {
     ///
     /// [`UnknownSweepParams::creep_angular_speed`]: crate::planner::params::UnknownSweepParams
     IrConfirmed,
+    /// No sample is refused, but some lie in unknown cells farther out on a side whose IR
+    /// reading was lost on this reading (a dropout, [`crate::sensors::ir::IrReading::Invalid`]):
+    /// neither admitted nor refused. The look-around holds still until the beams are read
+    /// again ([`LookAround::step`]); one that stays unread is given up by the stall watch
+    /// ([`LookAround::watch`]). Refused at once, one lost sample ended the look: in
+    /// `clutter-13-0204` the rear-right beam's dropout (0.2 % of samples) ended it at 40°
+    /// left, the right side never turned to, and the door 2° off the heading at 1.7 m was
+    /// not found.
+    Unread,
     /// A sample lies in a lethal or occupied cell, off the window, or in an unknown cell the
     /// IR do not confirm.
     Refused,
@@ -321,6 +337,7 @@ pub fn sweep_check(
         (2.0 * half.y / ds).ceil() as usize,
     );
     let mut confirmed = false;
+    let mut unread = false;
     for k in 0..=steps.max(1) {
         let theta = from + span * (k as f32 / steps.max(1) as f32);
         let pose = Pose2::new(position.x, position.y, theta);
@@ -346,22 +363,29 @@ pub fn sweep_check(
                     Some(CellState::Unknown) if grid.is_suspect_at(p) == Some(true) => {
                         return Sweep::Refused;
                     }
-                    Some(CellState::Unknown) => {
-                        let admitted = ir.is_some_and(|v| {
+                    Some(CellState::Unknown) => match ir {
+                        Some(v) => {
                             let q = v.pose.inverse_transform_point(p);
-                            v.side.admits(q.x, q.y, v.half_width, v.margin)
-                        });
-                        if !admitted {
-                            return Sweep::Refused;
+                            if v.side.admits(q.x, q.y, v.half_width, v.margin) {
+                                confirmed = true;
+                            } else if v.side.is_lost_at(q.y) {
+                                // The beams that would say were lost this reading: not
+                                // refused on a dropout, not admitted either.
+                                unread = true;
+                            } else {
+                                return Sweep::Refused;
+                            }
                         }
-                        confirmed = true;
-                    }
+                        None => return Sweep::Refused,
+                    },
                     _ => return Sweep::Refused,
                 }
             }
         }
     }
-    if confirmed {
+    if unread {
+        Sweep::Unread
+    } else if confirmed {
         Sweep::IrConfirmed
     } else {
         Sweep::KnownFree
@@ -396,7 +420,14 @@ mod tests {
         let mut heading = look.start().theta;
         let mut trace = Vec::new();
         for _ in 0..2000 {
-            match look.step(heading, &free, params) {
+            let check = |a, b| {
+                if free(a, b) {
+                    Sweep::KnownFree
+                } else {
+                    Sweep::Refused
+                }
+            };
+            match look.step(heading, check, params) {
                 LookStep::Turn(w) => {
                     heading += w * 0.05;
                     trace.push(wrap_angle(heading - look.start().theta));
@@ -495,7 +526,7 @@ mod tests {
         for k in 0..200 {
             let t = k as f32 * 0.05;
             look.watch(t, start.theta, &p);
-            match look.step(start.theta, |_, _| true, &p) {
+            match look.step(start.theta, |_, _| Sweep::KnownFree, &p) {
                 LookStep::Turn(w) => assert!(w != 0.0),
                 LookStep::Finished(o) => {
                     ended = Some((t, o));
@@ -511,7 +542,7 @@ mod tests {
         let mut heading = start.theta;
         for k in 0..2000 {
             look.watch(k as f32 * 0.05, heading, &p);
-            match look.step(heading, |_, _| true, &p) {
+            match look.step(heading, |_, _| Sweep::KnownFree, &p) {
                 LookStep::Turn(w) => heading += w * 0.05,
                 LookStep::Finished(o) => {
                     assert!(!o.refused && o.left_deg > 57.0 && o.right_deg > 57.0);
@@ -520,5 +551,116 @@ mod tests {
             }
         }
         panic!("the turning look-around never ended");
+    }
+
+    #[test]
+    fn a_lost_ir_reading_holds_the_turn_instead_of_ending_its_side() {
+        // The IR reading that would confirm the left sweep is lost for 5 cycles at 20° left:
+        // the chair holds still, then goes on to the full 60° — and one that stays lost is
+        // given up by the stall watch, the right side still swept.
+        let p = LookParams::default();
+        let start = Pose2::new(0.0, 0.0, 0.5);
+        for lost_cycles in [5, usize::MAX] {
+            let mut look = LookAround::new(start);
+            let mut heading = start.theta;
+            let mut held = 0;
+            let mut out = None;
+            for k in 0..4000 {
+                look.watch(k as f32 * 0.05, heading, &p);
+                let left = wrap_angle(heading - start.theta);
+                let unread = left >= 20f32.to_radians() && held < lost_cycles;
+                let check = |_: f32, to: f32| {
+                    if unread && to > heading {
+                        Sweep::Unread
+                    } else {
+                        Sweep::KnownFree
+                    }
+                };
+                match look.step(heading, check, &p) {
+                    LookStep::Turn(w) => {
+                        if w == 0.0 {
+                            held += 1;
+                        }
+                        heading += w * 0.05;
+                    }
+                    LookStep::Finished(o) => {
+                        out = Some(o);
+                        break;
+                    }
+                }
+            }
+            let out = out.expect("the look-around must end");
+            if lost_cycles == 5 {
+                assert_eq!(held, 5);
+                assert!(
+                    !out.refused && out.left_deg > 57.0 && out.right_deg > 57.0,
+                    "{out:?}"
+                );
+            } else {
+                // Held for the stall time (1 s at 20 Hz), then the left side given up.
+                assert!((20..=22).contains(&held), "held {held}");
+                assert!(
+                    out.refused && out.left_deg < 21.0 && out.right_deg > 57.0,
+                    "{out:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn unknown_cells_the_side_beams_confirm_are_admitted_and_a_lost_reading_is_unread() {
+        use crate::chair::ChairParams;
+        use crate::perception::costmap::CostmapParams;
+        use crate::perception::occupancy::OccupancyParams;
+        let chair = ChairParams::default();
+        let half = chair.half_extents();
+        let p = LookParams::default();
+        let at = Pose2::new(0.0, 0.0, 0.0);
+        // Nothing observed: a 30° turn swings the front-left corner out on the left and the
+        // rear-right one on the right, beyond the blind margin.
+        let grid = OccupancyGrid::new(OccupancyParams::default(), at.position()).unwrap();
+        let costmap = Costmap::from_grid(&grid, CostmapParams::default(), &chair).unwrap();
+        let beams = |left: Option<f32>, right: Option<f32>| {
+            let mut side = SideClearance::default();
+            for x in [0.4, 0.0, -0.4] {
+                side.left.add(x, left);
+                side.right.add(x, right);
+            }
+            side
+        };
+        let check = |side: &SideClearance| {
+            let view = IrView {
+                side,
+                pose: at,
+                half_width: chair.width * 0.5,
+                margin: 0.05,
+            };
+            sweep_check(
+                &grid,
+                &costmap,
+                half,
+                at.position(),
+                0.0,
+                0.5,
+                at,
+                &p,
+                Some(view),
+            )
+        };
+        let open = beams(None, None);
+        assert_eq!(check(&open), Sweep::IrConfirmed);
+        // A wall 5 cm beyond the right side: refused.
+        assert_eq!(check(&beams(None, Some(0.05))), Sweep::Refused);
+        // The right side's reading lost: neither admitted nor refused.
+        let mut lost = open;
+        lost.right.lose();
+        assert_eq!(check(&lost), Sweep::Unread);
+        // …but a hard refusal on the other side still refuses.
+        let mut lost_and_wall = beams(Some(0.05), None);
+        lost_and_wall.right.lose();
+        assert_eq!(check(&lost_and_wall), Sweep::Refused);
+        // Without the IR, unknown cells out there are refused.
+        let none = sweep_check(&grid, &costmap, half, at.position(), 0.0, 0.5, at, &p, None);
+        assert_eq!(none, Sweep::Refused);
     }
 }

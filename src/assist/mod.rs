@@ -34,6 +34,8 @@ pub use guard::{GuardParams, GuardVerdict, SafetyGuard};
 pub use look::{
     IrView, LookAround, LookOutcome, LookParams, LookStep, Sweep, sweep_check, sweep_is_known_free,
 };
-pub use monitor::{CollisionMonitor, MonitorAction, MonitorInputs, MonitorParams, StopCause};
+pub use monitor::{
+    CollisionMonitor, MonitorAction, MonitorInputs, MonitorParams, StopCause, jamb_points,
+};
 pub use progress::{BackUps, ProgressWatch, StuckParams};
 pub use state::{AssistEvent, AssistMachine, AssistReason, AssistState, Transition};

@@ -16,6 +16,13 @@
 //! margin (a point already inside that margin at the current pose counts only against the
 //! bare footprint, so a robot stopped close beside a post can still move away from it).
 //!
+//! Optionally (off by default, [`MonitorParams::jamb_depth_m`]), while a doorway is
+//! tracked its jambs count too ([`jamb_points`]): a row of points along each edge of the measured
+//! opening, through the wall, against the bare footprint (those it already covers are
+//! ignored) — the costmap can erase a jamb's corner, the detector's measurement holds it.
+//! The planner is given the same points (`sim::assist::plan_to_goal`), so it plans around
+//! them instead of being stopped at them.
+//!
 //! Where the footprint already overlaps a lethal cell at the current pose (the 5 cm grid
 //! is coarser than the chair's clearance in a tight doorway), the costmap cannot tell a
 //! closing command from an opening one, so lethal cells count only from the first pose
@@ -60,6 +67,27 @@ pub struct MonitorParams {
     /// in 22 of BARN's 100 worlds it passes (success 0.69, measured with the monitor alone
     /// reading the scan).
     pub scan_padding_m: f32,
+    /// The tracked doorway's jambs are held as obstacles ([`jamb_points`], issue 13), by
+    /// the monitor and the planner: a row of points along each jamb's edge line, through
+    /// the wall from its near face to this depth behind it, m (0, the default: off; 0.35
+    /// when on, the thickest wall of the generated layouts, 0.10–0.35 m). Built because
+    /// the costmap can lose a jamb's corner — a camera ray through the free part of the
+    /// corner's cell erases the cell (`hallway-13-0138`: the hallway-side corner, marked by
+    /// the side IR at 11.3 s, erased at 18.2 s, hit 3.5 s later by a stress user's exit
+    /// turn) — while the detector measured the opening. In a thinner wall the row stands up
+    /// to 0.25 m past the far face, on the opening's edge line. Measured at 0.35 on issue
+    /// 13's seed-13 layouts (release, the survey flags): planner only, monitor on, 288
+    /// successes as without it (`corridor-13-0265` gained, `corridor-13-0249` lost; the
+    /// monitor alone, the planner not told, lost 6 corridor side doors to "stuck"), no
+    /// collision; but under variance blending with the exit stress users (guard and
+    /// monitor on, 600 episodes) 61 successes against 346 (409 time out: the monitor stops
+    /// every blended turn the hard-over user puts into a row beside the chair), and one
+    /// colliding episode still (`multi-door-13-0355` in place of `hallway-13-0138`). So it
+    /// is off.
+    pub jamb_depth_m: f32,
+    /// Spacing of the jamb points, m (2 cm: less than the 5 cm a projection step moves
+    /// the footprint at 1 m/s, so a corner cannot step across the row).
+    pub jamb_spacing_m: f32,
 }
 
 impl Default for MonitorParams {
@@ -71,8 +99,37 @@ impl Default for MonitorParams {
             ir_padding_m: 0.025,
             ir_wall_half_m: 0.2,
             scan_padding_m: 0.0,
+            jamb_depth_m: 0.0,
+            jamb_spacing_m: 0.02,
         }
     }
+}
+
+/// The points [`MonitorParams::jamb_depth_m`] holds for a tracked doorway (world frame):
+/// along each jamb's edge line (the clear opening's side, `width / 2` from the centre along
+/// the wall), from the wall's near face — the detector places the centre
+/// `assumed_thickness / 2` behind it — to `depth` behind that face, `spacing` apart.
+pub fn jamb_points(
+    doorway: &crate::doorway::Doorway,
+    assumed_thickness: f32,
+    depth: f32,
+    spacing: f32,
+) -> Vec<Vec2> {
+    let n = doorway.normal.normalize_or_zero();
+    if depth <= 0.0 || spacing <= 0.0 || n == Vec2::ZERO || !doorway.width.is_finite() {
+        return Vec::new();
+    }
+    let along = n.perp();
+    let near = doorway.center - n * (0.5 * assumed_thickness.max(0.0));
+    let count = (depth / spacing).ceil() as usize;
+    let mut points = Vec::with_capacity(2 * (count + 1));
+    for side in [-1.0f32, 1.0] {
+        let edge = near + along * (side * 0.5 * doorway.width);
+        for k in 0..=count {
+            points.push(edge + n * (depth * k as f32 / count as f32));
+        }
+    }
+    points
 }
 
 /// Why the monitor stopped the chair.
@@ -133,6 +190,10 @@ pub struct MonitorInputs<'a> {
     /// The latest laser scan's hit points, world frame (empty without a scanner fitted for
     /// the monitor).
     pub scan_points: &'a [Vec2],
+    /// The tracked doorway's jamb points ([`jamb_points`]), world frame (empty without a
+    /// doorway). Those the footprint already covers are ignored (a detection a few
+    /// centimetres off must not pin the chair in the opening).
+    pub jamb_points: &'a [Vec2],
     /// Half the chair's footprint, m.
     pub half_extents: Vec2,
     pub pose: Pose2,
@@ -221,6 +282,15 @@ impl CollisionMonitor {
             })
             .collect();
         let scan_hit = |q: Pose2| scan.iter().any(|&(pt, half)| inside(q, pt, half));
+        let jambs: Vec<Vec2> = x
+            .jamb_points
+            .iter()
+            .copied()
+            .filter(|&pt| {
+                pt.distance(x.pose.position()) <= reach && !inside(x.pose, pt, x.half_extents)
+            })
+            .collect();
+        let jamb_hit = |q: Pose2| jambs.iter().any(|&pt| inside(q, pt, x.half_extents));
         let mut lethal_counts = !checker.collides(x.pose);
         let steps = (p.horizon_s / p.step_s).ceil().max(1.0) as usize;
         let mut q = x.pose;
@@ -228,7 +298,7 @@ impl CollisionMonitor {
         for k in 1..=steps {
             q = integrate(q, command.v, command.omega, p.step_s);
             let on_lethal = checker.collides(q);
-            if (lethal_counts && on_lethal) || ir_hit(q) || scan_hit(q) {
+            if (lethal_counts && on_lethal) || ir_hit(q) || scan_hit(q) || jamb_hit(q) {
                 contact = Some(k as f32 * p.step_s);
                 break;
             }
@@ -274,6 +344,7 @@ mod tests {
             costmap: Some(costmap),
             ir_points: ir,
             scan_points: &[],
+            jamb_points: &[],
             half_extents: ChairParams::default().half_extents(),
             pose,
             touching: false,
@@ -383,5 +454,67 @@ mod tests {
             MonitorAction::Pass,
             "without the scan nothing is in the way"
         );
+    }
+
+    #[test]
+    fn a_tracked_doorway_s_jambs_stop_a_turn_that_swings_into_them_but_not_a_straight_pass() {
+        use crate::doorway::Doorway;
+        let c = costmap();
+        let p = MonitorParams {
+            jamb_depth_m: 0.35,
+            ..MonitorParams::default()
+        };
+        let mut m = CollisionMonitor::new(p);
+        // A 0.81 m opening; the chair (0.65 m wide) stands centred in it, heading through.
+        let at = Pose2::new(-3.0, 0.0, 0.0);
+        let door = |width: f32| Doorway {
+            center: at.position(),
+            normal: Vec2::X,
+            width,
+            confidence: 1.0,
+        };
+        let jambs = jamb_points(&door(0.81), 0.12, p.jamb_depth_m, p.jamb_spacing_m);
+        // Two rows along the edges y = ±0.405, from the near face (x − 0.06) 0.35 m on.
+        assert_eq!(jambs.len(), 2 * (18 + 1));
+        assert!(jambs.iter().all(|q| (q.y.abs() - 0.405).abs() < 1e-4));
+        let (lo, hi) = jambs
+            .iter()
+            .fold((f32::MAX, f32::MIN), |(l, h), q| (l.min(q.x), h.max(q.x)));
+        assert!((lo - (-3.06)).abs() < 1e-4 && (hi - (-2.71)).abs() < 1e-4);
+        let with = |m: &mut CollisionMonitor, jambs: &[Vec2], cmd: Twist| {
+            let x = MonitorInputs {
+                jamb_points: jambs,
+                ..inputs(&c, at, &[])
+            };
+            m.check(&x, cmd)
+        };
+        // Straight through: nothing in the way.
+        assert_eq!(
+            with(&mut m, &jambs, Twist::new(0.5, 0.0)),
+            MonitorAction::Pass
+        );
+        // A turn in place at 1 rad/s swings the front-left side into the left jamb's row
+        // after about 14°: stopped. The map alone (no wall there) passes it.
+        let turn = Twist::new(0.0, 1.0);
+        assert!(
+            matches!(
+                with(&mut m, &jambs, turn),
+                MonitorAction::Stop {
+                    cause: StopCause::Predicted { .. }
+                }
+            ),
+            "{:?}",
+            with(&mut m, &jambs, turn)
+        );
+        assert_eq!(with(&mut m, &[], turn), MonitorAction::Pass);
+        // A detection narrower than the chair puts the rows inside the footprint: they are
+        // ignored, so the chair is not pinned where it stands.
+        let inside = jamb_points(&door(0.6), 0.12, p.jamb_depth_m, p.jamb_spacing_m);
+        assert_eq!(
+            with(&mut m, &inside, Twist::new(0.5, 0.0)),
+            MonitorAction::Pass
+        );
+        // Off: no points.
+        assert!(jamb_points(&door(0.81), 0.12, 0.0, p.jamb_spacing_m).is_empty());
     }
 }

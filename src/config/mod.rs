@@ -655,6 +655,7 @@ fn validate_monitor(m: &MonitorParams, s: &StuckParams) -> Result<(), (String, S
         &[
             ("monitor_params.horizon_s", m.horizon_s),
             ("monitor_params.step_s", m.step_s),
+            ("monitor_params.jamb_spacing_m", m.jamb_spacing_m),
             ("stuck.after_s", s.after_s),
             ("stuck.backup_after_s", s.backup_after_s),
             ("stuck.backup_speed", s.backup_speed),
@@ -675,6 +676,8 @@ fn validate_monitor(m: &MonitorParams, s: &StuckParams) -> Result<(), (String, S
             ("monitor_params.stop_within_s", m.stop_within_s),
             ("monitor_params.ir_padding_m", m.ir_padding_m),
             ("monitor_params.ir_wall_half_m", m.ir_wall_half_m),
+            ("monitor_params.scan_padding_m", m.scan_padding_m),
+            ("monitor_params.jamb_depth_m", m.jamb_depth_m),
             ("stuck.min_progress_m", s.min_progress_m),
             ("stuck.forward_point_m", s.forward_point_m),
             ("stuck.final_approach_m", s.final_approach_m),

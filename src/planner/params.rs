@@ -164,6 +164,11 @@ impl SideLine {
         self.lost = true;
     }
 
+    /// Whether a reading on this side was lost (so nothing on it is confirmed).
+    pub fn is_lost(&self) -> bool {
+        self.lost
+    }
+
     /// How far beyond the side the seen wall lies at `x` along the chair's axis, m: the
     /// range of the beam nearest in x; ahead of the front beam (behind the rear one), when
     /// that beam has a hit, also no farther than the line through it and the next hit,
@@ -232,6 +237,16 @@ impl SideClearance {
             y <= self.left.at(x) + half_width - margin
         } else {
             -y <= self.right.at(x) + half_width - margin
+        }
+    }
+
+    /// Whether the side that would confirm a point at `y` (chair frame, m; left for
+    /// `y ≥ 0`, as [`Self::admits`] reads it) lost a reading.
+    pub fn is_lost_at(&self, y: f32) -> bool {
+        if y >= 0.0 {
+            self.left.is_lost()
+        } else {
+            self.right.is_lost()
         }
     }
 }

@@ -35,7 +35,7 @@ use crate::assist::{
     ArbiterInputs, AssistEvent, AssistMachine, AssistReason, AssistState, BackUps,
     CollisionMonitor, Driver, GuardParams, GuardVerdict, IrView, LookAround, LookOutcome,
     LookParams, LookStep, MonitorAction, MonitorInputs, MonitorParams, ProgressWatch, SafetyGuard,
-    StuckParams, Sweep, arbitrate, sweep_check,
+    StuckParams, Sweep, arbitrate, jamb_points, sweep_check,
 };
 use crate::blend::{BlendMode, BlendOutput, BlendParams};
 use crate::chair::{ChairParams, Twist};
@@ -482,6 +482,7 @@ pub fn plan_to_goal(
     clock: Res<SimClock>,
     telemetry: Res<BlendTelemetry>,
     scan: Option<Res<LidarScan>>,
+    track: Res<DoorwayTrack>,
     chair: Single<(&ChairPose, &ChairVelocity, &IrReadings), With<Chair>>,
 ) {
     let m = &mut status.0;
@@ -526,7 +527,7 @@ pub fn plan_to_goal(
                             unknown.enabled.then_some(view),
                         );
                         creep.set(check == Sweep::IrConfirmed);
-                        check != Sweep::Refused
+                        check
                     },
                     &config.look,
                 );
@@ -564,10 +565,24 @@ pub fn plan_to_goal(
     p.planner
         .set_side_clearance(side_clearance(&sim_config.ir, ir));
     let lidar = &sim_config.perception.lidar;
-    p.planner.set_scan_points(match &scan {
+    let mut points = match &scan {
         Some(s) if lidar.points => s.points.clone(),
         _ => Vec::new(),
-    });
+    };
+    // The tracked doorway's jambs, as the monitor holds them: planned around, not only
+    // stopped at (the monitor alone stopped the planner's turns through side doors).
+    let mp = &config.monitor_params;
+    if config.monitor
+        && let Some(d) = track.last_doorway
+    {
+        points.extend(jamb_points(
+            &d,
+            config.detector.assumed_wall_thickness_m,
+            mp.jamb_depth_m,
+            mp.jamb_spacing_m,
+        ));
+    }
+    p.planner.set_scan_points(points);
     let velocity = (vel.0.v, vel.0.omega);
     let target = match p.adapted {
         Some((tracked, adapted)) if tracked == goal => adapted,
@@ -674,6 +689,7 @@ pub fn blend_commands(
     cmd: Res<UserCommand>,
     perception: Option<Res<Perception>>,
     scan: Option<Res<LidarScan>>,
+    track: Res<DoorwayTrack>,
     chair: Single<(&ChairPose, &ChairVelocity, &IrReadings, &mut DriveCommand), With<Chair>>,
 ) {
     let (pose, vel, ir, mut drive) = chair.into_inner();
@@ -750,11 +766,23 @@ pub fn blend_commands(
             Some(s) if lidar.points => &s.points,
             _ => &[],
         };
+        // The tracked doorway's jambs, while assistance holds its goal.
+        let mp = &config.monitor_params;
+        let jamb_points = match track.last_doorway {
+            Some(d) if status.0.goal().is_some() => jamb_points(
+                &d,
+                config.detector.assumed_wall_thickness_m,
+                mp.jamb_depth_m,
+                mp.jamb_spacing_m,
+            ),
+            _ => Vec::new(),
+        };
         let action = monitor.0.check(
             &MonitorInputs {
                 costmap: perception.as_ref().map(|p| &p.costmap),
                 ir_points: &ir_points,
                 scan_points,
+                jamb_points: &jamb_points,
                 half_extents: chair_params.half_extents(),
                 pose: pose.0,
                 touching: collisions.is_some_and(|c| !c.touching.is_empty()),

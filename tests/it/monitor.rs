@@ -523,7 +523,7 @@ fn a_narrow_door_at_45_degrees_to_the_grid_is_passed_on_the_sub_cells_it_was_see
     assert_eq!(sub.collisions, 0);
 }
 
-/// Looking again (`assist.look.max_looks`, off by default; issue 13). `corridor-13-0073`
+/// Looking again (`assist.look.max_looks`, 3 by default; issue 13). `corridor-13-0073`
 /// (generated, seed 13: a 0.97 m door in the left wall of a 1.77 m corridor, 33° off the
 /// heading at the request) from the survey's start 0 and seed, planner only with the
 /// monitor on: the chair starts 0.2 m from the right wall, so the first look-around cannot
@@ -558,7 +558,7 @@ fn a_door_the_first_look_could_not_turn_to_is_found_by_looking_again_further_on(
         };
         run_episode(&spec, &EpisodeParams::default()).0
     };
-    assert_eq!(LookParams::default().max_looks, 1);
+    assert_eq!(LookParams::default().max_looks, 3);
     let once = run(1);
     assert_eq!(
         (once.success, once.failure, once.doorway_found),
@@ -571,4 +571,77 @@ fn a_door_the_first_look_could_not_turn_to_is_found_by_looking_again_further_on(
         "three looks: {again:?}"
     );
     assert_eq!(again.collisions, 0);
+}
+
+/// `clutter-13-0204` (issue 13's survey): a 1.21 m door 2° off the heading, 1.7 m ahead, too
+/// wide for one frame from there to show wall on both sides of it. The look-around turned
+/// left until one rear-right IR sample was lost (a dropout) and refused both remaining
+/// directions on it, so the door was never seen beside its right jamb and the episode ended
+/// "no doorway". A lost reading now holds the turn for a cycle (`Sweep::Unread`).
+#[test]
+fn a_look_around_is_not_ended_by_one_lost_ir_sample() {
+    use blendchair::scene::generate::{Family, generate};
+    let g = generate(Family::Clutter, 13, 204).unwrap();
+    let scene = Arc::new(Scene::parse(&g.text, &g.info.file).unwrap());
+    let spec = EpisodeSpec {
+        scene,
+        start_index: 0,
+        start: Pose2::new(-4.1821723, 6.945676, 139.36665f32.to_radians()),
+        blend: BlendMode::Planner,
+        user: UserSpec::parse("cooperative", Some(Some(0.0)), None, None).unwrap(),
+        seed: 17103011510798336991,
+        assist: AssistConfig {
+            guard: false,
+            monitor: true,
+            ..AssistConfig::default()
+        },
+        config: Arc::new(blendchair::config::Config::default()),
+    };
+    let m = run_episode(&spec, &EpisodeParams::default()).0;
+    assert!(m.success && m.doorway_found, "{m:?}");
+    assert_eq!(m.collisions, 0);
+}
+
+/// The tracked doorway's jambs held by the monitor (issue 13). `hallway-13-0138` (generated,
+/// seed 13) from the stress survey's start 0 and seed: the variance blender on the shipped
+/// model, guard and monitor on, a user who steers hard left at the exit. The costmap lost the
+/// hallway-side corner of the right jamb (a camera ray through the free part of its cell
+/// erased it at 18.2 s), and at 21.69 s the blend's exit turn swung the chair's front-right
+/// corner into it: the only colliding episode of the 600 guarded stress runs. With the
+/// jambs held from the detector's measurement (`jamb_depth_m: 0.35`), the turn is stopped
+/// and nothing is touched; with them off (the default, for what they cost the stress users
+/// elsewhere: see `MonitorParams::jamb_depth_m`) the collision is still there.
+#[test]
+fn a_jamb_corner_the_costmap_erased_is_held_from_the_detected_doorway() {
+    use blendchair::scene::generate::{Family, generate};
+    let g = generate(Family::Hallway, 13, 138).unwrap();
+    let scene = Arc::new(Scene::parse(&g.text, &g.info.file).unwrap());
+    let model = Arc::new(blendchair::learning::load_model("assets/model.json", None).unwrap());
+    let run = |jamb_depth_m: f32| {
+        let mut assist = AssistConfig {
+            mode: BlendMode::Variance,
+            model: Some(model.clone()),
+            guard: true,
+            monitor: true,
+            ..AssistConfig::default()
+        };
+        assist.monitor_params.jamb_depth_m = jamb_depth_m;
+        let spec = EpisodeSpec {
+            scene: scene.clone(),
+            start_index: 0,
+            start: Pose2::new(-9.394056, 6.5769787, 21.395514f32.to_radians()),
+            blend: BlendMode::Variance,
+            user: UserSpec::parse("hard-left@exit", Some(Some(0.0)), None, None).unwrap(),
+            seed: 7427595810269845675,
+            assist,
+            config: Arc::new(blendchair::config::Config::default()),
+        };
+        run_episode(&spec, &EpisodeParams::default()).0
+    };
+    let default = blendchair::assist::MonitorParams::default().jamb_depth_m;
+    assert_eq!(default, 0.0);
+    let held = run(0.35);
+    assert_eq!(held.collisions, 0, "jambs held: {held:?}");
+    let off = run(default);
+    assert!(off.collisions > 0, "jambs off: {off:?}");
 }
