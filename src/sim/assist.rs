@@ -439,6 +439,20 @@ pub fn detect_doorway(
     }
 }
 
+/// The tracked doorway's jamb rows ([`jamb_points`], world frame; none without a doorway or
+/// with [`MonitorParams::jamb_depth_m`] 0, the default).
+fn tracked_jamb_points(config: &AssistConfig, track: &DoorwayTrack) -> Vec<Vec2> {
+    let mp = &config.monitor_params;
+    track.last_doorway.map_or_else(Vec::new, |d| {
+        jamb_points(
+            &d,
+            config.detector.assumed_wall_thickness_m,
+            mp.jamb_depth_m,
+            mp.jamb_spacing_m,
+        )
+    })
+}
+
 /// Above this forward speed the chair counts as moving for the progress watch, m/s.
 pub const MOVING_SPEED: f32 = 0.02;
 /// …or above this turn rate, rad/s.
@@ -571,16 +585,8 @@ pub fn plan_to_goal(
     };
     // The tracked doorway's jambs, as the monitor holds them: planned around, not only
     // stopped at (the monitor alone stopped the planner's turns through side doors).
-    let mp = &config.monitor_params;
-    if config.monitor
-        && let Some(d) = track.last_doorway
-    {
-        points.extend(jamb_points(
-            &d,
-            config.detector.assumed_wall_thickness_m,
-            mp.jamb_depth_m,
-            mp.jamb_spacing_m,
-        ));
+    if config.monitor {
+        points.extend(tracked_jamb_points(&config, &track));
     }
     p.planner.set_scan_points(points);
     let velocity = (vel.0.v, vel.0.omega);
@@ -767,15 +773,9 @@ pub fn blend_commands(
             _ => &[],
         };
         // The tracked doorway's jambs, while assistance holds its goal.
-        let mp = &config.monitor_params;
-        let jamb_points = match track.last_doorway {
-            Some(d) if status.0.goal().is_some() => jamb_points(
-                &d,
-                config.detector.assumed_wall_thickness_m,
-                mp.jamb_depth_m,
-                mp.jamb_spacing_m,
-            ),
-            _ => Vec::new(),
+        let jamb_points = match status.0.goal() {
+            Some(_) => tracked_jamb_points(&config, &track),
+            None => Vec::new(),
         };
         let action = monitor.0.check(
             &MonitorInputs {
