@@ -233,21 +233,18 @@ impl SideClearance {
     /// were read, stays `margin` inside the walls seen beyond the sides (half width
     /// `half_width`), m.
     pub fn admits(&self, x: f32, y: f32, half_width: f32, margin: f32) -> bool {
-        if y >= 0.0 {
-            y <= self.left.at(x) + half_width - margin
-        } else {
-            -y <= self.right.at(x) + half_width - margin
-        }
+        y.abs() <= self.side_of(y).at(x) + half_width - margin
     }
 
-    /// Whether the side that would confirm a point at `y` (chair frame, m; left for
-    /// `y ≥ 0`, as [`Self::admits`] reads it) lost a reading.
+    /// Whether the side that would confirm a point at `y` (chair frame, m; as
+    /// [`Self::admits`] reads it) lost a reading.
     pub fn is_lost_at(&self, y: f32) -> bool {
-        if y >= 0.0 {
-            self.left.is_lost()
-        } else {
-            self.right.is_lost()
-        }
+        self.side_of(y).is_lost()
+    }
+
+    /// The side a point at `y` lies on: left for `y ≥ 0`.
+    fn side_of(&self, y: f32) -> &SideLine {
+        if y >= 0.0 { &self.left } else { &self.right }
     }
 }
 

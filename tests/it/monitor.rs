@@ -534,18 +534,16 @@ fn a_narrow_door_at_45_degrees_to_the_grid_is_passed_on_the_sub_cells_it_was_see
 fn a_door_the_first_look_could_not_turn_to_is_found_by_looking_again_further_on() {
     use blendchair::assist::look::LookParams;
     use blendchair::eval::episode::Failure;
-    use blendchair::scene::generate::{Family, generate};
-    let g = generate(Family::Corridor, 13, 73).unwrap();
-    let scene = Arc::new(Scene::parse(&g.text, &g.info.file).unwrap());
+    use blendchair::scene::generate::Family;
     let run = |max_looks: u32| {
-        let spec = EpisodeSpec {
-            scene: scene.clone(),
-            start_index: 0,
-            start: Pose2::new(-1.9805816, 8.987814, (-166.91365f32).to_radians()),
-            blend: BlendMode::Planner,
-            user: UserSpec::parse("cooperative", Some(Some(0.0)), None, None).unwrap(),
-            seed: 18181476339180762993,
-            assist: AssistConfig {
+        let spec = survey_episode(
+            Family::Corridor,
+            73,
+            (-1.9805816, 8.987814, -166.91365),
+            BlendMode::Planner,
+            "cooperative",
+            18181476339180762993,
+            AssistConfig {
                 guard: false,
                 monitor: true,
                 look: LookParams {
@@ -554,8 +552,7 @@ fn a_door_the_first_look_could_not_turn_to_is_found_by_looking_again_further_on(
                 },
                 ..AssistConfig::default()
             },
-            config: Arc::new(blendchair::config::Config::default()),
-        };
+        );
         run_episode(&spec, &EpisodeParams::default()).0
     };
     assert_eq!(LookParams::default().max_looks, 3);
@@ -580,23 +577,19 @@ fn a_door_the_first_look_could_not_turn_to_is_found_by_looking_again_further_on(
 /// "no doorway". A lost reading now holds the turn for a cycle (`Sweep::Unread`).
 #[test]
 fn a_look_around_is_not_ended_by_one_lost_ir_sample() {
-    use blendchair::scene::generate::{Family, generate};
-    let g = generate(Family::Clutter, 13, 204).unwrap();
-    let scene = Arc::new(Scene::parse(&g.text, &g.info.file).unwrap());
-    let spec = EpisodeSpec {
-        scene,
-        start_index: 0,
-        start: Pose2::new(-4.1821723, 6.945676, 139.36665f32.to_radians()),
-        blend: BlendMode::Planner,
-        user: UserSpec::parse("cooperative", Some(Some(0.0)), None, None).unwrap(),
-        seed: 17103011510798336991,
-        assist: AssistConfig {
+    let spec = survey_episode(
+        blendchair::scene::generate::Family::Clutter,
+        204,
+        (-4.1821723, 6.945676, 139.36665),
+        BlendMode::Planner,
+        "cooperative",
+        17103011510798336991,
+        AssistConfig {
             guard: false,
             monitor: true,
             ..AssistConfig::default()
         },
-        config: Arc::new(blendchair::config::Config::default()),
-    };
+    );
     let m = run_episode(&spec, &EpisodeParams::default()).0;
     assert!(m.success && m.doorway_found, "{m:?}");
     assert_eq!(m.collisions, 0);
@@ -613,9 +606,6 @@ fn a_look_around_is_not_ended_by_one_lost_ir_sample() {
 /// elsewhere: see `MonitorParams::jamb_depth_m`) the collision is still there.
 #[test]
 fn a_jamb_corner_the_costmap_erased_is_held_from_the_detected_doorway() {
-    use blendchair::scene::generate::{Family, generate};
-    let g = generate(Family::Hallway, 13, 138).unwrap();
-    let scene = Arc::new(Scene::parse(&g.text, &g.info.file).unwrap());
     let model = Arc::new(blendchair::learning::load_model("assets/model.json", None).unwrap());
     let run = |jamb_depth_m: f32| {
         let mut assist = AssistConfig {
@@ -626,16 +616,15 @@ fn a_jamb_corner_the_costmap_erased_is_held_from_the_detected_doorway() {
             ..AssistConfig::default()
         };
         assist.monitor_params.jamb_depth_m = jamb_depth_m;
-        let spec = EpisodeSpec {
-            scene: scene.clone(),
-            start_index: 0,
-            start: Pose2::new(-9.394056, 6.5769787, 21.395514f32.to_radians()),
-            blend: BlendMode::Variance,
-            user: UserSpec::parse("hard-left@exit", Some(Some(0.0)), None, None).unwrap(),
-            seed: 7427595810269845675,
+        let spec = survey_episode(
+            blendchair::scene::generate::Family::Hallway,
+            138,
+            (-9.394056, 6.5769787, 21.395514),
+            BlendMode::Variance,
+            "hard-left@exit",
+            7427595810269845675,
             assist,
-            config: Arc::new(blendchair::config::Config::default()),
-        };
+        );
         run_episode(&spec, &EpisodeParams::default()).0
     };
     let default = blendchair::assist::MonitorParams::default().jamb_depth_m;
@@ -644,4 +633,29 @@ fn a_jamb_corner_the_costmap_erased_is_held_from_the_detected_doorway() {
     assert_eq!(held.collisions, 0, "jambs held: {held:?}");
     let off = run(default);
     assert!(off.collisions > 0, "jambs off: {off:?}");
+}
+
+/// An episode of issue 13's seed-13 surveys as `evaluate` runs it: generated `family` scene
+/// `index`, its start 0 (`x, y, θ°`) and seed, `blend` with `user` asking at t = 0, and
+/// `assist`.
+fn survey_episode(
+    family: blendchair::scene::generate::Family,
+    index: usize,
+    start: (f32, f32, f32),
+    blend: BlendMode,
+    user: &str,
+    seed: u64,
+    assist: AssistConfig,
+) -> EpisodeSpec {
+    let g = blendchair::scene::generate::generate(family, 13, index).unwrap();
+    EpisodeSpec {
+        scene: Arc::new(Scene::parse(&g.text, &g.info.file).unwrap()),
+        start_index: 0,
+        start: Pose2::new(start.0, start.1, start.2.to_radians()),
+        blend,
+        user: UserSpec::parse(user, Some(Some(0.0)), None, None).unwrap(),
+        seed,
+        assist,
+        config: Arc::new(blendchair::config::Config::default()),
+    }
 }
