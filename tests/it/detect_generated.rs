@@ -251,6 +251,52 @@ fn the_look_around_is_logged_and_stops_when_assistance_is_released() {
     );
 }
 
+/// Issue 13, the look-around close before a door: the chair's centre 1.05 m before the
+/// wall's face, 4 cm inside one jamb, turning through ±28° about the bearing of the door's
+/// centre (nine frames fused, as the look-around sees them). The camera, 0.35 m ahead of
+/// the centre, then sees the wall beside that jamb nearer than its 0.8 m minimum range:
+/// "too near" returns where the face itself lies within that range are the face's, so the
+/// jamb is bounded there. Before, they counted as blocked rays, the gap ran on into the
+/// wall and every door was rejected as too wide (`room-13-0352` of the survey).
+#[test]
+fn a_jamb_nearer_than_the_camera_s_minimum_range_still_bounds_the_door() {
+    let cam = DepthCameraParams::default();
+    let params = DetectorParams::default();
+    let (mut found, mut worst) = (0, 0.0f32);
+    for i in 0..24 {
+        let scene = generated(Family::Room, 21, i);
+        let t = scene.truth.unwrap();
+        let face = t.center - t.normal * (0.5 * t.wall_thickness);
+        let foot = face + t.normal.perp() * (0.5 * t.width - 0.04);
+        let chair = foot - t.normal * 1.05;
+        let aim = (t.center - chair).to_angle();
+        let mut acc = DoorwayAccumulator::new();
+        let mut best = None;
+        for k in 0..=8u64 {
+            let pose = Pose2::new(chair.x, chair.y, aim - 0.5 + k as f32 * 0.125);
+            let cloud = capture(&scene, pose, &cam, &mut ChaCha8Rng::seed_from_u64(k));
+            if let Some(d) = acc.detect(&cloud, pose, 0.25 * k as f64, &params).best() {
+                best = Some(d.to_world(pose));
+            }
+        }
+        let Some(d) = best else { continue };
+        let err = d.center.distance(t.center);
+        assert!(
+            err <= MAX_CENTRE_ERROR_M && (d.width - t.width).abs() < 0.05,
+            "{}: centre {err:.3} m off, width {:.3} for {:.3}",
+            scene.name(),
+            d.width,
+            t.width
+        );
+        found += 1;
+        worst = worst.max(err);
+    }
+    // 11 of 24 are found (none before); in the others the camera sees too little of the
+    // wall beyond the range to find the wall at all.
+    assert!(found >= 8, "only {found} of 24 doors found from 1.05 m");
+    eprintln!("{found} of 24 found, worst centre error {worst:.3} m");
+}
+
 #[test]
 fn on_thick_walls_the_centre_is_within_five_centimetres() {
     // Room scenes of every wall thickness, seen from 2.5 m straight before the door: the

@@ -595,6 +595,32 @@ fn a_look_around_is_not_ended_by_one_lost_ir_sample() {
     assert_eq!(m.collisions, 0);
 }
 
+/// Issue 13: `room-13-0352` (generated, seed 13), planner only, from the survey's start 0
+/// and seed: a 1.03 m door in a 0.34 m wall, 1.28 m away and 21° off the heading. The
+/// look-around turns the camera toward the wall, and the wall beside the near jamb is then
+/// nearer than the camera's 0.8 m minimum range. Its "too near" returns counted as blocked
+/// rays, so the gap ran on 0.45 m into the wall, every frame read a 1.46–1.50 m opening,
+/// too wide for a door, and the episode ended "no doorway". They now bound the jamb.
+#[test]
+fn a_door_whose_near_jamb_is_within_the_camera_s_minimum_range_is_found() {
+    let spec = survey_episode(
+        blendchair::scene::generate::Family::Room,
+        352,
+        (-6.2237105, -3.9311628, -108.205605),
+        BlendMode::Planner,
+        "cooperative",
+        14004413539642882204,
+        AssistConfig {
+            guard: false,
+            monitor: true,
+            ..AssistConfig::default()
+        },
+    );
+    let m = run_episode(&spec, &EpisodeParams::default()).0;
+    assert!(m.success && m.doorway_found, "{m:?}");
+    assert_eq!(m.collisions, 0);
+}
+
 /// The tracked doorway's jambs held by the monitor (issue 13). `hallway-13-0138` (generated,
 /// seed 13) from the stress survey's start 0 and seed: the variance blender on the shipped
 /// model, guard and monitor on, a user who steers hard left at the exit. The costmap lost the

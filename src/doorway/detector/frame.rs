@@ -34,6 +34,8 @@ pub(super) struct Frame {
     pub(super) col: Vec<Vec3>,
     /// Farthest optical depth considered, metres (the camera's, at most [`MAX_REACH_M`]).
     pub(super) max_range: f32,
+    /// The camera's nearest usable optical depth, metres (0 when not finite).
+    pub(super) min_range: f32,
     /// Steepest upward slope (rise per horizontal metre) the camera sees.
     pub(super) top_slope: f32,
     /// The image columns the detector reads (all of them, or a region of interest).
@@ -68,6 +70,11 @@ impl Frame {
                 cam.max_range.min(MAX_REACH_M)
             } else {
                 MAX_REACH_M
+            },
+            min_range: if cam.min_range.is_finite() {
+                cam.min_range.max(0.0)
+            } else {
+                0.0
             },
             top_slope,
             cols,

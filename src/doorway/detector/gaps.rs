@@ -10,6 +10,10 @@
 //! through. The deepest reveal point measures the wall's thickness, which places the
 //! doorway's centre on the wall's centre line.
 //!
+//! A ray that came back "too near" is blocked where the face lies beyond the camera's
+//! minimum range, but solid (wall evidence, like a wall point) where the face itself lies
+//! inside it: close before a door, the wall beside the near jamb is seen only that way.
+//!
 //! The tally of one wall is a plain sum ([`BinTally::add`]), so the accumulator
 //! (`accumulate`) can add the tallies of several frames in world-aligned bins and find the
 //! gaps in the sum ([`gaps_in`]).
@@ -77,7 +81,12 @@ pub(super) struct BinTally {
     open: u32,
     /// Rays stopped in front of the face in the band.
     block: u32,
-    /// Highest wall point, metres above the floor.
+    /// Rays that returned "too near" where the face itself is nearer than the camera's
+    /// minimum range: what stopped them is the face or something in front of it, so the
+    /// bin is solid, not open (see [`count_too_near`]).
+    near: u32,
+    /// Highest evidence of the wall's height, metres above the floor: its highest point,
+    /// or the least height the object a `near` ray met must reach.
     top: f32,
     /// Wall points just above the door height (a lintel).
     lintel: u32,
@@ -96,6 +105,7 @@ impl BinTally {
         behind_u: 0.0,
         open: 0,
         block: 0,
+        near: 0,
         top: f32::NEG_INFINITY,
         lintel: 0,
         cross: 0,
@@ -104,7 +114,12 @@ impl BinTally {
 
     /// Rays that reached the bin at all.
     fn total(&self) -> u32 {
-        self.wall + self.open + self.block
+        self.solid() + self.open + self.block
+    }
+
+    /// Evidence of something solid at the face: wall points and `near` rays.
+    fn solid(&self) -> u32 {
+        self.wall + self.near
     }
 
     /// Adds another observation of the same bin (another frame's).
@@ -115,6 +130,7 @@ impl BinTally {
         self.behind_u += o.behind_u;
         self.open += o.open;
         self.block += o.block;
+        self.near += o.near;
         self.top = self.top.max(o.top);
         self.lintel += o.lintel;
         self.cross += o.cross;
@@ -294,7 +310,7 @@ fn tally_rays(
                     }
                     PixelStatus::TooNear => {
                         if let Some(b) = crossing {
-                            tally[b].block += 1;
+                            count_too_near(&mut tally[b], tw, hc, frame, params);
                         }
                     }
                     _ => {}
@@ -305,6 +321,29 @@ fn tally_rays(
     tally
 }
 
+/// Counts a ray that returned "too near" (nearer than the camera's minimum range) and
+/// crossed the face plane at optical depth `tw` and height `hc`, in the crossing's bin.
+///
+/// Where the face lies beyond the minimum range, something stood in front of it: the ray
+/// is blocked. Where the face itself is nearer than the minimum range (within the range
+/// tolerance), the return is what a ray meeting the face gives: the bin is solid, wall or
+/// something just in front of it, and not open. Without this a wall beside the near jamb
+/// of a door the chair stands close to (the camera sits 0.35 m ahead of the chair's
+/// centre, its minimum range is 0.8 m) is never wall, the gap runs on into it and is
+/// rejected as too wide (issue 13: `room-13-0352`, a 1.03 m door read as 1.46–1.50 m).
+///
+/// How tall is what it met: the ray runs from the camera's height `o.z` to `hc`, so
+/// whatever stopped it before the face reaches at least the lower of the two. That is the
+/// height evidence the jamb test reads, so a low box near the chair makes no tall jamb.
+fn count_too_near(bin: &mut BinTally, tw: f32, hc: f32, frame: &Frame, params: &DetectorParams) {
+    if tw < frame.min_range + tolerance(params, frame.min_range) {
+        bin.near += 1;
+        bin.top = bin.top.max(hc.min(frame.origin.z));
+    } else {
+        bin.block += 1;
+    }
+}
+
 /// Classifies every bin from its tally: wall, open, or unknown (too few rays, or mixed).
 fn classify_bins(tally: &[BinTally], params: &DetectorParams) -> Vec<BinClass> {
     tally
@@ -313,7 +352,7 @@ fn classify_bins(tally: &[BinTally], params: &DetectorParams) -> Vec<BinClass> {
             let total = t.total();
             if total < params.min_bin_rays {
                 BinClass::Unknown
-            } else if t.wall as f32 >= params.wall_fraction * total as f32 {
+            } else if t.solid() as f32 >= params.wall_fraction * total as f32 {
                 BinClass::Wall
             } else if t.open as f32 >= params.open_fraction * total as f32 {
                 BinClass::Open
@@ -388,7 +427,7 @@ fn trim_wall_end(
         .filter_map(|k| {
             let j = edge as isize + dir * k;
             (j >= 0 && (j as usize) < nb && class[j as usize] == BinClass::Wall)
-                .then(|| tally[j as usize].wall)
+                .then(|| tally[j as usize].solid())
         })
         .collect();
     if typical.len() < params.min_trim_window_bins {
@@ -402,7 +441,7 @@ fn trim_wall_end(
         if e < 0
             || e as usize >= nb
             || class[e as usize] != BinClass::Wall
-            || tally[e as usize].wall as f32 >= limit
+            || tally[e as usize].solid() as f32 >= limit
         {
             break;
         }

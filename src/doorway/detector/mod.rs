@@ -11,7 +11,9 @@
 //!    transform, each refined by a weighted total-least-squares fit.
 //! 3. **Gaps.** For every wall, the pixels' rays are followed to the wall's face plane:
 //!    a ray returning a point on the plane is *wall*, one passing beyond it (a point behind
-//!    it, or no return within range) is *open*, one stopped in front is *occluded*. A gap is
+//!    it, or no return within range) is *open*, one stopped in front is *occluded*; one that
+//!    came back "too near" where the face itself lies inside the camera's minimum range is
+//!    *solid*, as a wall point is (the face, or something at it, stopped it). A gap is
 //!    a run of non-wall positions bounded by observed wall on both sides, mostly observed
 //!    open (an unobserved or occluded stretch is not a gap), with jambs reaching door
 //!    height, whose width lies in the door range.
