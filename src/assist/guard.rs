@@ -4,6 +4,13 @@
 //! grown by [`GuardParams::padding_m`], on the costmap; if any step touches a lethal cell, the
 //! verdict is
 //! [`GuardVerdict::Unsafe`] and the caller executes the planner's command instead.
+//!
+//! Optionally ([`GuardParams::jamb_depth_m`]) the rollout is also refused where the padded
+//! footprint would reach a tracked doorway's jamb rows ([`super::jamb_points`]): the
+//! costmap can erase a jamb's corner (a camera ray through the free part of its cell), the
+//! detector's measurement of the opening holds it. The guard hands such a blend to the
+//! planner, which plans around the same rows, where the collision monitor holding them
+//! would stop the chair (issue 13: `hallway-13-0138`).
 
 use glam::Vec2;
 
@@ -30,6 +37,13 @@ pub struct GuardParams {
     /// costmap's cell: a jamb 1 cm beside the chair can lie in a cell the unpadded footprint
     /// does not reach, and a blended turn swings the rear into it (issue 13).
     pub padding_m: f32,
+    /// How far behind the wall's near face the tracked doorway's jamb rows reach, m; 0 = the
+    /// guard does not hold them (see the module docs and [`super::jamb_points`]). 0.35: the
+    /// thickest wall the scene generator builds, so a row covers every jamb's reveal.
+    pub jamb_depth_m: f32,
+    /// Spacing of the jamb rows' points, m (2 cm: less than the 6 cm a rollout step moves
+    /// the footprint at 0.6 m/s, so a corner cannot step across a row).
+    pub jamb_spacing_m: f32,
 }
 
 impl Default for GuardParams {
@@ -38,6 +52,8 @@ impl Default for GuardParams {
             horizon_s: 1.0,
             step_s: 0.1,
             padding_m: 0.02,
+            jamb_depth_m: 0.35,
+            jamb_spacing_m: 0.02,
         }
     }
 }
@@ -80,15 +96,40 @@ impl SafetyGuard {
     }
 
     /// Rolls `command` out from `pose` with a footprint of `half_extents` (grown by
-    /// [`GuardParams::padding_m`]) on `costmap`.
+    /// [`GuardParams::padding_m`]) on `costmap`, and against `jamb_points` (world frame;
+    /// empty when no doorway is tracked or [`GuardParams::jamb_depth_m`] is 0). A jamb point
+    /// the bare footprint already covers at `pose` is ignored, and one only the padding
+    /// covers there counts against the bare footprint (a measurement a centimetre off must
+    /// not refuse every command, turning away included).
     pub fn check(
         &mut self,
         costmap: &Costmap,
         half_extents: Vec2,
         pose: Pose2,
         command: Twist,
+        jamb_points: &[Vec2],
     ) -> GuardVerdict {
+        let bare = half_extents;
         let half_extents = half_extents + Vec2::splat(self.params.padding_m);
+        let inside = |q: Pose2, pt: Vec2, half: Vec2| {
+            let l = q.inverse_transform_point(pt);
+            l.x.abs() <= half.x && l.y.abs() <= half.y
+        };
+        // The footprint stays within its circumradius of the centre, which moves at most
+        // |v| · horizon.
+        let reach = half_extents.length() + command.v.abs() * self.params.horizon_s;
+        let jambs: Vec<(Vec2, Vec2)> = jamb_points
+            .iter()
+            .filter(|pt| pt.distance(pose.position()) <= reach && !inside(pose, **pt, bare))
+            .map(|&pt| {
+                let half = if inside(pose, pt, half_extents) {
+                    bare
+                } else {
+                    half_extents
+                };
+                (pt, half)
+            })
+            .collect();
         let rev = costmap.revision();
         if self.checker.as_ref().is_none_or(|(r, _)| *r != rev) {
             self.checker = Some((rev, FootprintChecker::whole_cells(costmap, half_extents)));
@@ -101,7 +142,7 @@ impl SafetyGuard {
         let mut p = pose;
         for k in 0..steps {
             p = integrate(p, command.v, command.omega, dt);
-            if checker.collides(p) {
+            if checker.collides(p) || jambs.iter().any(|&(pt, half)| inside(p, pt, half)) {
                 return GuardVerdict::Unsafe {
                     after_s: (k + 1) as f32 * dt,
                 };
@@ -140,17 +181,76 @@ mod tests {
         let (costmap, chair) = costmap();
         let mut guard = SafetyGuard::new(GuardParams::default());
         let pose = Pose2::new(0.0, 0.0, 0.0);
-        let into = guard.check(&costmap, chair.half_extents(), pose, Twist::new(1.0, 0.0));
+        let into = guard.check(
+            &costmap,
+            chair.half_extents(),
+            pose,
+            Twist::new(1.0, 0.0),
+            &[],
+        );
         match into {
             GuardVerdict::Unsafe { after_s } => assert!(after_s > 0.0 && after_s <= 1.0),
             GuardVerdict::Safe => {
                 panic!("1 m/s toward a wall 0.9 m ahead of the footprint must be refused")
             }
         }
-        let slow = guard.check(&costmap, chair.half_extents(), pose, Twist::new(0.2, 0.0));
+        let slow = guard.check(
+            &costmap,
+            chair.half_extents(),
+            pose,
+            Twist::new(0.2, 0.0),
+            &[],
+        );
         assert_eq!(slow, GuardVerdict::Safe, "0.2 m/s for 1 s stays clear");
-        let away = guard.check(&costmap, chair.half_extents(), pose, Twist::new(-0.3, 0.0));
+        let away = guard.check(
+            &costmap,
+            chair.half_extents(),
+            pose,
+            Twist::new(-0.3, 0.0),
+            &[],
+        );
         assert!(away.is_safe());
+    }
+
+    /// Issue 13: the tracked doorway's jamb rows refuse a blend that swings the chair into
+    /// them (the planner's command is then executed), never a straight pass, and rows the
+    /// bare footprint already covers are ignored.
+    #[test]
+    fn a_blend_that_swings_into_a_tracked_jamb_row_is_refused_but_not_a_straight_pass() {
+        use crate::doorway::Doorway;
+        let (costmap, chair) = costmap();
+        let p = GuardParams::default();
+        assert_eq!(p.jamb_depth_m, 0.35, "held by default");
+        let mut guard = SafetyGuard::new(p);
+        // A 0.81 m opening; the chair (0.65 m wide) stands centred in it, heading through;
+        // the map holds no wall there.
+        let at = Pose2::new(-3.0, 0.0, 0.0);
+        let door = |width: f32| Doorway {
+            center: at.position(),
+            normal: Vec2::X,
+            width,
+            confidence: 1.0,
+        };
+        let rows = |width: f32| {
+            crate::assist::jamb_points(&door(width), 0.12, p.jamb_depth_m, p.jamb_spacing_m)
+        };
+        let half = chair.half_extents();
+        let mut check = |cmd: Twist, jambs: &[Vec2]| guard.check(&costmap, half, at, cmd, jambs);
+        assert!(check(Twist::new(0.3, 0.0), &rows(0.81)).is_safe());
+        let turn = Twist::new(0.0, 1.0);
+        match check(turn, &rows(0.81)) {
+            GuardVerdict::Unsafe { after_s } => assert!(after_s > 0.0 && after_s < 0.5),
+            GuardVerdict::Safe => panic!("a turn in place swings a corner into the left row"),
+        }
+        assert!(
+            check(turn, &[]).is_safe(),
+            "the map alone has nothing there"
+        );
+        // A detection narrower than the chair puts the rows inside the footprint: ignored,
+        // so the blend is not refused where the chair stands.
+        assert!(check(turn, &rows(0.6)).is_safe());
+        // Off: no rows.
+        assert!(crate::assist::jamb_points(&door(0.81), 0.12, 0.0, p.jamb_spacing_m).is_empty());
     }
 
     #[test]
@@ -168,12 +268,12 @@ mod tests {
         });
         assert!(
             short
-                .check(&costmap, chair.half_extents(), pose, cmd)
+                .check(&costmap, chair.half_extents(), pose, cmd, &[])
                 .is_safe()
         );
         assert!(
             !long
-                .check(&costmap, chair.half_extents(), pose, cmd)
+                .check(&costmap, chair.half_extents(), pose, cmd, &[])
                 .is_safe()
         );
     }

@@ -504,7 +504,14 @@ impl Config {
                 ),
             ));
         }
-        non_negative("assist.guard_params", &[("padding_m", g.padding_m)])?;
+        non_negative(
+            "assist.guard_params",
+            &[("padding_m", g.padding_m), ("jamb_depth_m", g.jamb_depth_m)],
+        )?;
+        positive(
+            "assist.guard_params",
+            &[("jamb_spacing_m", g.jamb_spacing_m)],
+        )?;
         validate_look(&a.look)?;
         validate_monitor(&a.monitor_params, &a.stuck)?;
         self.users

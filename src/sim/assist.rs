@@ -439,17 +439,17 @@ pub fn detect_doorway(
     }
 }
 
-/// The tracked doorway's jamb rows ([`jamb_points`], world frame; none without a doorway or
-/// with [`MonitorParams::jamb_depth_m`] 0, the default).
-fn tracked_jamb_points(config: &AssistConfig, track: &DoorwayTrack) -> Vec<Vec2> {
-    let mp = &config.monitor_params;
+/// The tracked doorway's jamb rows ([`jamb_points`], world frame) reaching `depth` behind
+/// the near face, `spacing` apart; none without a doorway or with `depth` 0
+/// ([`MonitorParams::jamb_depth_m`], [`GuardParams::jamb_depth_m`]).
+fn tracked_jamb_points(
+    config: &AssistConfig,
+    track: &DoorwayTrack,
+    depth: f32,
+    spacing: f32,
+) -> Vec<Vec2> {
     track.last_doorway.map_or_else(Vec::new, |d| {
-        jamb_points(
-            &d,
-            config.detector.assumed_wall_thickness_m,
-            mp.jamb_depth_m,
-            mp.jamb_spacing_m,
-        )
+        jamb_points(&d, config.detector.assumed_wall_thickness_m, depth, spacing)
     })
 }
 
@@ -584,9 +584,19 @@ pub fn plan_to_goal(
         _ => Vec::new(),
     };
     // The tracked doorway's jambs, as the monitor holds them: planned around, not only
-    // stopped at (the monitor alone stopped the planner's turns through side doors).
+    // stopped at (the monitor alone stopped the planner's turns through side doors). The
+    // guard's rows are not given to the planner: planning around them too, the planner
+    // found no way forward once a stress user had turned the chair in the doorway, and
+    // the guard, refusing the blend, handed over a standing planner (guarded stress runs:
+    // 253 successes of 600 against 352 without rows; see `GuardParams::jamb_depth_m`).
+    let mp = &config.monitor_params;
     if config.monitor {
-        points.extend(tracked_jamb_points(&config, &track));
+        points.extend(tracked_jamb_points(
+            &config,
+            &track,
+            mp.jamb_depth_m,
+            mp.jamb_spacing_m,
+        ));
     }
     p.planner.set_scan_points(points);
     let velocity = (vel.0.v, vel.0.omega);
@@ -722,12 +732,19 @@ pub fn blend_commands(
     if let Some(planner_cmd) = arb.planner {
         t.guarded = false;
         if config.guard && t.blend.command != planner_cmd {
+            // The tracked doorway's jambs, while assistance holds its goal.
+            let gp = &config.guard_params;
+            let jambs = match status.0.goal() {
+                Some(_) => tracked_jamb_points(&config, &track, gp.jamb_depth_m, gp.jamb_spacing_m),
+                None => Vec::new(),
+            };
             let verdict = match &perception {
                 Some(p) => guard.0.check(
                     &p.costmap,
                     chair_params.half_extents(),
                     pose.0,
                     t.blend.command,
+                    &jambs,
                 ),
                 None => GuardVerdict::Unsafe { after_s: 0.0 },
             };
@@ -773,8 +790,9 @@ pub fn blend_commands(
             _ => &[],
         };
         // The tracked doorway's jambs, while assistance holds its goal.
+        let mp = &config.monitor_params;
         let jamb_points = match status.0.goal() {
-            Some(_) => tracked_jamb_points(&config, &track),
+            Some(_) => tracked_jamb_points(&config, &track, mp.jamb_depth_m, mp.jamb_spacing_m),
             None => Vec::new(),
         };
         let action = monitor.0.check(

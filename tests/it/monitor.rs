@@ -621,19 +621,21 @@ fn a_door_whose_near_jamb_is_within_the_camera_s_minimum_range_is_found() {
     assert_eq!(m.collisions, 0);
 }
 
-/// The tracked doorway's jambs held by the monitor (issue 13). `hallway-13-0138` (generated,
-/// seed 13) from the stress survey's start 0 and seed: the variance blender on the shipped
-/// model, guard and monitor on, a user who steers hard left at the exit. The costmap lost the
-/// hallway-side corner of the right jamb (a camera ray through the free part of its cell
-/// erased it at 18.2 s), and at 21.69 s the blend's exit turn swung the chair's front-right
-/// corner into it: the only colliding episode of the 600 guarded stress runs. With the
-/// jambs held from the detector's measurement (`jamb_depth_m: 0.35`), the turn is stopped
-/// and nothing is touched; with them off (the default, for what they cost the stress users
-/// elsewhere: see `MonitorParams::jamb_depth_m`) the collision is still there.
+/// The tracked doorway's jambs held from the detector's measurement (issue 13).
+/// `hallway-13-0138` (generated, seed 13) from the stress survey's start 0 and seed: the
+/// variance blender on the shipped model, guard and monitor on, a user who steers hard left
+/// at the exit. The costmap lost the hallway-side corner of the right jamb (a camera ray
+/// through the free part of its cell erased it at 18.2 s), and at 21.69 s the blend's exit
+/// turn swung the chair's front-right corner into it: the only colliding episode of the 600
+/// guarded stress runs. With the jamb rows held by the guard (`GuardParams::jamb_depth_m`,
+/// 0.35 by default) the blend reaching them is handed to the planner, and nothing is
+/// touched; held by the monitor instead (`MonitorParams::jamb_depth_m: 0.35`, off by
+/// default for what it costs the stress users elsewhere) the turn is stopped, and nothing is
+/// touched either; held by neither, the collision is still there.
 #[test]
 fn a_jamb_corner_the_costmap_erased_is_held_from_the_detected_doorway() {
     let model = Arc::new(blendchair::learning::load_model("assets/model.json", None).unwrap());
-    let run = |jamb_depth_m: f32| {
+    let run = |monitor_depth_m: f32, guard_depth_m: f32| {
         let mut assist = AssistConfig {
             mode: BlendMode::Variance,
             model: Some(model.clone()),
@@ -641,7 +643,8 @@ fn a_jamb_corner_the_costmap_erased_is_held_from_the_detected_doorway() {
             monitor: true,
             ..AssistConfig::default()
         };
-        assist.monitor_params.jamb_depth_m = jamb_depth_m;
+        assist.monitor_params.jamb_depth_m = monitor_depth_m;
+        assist.guard_params.jamb_depth_m = guard_depth_m;
         let spec = survey_episode(
             blendchair::scene::generate::Family::Hallway,
             138,
@@ -653,12 +656,18 @@ fn a_jamb_corner_the_costmap_erased_is_held_from_the_detected_doorway() {
         );
         run_episode(&spec, &EpisodeParams::default()).0
     };
-    let default = blendchair::assist::MonitorParams::default().jamb_depth_m;
-    assert_eq!(default, 0.0);
-    let held = run(0.35);
-    assert_eq!(held.collisions, 0, "jambs held: {held:?}");
-    let off = run(default);
-    assert!(off.collisions > 0, "jambs off: {off:?}");
+    let monitor_default = blendchair::assist::MonitorParams::default().jamb_depth_m;
+    let guard_default = blendchair::assist::GuardParams::default().jamb_depth_m;
+    assert_eq!((monitor_default, guard_default), (0.0, 0.35));
+    let by_guard = run(monitor_default, guard_default);
+    assert_eq!(by_guard.collisions, 0, "held by the guard: {by_guard:?}");
+    let by_monitor = run(0.35, 0.0);
+    assert_eq!(
+        by_monitor.collisions, 0,
+        "held by the monitor: {by_monitor:?}"
+    );
+    let neither = run(0.0, 0.0);
+    assert!(neither.collisions > 0, "held by neither: {neither:?}");
 }
 
 /// An episode of issue 13's seed-13 surveys as `evaluate` runs it: generated `family` scene
