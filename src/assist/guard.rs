@@ -9,8 +9,9 @@
 //! footprint would reach a tracked doorway's jamb rows ([`super::jamb_points`]): the
 //! costmap can erase a jamb's corner (a camera ray through the free part of its cell), the
 //! detector's measurement of the opening holds it. The guard hands such a blend to the
-//! planner, which plans around the same rows, where the collision monitor holding them
-//! would stop the chair (issue 13: `hallway-13-0138`).
+//! planner, where the collision monitor holding them would stop the chair (issue 13:
+//! `hallway-13-0138`). The planner itself is not given the guard's rows (see
+//! `sim::assist::plan_to_goal` for why).
 
 use glam::Vec2;
 
