@@ -15,6 +15,7 @@
 
 use glam::Vec2;
 
+use super::monitor::{footprint_holds, margined_points};
 use crate::chair::Twist;
 use crate::geom::Pose2;
 use crate::perception::costmap::Costmap;
@@ -112,25 +113,10 @@ impl SafetyGuard {
     ) -> GuardVerdict {
         let bare = half_extents;
         let half_extents = half_extents + Vec2::splat(self.params.padding_m);
-        let inside = |q: Pose2, pt: Vec2, half: Vec2| {
-            let l = q.inverse_transform_point(pt);
-            l.x.abs() <= half.x && l.y.abs() <= half.y
-        };
         // The footprint stays within its circumradius of the centre, which moves at most
         // |v| · horizon.
         let reach = half_extents.length() + command.v.abs() * self.params.horizon_s;
-        let jambs: Vec<(Vec2, Vec2)> = jamb_points
-            .iter()
-            .filter(|pt| pt.distance(pose.position()) <= reach && !inside(pose, **pt, bare))
-            .map(|&pt| {
-                let half = if inside(pose, pt, half_extents) {
-                    bare
-                } else {
-                    half_extents
-                };
-                (pt, half)
-            })
-            .collect();
+        let jambs = margined_points(jamb_points, pose, bare, half_extents, reach, true);
         let rev = costmap.revision();
         if self.checker.as_ref().is_none_or(|(r, _)| *r != rev) {
             self.checker = Some((rev, FootprintChecker::whole_cells(costmap, half_extents)));
@@ -143,7 +129,7 @@ impl SafetyGuard {
         let mut p = pose;
         for k in 0..steps {
             p = integrate(p, command.v, command.omega, dt);
-            if checker.collides(p) || jambs.iter().any(|&(pt, half)| inside(p, pt, half)) {
+            if checker.collides(p) || jambs.iter().any(|&(pt, half)| footprint_holds(p, pt, half)) {
                 return GuardVerdict::Unsafe {
                     after_s: (k + 1) as f32 * dt,
                 };

@@ -132,6 +132,42 @@ pub fn jamb_points(
     points
 }
 
+/// Whether the footprint of half-extents `half` at `pose` holds the point `pt`.
+pub(super) fn footprint_holds(pose: Pose2, pt: Vec2, half: Vec2) -> bool {
+    let l = pose.inverse_transform_point(pt);
+    l.x.abs() <= half.x && l.y.abs() <= half.y
+}
+
+/// The obstacle points within `reach` of `pose`, each with the half-extents a projected
+/// footprint is checked against: `padded`, or `bare` for a point the padding already covers
+/// at `pose` (a point a centimetre inside the margin must not stop every command, turning
+/// away included). With `skip_covered`, points the bare footprint covers at `pose` are
+/// dropped (a measurement, not an obstacle the chair stands in).
+pub(super) fn margined_points(
+    points: &[Vec2],
+    pose: Pose2,
+    bare: Vec2,
+    padded: Vec2,
+    reach: f32,
+    skip_covered: bool,
+) -> Vec<(Vec2, Vec2)> {
+    points
+        .iter()
+        .filter(|&&pt| {
+            pt.distance(pose.position()) <= reach
+                && !(skip_covered && footprint_holds(pose, pt, bare))
+        })
+        .map(|&pt| {
+            let half = if footprint_holds(pose, pt, padded) {
+                bare
+            } else {
+                padded
+            };
+            (pt, half)
+        })
+        .collect()
+}
+
 /// Why the monitor stopped the chair.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
@@ -263,34 +299,13 @@ impl CollisionMonitor {
         // (The footprint stays within its circumradius of the centre, which moves at most
         // |v| · horizon.)
         let reach = x.half_extents.length() + p.scan_padding_m + command.v.abs() * p.horizon_s;
-        let inside = |q: Pose2, pt: Vec2, half: Vec2| {
-            let l = q.inverse_transform_point(pt);
-            l.x.abs() <= half.x && l.y.abs() <= half.y
-        };
         let padded = x.half_extents + Vec2::splat(p.scan_padding_m);
-        let scan: Vec<(Vec2, Vec2)> = x
-            .scan_points
-            .iter()
-            .filter(|pt| pt.distance(x.pose.position()) <= reach)
-            .map(|&pt| {
-                let half = if inside(x.pose, pt, padded) {
-                    x.half_extents
-                } else {
-                    padded
-                };
-                (pt, half)
-            })
-            .collect();
-        let scan_hit = |q: Pose2| scan.iter().any(|&(pt, half)| inside(q, pt, half));
-        let jambs: Vec<Vec2> = x
-            .jamb_points
-            .iter()
-            .copied()
-            .filter(|&pt| {
-                pt.distance(x.pose.position()) <= reach && !inside(x.pose, pt, x.half_extents)
-            })
-            .collect();
-        let jamb_hit = |q: Pose2| jambs.iter().any(|&pt| inside(q, pt, x.half_extents));
+        let scan = margined_points(x.scan_points, x.pose, x.half_extents, padded, reach, false);
+        let scan_hit = |q: Pose2| scan.iter().any(|&(pt, half)| footprint_holds(q, pt, half));
+        // The jambs against the bare footprint, those it already covers ignored.
+        let bare = x.half_extents;
+        let jambs = margined_points(x.jamb_points, x.pose, bare, bare, reach, true);
+        let jamb_hit = |q: Pose2| jambs.iter().any(|&(pt, half)| footprint_holds(q, pt, half));
         let mut lethal_counts = !checker.collides(x.pose);
         let steps = (p.horizon_s / p.step_s).ceil().max(1.0) as usize;
         let mut q = x.pose;

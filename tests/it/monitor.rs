@@ -577,22 +577,12 @@ fn a_door_the_first_look_could_not_turn_to_is_found_by_looking_again_further_on(
 /// "no doorway". A lost reading now holds the turn for a cycle (`Sweep::Unread`).
 #[test]
 fn a_look_around_is_not_ended_by_one_lost_ir_sample() {
-    let spec = survey_episode(
+    assert_planner_survey_succeeds(
         blendchair::scene::generate::Family::Clutter,
         204,
         (-4.1821723, 6.945676, 139.36665),
-        BlendMode::Planner,
-        "cooperative",
         17103011510798336991,
-        AssistConfig {
-            guard: false,
-            monitor: true,
-            ..AssistConfig::default()
-        },
     );
-    let m = run_episode(&spec, &EpisodeParams::default()).0;
-    assert!(m.success && m.doorway_found, "{m:?}");
-    assert_eq!(m.collisions, 0);
 }
 
 /// Issue 13: `room-13-0352` (generated, seed 13), planner only, from the survey's start 0
@@ -603,22 +593,12 @@ fn a_look_around_is_not_ended_by_one_lost_ir_sample() {
 /// too wide for a door, and the episode ended "no doorway". They now bound the jamb.
 #[test]
 fn a_door_whose_near_jamb_is_within_the_camera_s_minimum_range_is_found() {
-    let spec = survey_episode(
+    assert_planner_survey_succeeds(
         blendchair::scene::generate::Family::Room,
         352,
         (-6.2237105, -3.9311628, -108.205605),
-        BlendMode::Planner,
-        "cooperative",
         14004413539642882204,
-        AssistConfig {
-            guard: false,
-            monitor: true,
-            ..AssistConfig::default()
-        },
     );
-    let m = run_episode(&spec, &EpisodeParams::default()).0;
-    assert!(m.success && m.doorway_found, "{m:?}");
-    assert_eq!(m.collisions, 0);
 }
 
 /// The tracked doorway's jambs held from the detector's measurement (issue 13).
@@ -668,6 +648,32 @@ fn a_jamb_corner_the_costmap_erased_is_held_from_the_detected_doorway() {
     );
     let neither = run(0.0, 0.0);
     assert!(neither.collisions > 0, "held by neither: {neither:?}");
+}
+
+/// A planner-only episode of issue 13's seed-13 survey (monitor on, guard off, the
+/// cooperative user) reaches its goal through the detected doorway without a collision.
+fn assert_planner_survey_succeeds(
+    family: blendchair::scene::generate::Family,
+    index: usize,
+    start: (f32, f32, f32),
+    seed: u64,
+) {
+    let spec = survey_episode(
+        family,
+        index,
+        start,
+        BlendMode::Planner,
+        "cooperative",
+        seed,
+        AssistConfig {
+            guard: false,
+            monitor: true,
+            ..AssistConfig::default()
+        },
+    );
+    let m = run_episode(&spec, &EpisodeParams::default()).0;
+    assert!(m.success && m.doorway_found, "{m:?}");
+    assert_eq!(m.collisions, 0);
 }
 
 /// An episode of issue 13's seed-13 surveys as `evaluate` runs it: generated `family` scene
