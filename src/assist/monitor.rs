@@ -11,6 +11,13 @@
 //!   (the speed falls in proportion to the distance left);
 //! - otherwise [`MonitorAction::Pass`].
 //!
+//! Each IR hit stands for a short stretch of wall along the chair's axis
+//! ([`MonitorParams::ir_wall_half_m`]); three neighbouring beams on one side whose hits lie
+//! on one line along that side ([`MonitorParams::ir_join_max_angle_deg`],
+//! [`MonitorParams::ir_join_tolerance_m`]) are one wall, the segment through the hits
+//! continued past the end ones ([`ir_wall_points`]), so a wall met at an angle is held where
+//! it really runs — toward the corner that closes on it.
+//!
 //! With a laser scanner fitted for it (`perception.lidar.points`), the latest scan's hit
 //! points count as obstacles too, each a point with [`MonitorParams::scan_padding_m`] of
 //! margin (a point already inside that margin at the current pose counts only against the
@@ -60,6 +67,24 @@ pub struct MonitorParams {
     /// m (0.2 m: half the 0.4 m spacing of the side beams, so a wall beside the chair is
     /// covered end to end).
     pub ir_wall_half_m: f32,
+    /// Three neighbouring beams on one side whose hits lie on one line
+    /// ([`Self::ir_join_tolerance_m`]) at most this far from the line of their mounts,
+    /// degrees, are taken as one wall: the segment through the hits, continued
+    /// [`Self::ir_wall_half_m`] past the end ones ([`ir_wall_points`]). The
+    /// stretch along the chair's own axis misses a wall met at an angle: in
+    /// `corridor-17-0465` (issue 13) the chair stood at 42° to the corridor wall, its
+    /// rear corner 2 cm from it, the three right beams reading 0.12, 0.40 and 0.70 m; the
+    /// stretch lay up to 0.13 m inside the wall, so a slow turn in place was only slowed
+    /// until the corner touched. 60°: a far return past a jamb (the other beam reading a
+    /// jamb 0.1 m away) differs by over 1 m at the 0.4 m mount spacing, 70° and more, and is
+    /// not joined; 0 joins nothing.
+    pub ir_join_max_angle_deg: f32,
+    /// How far the middle hit of three may lie from the line through the outer two for
+    /// them to be one wall, m (3 cm: the IR noise at 1 m, 2 cm, and half again). Joining
+    /// any two neighbouring hits instead made phantom walls between a jamb and what lies
+    /// beyond it: on issue 13's seed-13 layouts, planner only, 286 successes against 293,
+    /// six more "stuck" (corridor side doors and a clutter room).
+    pub ir_join_tolerance_m: f32,
     /// Margin around the footprint for the laser scan's hit points, m (0: the planner
     /// checks them against the bare footprint too, and [`Self::stop_within_s`] is the
     /// margin — at the 0.15 m/s creep, 4.5 cm, over the scanner's 1 cm noise). With 2 cm
@@ -98,6 +123,8 @@ impl Default for MonitorParams {
             stop_within_s: 0.3,
             ir_padding_m: 0.025,
             ir_wall_half_m: 0.2,
+            ir_join_max_angle_deg: 60.0,
+            ir_join_tolerance_m: 0.03,
             scan_padding_m: 0.0,
             jamb_depth_m: 0.0,
             jamb_spacing_m: 0.02,
@@ -128,6 +155,68 @@ pub fn jamb_points(
         for k in 0..=count {
             points.push(edge + n * (depth * k as f32 / count as f32));
         }
+    }
+    points
+}
+
+/// Spacing of the points along a joined IR wall, m (2 cm: less than the 5 cm a projection
+/// step moves the footprint at 1 m/s, so a corner cannot step across the line).
+pub const IR_WALL_SPACING_M: f32 = 0.02;
+
+/// The walls the side IR beams show together ([`MonitorParams::ir_join_max_angle_deg`]):
+/// for each three neighbouring beams facing the same way (mounts in order along the side)
+/// that all return, with the middle hit within `tolerance` of the line through the outer
+/// two and that line within `max_angle_deg` of the line of their mounts, the segment from
+/// the first hit to the last continued `extend` past each end, as points
+/// [`IR_WALL_SPACING_M`] apart, world frame. Three returns on one line are one wall; two
+/// may be two things (a jamb and the room beyond it). `hits[i]` is beam `i`'s origin and
+/// hit point, `None` without a return.
+pub fn ir_wall_points(
+    mounts: &[crate::sensors::ir::IrMount],
+    hits: &[Option<(Vec2, Vec2)>],
+    max_angle_deg: f32,
+    tolerance: f32,
+    extend: f32,
+) -> Vec<Vec2> {
+    let mut points = Vec::new();
+    if max_angle_deg.is_nan() || max_angle_deg <= 0.0 {
+        return points;
+    }
+    let cos_max = max_angle_deg.min(89.9).to_radians().cos();
+    // Beams facing the same way, in order along the side they face from.
+    let mut order: Vec<usize> = (0..mounts.len().min(hits.len())).collect();
+    let side = |i: usize| Vec2::from_angle(mounts[i].yaw).perp();
+    order.sort_by(|&a, &b| {
+        let (ya, yb) = (mounts[a].yaw, mounts[b].yaw);
+        ya.total_cmp(&yb).then_with(|| {
+            let s = side(a);
+            s.dot(Vec2::new(mounts[a].x, mounts[a].y))
+                .total_cmp(&s.dot(Vec2::new(mounts[b].x, mounts[b].y)))
+        })
+    });
+    for triple in order.windows(3) {
+        let (a, m, b) = (triple[0], triple[1], triple[2]);
+        if (mounts[a].yaw - mounts[m].yaw).abs() > 1e-3
+            || (mounts[a].yaw - mounts[b].yaw).abs() > 1e-3
+        {
+            continue;
+        }
+        let (Some((oa, ha)), Some((_, hm)), Some((ob, hb))) = (hits[a], hits[m], hits[b]) else {
+            continue;
+        };
+        let (wall, base) = (hb - ha, ob - oa);
+        let (len, base_len) = (wall.length(), base.length());
+        if !(len > 1e-4 && base_len > 1e-4) || wall.dot(base) / (len * base_len) < cos_max {
+            continue;
+        }
+        let dir = wall / len;
+        if dir.perp_dot(hm - ha).abs() > tolerance {
+            continue;
+        }
+        let start = ha - dir * extend;
+        let total = len + 2.0 * extend.max(0.0);
+        let n = (total / IR_WALL_SPACING_M).ceil().max(1.0) as usize;
+        points.extend((0..=n).map(|k| start + dir * (total * k as f32 / n as f32)));
     }
     points
 }
@@ -223,6 +312,10 @@ pub struct MonitorInputs<'a> {
     pub costmap: Option<&'a Costmap>,
     /// The latest IR hit points, world frame.
     pub ir_points: &'a [Vec2],
+    /// The walls joined from neighbouring IR hits ([`ir_wall_points`]), world frame, each
+    /// point with [`MonitorParams::ir_padding_m`] of margin (against the bare footprint where
+    /// the margin covers it now; ignored where the footprint covers it).
+    pub ir_wall_points: &'a [Vec2],
     /// The latest laser scan's hit points, world frame (empty without a scanner fitted for
     /// the monitor).
     pub scan_points: &'a [Vec2],
@@ -302,6 +395,19 @@ impl CollisionMonitor {
         let padded = x.half_extents + Vec2::splat(p.scan_padding_m);
         let scan = margined_points(x.scan_points, x.pose, x.half_extents, padded, reach, false);
         let scan_hit = |q: Pose2| scan.iter().any(|&(pt, half)| footprint_holds(q, pt, half));
+        let ir_walls = margined_points(
+            x.ir_wall_points,
+            x.pose,
+            x.half_extents,
+            ir_half,
+            reach + p.ir_padding_m,
+            true,
+        );
+        let ir_wall_hit = |q: Pose2| {
+            ir_walls
+                .iter()
+                .any(|&(pt, half)| footprint_holds(q, pt, half))
+        };
         // The jambs against the bare footprint, those it already covers ignored.
         let bare = x.half_extents;
         let jambs = margined_points(x.jamb_points, x.pose, bare, bare, reach, true);
@@ -313,7 +419,12 @@ impl CollisionMonitor {
         for k in 1..=steps {
             q = integrate(q, command.v, command.omega, p.step_s);
             let on_lethal = checker.collides(q);
-            if (lethal_counts && on_lethal) || ir_hit(q) || scan_hit(q) || jamb_hit(q) {
+            if (lethal_counts && on_lethal)
+                || ir_hit(q)
+                || ir_wall_hit(q)
+                || scan_hit(q)
+                || jamb_hit(q)
+            {
                 contact = Some(k as f32 * p.step_s);
                 break;
             }
@@ -358,6 +469,7 @@ mod tests {
         MonitorInputs {
             costmap: Some(costmap),
             ir_points: ir,
+            ir_wall_points: &[],
             scan_points: &[],
             jamb_points: &[],
             half_extents: ChairParams::default().half_extents(),
@@ -440,6 +552,116 @@ mod tests {
                 cause: StopCause::NoCostmap
             }
         ));
+    }
+
+    #[test]
+    fn a_wall_met_at_an_angle_that_only_the_side_beams_show_stops_a_slow_turn_into_it() {
+        // corridor-17-0465 (issue 13): the chair at 42° to a wall on its right that no
+        // lethal cell shows, its rear-right corner 2 cm from it; the wall recedes toward the
+        // front. A slow turn in place to the left swings that corner into it.
+        use crate::sensors::ir::IrParams;
+        let c = costmap();
+        let params = MonitorParams::default();
+        let mut m = CollisionMonitor::new(params);
+        let pose = Pose2::new(-2.0, 0.0, 0.0);
+        let half = ChairParams::default().half_extents();
+        let a = 42f32.to_radians();
+        let (u, n) = (Vec2::new(a.cos(), -a.sin()), Vec2::new(a.sin(), a.cos()));
+        let on_wall = pose.transform_point(Vec2::new(-half.x, -half.y)) - n * 0.02;
+        let ir = IrParams::default();
+        let hits: Vec<Option<(Vec2, Vec2)>> = (0..ir.mounts.len())
+            .map(|i| {
+                let (o, d) = ir.ray(i, pose);
+                // Where the beam meets the wall line, if it faces it within range.
+                let denom = d.perp_dot(u);
+                let t = (on_wall - o).perp_dot(u) / denom;
+                (denom.abs() > 1e-6 && (ir.min_range..=ir.max_range).contains(&t))
+                    .then(|| (o, o + d * t))
+            })
+            .collect();
+        let ranges: Vec<f32> = hits.iter().flatten().map(|&(o, h)| o.distance(h)).collect();
+        assert_eq!(ranges.len(), 3, "the three right beams, {ranges:?}");
+        assert!((ranges[2] - 0.12).abs() < 0.02, "rear beam {ranges:?}");
+        let points: Vec<Vec2> = hits.iter().flatten().map(|&(_, h)| h).collect();
+        let walls = ir_wall_points(
+            &ir.mounts,
+            &hits,
+            params.ir_join_max_angle_deg,
+            params.ir_join_tolerance_m,
+            params.ir_wall_half_m,
+        );
+        assert!(!walls.is_empty());
+        let turn = Twist::new(0.0, 0.15);
+        // The hits alone, each stretched along the chair's axis: not stopped.
+        let alone = m.check(&inputs(&c, pose, &points), turn);
+        assert!(!matches!(alone, MonitorAction::Stop { .. }), "{alone:?}");
+        let joined = MonitorInputs {
+            ir_wall_points: &walls,
+            ..inputs(&c, pose, &points)
+        };
+        let stop = m.check(&joined, turn);
+        assert!(
+            matches!(
+                stop,
+                MonitorAction::Stop {
+                    cause: StopCause::Predicted { .. }
+                }
+            ),
+            "{stop:?}"
+        );
+        // Turning the other way and driving on, away from the wall, pass.
+        assert_eq!(
+            m.check(&joined, Twist::new(0.0, -0.15)),
+            MonitorAction::Pass
+        );
+        assert_eq!(m.check(&joined, Twist::new(0.3, 0.0)), MonitorAction::Pass);
+        // With joining off, the turn is not stopped either.
+        let off = ir_wall_points(&ir.mounts, &hits, 0.0, 0.03, params.ir_wall_half_m);
+        assert!(off.is_empty());
+    }
+
+    #[test]
+    fn three_ir_hits_are_joined_only_when_they_lie_on_one_line_along_the_side() {
+        use crate::sensors::ir::IrParams;
+        let ir = IrParams::default();
+        let pose = Pose2::default();
+        let hit = |i: usize, r: f32| {
+            let (o, d) = ir.ray(i, pose);
+            Some((o, o + d * r))
+        };
+        // Left beams 0..3 (front, mid, rear at x = 0.4, 0, -0.4), right beams 3..6.
+        let walls_of = |left: [f32; 3], max_deg: f32| {
+            let mut hits = vec![None; 6];
+            for (i, r) in left.into_iter().enumerate() {
+                hits[i] = (r > 0.0).then(|| hit(i, r)).flatten();
+            }
+            hits[4] = hit(4, 0.3); // one right beam: nothing to join.
+            ir_wall_points(&ir.mounts, &hits, max_deg, 0.03, 0.2)
+        };
+        // A wall parallel to the left side 0.5 m out: y = 0.825 from x = 0.6 to -0.6.
+        let walls = walls_of([0.5, 0.5, 0.5], 60.0);
+        assert!(walls.len() >= 60, "{}", walls.len());
+        assert!(
+            walls.iter().all(|q| (q.y - 0.825).abs() < 1e-4),
+            "{walls:?}"
+        );
+        let (lo, hi) = walls
+            .iter()
+            .fold((f32::MAX, f32::MIN), |(l, h), q| (l.min(q.x), h.max(q.x)));
+        assert!(
+            (lo + 0.6).abs() < 1e-4 && (hi - 0.6).abs() < 1e-4,
+            "{lo} {hi}"
+        );
+        // At 40° to the side (0.336 m more per 0.4 m), still one wall.
+        let t = 40f32.to_radians().tan() * 0.4;
+        assert!(!walls_of([0.2 + 2.0 * t, 0.2 + t, 0.2], 60.0).is_empty());
+        // The middle return 10 cm off the line (a post, or the room past a jamb): two
+        // things, not one wall. Two returns only: not joined either.
+        assert!(walls_of([0.5, 0.6, 0.5], 60.0).is_empty());
+        assert!(walls_of([0.5, 0.5, 0.0], 60.0).is_empty());
+        // At 66° to the side (0.9 m more per 0.4 m): not joined at 60°, joined at 70°.
+        assert!(walls_of([2.0, 1.1, 0.2], 60.0).is_empty());
+        assert!(!walls_of([2.0, 1.1, 0.2], 70.0).is_empty());
     }
 
     #[test]

@@ -683,6 +683,10 @@ fn validate_monitor(m: &MonitorParams, s: &StuckParams) -> Result<(), (String, S
             ("monitor_params.stop_within_s", m.stop_within_s),
             ("monitor_params.ir_padding_m", m.ir_padding_m),
             ("monitor_params.ir_wall_half_m", m.ir_wall_half_m),
+            (
+                "monitor_params.ir_join_max_angle_deg",
+                m.ir_join_max_angle_deg,
+            ),
             ("monitor_params.scan_padding_m", m.scan_padding_m),
             ("monitor_params.jamb_depth_m", m.jamb_depth_m),
             ("stuck.min_progress_m", s.min_progress_m),

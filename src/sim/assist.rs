@@ -771,26 +771,34 @@ pub fn blend_commands(
     }
     t.monitor = MonitorAction::Pass;
     if config.monitor && cmd.assist {
-        let ir_points: Vec<Vec2> =
+        let ir_hits: Vec<Option<(Vec2, Vec2)>> =
             ir.0.iter()
                 .enumerate()
-                .filter_map(|(i, r)| {
+                .map(|(i, r)| {
                     let range = match r {
                         crate::sensors::ir::IrReading::Range(x) => *x,
                         crate::sensors::ir::IrReading::TooNear => sim_config.ir.min_range,
                         _ => return None,
                     };
                     let (origin, dir) = sim_config.ir.ray(i, pose.0);
-                    Some(origin + dir * range)
+                    Some((origin, origin + dir * range))
                 })
                 .collect();
+        let ir_points: Vec<Vec2> = ir_hits.iter().flatten().map(|&(_, h)| h).collect();
+        let mp = &config.monitor_params;
+        let ir_wall_points = crate::assist::monitor::ir_wall_points(
+            &sim_config.ir.mounts,
+            &ir_hits,
+            mp.ir_join_max_angle_deg,
+            mp.ir_join_tolerance_m,
+            mp.ir_wall_half_m,
+        );
         let lidar = &sim_config.perception.lidar;
         let scan_points: &[Vec2] = match &scan {
             Some(s) if lidar.points => &s.points,
             _ => &[],
         };
         // The tracked doorway's jambs, while assistance holds its goal.
-        let mp = &config.monitor_params;
         let jamb_points = match status.0.goal() {
             Some(_) => tracked_jamb_points(&config, &track, mp.jamb_depth_m, mp.jamb_spacing_m),
             None => Vec::new(),
@@ -799,6 +807,7 @@ pub fn blend_commands(
             &MonitorInputs {
                 costmap: perception.as_ref().map(|p| &p.costmap),
                 ir_points: &ir_points,
+                ir_wall_points: &ir_wall_points,
                 scan_points,
                 jamb_points: &jamb_points,
                 half_extents: chair_params.half_extents(),

@@ -650,6 +650,46 @@ fn a_jamb_corner_the_costmap_erased_is_held_from_the_detected_doorway() {
     assert!(neither.collisions > 0, "held by neither: {neither:?}");
 }
 
+/// `corridor-17-0465`, of the seed-17 layouts nothing was built on (issue 13): a 0.97 m door
+/// in the left wall of a 1.47 m corridor, the exit stress user turning hard right. The
+/// guard hands the blend to the planner, which turns in place slowly with the chair at 42°
+/// to the corridor wall behind it, its rear-right corner closing on a wall that only the
+/// three right IR beams show (0.12, 0.40, 0.70 m). Their hits, on one line, joined into one
+/// wall (`MonitorParams::ir_join_max_angle_deg`, 60° by default, and `ir_join_tolerance_m`),
+/// the monitor stops the turn before contact; with each hit only stretched along the chair's own axis (0: joining off)
+/// the monitor merely slowed the turn, and the corner touched the wall.
+#[test]
+fn a_wall_the_side_beams_show_at_an_angle_stops_the_planner_s_slow_turn_into_it() {
+    let model = Arc::new(blendchair::learning::load_model("assets/model.json", None).unwrap());
+    let run = |join_deg: f32| {
+        let mut assist = AssistConfig {
+            mode: BlendMode::Variance,
+            model: Some(model.clone()),
+            guard: true,
+            monitor: true,
+            ..AssistConfig::default()
+        };
+        assist.monitor_params.ir_join_max_angle_deg = join_deg;
+        let spec = survey_episode_of(
+            17,
+            blendchair::scene::generate::Family::Corridor,
+            465,
+            (-0.77449334, 0.09818745, -152.24663),
+            BlendMode::Variance,
+            "hard-right@exit",
+            13289571950424472192,
+            assist,
+        );
+        run_episode(&spec, &EpisodeParams::default()).0
+    };
+    let default = blendchair::assist::MonitorParams::default().ir_join_max_angle_deg;
+    assert_eq!(default, 60.0);
+    let joined = run(default);
+    assert_eq!(joined.collisions, 0, "joined: {joined:?}");
+    let alone = run(0.0);
+    assert!(alone.collisions > 0, "not joined: {alone:?}");
+}
+
 /// A planner-only episode of issue 13's seed-13 survey (monitor on, guard off, the
 /// cooperative user) reaches its goal through the detected doorway without a collision.
 fn assert_planner_survey_succeeds(
@@ -688,7 +728,22 @@ fn survey_episode(
     seed: u64,
     assist: AssistConfig,
 ) -> EpisodeSpec {
-    let g = blendchair::scene::generate::generate(family, 13, index).unwrap();
+    survey_episode_of(13, family, index, start, blend, user, seed, assist)
+}
+
+/// [`survey_episode`] on the layouts generated with `layout_seed`.
+#[allow(clippy::too_many_arguments)]
+fn survey_episode_of(
+    layout_seed: u64,
+    family: blendchair::scene::generate::Family,
+    index: usize,
+    start: (f32, f32, f32),
+    blend: BlendMode,
+    user: &str,
+    seed: u64,
+    assist: AssistConfig,
+) -> EpisodeSpec {
+    let g = blendchair::scene::generate::generate(family, layout_seed, index).unwrap();
     EpisodeSpec {
         scene: Arc::new(Scene::parse(&g.text, &g.info.file).unwrap()),
         start_index: 0,
