@@ -616,13 +616,7 @@ fn a_door_whose_near_jamb_is_within_the_camera_s_minimum_range_is_found() {
 fn a_jamb_corner_the_costmap_erased_is_held_from_the_detected_doorway() {
     let model = Arc::new(blendchair::learning::load_model("assets/model.json", None).unwrap());
     let run = |monitor_depth_m: f32, guard_depth_m: f32| {
-        let mut assist = AssistConfig {
-            mode: BlendMode::Variance,
-            model: Some(model.clone()),
-            guard: true,
-            monitor: true,
-            ..AssistConfig::default()
-        };
+        let mut assist = guarded_variance(&model);
         assist.monitor_params.jamb_depth_m = monitor_depth_m;
         assist.guard_params.jamb_depth_m = guard_depth_m;
         let spec = survey_episode(
@@ -656,19 +650,14 @@ fn a_jamb_corner_the_costmap_erased_is_held_from_the_detected_doorway() {
 /// to the corridor wall behind it, its rear-right corner closing on a wall that only the
 /// three right IR beams show (0.12, 0.40, 0.70 m). Their hits, on one line, joined into one
 /// wall (`MonitorParams::ir_join_max_angle_deg`, 60° by default, and `ir_join_tolerance_m`),
-/// the monitor stops the turn before contact; with each hit only stretched along the chair's own axis (0: joining off)
-/// the monitor merely slowed the turn, and the corner touched the wall.
+/// the monitor stops the turn before contact; with each hit only stretched along the
+/// chair's own axis (0: joining off) the monitor merely slowed the turn, and the corner
+/// touched the wall.
 #[test]
 fn a_wall_the_side_beams_show_at_an_angle_stops_the_planner_s_slow_turn_into_it() {
     let model = Arc::new(blendchair::learning::load_model("assets/model.json", None).unwrap());
     let run = |join_deg: f32| {
-        let mut assist = AssistConfig {
-            mode: BlendMode::Variance,
-            model: Some(model.clone()),
-            guard: true,
-            monitor: true,
-            ..AssistConfig::default()
-        };
+        let mut assist = guarded_variance(&model);
         assist.monitor_params.ir_join_max_angle_deg = join_deg;
         let spec = survey_episode_of(
             17,
@@ -688,6 +677,18 @@ fn a_wall_the_side_beams_show_at_an_angle_stops_the_planner_s_slow_turn_into_it(
     assert_eq!(joined.collisions, 0, "joined: {joined:?}");
     let alone = run(0.0);
     assert!(alone.collisions > 0, "not joined: {alone:?}");
+}
+
+/// Variance blending on `model` with the guard and the collision monitor on: the guarded
+/// stress surveys' assistance.
+fn guarded_variance(model: &Arc<blendchair::learning::VarianceModel>) -> AssistConfig {
+    AssistConfig {
+        mode: BlendMode::Variance,
+        model: Some(model.clone()),
+        guard: true,
+        monitor: true,
+        ..AssistConfig::default()
+    }
 }
 
 /// A planner-only episode of issue 13's seed-13 survey (monitor on, guard off, the
