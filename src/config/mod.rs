@@ -687,6 +687,7 @@ fn validate_monitor(m: &MonitorParams, s: &StuckParams) -> Result<(), (String, S
                 "monitor_params.ir_join_max_angle_deg",
                 m.ir_join_max_angle_deg,
             ),
+            ("monitor_params.ir_join_tolerance_m", m.ir_join_tolerance_m),
             ("monitor_params.scan_padding_m", m.scan_padding_m),
             ("monitor_params.jamb_depth_m", m.jamb_depth_m),
             ("stuck.min_progress_m", s.min_progress_m),
@@ -909,6 +910,15 @@ mod tests {
         ] {
             let (_, m) = c.with_value(path, value).unwrap_err();
             assert!(m.contains(want), "{path}={value}: {m}");
+        }
+    }
+
+    #[test]
+    fn the_monitor_s_ir_wall_fields_are_validated() {
+        for field in ["ir_join_max_angle_deg", "ir_join_tolerance_m"] {
+            let text = format!("(assist: (monitor_params: ({field}: -1.0)))");
+            let e = Config::parse(&text, "t.ron").unwrap_err();
+            assert!(format!("{e:?}").contains(field), "{field}: {e:?}");
         }
     }
 
