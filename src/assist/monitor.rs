@@ -6,6 +6,8 @@
 //! costmap's lethal cells and the latest IR hit points:
 //! - the physics reports contact now → [`MonitorAction::Stop`] (`Contact`): never push on;
 //! - a predicted contact within [`MonitorParams::stop_within_s`] → `Stop` (`Predicted`);
+//!   once stopped (for any cause), the chair stays stopped until the predicted contact is more than
+//!   [`MonitorParams::release_within_s`] away (hysteresis: no stop/slow flicker);
 //! - a predicted contact at `t` within the horizon → [`MonitorAction::Slow`]: (v, ω) scaled
 //!   by `t / horizon_s`, so that at the slower command the contact is a whole horizon away
 //!   (the speed falls in proportion to the distance left);
@@ -60,6 +62,14 @@ pub struct MonitorParams {
     /// A predicted contact sooner than this stops the chair, s (0.3 s: braking from
     /// 0.6 m/s at the chair's 2 m/s² takes 0.3 s).
     pub stop_within_s: f32,
+    /// After a stop, the chair stays stopped until the predicted contact for the
+    /// command is more than this far away, s (0.6 s, twice [`Self::stop_within_s`]; at
+    /// most `stop_within_s` turns the hysteresis off). Without it the monitor
+    /// alternated stop and slow from tick to tick as the contact crossed 0.3 s, and each
+    /// "slow" tick crept 1–3 cm/s toward the wall: in `corridor-19-0153` (issue 13, planner
+    /// only, the user alone after "no doorway") the clearance fell from 3 cm at 8.7 s to a
+    /// collision at 18.66 s.
+    pub release_within_s: f32,
     /// Margin around the footprint for the IR hit points, m (the IR noise at 0.5 m,
     /// 1.25 cm, twice).
     pub ir_padding_m: f32,
@@ -121,6 +131,7 @@ impl Default for MonitorParams {
             horizon_s: 1.2,
             step_s: 0.05,
             stop_within_s: 0.3,
+            release_within_s: 0.6,
             ir_padding_m: 0.025,
             ir_wall_half_m: 0.2,
             ir_join_max_angle_deg: 60.0,
@@ -335,6 +346,8 @@ pub struct MonitorInputs<'a> {
 pub struct CollisionMonitor {
     params: MonitorParams,
     checker: Option<(u64, FootprintChecker)>,
+    /// The last check stopped the chair ([`MonitorParams::release_within_s`]).
+    held: bool,
 }
 
 impl CollisionMonitor {
@@ -343,6 +356,7 @@ impl CollisionMonitor {
         Self {
             params,
             checker: None,
+            held: false,
         }
     }
 
@@ -353,6 +367,13 @@ impl CollisionMonitor {
 
     /// The action for `command` (see the module documentation).
     pub fn check(&mut self, x: &MonitorInputs, command: Twist) -> MonitorAction {
+        let action = self.project(x, command);
+        // Held after any stop: contact now, no costmap, or a predicted contact.
+        self.held = matches!(action, MonitorAction::Stop { .. });
+        action
+    }
+
+    fn project(&mut self, x: &MonitorInputs, command: Twist) -> MonitorAction {
         if x.touching {
             return MonitorAction::Stop {
                 cause: StopCause::Contact,
@@ -430,9 +451,14 @@ impl CollisionMonitor {
             }
             lethal_counts |= !on_lethal;
         }
+        let stop_within = if self.held {
+            p.release_within_s.max(p.stop_within_s)
+        } else {
+            p.stop_within_s
+        };
         match contact {
             None => MonitorAction::Pass,
-            Some(t) if t <= p.stop_within_s => MonitorAction::Stop {
+            Some(t) if t <= stop_within => MonitorAction::Stop {
                 cause: StopCause::Predicted { after_s: t },
             },
             Some(t) => MonitorAction::Slow {
@@ -519,6 +545,41 @@ mod tests {
             Twist::new(-0.3, 0.0),
         );
         assert_eq!(away, MonitorAction::Pass);
+    }
+
+    #[test]
+    fn once_stopped_for_a_predicted_contact_it_stays_stopped_until_the_contact_is_farther_off() {
+        let c = costmap();
+        let is_stop = |a: MonitorAction| {
+            matches!(
+                a,
+                MonitorAction::Stop {
+                    cause: StopCause::Predicted { .. }
+                }
+            )
+        };
+        let at = |x: f32| Pose2::new(x, 0.0, 0.0);
+        let fast = Twist::new(0.5, 0.0);
+        for (release, held) in [(0.6, true), (0.0, false)] {
+            let params = MonitorParams {
+                release_within_s: release,
+                ..MonitorParams::default()
+            };
+            let mut m = CollisionMonitor::new(params);
+            // 0.225 m from the wall at 0.5 m/s: about 0.45 s, past the 0.3 s stop.
+            let fresh = m.check(&inputs(&c, at(0.7), &[]), fast);
+            assert!(matches!(fresh, MonitorAction::Slow { .. }), "{fresh:?}");
+            assert!(is_stop(m.check(&inputs(&c, at(0.8), &[]), fast)));
+            // The same 0.45 s, right after a stop: held at 0.6 s, slowed with it off.
+            let again = m.check(&inputs(&c, at(0.7), &[]), fast);
+            assert_eq!(is_stop(again), held, "release {release}: {again:?}");
+            // A command whose contact is past 0.6 s releases the hold …
+            let gentle = m.check(&inputs(&c, at(0.7), &[]), Twist::new(0.25, 0.0));
+            assert!(matches!(gentle, MonitorAction::Slow { .. }), "{gentle:?}");
+            // … and the 0.45 s command is slowed again, not stopped.
+            let after = m.check(&inputs(&c, at(0.7), &[]), fast);
+            assert!(matches!(after, MonitorAction::Slow { .. }), "{after:?}");
+        }
     }
 
     #[test]

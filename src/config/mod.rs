@@ -696,7 +696,18 @@ fn validate_monitor(m: &MonitorParams, s: &StuckParams) -> Result<(), (String, S
             ("stuck.heading_weight_m", s.heading_weight_m),
             ("stuck.backup_distance_m", s.backup_distance_m),
         ],
-    )
+    )?;
+    // At most stop_within_s turns the hysteresis off (the monitor takes the larger).
+    if !(m.release_within_s >= 0.0 && m.release_within_s <= m.horizon_s) {
+        return Err((
+            "assist.monitor_params.release_within_s".into(),
+            format!(
+                "must lie between 0 and horizon_s ({} s), got {}",
+                m.horizon_s, m.release_within_s
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// The first of `fields` (named under `section`) that is not a positive finite number.
@@ -910,6 +921,22 @@ mod tests {
         ] {
             let (_, m) = c.with_value(path, value).unwrap_err();
             assert!(m.contains(want), "{path}={value}: {m}");
+        }
+    }
+
+    #[test]
+    fn the_monitor_s_release_time_lies_within_its_horizon() {
+        for bad in ["-0.1", "1.3", "1e9"] {
+            let text = format!("(assist: (monitor_params: (release_within_s: {bad})))");
+            let e = Config::parse(&text, "t.ron").unwrap_err();
+            assert!(
+                format!("{e:?}").contains("release_within_s"),
+                "{bad}: {e:?}"
+            );
+        }
+        for good in ["0.0", "0.6", "1.2"] {
+            let text = format!("(assist: (monitor_params: (release_within_s: {good})))");
+            Config::parse(&text, "t.ron").unwrap();
         }
     }
 

@@ -197,13 +197,43 @@ impl FootprintChecker {
             return false;
         }
         let detail = (!self.detail.is_empty()).then_some(self.detail.as_slice());
-        self.overlaps(&self.next_lethal, detail, u, heading)
+        self.overlaps(&self.next_lethal, detail, &[], u, heading)
             .unwrap_or(false)
     }
 
     /// Whether the footprint at a position and unit heading overlaps a cell never observed
     /// (cost `NO_INFORMATION`) or reaches off the window.
     pub fn enters_unknown_at(&self, p: Vec2, heading: Vec2) -> bool {
+        self.enters_unknown_beyond(p, heading, &[])
+    }
+
+    /// The unknown cells (indices, ascending) the footprint at a position and unit heading
+    /// overlaps: those the chair stands on now, for [`Self::enters_unknown_beyond`].
+    pub fn unknown_cells_under(&self, p: Vec2, heading: Vec2) -> Vec<u32> {
+        let mut cells: Vec<u32> = Vec::new();
+        if !self.enters_unknown_at(p, heading) {
+            return cells;
+        }
+        let u = self.geom.to_cell_units(p);
+        // Each overlapped unknown cell in turn: the first one found is recorded and exempt
+        // from the next search, until none is left (a footprint overlaps few cells).
+        while let Some(i) = self.first_overlap(&self.next_unknown, &cells, u, heading) {
+            let at = cells.partition_point(|&c| c < i);
+            cells.insert(at, i);
+        }
+        cells
+    }
+
+    /// [`Self::enters_unknown_at`], the unknown cells `exempt` (ascending indices: those
+    /// the footprint overlaps where the chair stands, [`Self::unknown_cells_under`])
+    /// excepted. The footprint's own cells are not "never observed" space the chair moves
+    /// into: its body stands there. Cleared cells are those whose centre lies under the
+    /// unpadded footprint, so the padded footprint of a chair that has turned or moved off
+    /// the cells it was seen from overlaps unknown cells at its corners, and without the
+    /// exception every move of it was blind, admitted only as an IR-confirmed creep: in
+    /// `corridor-19-0137` (issue 13, planner only) the rear-right corner stood on unknown
+    /// cells and the planner held (0, 0) until "stuck", with the corridor ahead seen free.
+    pub fn enters_unknown_beyond(&self, p: Vec2, heading: Vec2, exempt: &[u32]) -> bool {
         let g = &self.geom;
         let u = g.to_cell_units(p);
         // First tier, exact as the lethal one in `collides_at`: a footprint whose
@@ -218,7 +248,7 @@ impl FootprintChecker {
                 return false;
             }
         }
-        self.overlaps(&self.next_unknown, None, u, heading)
+        self.overlaps(&self.next_unknown, None, exempt, u, heading)
             .unwrap_or(true)
     }
 
@@ -231,6 +261,7 @@ impl FootprintChecker {
                 .overlaps(
                     &self.next_suspect,
                     None,
+                    &[],
                     self.geom.to_cell_units(p),
                     heading,
                 )
@@ -257,9 +288,31 @@ impl FootprintChecker {
         &self,
         table: &[u16],
         detail: Option<&[u16]>,
+        exempt: &[u32],
         u: Vec2,
         heading: Vec2,
     ) -> Option<bool> {
+        self.scan_rows(table, detail, exempt, u, heading)
+            .map(|hit| hit.is_some())
+    }
+
+    /// The first overlapped cell of `table` (not in `exempt`) and whether the footprint is
+    /// on the window; the unknown cells the footprint overlaps off the window are none.
+    fn first_overlap(&self, table: &[u16], exempt: &[u32], u: Vec2, heading: Vec2) -> Option<u32> {
+        self.scan_rows(table, None, exempt, u, heading).flatten()
+    }
+
+    /// The row-by-row scan of [`Self::overlaps`]: `Some(Some(cell))` for the first
+    /// overlapped cell found, `Some(None)` for none, `None` for none on a footprint that
+    /// reaches off the window.
+    fn scan_rows(
+        &self,
+        table: &[u16],
+        detail: Option<&[u16]>,
+        exempt: &[u32],
+        u: Vec2,
+        heading: Vec2,
+    ) -> Option<Option<u32>> {
         let g = &self.geom;
         let (w, h) = (g.size.x as i32, g.size.y as i32);
         let mut off_window = false;
@@ -335,15 +388,23 @@ impl FootprintChecker {
             }
             let mut x = table[(row * w + c0) as usize] as i32;
             while x <= c1 {
-                let solid = detail.is_none_or(|d| {
-                    let bits = d[(row * w + x) as usize];
-                    bits == 0 || bits == DETAIL_FULL || {
-                        let half = Vec2::new(self.half.x, self.half.y) * inv;
-                        subcells_overlap(bits, Vec2::new(x as f32, row as f32), u, heading, half)
-                    }
-                });
+                let index = (row * w + x) as u32;
+                let solid = exempt.binary_search(&index).is_err()
+                    && detail.is_none_or(|d| {
+                        let bits = d[(row * w + x) as usize];
+                        bits == 0 || bits == DETAIL_FULL || {
+                            let half = Vec2::new(self.half.x, self.half.y) * inv;
+                            subcells_overlap(
+                                bits,
+                                Vec2::new(x as f32, row as f32),
+                                u,
+                                heading,
+                                half,
+                            )
+                        }
+                    });
                 if solid {
-                    return Some(true);
+                    return Some(Some(index));
                 }
                 if x >= c1 {
                     break;
@@ -351,7 +412,7 @@ impl FootprintChecker {
                 x = table[(row * w + x + 1) as usize] as i32;
             }
         }
-        (!off_window).then_some(false)
+        (!off_window).then_some(None)
     }
 }
 
@@ -711,6 +772,34 @@ pub fn rollout(
     turn_time: f32,
     lim: &RolloutLimits,
 ) -> Rollout {
+    rollout_beyond(
+        checker,
+        clearance,
+        costmap,
+        start,
+        vel,
+        target,
+        turn_time,
+        lim,
+        &[],
+    )
+}
+
+/// [`rollout`], with the unknown cells the footprint overlaps at the start
+/// (`start_unknown`, [`FootprintChecker::unknown_cells_under`]) not counted as blind
+/// ([`FootprintChecker::enters_unknown_beyond`]).
+#[allow(clippy::too_many_arguments)]
+pub fn rollout_beyond(
+    checker: &FootprintChecker,
+    clearance: &FootprintClearance,
+    costmap: &Costmap,
+    start: Pose2,
+    vel: (f32, f32),
+    target: (f32, f32),
+    turn_time: f32,
+    lim: &RolloutLimits,
+    start_unknown: &[u32],
+) -> Rollout {
     let mut stepper = Stepper::new(start, vel, target, turn_time, lim);
     let steps = stepper.steps;
     let mut unknown = 0usize;
@@ -739,7 +828,7 @@ pub fn rollout(
         }
         min_clearance = min_clearance.min(clearance.clearance_at(costmap, pos, heading, cap));
         if lim.check_unknown {
-            if !blind && checker.enters_unknown_at(pos, heading) {
+            if !blind && checker.enters_unknown_beyond(pos, heading, start_unknown) {
                 blind = true;
             }
             // No sensor confirms a sweep into a suspect cell: the side IR look sideways, and
@@ -901,7 +990,7 @@ mod tests {
             let h = Vec2::from_angle(rng.random_range(-3.2f32..3.2));
             let u = g.to_cell_units(p);
             let scan = checker
-                .overlaps(&checker.next_unknown, None, u, h)
+                .overlaps(&checker.next_unknown, None, &[], u, h)
                 .unwrap_or(true);
             assert_eq!(
                 checker.enters_unknown_at(p, h),
@@ -1228,6 +1317,54 @@ mod tests {
         let r = doorway_creep((0.15, 0.35));
         assert!(!r.collided && r.blind, "{r:?}");
         assert!(!r.ir_confirmed, "{r:?}");
+    }
+
+    /// A chair whose rear overhangs the observed area by a few centimetres (it drove off
+    /// the cells it was seen from): the unknown cells its footprint overlaps where it stands
+    /// make no rollout blind, any other unknown cell does.
+    #[test]
+    fn the_unknown_cells_the_chair_stands_on_make_no_rollout_blind_but_others_do() {
+        let mut grid = OccupancyGrid::new(OccupancyParams::default(), Vec2::ZERO).unwrap();
+        // Observed free: x in [-1, 2], y in [-0.8, 0.8].
+        grid.clear_footprint(Pose2::new(0.5, 0.0, 0.0), Vec2::new(1.5, 0.8));
+        let chair = ChairParams::default();
+        let costmap = Costmap::from_grid(&grid, CostmapParams::default(), &chair).unwrap();
+        let half = chair.half_extents() + Vec2::splat(0.02);
+        let checker = FootprintChecker::new(&costmap, half);
+        // The rear face 5 cm past x = -1.
+        let start = Pose2::new(-1.05 + half.x, 0.0, 0.0);
+        let (p, h) = (start.position(), start.forward());
+        assert!(checker.enters_unknown_at(p, h));
+        let under = checker.unknown_cells_under(p, h);
+        assert!(!under.is_empty());
+        assert!(under.windows(2).all(|w| w[0] < w[1]), "{under:?}");
+        let g = *costmap.geometry();
+        for &i in &under {
+            let c = glam::UVec2::new(i % g.size.x, i / g.size.x);
+            assert_eq!(costmap.cost_at(g.cell_center(c)), Some(NO_INFORMATION));
+        }
+        assert!(!checker.enters_unknown_beyond(p, h, &under));
+        let clear = FootprintClearance::new(chair.half_extents(), 0.05);
+        let lim = test_limits(true);
+        let go = |target: (f32, f32), exempt: &[u32]| {
+            rollout_beyond(
+                &checker,
+                &clear,
+                &costmap,
+                start,
+                (0.0, 0.0),
+                target,
+                1.5,
+                &lim,
+                exempt,
+            )
+        };
+        // Forward, into the observed area: blind only without the exception.
+        assert!(!go((0.4, 0.0), &under).blind);
+        assert!(go((0.4, 0.0), &[]).blind);
+        // Backing up, or turning the rear corners out, reaches other unknown cells.
+        assert!(go((-0.1, 0.0), &under).blind);
+        assert!(go((0.0, 0.6), &under).blind);
     }
 
     /// The chair's limits for the rollout tests: 1.5 s horizon, 0.1 s steps.

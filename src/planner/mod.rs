@@ -77,7 +77,7 @@ use glam::Vec2;
 use serde::{Deserialize, Serialize};
 
 use self::dwa::{
-    FootprintChecker, FootprintClearance, RolloutLimits, approach, rollout, rollout_end,
+    FootprintChecker, FootprintClearance, RolloutLimits, approach, rollout_beyond, rollout_end,
 };
 use self::path::{FieldError, FieldParams, NavField, polyline_distance};
 use crate::chair::ChairParams;
@@ -434,6 +434,16 @@ impl LocalPlanner {
             w_targets.extend([-w_creep, w_creep]);
         }
         let clearance = FootprintClearance::new(self.chair.half_extents(), geom.resolution);
+        // The unknown cells the footprint overlaps where the chair stands: its body is there,
+        // so a rollout is blind only where it overlaps others
+        // ([`FootprintChecker::enters_unknown_beyond`]).
+        let start_unknown = if p.unknown_sweep.enabled && p.unknown_sweep.exempt_standing_cells {
+            cache
+                .checker
+                .unknown_cells_under(pose.position(), Vec2::from_angle(pose.theta))
+        } else {
+            Vec::new()
+        };
         // The scan's points any rollout can reach (the footprint stays within its
         // circumradius of a centre that moves at most the top speed × the horizon).
         let reach = self.chair.half_extents().length()
@@ -507,7 +517,7 @@ impl LocalPlanner {
                     continue;
                 }
             }
-            let r = rollout(
+            let r = rollout_beyond(
                 &cache.checker,
                 &clearance,
                 costmap,
@@ -516,6 +526,7 @@ impl LocalPlanner {
                 (vt, wt),
                 turn,
                 &lim,
+                &start_unknown,
             );
             if r.collided || (r.blind && !self.blind_admitted(vt, wt, r.ir_confirmed)) {
                 continue;
@@ -601,10 +612,19 @@ impl LocalPlanner {
         let alpha = self.chair.max_angular_accel;
         let mut w_hi = p.max_angular_speed.min(self.chair.max_angular_speed);
         let u = &p.unknown_sweep;
+        let start_unknown = if u.enabled && u.exempt_standing_cells {
+            checker.unknown_cells_under(pose.position(), Vec2::from_angle(pose.theta))
+        } else {
+            Vec::new()
+        };
         if u.enabled
             && (1..=steps).any(|k| {
                 let q = at(k);
-                checker.enters_unknown_at(q.position(), Vec2::from_angle(q.theta))
+                checker.enters_unknown_beyond(
+                    q.position(),
+                    Vec2::from_angle(q.theta),
+                    &start_unknown,
+                )
             })
         {
             // A blind sweep: slowly, and only while the side IR confirm it.

@@ -126,6 +126,17 @@ pub struct UnknownSweepParams {
     /// How far inside the walls the side beams see a blind rollout's swept corners must
     /// stay, m (5 cm: one costmap cell, and the IR noise at 1 m, 2 cm, twice).
     pub ir_margin_m: f32,
+    /// The unknown cells the footprint overlaps where the chair stands do not make a
+    /// rollout blind ([`super::dwa::FootprintChecker::enters_unknown_beyond`]): the chair's
+    /// body is there. Off (the default, as before): a chair whose padded footprint reaches
+    /// one unknown cell at a corner has every rollout blind, admitted only as an
+    /// IR-confirmed creep (issue 13, `corridor-19-0025`: the planner held (0, 0) until
+    /// "stuck"; on, it drives through). Off by default: on, the planner drives the paper's
+    /// scenes at full speed from the start instead of creeping, and passes the wall_left
+    /// and wall_right doors with 4.9 cm of clearance against 7.5 (the suite asks 5 cm;
+    /// test `assist::the_detected_doorway_leads_the_planner_through_every_paper_scene`).
+    /// Measured in the README.
+    pub exempt_standing_cells: bool,
 }
 
 impl Default for UnknownSweepParams {
@@ -135,6 +146,7 @@ impl Default for UnknownSweepParams {
             creep_speed: 0.15,
             creep_angular_speed: 0.35,
             ir_margin_m: 0.05,
+            exempt_standing_cells: false,
         }
     }
 }

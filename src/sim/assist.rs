@@ -260,12 +260,26 @@ impl SimPlugin for AssistancePlugin {
             .insert_resource(Guard(SafetyGuard::new(assist.guard_params)))
             .insert_resource(Monitor(CollisionMonitor::new(assist.monitor_params)));
         if assist.mode != BlendMode::User {
+            sim.world_mut().init_resource::<MapFocus>();
             sim.add_systems(SimSystems::Detect, detect_doorway.run_if(every(control_hz)))
-                .add_systems(SimSystems::Plan, plan_to_goal.run_if(every(control_hz)));
+                .add_systems(SimSystems::Plan, plan_to_goal.run_if(every(control_hz)))
+                .add_systems(
+                    SimSystems::Plan,
+                    focus_map.run_if(every(control_hz)).after(plan_to_goal),
+                );
         }
         sim.insert_resource(assist)
             .add_systems(SimSystems::Blend, blend_commands.run_if(every(control_hz)));
         Ok(())
+    }
+}
+
+/// Plan (control rate, after [`plan_to_goal`]): the rolling map reaches toward the goal
+/// being driven to, if any ([`MapFocus`]).
+pub fn focus_map(status: Res<AssistStatus>, mut focus: ResMut<MapFocus>) {
+    let goal = status.0.goal().map(|g| g.position());
+    if focus.0 != goal {
+        focus.0 = goal;
     }
 }
 

@@ -39,6 +39,13 @@ pub struct IrReadings(pub Vec<IrReading>);
 #[derive(Resource, Clone)]
 pub struct SceneRes(pub Arc<Scene>);
 
+/// Where the rolling map should reach: the goal assistance drives to, while there is one
+/// (written by the assistance plugin at the control rate, read by the perception plugin,
+/// [`crate::perception::OccupancyParams::lookahead_m`]). `None` centres the map on the
+/// chair.
+#[derive(Resource, Debug, Clone, Copy, Default, PartialEq)]
+pub struct MapFocus(pub Option<glam::Vec2>);
+
 /// The sensor features d_l, d_f, d_r at the latest control tick (written by the perception
 /// plugin; the feature cap when perception is off).
 #[derive(Resource, Debug, Clone, Copy)]

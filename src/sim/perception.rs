@@ -128,6 +128,7 @@ impl SimPlugin for PerceptionPlugin {
             (config.ir.rate_hz, config.rates.control_hz, p.costmap_hz);
         let lidar = p.lidar;
         let perception = Perception::new(p, &chair, self.center)?;
+        sim.world_mut().init_resource::<MapFocus>();
         sim.insert_resource(perception).add_systems(
             SimSystems::Perceive,
             (
@@ -156,10 +157,12 @@ pub fn update_costmap(
     mut perception: ResMut<Perception>,
     frame: Res<CostmapFrame>,
     config: Res<SimConfig>,
+    focus: Res<MapFocus>,
 ) {
     let pose = frame.pose;
     let p = &mut *perception;
-    p.grid.recenter(pose.position());
+    let center = p.config.occupancy.window_center(pose.position(), focus.0);
+    p.grid.recenter(center);
     // With a hold zone (`OccupancyParams::hold_radius_m`, off by default), what no sensor can
     // re-observe beside the chair is neither forgotten nor erased by rays passing over it.
     let hold = Some((pose.position(), p.config.occupancy.hold_radius_m));

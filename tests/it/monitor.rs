@@ -5,6 +5,7 @@
 use std::sync::Arc;
 
 use blendchair::blend::BlendMode;
+use blendchair::eval::episode::Failure;
 use blendchair::eval::{EpisodeParams, EpisodeSpec, run_episode};
 use blendchair::geom::Pose2;
 use blendchair::input::UserSpec;
@@ -611,15 +612,27 @@ fn a_door_whose_near_jamb_is_within_the_camera_s_minimum_range_is_found() {
 /// 0.35 by default) the blend reaching them is handed to the planner, and nothing is
 /// touched; held by the monitor instead (`MonitorParams::jamb_depth_m: 0.35`, off by
 /// default for what it costs the stress users elsewhere) the turn is stopped, and nothing is
-/// touched either; held by neither, the collision is still there.
+/// touched either; held by neither, on the build the collision was found on (no monitor
+/// hysteresis, the map centred on the chair, every unknown cell under the footprint blind),
+/// the collision is still there. The guard's rows hold on that build and on today's.
 #[test]
 fn a_jamb_corner_the_costmap_erased_is_held_from_the_detected_doorway() {
     let model = Arc::new(blendchair::learning::load_model("assets/model.json", None).unwrap());
-    let run = |monitor_depth_m: f32, guard_depth_m: f32| {
+    let run_as = |monitor_depth_m: f32, guard_depth_m: f32, as_found: bool| {
         let mut assist = guarded_variance(&model);
         assist.monitor_params.jamb_depth_m = monitor_depth_m;
         assist.guard_params.jamb_depth_m = guard_depth_m;
-        let spec = survey_episode(
+        let mut config = blendchair::config::Config::default();
+        if as_found {
+            // The build the collision was found on: no monitor hysteresis, the map centred
+            // on the chair, every unknown cell under the footprint blind. Each of those,
+            // landed after, changes this episode's path so that the erased corner is no
+            // longer met.
+            assist.monitor_params.release_within_s = 0.0;
+            assist.planner.unknown_sweep.exempt_standing_cells = false;
+            config.perception.occupancy.lookahead_m = 0.0;
+        }
+        let mut spec = survey_episode(
             blendchair::scene::generate::Family::Hallway,
             138,
             (-9.394056, 6.5769787, 21.395514),
@@ -628,8 +641,11 @@ fn a_jamb_corner_the_costmap_erased_is_held_from_the_detected_doorway() {
             7427595810269845675,
             assist,
         );
+        spec.config = Arc::new(config);
         run_episode(&spec, &EpisodeParams::default()).0
     };
+    let run =
+        |monitor_depth_m: f32, guard_depth_m: f32| run_as(monitor_depth_m, guard_depth_m, false);
     let monitor_default = blendchair::assist::MonitorParams::default().jamb_depth_m;
     let guard_default = blendchair::assist::GuardParams::default().jamb_depth_m;
     assert_eq!((monitor_default, guard_default), (0.0, 0.35));
@@ -640,7 +656,11 @@ fn a_jamb_corner_the_costmap_erased_is_held_from_the_detected_doorway() {
         by_monitor.collisions, 0,
         "held by the monitor: {by_monitor:?}"
     );
-    let neither = run(0.0, 0.0);
+    for as_found in [false, true] {
+        let by_guard = run_as(monitor_default, guard_default, as_found);
+        assert_eq!(by_guard.collisions, 0, "as found {as_found}: {by_guard:?}");
+    }
+    let neither = run_as(0.0, 0.0, true);
     assert!(neither.collisions > 0, "held by neither: {neither:?}");
 }
 
@@ -677,6 +697,130 @@ fn a_wall_the_side_beams_show_at_an_angle_stops_the_planner_s_slow_turn_into_it(
     assert_eq!(joined.collisions, 0, "joined: {joined:?}");
     let alone = run(0.0);
     assert!(alone.collisions > 0, "not joined: {alone:?}");
+}
+
+/// `corridor-19-0153`, of the seed-19 layouts nothing was built on (issue 13): a 1.27 m
+/// corridor with a 1.17 m door in its right wall. Planner only, the look-around finds no
+/// doorway and the cooperative user drives alone toward the left wall, through the monitor.
+/// Without hysteresis (`MonitorParams::release_within_s` at `stop_within_s`) the monitor
+/// alternated stop and slow as the predicted contact crossed 0.3 s, and the "slow" ticks
+/// crept the chair into the wall (a collision at 18.66 s); held stopped until the contact is
+/// 0.6 s away, it never touches.
+#[test]
+fn a_stop_for_a_predicted_contact_is_held_so_the_chair_does_not_creep_into_the_wall() {
+    let run = |release_s: f32| {
+        let mut assist = AssistConfig {
+            guard: false,
+            monitor: true,
+            ..AssistConfig::default()
+        };
+        assist.monitor_params.release_within_s = release_s;
+        let spec = survey_episode_of(
+            19,
+            blendchair::scene::generate::Family::Corridor,
+            153,
+            (-6.7387967, 9.164111, -86.96143),
+            BlendMode::Planner,
+            "cooperative",
+            14406158612308058114,
+            assist,
+        );
+        run_episode(&spec, &EpisodeParams::default()).0
+    };
+    let default = blendchair::assist::MonitorParams::default();
+    assert_eq!(default.release_within_s, 0.6);
+    let held = run(default.release_within_s);
+    assert_eq!(held.collisions, 0, "held: {held:?}");
+    let flicker = run(default.stop_within_s);
+    assert!(flicker.collisions > 0, "no hysteresis: {flicker:?}");
+}
+
+/// A planner-only episode (monitor on, guard off, the cooperative user) of the seed-19
+/// layouts, under `config` and `assist`.
+fn planner_only_19(
+    family: blendchair::scene::generate::Family,
+    index: usize,
+    start: (f32, f32, f32),
+    seed: u64,
+    config: blendchair::config::Config,
+    exempt_standing_cells: bool,
+) -> blendchair::eval::EpisodeMetrics {
+    let mut assist = AssistConfig {
+        guard: false,
+        monitor: true,
+        ..AssistConfig::default()
+    };
+    assist.planner.unknown_sweep.exempt_standing_cells = exempt_standing_cells;
+    let mut spec = survey_episode_of(
+        19,
+        family,
+        index,
+        start,
+        BlendMode::Planner,
+        "cooperative",
+        seed,
+        assist,
+    );
+    spec.config = Arc::new(config);
+    run_episode(&spec, &EpisodeParams::default()).0
+}
+
+/// `corridor-19-0137` (issue 13, planner only): a 0.96 m door in the right wall of a 1.66 m
+/// corridor, 3.1 m ahead. With the rolling map centred on the chair, half the opening lay
+/// past the 6 m window's edge; the planner's field routed through unknown cells behind the
+/// chair, which held (0, 0) until "stuck" at 5.1 s (the default, 0). The window moved
+/// toward the goal (`OccupancyParams::lookahead_m: 1.5`, an option) holds the whole door,
+/// and the chair drives through it.
+#[test]
+fn a_door_past_the_edge_of_a_chair_centred_map_is_reached_with_the_map_looking_ahead() {
+    let run = |lookahead_m: f32| {
+        let mut config = blendchair::config::Config::default();
+        config.perception.occupancy.lookahead_m = lookahead_m;
+        planner_only_19(
+            blendchair::scene::generate::Family::Corridor,
+            137,
+            (5.093492, 11.36224, -8.684643),
+            16285338745149850794,
+            config,
+            true,
+        )
+    };
+    let default = blendchair::perception::OccupancyParams::default().lookahead_m;
+    assert_eq!(default, 0.0);
+    let ahead = run(1.5);
+    assert!(ahead.success && ahead.collisions == 0, "{ahead:?}");
+    let centred = run(default);
+    assert!(!centred.success, "centred: {centred:?}");
+    assert_eq!(centred.failure, Some(Failure::Stuck), "{centred:?}");
+}
+
+/// `corridor-19-0025` (issue 13, planner only): the chair's padded footprint reached an
+/// unknown cell at a corner (cells are cleared where their centre lies under the chair),
+/// so every rollout was "blind", admitted only as an IR-confirmed creep, and the planner
+/// held (0, 0) until "stuck" (the default). With the cells the chair stands on not making a
+/// rollout blind (`UnknownSweepParams::exempt_standing_cells`, an option) it reaches the
+/// goal.
+#[test]
+fn the_unknown_cells_under_the_chair_s_own_corners_do_not_leave_it_stuck() {
+    let run = |exempt: bool| {
+        planner_only_19(
+            blendchair::scene::generate::Family::Corridor,
+            25,
+            (5.770553, 10.499214, -20.332216),
+            3823790883194221688,
+            blendchair::config::Config::default(),
+            exempt,
+        )
+    };
+    let default = blendchair::planner::PlannerParams::default()
+        .unknown_sweep
+        .exempt_standing_cells;
+    assert!(!default, "off by default");
+    let exempt = run(true);
+    assert!(exempt.success && exempt.collisions == 0, "{exempt:?}");
+    let strict = run(false);
+    assert!(!strict.success, "strict: {strict:?}");
+    assert_eq!(strict.failure, Some(Failure::Stuck), "{strict:?}");
 }
 
 /// Variance blending on `model` with the guard and the collision monitor on: the guarded

@@ -97,7 +97,7 @@ mod params;
 mod rasterize;
 
 pub(crate) use export::pgm_bytes;
-pub use params::OccupancyParams;
+pub use params::{KEEP_AROUND_CHAIR_M, OccupancyParams};
 
 use glam::{UVec2, Vec2, Vec3};
 

@@ -1,6 +1,7 @@
 //! The occupancy grid's parameters ([`OccupancyParams`], move_base and OctoMap defaults)
 //! and their validation.
 
+use glam::Vec2;
 use serde::{Deserialize, Serialize};
 
 use super::logit;
@@ -14,6 +15,19 @@ pub struct OccupancyParams {
     pub size: f32,
     /// Side of a cell, metres (move_base local costmap: 0.05 m).
     pub resolution: f32,
+    /// How far the window's centre is moved from the chair toward the goal, while there is
+    /// one, metres (issue 13; at most half the window less [`KEEP_AROUND_CHAIR_M`], so the
+    /// chair keeps that much map on every side: 1.5 m of the default 6 m window). 0 (the
+    /// default) centres the window on the chair, as move_base's rolling local costmap. With a
+    /// centred 6 m window a goal 1 m past a door 2–3 m ahead lies near the window's edge, and
+    /// a door beyond the edge is cut by it: in `corridor-19-0137` (a side door 3.1 m ahead)
+    /// half the opening lay outside, the planner's field routed through unknown cells behind
+    /// the chair instead, and the chair stood until "stuck"; with 1.5 it drives through.
+    /// Off by default: with 1.5 a doorway blocked by a box is no longer refused as "no path"
+    /// within 20 s (the field finds ways through the unknown space the moved window takes in,
+    /// and the chair turns and backs up instead; test
+    /// `assist::a_blocked_doorway_stops_the_planner_safely`). Measured in the README.
+    pub lookahead_m: f32,
     /// Lowest point height that marks an obstacle, metres above the floor; below is floor.
     pub obstacle_min_z: f32,
     /// Highest point height that marks an obstacle, metres: the chair's height with its
@@ -104,6 +118,7 @@ impl Default for OccupancyParams {
         Self {
             size: 6.0,
             resolution: 0.05,
+            lookahead_m: 0.0,
             obstacle_min_z: 0.05,
             obstacle_max_z: 1.35,
             hit_log_odds: 0.85,
@@ -126,7 +141,31 @@ impl Default for OccupancyParams {
     }
 }
 
+/// The map the window keeps around the chair on every side however far
+/// [`OccupancyParams::lookahead_m`] moves it, metres (the chair's 0.62 m circumradius, its
+/// rollouts' 0.6 m, and a margin).
+pub const KEEP_AROUND_CHAIR_M: f32 = 1.5;
+
 impl OccupancyParams {
+    /// The window's centre for a chair at `chair` and a goal at `goal`, if any: moved toward
+    /// the goal by [`Self::lookahead_m`] (no farther than the goal, and keeping
+    /// [`KEEP_AROUND_CHAIR_M`] around the chair).
+    pub fn window_center(&self, chair: Vec2, goal: Option<Vec2>) -> Vec2 {
+        let Some(goal) = goal.filter(|g| g.is_finite()) else {
+            return chair;
+        };
+        let reach = self
+            .lookahead_m
+            .min(0.5 * self.size - KEEP_AROUND_CHAIR_M)
+            .max(0.0);
+        let to = goal - chair;
+        let d = to.length();
+        if d <= f32::EPSILON || reach <= 0.0 {
+            return chair;
+        }
+        chair + to * (reach.min(d) / d)
+    }
+
     /// Checks the parameters; the error names the field (`occupancy.<field>`).
     pub fn validate(&self) -> Result<(), InputError> {
         let bad =
@@ -223,6 +262,15 @@ impl OccupancyParams {
                 ),
             );
         }
+        if !(self.lookahead_m.is_finite() && self.lookahead_m >= 0.0) {
+            return bad(
+                "lookahead_m",
+                format!(
+                    "must be zero or a positive number of metres, got {}",
+                    self.lookahead_m
+                ),
+            );
+        }
         if !(self.hold_radius_m.is_finite() && self.hold_radius_m >= 0.0) {
             return bad(
                 "hold_radius_m",
@@ -267,5 +315,53 @@ impl OccupancyParams {
     /// Cells along each side of the window.
     pub fn cells_per_side(&self) -> u32 {
         ((self.size / self.resolution).round() as u32).max(2)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_window_moves_toward_the_goal_by_the_lookahead_keeping_room_around_the_chair() {
+        let p = OccupancyParams::default();
+        let chair = Vec2::new(1.0, 2.0);
+        assert_eq!(p.window_center(chair, None), chair);
+        assert_eq!(p.lookahead_m, 0.0, "off by default");
+        assert_eq!(p.window_center(chair, Some(Vec2::new(5.0, 2.0))), chair);
+        let p = OccupancyParams {
+            lookahead_m: 1.5,
+            ..p
+        };
+        // A goal 4 m along +x: the window's centre 1.5 m toward it.
+        let c = p.window_center(chair, Some(Vec2::new(5.0, 2.0)));
+        assert!((c - Vec2::new(2.5, 2.0)).length() < 1e-5, "{c}");
+        // No farther than the goal.
+        let c = p.window_center(chair, Some(Vec2::new(1.0, 2.5)));
+        assert!((c - Vec2::new(1.0, 2.5)).length() < 1e-5, "{c}");
+        // A larger lookahead is held to half the window less the room kept.
+        let far = OccupancyParams {
+            lookahead_m: 10.0,
+            ..p
+        };
+        let c = far.window_center(chair, Some(Vec2::new(11.0, 2.0)));
+        let most = 0.5 * p.size - KEEP_AROUND_CHAIR_M;
+        assert!((c.x - (1.0 + most)).abs() < 1e-5, "{c}");
+        // 0 centres the window on the chair; a NaN goal is no goal.
+        let off = OccupancyParams {
+            lookahead_m: 0.0,
+            ..p
+        };
+        assert_eq!(off.window_center(chair, Some(Vec2::new(5.0, 2.0))), chair);
+        assert_eq!(p.window_center(chair, Some(Vec2::NAN)), chair);
+        // Validated.
+        for bad in [-1.0, f32::NAN, f32::INFINITY] {
+            let q = OccupancyParams {
+                lookahead_m: bad,
+                ..p
+            };
+            let e = q.validate().unwrap_err();
+            assert!(format!("{e:?}").contains("lookahead_m"), "{e:?}");
+        }
     }
 }
