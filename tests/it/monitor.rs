@@ -709,23 +709,14 @@ fn a_wall_the_side_beams_show_at_an_angle_stops_the_planner_s_slow_turn_into_it(
 #[test]
 fn a_stop_for_a_predicted_contact_is_held_so_the_chair_does_not_creep_into_the_wall() {
     let run = |release_s: f32| {
-        let mut assist = AssistConfig {
-            guard: false,
-            monitor: true,
-            ..AssistConfig::default()
-        };
-        assist.monitor_params.release_within_s = release_s;
-        let spec = survey_episode_of(
-            19,
+        planner_only_19(
             blendchair::scene::generate::Family::Corridor,
             153,
             (-6.7387967, 9.164111, -86.96143),
-            BlendMode::Planner,
-            "cooperative",
             14406158612308058114,
-            assist,
-        );
-        run_episode(&spec, &EpisodeParams::default()).0
+            blendchair::config::Config::default(),
+            |a| a.monitor_params.release_within_s = release_s,
+        )
     };
     let default = blendchair::assist::MonitorParams::default();
     assert_eq!(default.release_within_s, 0.6);
@@ -736,21 +727,21 @@ fn a_stop_for_a_predicted_contact_is_held_so_the_chair_does_not_creep_into_the_w
 }
 
 /// A planner-only episode (monitor on, guard off, the cooperative user) of the seed-19
-/// layouts, under `config` and `assist`.
+/// layouts, under `config`, its assistance changed by `tweak`.
 fn planner_only_19(
     family: blendchair::scene::generate::Family,
     index: usize,
     start: (f32, f32, f32),
     seed: u64,
     config: blendchair::config::Config,
-    exempt_standing_cells: bool,
+    tweak: impl FnOnce(&mut AssistConfig),
 ) -> blendchair::eval::EpisodeMetrics {
     let mut assist = AssistConfig {
         guard: false,
         monitor: true,
         ..AssistConfig::default()
     };
-    assist.planner.unknown_sweep.exempt_standing_cells = exempt_standing_cells;
+    tweak(&mut assist);
     let mut spec = survey_episode_of(
         19,
         family,
@@ -782,7 +773,7 @@ fn a_door_past_the_edge_of_a_chair_centred_map_is_reached_with_the_map_looking_a
             (5.093492, 11.36224, -8.684643),
             16285338745149850794,
             config,
-            true,
+            |a| a.planner.unknown_sweep.exempt_standing_cells = true,
         )
     };
     let default = blendchair::perception::OccupancyParams::default().lookahead_m;
@@ -809,7 +800,7 @@ fn the_unknown_cells_under_the_chair_s_own_corners_do_not_leave_it_stuck() {
             (5.770553, 10.499214, -20.332216),
             3823790883194221688,
             blendchair::config::Config::default(),
-            exempt,
+            |a| a.planner.unknown_sweep.exempt_standing_cells = exempt,
         )
     };
     let default = blendchair::planner::PlannerParams::default()
