@@ -79,7 +79,7 @@ use serde::{Deserialize, Serialize};
 use self::dwa::{
     FootprintChecker, FootprintClearance, RolloutLimits, approach, rollout_beyond, rollout_end,
 };
-use self::path::{FieldError, FieldParams, NavField, polyline_distance};
+use self::path::{FieldError, FieldParams, NavField, Polyline};
 use crate::chair::ChairParams;
 use crate::geom::{Pose2, wrap_angle};
 use crate::perception::costmap::{Costmap, INSCRIBED};
@@ -394,6 +394,7 @@ impl LocalPlanner {
         if reached_goal {
             near.push(goal_xy + goal.forward() * (1.5 * p.forward_point_distance));
         }
+        let near = Polyline::new(near);
 
         let lim = RolloutLimits {
             linear_accel: self.chair.max_linear_accel,
@@ -466,8 +467,8 @@ impl LocalPlanner {
             let fwd_point = end.position() + end.forward() * p.forward_point_distance;
             Some(
                 p.progress_weight * progress
-                    + p.path_weight * polyline_distance(end.position(), &near)
-                    + p.align_weight * polyline_distance(fwd_point, &near),
+                    + p.path_weight * near.distance(end.position())
+                    + p.align_weight * near.distance(fwd_point),
             )
         };
         let heading_term = |end: Pose2| -> Option<f32> {

@@ -412,19 +412,97 @@ pub fn polyline_distance(p: Vec2, line: &[Vec2]) -> f32 {
         [a] => p.distance(*a),
         _ => line
             .windows(2)
-            .map(|s| {
-                let (a, b) = (s[0], s[1]);
-                let e = b - a;
-                let l2 = e.length_squared();
-                let t = if l2 > 0.0 {
-                    ((p - a).dot(e) / l2).clamp(0.0, 1.0)
-                } else {
-                    0.0
-                };
-                p.distance_squared(a + e * t)
-            })
+            .map(|s| segment_distance2(p, s[0], s[1]))
             .fold(f32::INFINITY, f32::min)
             .sqrt(),
+    }
+}
+
+/// Squared distance from `p` to the segment from `a` to `b`.
+#[inline]
+fn segment_distance2(p: Vec2, a: Vec2, b: Vec2) -> f32 {
+    let e = b - a;
+    let l2 = e.length_squared();
+    let t = if l2 > 0.0 {
+        ((p - a).dot(e) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    p.distance_squared(a + e * t)
+}
+
+/// Segments per chunk of a [`Polyline`].
+const CHUNK_SEGMENTS: usize = 8;
+
+/// Slack on a chunk's distance bound, metres: far above the rounding of a segment's
+/// distance in `f32` for coordinates of a few tens of metres, so that a chunk is skipped
+/// only where none of its segments can be nearer than the best found.
+const CHUNK_BOUND_SLACK_M: f32 = 1e-3;
+
+/// A polyline prepared for many distance queries (the planner asks two per rollout target):
+/// its segments in chunks, each with a bounding circle, so that a query skips the chunks
+/// that cannot hold a nearer segment. [`Self::distance`] is bit-identical to
+/// [`polyline_distance`] — the same per-segment arithmetic and the minimum of the same
+/// values (a skipped chunk's segments all lie farther than the minimum found); a hand-rolled
+/// bounding-volume list rather than a spatial-index crate, because one chunked pass over
+/// ~50 segments is all a query needs.
+#[derive(Debug, Clone, Default)]
+pub struct Polyline {
+    points: Vec<Vec2>,
+    /// Per chunk: the first segment's index, the circle's centre and radius.
+    chunks: Vec<(usize, Vec2, f32)>,
+}
+
+impl Polyline {
+    /// Prepares `points` (a single point or none is allowed).
+    pub fn new(points: Vec<Vec2>) -> Self {
+        let segments = points.len().saturating_sub(1);
+        let chunks = (0..segments)
+            .step_by(CHUNK_SEGMENTS)
+            .map(|first| {
+                let pts = &points[first..=(first + CHUNK_SEGMENTS).min(segments)];
+                let (lo, hi) = pts.iter().fold(
+                    (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY)),
+                    |(lo, hi), q| (lo.min(*q), hi.max(*q)),
+                );
+                let c = 0.5 * (lo + hi);
+                let r = pts.iter().map(|q| q.distance(c)).fold(0.0f32, f32::max);
+                (first, c, r)
+            })
+            .collect();
+        Self { points, chunks }
+    }
+
+    /// The points.
+    pub fn points(&self) -> &[Vec2] {
+        &self.points
+    }
+
+    /// Distance from `p` to the polyline, exactly [`polyline_distance`]`(p, self.points())`.
+    pub fn distance(&self, p: Vec2) -> f32 {
+        self.distance_visiting(p).0
+    }
+
+    /// [`Self::distance`] and the number of segments it measured.
+    fn distance_visiting(&self, p: Vec2) -> (f32, usize) {
+        let line = &self.points;
+        if line.len() < 2 || !p.is_finite() {
+            return (polyline_distance(p, line), line.len().saturating_sub(1));
+        }
+        let segments = line.len() - 1;
+        let (mut best, mut visited) = (f32::INFINITY, 0);
+        for &(first, c, r) in &self.chunks {
+            let bound = p.distance(c) - r - CHUNK_BOUND_SLACK_M;
+            if bound > 0.0 && bound * bound > best {
+                continue;
+            }
+            let last = (first + CHUNK_SEGMENTS).min(segments);
+            visited += last - first;
+            for i in first..last {
+                best = best.min(segment_distance2(p, line[i], line[i + 1]));
+            }
+        }
+        (best.sqrt(), visited)
     }
 }
 
@@ -501,6 +579,42 @@ mod tests {
         // 1.975 m of free space to the window's west edge cell (x = −2.975), then 2.025 m
         // of "unknown" beyond at 1.5 per metre.
         assert!((v - (1.975 + 2.025 * 1.5)).abs() < 0.02, "{v}");
+    }
+
+    #[test]
+    fn a_prepared_polyline_gives_the_plain_distance_bit_for_bit() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for n in [0usize, 1, 2, 3, 8, 9, 17, 50, 61] {
+            // A wandering path of grid-like steps, as the field's paths are.
+            let mut q = Vec2::new(rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0));
+            let points: Vec<Vec2> = (0..n)
+                .map(|_| {
+                    q += Vec2::new(rng.random_range(-0.07..0.07), rng.random_range(0.0..0.07));
+                    q
+                })
+                .collect();
+            let line = Polyline::new(points.clone());
+            let mut skipped = 0;
+            for _ in 0..400 {
+                let p = q + Vec2::new(rng.random_range(-4.0..4.0), rng.random_range(-6.0..2.0));
+                let (a, b) = (line.distance(p), polyline_distance(p, &points));
+                assert_eq!(a.to_bits(), b.to_bits(), "n = {n}, p = {p}");
+                // Points on and next to the path too.
+                if let Some(&v) = points.get(n / 2) {
+                    let p = v + Vec2::new(rng.random_range(-0.02..0.02), 0.0);
+                    let (a, b) = (line.distance(p), polyline_distance(p, &points));
+                    assert_eq!(a.to_bits(), b.to_bits(), "n = {n}, p = {p}");
+                }
+                skipped += n.saturating_sub(1) - line.distance_visiting(p).1;
+            }
+            // Most queries near one end of a long path skip the chunks at the other.
+            assert!(
+                n < 50 || skipped > 400 * CHUNK_SEGMENTS,
+                "n = {n}: {skipped} skipped"
+            );
+        }
+        assert!(Polyline::new(vec![]).distance(Vec2::ZERO).is_infinite());
     }
 
     #[test]

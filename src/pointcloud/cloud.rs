@@ -67,6 +67,18 @@ impl PointCloud {
         }
     }
 
+    /// Makes this cloud [`Self::dropout`]`(camera)`, reusing its buffers.
+    pub fn reset_to_dropout(&mut self, camera: &CameraModel) {
+        let n = camera.width as usize * camera.height as usize;
+        self.width = camera.width;
+        self.height = camera.height;
+        self.camera = *camera;
+        self.points.clear();
+        self.points.resize(n, NAN_POINT);
+        self.status.clear();
+        self.status.resize(n, PixelStatus::Dropout);
+    }
+
     /// Number of pixels.
     pub fn len(&self) -> usize {
         self.points.len()

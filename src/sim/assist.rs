@@ -372,6 +372,9 @@ pub fn detect_doorway(
                 track
                     .accumulator
                     .detect_columns(&cloud, pose, t as f64, &config.detector, columns);
+            if let Some(f) = frame.as_mut() {
+                f.spare = Some(cloud); // Its buffers take the next frame.
+            }
             let found = result.best().map(|d| d.to_world(pose));
             let t64 = t as f64;
             let track = &mut *track;

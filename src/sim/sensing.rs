@@ -51,6 +51,9 @@ pub struct DetectorFrame {
     /// The image columns rendered and to be read: all of them, or the region of interest
     /// around a tracked doorway ([`crate::doorway::roi_columns`]).
     pub columns: Range<u32>,
+    /// A used frame whose buffers the next one is rendered into (the detector hands it
+    /// back), so that a full-resolution frame allocates nothing once sized.
+    pub spare: Option<PointCloud>,
 }
 
 /// The latest laser scan ([`crate::sensors::lidar`]), with the pose it was taken at;
@@ -209,16 +212,24 @@ pub fn capture_detector_frame(
     chair: Single<&ChairPose, With<Chair>>,
 ) {
     let t = clock.time();
-    frame.cloud = None;
+    if let Some(unread) = frame.cloud.take() {
+        frame.spare = Some(unread);
+    }
     if !detector_due(&cmd, &config, &status, &track, t) {
         return;
     }
     let camera = cameras.full.camera_model();
     let full = 0..camera.width;
-    let mut cloud = PointCloud::dropout(&camera);
+    // Every pixel is written below: rendered, or a dropout outside the rendered columns;
+    // where nothing is rendered, the reused frame is reset to dropouts.
+    let mut cloud = frame
+        .spare
+        .take()
+        .unwrap_or_else(|| PointCloud::dropout(&camera));
     let p = &config.detector;
     let tracker = &track.tracker;
     frame.columns = if SensorFaults::in_window(&faults.depth_dropout, t) {
+        cloud.reset_to_dropout(&camera);
         full
     } else if p.skip_out_of_view
         && tracker
@@ -229,6 +240,7 @@ pub fn capture_detector_frame(
         // read (the detector reports `NoColumnsRead`, the tracker a miss). The noise
         // stream takes its draw as a rendered frame would.
         rng.0.next_u64();
+        cloud.reset_to_dropout(&camera);
         0..0
     } else {
         let roi = tracker
