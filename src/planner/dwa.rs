@@ -451,12 +451,25 @@ fn subcells_overlap(bits: u16, cell: Vec2, u: Vec2, heading: Vec2, half: Vec2) -
 /// obstacle cost (see the module documentation).
 #[derive(Debug, Clone)]
 pub struct FootprintClearance {
-    /// Points of the rectangle's outline in the body frame, metres: the four corners, then
-    /// points at most one cell apart along each edge.
+    /// Points of the rectangle's outline in the body frame, metres, in order around it: each
+    /// corner, then points at most one cell apart along the edge to the next.
     outline: Vec<Vec2>,
+    /// Runs of [`CLEARANCE_GROUP`] consecutive outline points: the first index, the centre
+    /// of their bounding box (body frame, metres) and the farthest point's distance from it.
+    groups: Vec<(usize, Vec2, f32)>,
     /// The rectangle's circumscribed radius, metres.
     circumscribed: f32,
 }
+
+/// Outline points per group of [`FootprintClearance`].
+const CLEARANCE_GROUP: usize = 8;
+
+/// How far below the distance at a group's centre cell (cells, less the group's radius)
+/// the interpolated distance of any of its points can lie: half a cell diagonal from the
+/// centre to its cell's centre, another from a point to its interpolation corners, one
+/// cell diagonal more where a corner is clamped onto the window's edge (the distances
+/// are 1-Lipschitz across cell centres), and slack for rounding.
+const GROUP_BOUND_CELLS: f32 = 3.0;
 
 impl FootprintClearance {
     /// The outline samples of a rectangle of `half_extents`, for a grid of `resolution`.
@@ -468,14 +481,29 @@ impl FootprintClearance {
             Vec2::new(-h.x, -h.y),
             Vec2::new(h.x, -h.y),
         ];
-        let mut outline = corners.to_vec();
+        let mut outline = Vec::new();
         for k in 0..4 {
             let (a, b) = (corners[k], corners[(k + 1) % 4]);
             let n = (a.distance(b) / resolution.max(1e-6)).ceil() as usize;
+            outline.push(a);
             outline.extend((1..n).map(|i| a.lerp(b, i as f32 / n as f32)));
         }
+        let groups = (0..outline.len())
+            .step_by(CLEARANCE_GROUP)
+            .map(|first| {
+                let pts = &outline[first..(first + CLEARANCE_GROUP).min(outline.len())];
+                let (lo, hi) = pts.iter().fold(
+                    (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY)),
+                    |(lo, hi), q| (lo.min(*q), hi.max(*q)),
+                );
+                let c = 0.5 * (lo + hi);
+                let r = pts.iter().map(|q| q.distance(c)).fold(0.0f32, f32::max);
+                (first, c, r)
+            })
+            .collect();
         Self {
             outline,
+            groups,
             circumscribed: h.length(),
         }
     }
@@ -490,6 +518,34 @@ impl FootprintClearance {
     /// not counted). Poses whose rectangle is provably at least `cap` from every lethal
     /// cell return `cap` without sampling.
     pub fn clearance_at(&self, costmap: &Costmap, p: Vec2, heading: Vec2, cap: f32) -> f32 {
+        self.clearance_below(costmap, p, heading, cap, cap)
+    }
+
+    /// [`Self::clearance_at`] where only a clearance below `floor` matters (a rollout's
+    /// least clearance so far): the result `c` has `min(floor, c)` equal, to the bit, to
+    /// `min(floor, clearance_at(…))`. The outline's groups of points whose distance is
+    /// provably at least the least of `floor`, `cap` and the points measured so far are not
+    /// sampled ([`GROUP_BOUND_CELLS`]).
+    pub fn clearance_below(
+        &self,
+        costmap: &Costmap,
+        p: Vec2,
+        heading: Vec2,
+        cap: f32,
+        floor: f32,
+    ) -> f32 {
+        self.measure(costmap, p, heading, cap, floor).0
+    }
+
+    /// [`Self::clearance_below`] and the number of outline points it sampled.
+    fn measure(
+        &self,
+        costmap: &Costmap,
+        p: Vec2,
+        heading: Vec2,
+        cap: f32,
+        floor: f32,
+    ) -> (f32, usize) {
         let g = costmap.geometry();
         // The distances themselves (cells), computed once per costmap update: the same
         // square roots as taking them here, without four per outline sample.
@@ -505,7 +561,7 @@ impl FootprintClearance {
                 - self.circumscribed
                 - std::f32::consts::FRAC_1_SQRT_2 * res;
             if lower >= cap {
-                return cap;
+                return (cap, 0);
             }
         }
         let dist = |x: i32, y: i32| -> f32 {
@@ -514,26 +570,42 @@ impl FootprintClearance {
         };
         let inv = 1.0 / res;
         let (fwd, left) = (heading * inv, heading.perp() * inv);
+        // Below this (metres) a point changes the result; NaN never skips.
+        let wanted = floor.min(cap);
         let mut least = f32::INFINITY;
-        for o in &self.outline {
-            let q = u + fwd * o.x + left * o.y;
-            // Bilinear interpolation between the four nearest cell centres.
-            let (qx, qy) = (q.x - 0.5, q.y - 0.5);
-            let (x0, y0) = (floor_i32(qx), floor_i32(qy));
-            if x0 < -1 || y0 < -1 || x0 >= w || y0 >= h {
-                continue;
+        let mut sampled = 0;
+        for &(first, c, r) in &self.groups {
+            let q = u + fwd * c.x + left * c.y;
+            let (gx, gy) = (floor_i32(q.x), floor_i32(q.y));
+            if gx >= 0 && gy >= 0 && gx < w && gy < h {
+                let bound = (d[(gy * w + gx) as usize] - r * inv - GROUP_BOUND_CELLS) * res;
+                if bound >= wanted.min(least * res) {
+                    continue;
+                }
             }
-            let (fx, fy) = (qx - x0 as f32, qy - y0 as f32);
-            let (a, b) = (dist(x0, y0), dist(x0 + 1, y0));
-            let (c, d) = (dist(x0, y0 + 1), dist(x0 + 1, y0 + 1));
-            let v = (a + (b - a) * fx) * (1.0 - fy) + (c + (d - c) * fx) * fy;
-            least = least.min(v);
+            let last = (first + CLEARANCE_GROUP).min(self.outline.len());
+            sampled += last - first;
+            for o in &self.outline[first..last] {
+                let q = u + fwd * o.x + left * o.y;
+                // Bilinear interpolation between the four nearest cell centres.
+                let (qx, qy) = (q.x - 0.5, q.y - 0.5);
+                let (x0, y0) = (floor_i32(qx), floor_i32(qy));
+                if x0 < -1 || y0 < -1 || x0 >= w || y0 >= h {
+                    continue;
+                }
+                let (fx, fy) = (qx - x0 as f32, qy - y0 as f32);
+                let (a, b) = (dist(x0, y0), dist(x0 + 1, y0));
+                let (c, d) = (dist(x0, y0 + 1), dist(x0 + 1, y0 + 1));
+                let v = (a + (b - a) * fx) * (1.0 - fy) + (c + (d - c) * fx) * fy;
+                least = least.min(v);
+            }
         }
-        if least.is_finite() {
+        let value = if least.is_finite() {
             (least * res).min(cap)
         } else {
             cap
-        }
+        };
+        (value, sampled)
     }
 }
 
@@ -826,7 +898,8 @@ pub fn rollout_beyond(
             collided = true;
             break;
         }
-        min_clearance = min_clearance.min(clearance.clearance_at(costmap, pos, heading, cap));
+        min_clearance =
+            min_clearance.min(clearance.clearance_below(costmap, pos, heading, cap, min_clearance));
         if lim.check_unknown {
             if !blind && checker.enters_unknown_beyond(pos, heading, start_unknown) {
                 blind = true;
@@ -1171,6 +1244,97 @@ mod tests {
             err_sum / n as f32 <= 0.005,
             "mean error {}",
             err_sum / n as f32
+        );
+    }
+
+    /// [`FootprintClearance::clearance_at`] sampling every outline point (as it did before
+    /// the groups' bounds).
+    fn clearance_every_point(
+        clear: &FootprintClearance,
+        costmap: &Costmap,
+        p: Vec2,
+        heading: Vec2,
+        cap: f32,
+    ) -> f32 {
+        let g = costmap.geometry();
+        let d = costmap.distances();
+        let (w, h) = (g.size.x as i32, g.size.y as i32);
+        let res = g.resolution;
+        let u = g.to_cell_units(p);
+        let (cx, cy) = (floor_i32(u.x), floor_i32(u.y));
+        if cx >= 0 && cy >= 0 && cx < w && cy < h {
+            let lower = d[(cy * w + cx) as usize] * res
+                - clear.circumscribed
+                - std::f32::consts::FRAC_1_SQRT_2 * res;
+            if lower >= cap {
+                return cap;
+            }
+        }
+        let dist = |x: i32, y: i32| d[(y.clamp(0, h - 1) * w + x.clamp(0, w - 1)) as usize];
+        let inv = 1.0 / res;
+        let (fwd, left) = (heading * inv, heading.perp() * inv);
+        let mut least = f32::INFINITY;
+        for o in &clear.outline {
+            let q = u + fwd * o.x + left * o.y;
+            let (qx, qy) = (q.x - 0.5, q.y - 0.5);
+            let (x0, y0) = (floor_i32(qx), floor_i32(qy));
+            if x0 < -1 || y0 < -1 || x0 >= w || y0 >= h {
+                continue;
+            }
+            let (fx, fy) = (qx - x0 as f32, qy - y0 as f32);
+            let (a, b) = (dist(x0, y0), dist(x0 + 1, y0));
+            let (c, d) = (dist(x0, y0 + 1), dist(x0 + 1, y0 + 1));
+            least = least.min((a + (b - a) * fx) * (1.0 - fy) + (c + (d - c) * fx) * fy);
+        }
+        if least.is_finite() {
+            (least * res).min(cap)
+        } else {
+            cap
+        }
+    }
+
+    /// The groups' bounds change no rollout's least clearance: for random poses (on and off
+    /// the window, near and far from the obstacles) and floors, `min(floor, clearance)` is
+    /// the same to the bit as sampling every outline point, and many groups are skipped.
+    #[test]
+    fn the_clearance_s_skipped_outline_groups_change_no_least_clearance() {
+        let scene = Scene::parse(SCENE, "test.ron").unwrap();
+        let grid =
+            OccupancyGrid::from_scene(&scene, Vec2::ZERO, OccupancyParams::default()).unwrap();
+        let costmap =
+            Costmap::from_grid(&grid, CostmapParams::default(), &ChairParams::default()).unwrap();
+        let res = costmap.geometry().resolution;
+        let clear = FootprintClearance::new(ChairParams::default().half_extents(), res);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
+        let (mut sampled, mut measured, mut total) = (0usize, 0usize, 0usize);
+        for _ in 0..20_000 {
+            let p = Vec2::new(rng.random_range(-3.5..3.5), rng.random_range(-3.5..3.5));
+            let h = Vec2::from_angle(rng.random_range(-3.2f32..3.2));
+            let cap = [0.3, 0.675, 2.0][rng.random_range(0..3)];
+            let every = clearance_every_point(&clear, &costmap, p, h, cap);
+            assert_eq!(
+                clear.clearance_at(&costmap, p, h, cap).to_bits(),
+                every.to_bits(),
+                "pose ({p}, {h}), cap {cap}"
+            );
+            let floor = rng.random_range(0.0..cap);
+            let (c, n) = clear.measure(&costmap, p, h, cap, floor);
+            assert_eq!(
+                floor.min(c).to_bits(),
+                floor.min(every).to_bits(),
+                "pose ({p}, {h}), cap {cap}, floor {floor}"
+            );
+            if n > 0 || every < cap {
+                measured += 1;
+                sampled += n;
+                total += clear.samples();
+            }
+        }
+        assert!(measured > 2000, "{measured}");
+        // At least a quarter of the points are skipped (about half, when this was written).
+        assert!(
+            sampled * 4 < total * 3,
+            "{sampled} of {total} outline points sampled"
         );
     }
 

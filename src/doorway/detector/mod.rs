@@ -150,17 +150,20 @@ fn prepare(
     let cols = cols.start.min(w)..cols.end.min(w);
     let mut depth = vec![f32::NAN; w * h];
     let mut any = false;
+    let (o, f) = (cam.origin, fwd);
     for v in 0..h {
         let row = v * w + cols.start..v * w + cols.end;
+        // Branch-free, so that the loop vectorises: the same depths as computing them only
+        // for the valid pixels.
         for ((d, p), s) in depth[row.clone()]
             .iter_mut()
             .zip(&cloud.points[row.clone()])
             .zip(&cloud.status[row])
         {
-            if *s == PixelStatus::Valid && p.is_finite() {
-                *d = (*p - cam.origin).dot(fwd);
-                any = true;
-            }
+            let valid = (*s == PixelStatus::Valid) & p.is_finite();
+            let t = (p.x - o.x) * f.x + (p.y - o.y) * f.y + (p.z - o.z) * f.z;
+            *d = if valid { t } else { f32::NAN };
+            any |= valid;
         }
     }
     if !any {
