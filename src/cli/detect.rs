@@ -101,9 +101,12 @@ fn survey(args: &DetectArgs) -> anyhow::Result<()> {
         seconds,
         ..SurveyParams::default()
     };
+    // The parameters file and robot preset apply to the survey's simulations as to the
+    // single-pose detection (they were ignored here: a survey of another camera or detector
+    // setting measured the defaults).
     let config = SimConfig {
         seed: args.seed,
-        ..SimConfig::default()
+        ..args.config.load()?.sim_config()
     };
     let t0 = Instant::now();
     let cases: Vec<DetectionCase> = scenes

@@ -369,6 +369,17 @@ fn detect_and_inspect_take_the_file() {
     ]);
     assert_eq!(code, 0, "{err}");
     assert_eq!(found(&out), 0, "{out}");
+    // The survey of scenes in the full simulation takes it too.
+    let surveyed = |extra: &[&str]| {
+        let mut args = vec!["detect", "--scenes", "scenes/open_doorway.ron", "--json"];
+        args.extend_from_slice(extra);
+        let (code, out, err) = blendchair(&args);
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+        v["all"]["found"].as_u64().unwrap()
+    };
+    assert_eq!(surveyed(&[]), 1);
+    assert_eq!(surveyed(&["--config", &wide]), 0);
     // inspect writes the grid of the file's window size.
     let big = write(
         dir.path(),
