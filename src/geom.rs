@@ -95,6 +95,21 @@ pub fn sampled_clearance(corners: &[Vec2], pose: Pose2, distance: impl Fn(Vec2) 
     best
 }
 
+/// A circle around `points`: the centre of their bounding box and the distance from it to
+/// the farthest of them (not the smallest circle; a bound for distance queries). The empty
+/// slice gives a NaN centre and radius 0.
+pub fn bounding_circle(points: &[Vec2]) -> (Vec2, f32) {
+    let (lo, hi) = points.iter().fold(
+        (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY)),
+        |(lo, hi), q| (lo.min(*q), hi.max(*q)),
+    );
+    let c = 0.5 * (lo + hi);
+    (
+        c,
+        points.iter().map(|q| q.distance(c)).fold(0.0f32, f32::max),
+    )
+}
+
 /// Parses `x,y,theta` (theta in degrees, as a person types it) into a pose.
 pub fn parse_pose_deg(s: &str) -> Result<Pose2, String> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();

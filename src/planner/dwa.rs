@@ -492,12 +492,7 @@ impl FootprintClearance {
             .step_by(CLEARANCE_GROUP)
             .map(|first| {
                 let pts = &outline[first..(first + CLEARANCE_GROUP).min(outline.len())];
-                let (lo, hi) = pts.iter().fold(
-                    (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY)),
-                    |(lo, hi), q| (lo.min(*q), hi.max(*q)),
-                );
-                let c = 0.5 * (lo + hi);
-                let r = pts.iter().map(|q| q.distance(c)).fold(0.0f32, f32::max);
+                let (c, r) = crate::geom::bounding_circle(pts);
                 (first, c, r)
             })
             .collect();
@@ -534,11 +529,12 @@ impl FootprintClearance {
         cap: f32,
         floor: f32,
     ) -> f32 {
-        self.measure(costmap, p, heading, cap, floor).0
+        self.measure::<true>(costmap, p, heading, cap, floor).0
     }
 
-    /// [`Self::clearance_below`] and the number of outline points it sampled.
-    fn measure(
+    /// [`Self::clearance_below`] and the number of outline points it sampled; without
+    /// `BOUNDS`, every outline point is sampled (the tests' reference).
+    fn measure<const BOUNDS: bool>(
         &self,
         costmap: &Costmap,
         p: Vec2,
@@ -577,7 +573,7 @@ impl FootprintClearance {
         for &(first, c, r) in &self.groups {
             let q = u + fwd * c.x + left * c.y;
             let (gx, gy) = (floor_i32(q.x), floor_i32(q.y));
-            if gx >= 0 && gy >= 0 && gx < w && gy < h {
+            if BOUNDS && gx >= 0 && gy >= 0 && gx < w && gy < h {
                 let bound = (d[(gy * w + gx) as usize] - r * inv - GROUP_BOUND_CELLS) * res;
                 if bound >= wanted.min(least * res) {
                     continue;
@@ -1247,52 +1243,6 @@ mod tests {
         );
     }
 
-    /// [`FootprintClearance::clearance_at`] sampling every outline point (as it did before
-    /// the groups' bounds).
-    fn clearance_every_point(
-        clear: &FootprintClearance,
-        costmap: &Costmap,
-        p: Vec2,
-        heading: Vec2,
-        cap: f32,
-    ) -> f32 {
-        let g = costmap.geometry();
-        let d = costmap.distances();
-        let (w, h) = (g.size.x as i32, g.size.y as i32);
-        let res = g.resolution;
-        let u = g.to_cell_units(p);
-        let (cx, cy) = (floor_i32(u.x), floor_i32(u.y));
-        if cx >= 0 && cy >= 0 && cx < w && cy < h {
-            let lower = d[(cy * w + cx) as usize] * res
-                - clear.circumscribed
-                - std::f32::consts::FRAC_1_SQRT_2 * res;
-            if lower >= cap {
-                return cap;
-            }
-        }
-        let dist = |x: i32, y: i32| d[(y.clamp(0, h - 1) * w + x.clamp(0, w - 1)) as usize];
-        let inv = 1.0 / res;
-        let (fwd, left) = (heading * inv, heading.perp() * inv);
-        let mut least = f32::INFINITY;
-        for o in &clear.outline {
-            let q = u + fwd * o.x + left * o.y;
-            let (qx, qy) = (q.x - 0.5, q.y - 0.5);
-            let (x0, y0) = (floor_i32(qx), floor_i32(qy));
-            if x0 < -1 || y0 < -1 || x0 >= w || y0 >= h {
-                continue;
-            }
-            let (fx, fy) = (qx - x0 as f32, qy - y0 as f32);
-            let (a, b) = (dist(x0, y0), dist(x0 + 1, y0));
-            let (c, d) = (dist(x0, y0 + 1), dist(x0 + 1, y0 + 1));
-            least = least.min((a + (b - a) * fx) * (1.0 - fy) + (c + (d - c) * fx) * fy);
-        }
-        if least.is_finite() {
-            (least * res).min(cap)
-        } else {
-            cap
-        }
-    }
-
     /// The groups' bounds change no rollout's least clearance: for random poses (on and off
     /// the window, near and far from the obstacles) and floors, `min(floor, clearance)` is
     /// the same to the bit as sampling every outline point, and many groups are skipped.
@@ -1311,14 +1261,14 @@ mod tests {
             let p = Vec2::new(rng.random_range(-3.5..3.5), rng.random_range(-3.5..3.5));
             let h = Vec2::from_angle(rng.random_range(-3.2f32..3.2));
             let cap = [0.3, 0.675, 2.0][rng.random_range(0..3)];
-            let every = clearance_every_point(&clear, &costmap, p, h, cap);
+            let every = clear.measure::<false>(&costmap, p, h, cap, cap).0;
             assert_eq!(
                 clear.clearance_at(&costmap, p, h, cap).to_bits(),
                 every.to_bits(),
                 "pose ({p}, {h}), cap {cap}"
             );
             let floor = rng.random_range(0.0..cap);
-            let (c, n) = clear.measure(&costmap, p, h, cap, floor);
+            let (c, n) = clear.measure::<true>(&costmap, p, h, cap, floor);
             assert_eq!(
                 floor.min(c).to_bits(),
                 floor.min(every).to_bits(),

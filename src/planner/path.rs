@@ -461,12 +461,7 @@ impl Polyline {
             .step_by(CHUNK_SEGMENTS)
             .map(|first| {
                 let pts = &points[first..=(first + CHUNK_SEGMENTS).min(segments)];
-                let (lo, hi) = pts.iter().fold(
-                    (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY)),
-                    |(lo, hi), q| (lo.min(*q), hi.max(*q)),
-                );
-                let c = 0.5 * (lo + hi);
-                let r = pts.iter().map(|q| q.distance(c)).fold(0.0f32, f32::max);
+                let (c, r) = crate::geom::bounding_circle(pts);
                 (first, c, r)
             })
             .collect();
