@@ -24,8 +24,9 @@ pub struct TrainArgs {
     pub seed: u64,
     /// The learning form: paper, total-variance, floored-paper, floored-total, signed,
     /// signed-semi, proximity, mirrored, mirrored-proximity, spread, proximity-spread,
-    /// mirrored-spread, mirrored-proximity-spread (default: the cross-validation winner, see
-    /// `blendchair cv`).
+    /// mirrored-spread, mirrored-proximity-spread, mirrored-log-spread,
+    /// mirrored-proximity-log-spread (default: the cross-validation winner, see `blendchair
+    /// cv`).
     #[arg(long, value_name = "FORM", default_value_t = Form::DEFAULT)]
     pub form: Form,
     /// Also fit demonstrations whose recording did not finish (by default they are skipped
@@ -118,5 +119,35 @@ fn into_anyhow(e: LearningError) -> anyhow::Error {
     match e {
         LearningError::Input(input) => anyhow::Error::new(input),
         other => anyhow::Error::new(other),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(clap::Parser)]
+    struct Cli {
+        #[command(flatten)]
+        args: TrainArgs,
+    }
+
+    #[test]
+    fn the_form_flag_s_help_names_every_form() {
+        use clap::CommandFactory;
+        let cmd = Cli::command();
+        let arg = cmd
+            .get_arguments()
+            .find(|a| a.get_id() == "form")
+            .expect("a --form flag");
+        let help = arg.get_help().expect("help text").to_string();
+        let help = help.replace("\n", " ");
+        for f in Form::ALL {
+            // Whole names only: `spread` is in `mirrored-spread` too.
+            assert!(
+                help.split([' ', ',', '(', ')', ':']).any(|w| w == f.name()),
+                "`{f}` is missing from the help: {help}"
+            );
+        }
     }
 }

@@ -31,7 +31,7 @@ use std::ops::RangeInclusive;
 use rayon::prelude::*;
 
 use super::demo::{self, Demo};
-use super::form::{FitSpace, Form, Representation};
+use super::form::{FitSpace, Form, Representation, SpreadScale};
 use super::gmm::{self, EmParams};
 use super::gmr::{CovarianceMode, Gmr};
 use super::signed::{self, SignedMixture};
@@ -140,7 +140,7 @@ struct FoldFits {
     /// 5-D fits, one per distinct signed fit of the forms (inputs, mirror images).
     signed: Vec<(FitSpace, SignedFits)>,
     /// 6-D spread fits, one per spread form.
-    spread: Vec<(FitSpace, SplitFits)>,
+    spread: Vec<((FitSpace, SpreadScale), SplitFits)>,
 }
 
 impl CvParams {
@@ -300,9 +300,10 @@ pub fn cross_validate(demos: &[Demo], params: &CvParams) -> Result<CvTable, Lear
                         .iter()
                         .map(|&form| {
                             let fit = form.spread_fit().expect("a spread form");
-                            let s6 = spread::fit_samples(&spreads, fit);
+                            let scale = form.spread_scale();
+                            let s6 = spread::fit_samples(&spreads, fit, scale);
                             Ok((
-                                fit,
+                                (fit, scale),
                                 fit_split(
                                     &s6,
                                     &form_em_params(form, &params.em),
@@ -432,7 +433,7 @@ fn score_fold(
                     (VarianceModel::signed(m, form)?, forms)
                 }
                 Representation::Spread => {
-                    let fit = form.spread_fit();
+                    let fit = form.spread_fit().map(|f| (f, form.spread_scale()));
                     let (_, (a, b)) = fits
                         .spread
                         .iter()
@@ -593,10 +594,15 @@ mod tests {
         };
         let t = cross_validate(&demos, &params).unwrap();
         assert_eq!(t.folds.len(), 3);
-        // Baseline, 12 rows of forms (4 split; signed and signed-semi share a fit and a row;
-        // proximity, mirrored, mirrored-proximity; the 4 spread forms) × 3 rules (K = 3,
-        // K = 2 — the repeated 3 is dropped — and BIC), 2 diagnostics.
-        assert_eq!(t.rows.len(), 1 + 12 * 3 + 2);
+        // Baseline, 14 rows of forms (4 split; signed and signed-semi share a fit and a row;
+        // proximity, mirrored, mirrored-proximity; the 4 linear and 2 log spread forms) × 3
+        // rules (K = 3, K = 2 — the repeated 3 is dropped — and BIC), 2 diagnostics.
+        assert_eq!(t.rows.len(), 1 + 14 * 3 + 2);
+        assert!(
+            t.rows
+                .iter()
+                .any(|r| r.name == "mirrored-proximity-log-spread, K=3")
+        );
         assert!(t.rows.iter().any(|r| r.name == "mirrored-proximity, K=3"));
         assert!(t.rows.iter().any(|r| r.name == "mirrored-spread, K=3"));
         assert!(t.rows.iter().any(|r| r.rule == "K=2"));

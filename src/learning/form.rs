@@ -24,6 +24,8 @@
 //! | [`Form::ProximitySpread`] | as `spread`, on the proximities 1/d | the same |
 //! | [`Form::MirroredSpread`] | as `spread`, on the demonstrations and their mirror images | the same |
 //! | [`Form::MirroredProximitySpread`] | as `proximity-spread`, with mirror images | the same |
+//! | [`Form::MirroredLogSpread`] | as `mirrored-spread`, on the spreads' logarithms (ln s_l, ln s_r) ([`SpreadScale::Log`]) | exp of GMR's conditional mean of (ln s_l, ln s_r) |
+//! | [`Form::MirroredProximityLogSpread`] | as `mirrored-log-spread`, on the proximities 1/d | the same |
 //!
 //! **Proximity.** Within one component the conditional variance of ω is constant, so σ
 //! changes only where components hand over, and in distances the places where the spread
@@ -106,6 +108,61 @@ pub const PROXIMITY_INPUT_RESOLUTION: [f64; 4] = [
     PROXIMITY_RESOLUTION,
     SPEED_RESOLUTION,
 ];
+
+/// The largest one-sided spread of ω a demonstration can show, rad/s: the chair's top
+/// angular speed (`ChairParams::default().max_angular_speed`, checked by a test).
+pub const SPREAD_CAP: f64 = 1.2;
+
+/// The resolution of a spread's logarithm ln s: the smallest step the demonstrator's
+/// resolution [`OMEGA_RESOLUTION`] makes in ln s anywhere on the spreads' range, which is at
+/// the widest spread (d(ln s) = δs / s, at s = [`SPREAD_CAP`]). It floors the log-spread
+/// forms' output variances as [`PROXIMITY_RESOLUTION`] floors the proximities': spreads that
+/// differ by less than a hand can resolve must not be told apart by a component.
+pub const LOG_SPREAD_RESOLUTION: f64 = OMEGA_RESOLUTION / SPREAD_CAP;
+
+/// How a spread form's GMM sees the two spreads (s_l, s_r).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum SpreadScale {
+    /// The spreads themselves (rad/s); σ is the conditional mean.
+    Linear,
+    /// Their logarithms ln s (s in rad/s, floored at [`OMEGA_RESOLUTION`] so always finite);
+    /// σ is the exponential of the conditional mean of ln s. A spread is a *scale*: positive,
+    /// ranging over more than an order of magnitude (0.05 rad/s beside a wall to ~1 rad/s in
+    /// the open), and changing by factors, not by amounts. On the log scale a component's
+    /// linear regression is a factor per metre (so no extrapolation can go below zero), and
+    /// the narrow spreads next to walls are as far from the open ones as they are in ratio —
+    /// on the linear scale the 0.05–0.2 rad/s near a wall all sit within a component's
+    /// noise of each other.
+    Log,
+}
+
+impl SpreadScale {
+    /// The GMM's coordinate for a spread `s` (rad/s, ≥ [`OMEGA_RESOLUTION`]).
+    #[inline]
+    pub fn apply(self, s: f64) -> f64 {
+        match self {
+            SpreadScale::Linear => s,
+            SpreadScale::Log => s.ln(),
+        }
+    }
+
+    /// The spread (rad/s) of the GMM's coordinate `y`.
+    #[inline]
+    pub fn invert(self, y: f64) -> f64 {
+        match self {
+            SpreadScale::Linear => y,
+            SpreadScale::Log => y.exp(),
+        }
+    }
+
+    /// The resolution that floors the outputs' variances on this scale.
+    pub fn resolution(self) -> f64 {
+        match self {
+            SpreadScale::Linear => OMEGA_RESOLUTION,
+            SpreadScale::Log => LOG_SPREAD_RESOLUTION,
+        }
+    }
+}
 
 /// The coordinates a signed form's GMM sees for the distance features.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -198,6 +255,10 @@ pub enum Form {
     MirroredSpread,
     /// [`Form::ProximitySpread`] fitted to the demonstrations and their mirror images.
     MirroredProximitySpread,
+    /// [`Form::MirroredSpread`] on the spreads' logarithms ([`SpreadScale::Log`]).
+    MirroredLogSpread,
+    /// [`Form::MirroredProximitySpread`] on the spreads' logarithms.
+    MirroredProximityLogSpread,
 }
 
 /// Which space a form's GMM lives in.
@@ -213,7 +274,7 @@ pub enum Representation {
 
 impl Form {
     /// Every form, in the order of the module docs' table.
-    pub const ALL: [Form; 13] = [
+    pub const ALL: [Form; 15] = [
         Form::Paper,
         Form::TotalVariance,
         Form::FlooredPaper,
@@ -227,6 +288,8 @@ impl Form {
         Form::ProximitySpread,
         Form::MirroredSpread,
         Form::MirroredProximitySpread,
+        Form::MirroredLogSpread,
+        Form::MirroredProximityLogSpread,
     ];
 
     /// The default form of `train` and of the library's [`crate::learning::train_model`]:
@@ -249,6 +312,8 @@ impl Form {
             Form::ProximitySpread => "proximity-spread",
             Form::MirroredSpread => "mirrored-spread",
             Form::MirroredProximitySpread => "mirrored-proximity-spread",
+            Form::MirroredLogSpread => "mirrored-log-spread",
+            Form::MirroredProximityLogSpread => "mirrored-proximity-log-spread",
         }
     }
 
@@ -261,7 +326,9 @@ impl Form {
             Form::Spread
             | Form::ProximitySpread
             | Form::MirroredSpread
-            | Form::MirroredProximitySpread => Representation::Spread,
+            | Form::MirroredProximitySpread
+            | Form::MirroredLogSpread
+            | Form::MirroredProximityLogSpread => Representation::Spread,
             _ => Representation::Signed,
         }
     }
@@ -285,9 +352,19 @@ impl Form {
             Form::ProximitySpread => (InputSpace::Proximity, false),
             Form::MirroredSpread => (InputSpace::Distance, true),
             Form::MirroredProximitySpread => (InputSpace::Proximity, true),
+            Form::MirroredLogSpread => (InputSpace::Distance, true),
+            Form::MirroredProximityLogSpread => (InputSpace::Proximity, true),
             _ => return None,
         };
         Some(FitSpace { inputs, mirrored })
+    }
+
+    /// How a spread form's GMM sees the spreads (another form: [`SpreadScale::Linear`], unused).
+    pub fn spread_scale(self) -> SpreadScale {
+        match self {
+            Form::MirroredLogSpread | Form::MirroredProximityLogSpread => SpreadScale::Log,
+            _ => SpreadScale::Linear,
+        }
     }
 
     /// The coordinates the form's GMM sees for the distance features (a split form: the
@@ -397,6 +474,28 @@ impl FromStr for Form {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_spread_cap_is_the_chair_s_top_angular_speed_and_the_log_scale_inverts() {
+        let top = crate::chair::ChairParams::default().max_angular_speed;
+        assert_eq!(SPREAD_CAP as f32, top);
+        for s in [OMEGA_RESOLUTION, 0.3, SPREAD_CAP] {
+            for scale in [SpreadScale::Linear, SpreadScale::Log] {
+                assert!((scale.invert(scale.apply(s)) - s).abs() < 1e-12);
+            }
+        }
+        // One resolution step at the widest spread is one log resolution.
+        let step = SpreadScale::Log.apply(SPREAD_CAP)
+            - SpreadScale::Log.apply(SPREAD_CAP - OMEGA_RESOLUTION);
+        assert!((step - LOG_SPREAD_RESOLUTION).abs() < 0.1 * LOG_SPREAD_RESOLUTION);
+        assert_eq!(Form::MirroredLogSpread.spread_scale(), SpreadScale::Log);
+        assert_eq!(Form::MirroredSpread.spread_scale(), SpreadScale::Linear);
+        assert_eq!(
+            Form::MirroredProximityLogSpread.inputs(),
+            InputSpace::Proximity
+        );
+        assert!(Form::MirroredLogSpread.mirrored());
+    }
 
     #[test]
     fn names_round_trip_and_readings_stay_in_their_representation() {

@@ -271,8 +271,11 @@ pub fn form_em_params(form: Form, params: &gmm::EmParams) -> gmm::EmParams {
         // are the distances).
         (form::Representation::Split, true) | (form::Representation::Spread, _) => {
             let mut p = params.clone();
+            // A split form's outputs and a linear spread form's are angular speeds; a
+            // log-spread form's are logarithms, floored at the log resolution.
+            let r = form.spread_scale().resolution();
             for j in OUTPUT_INDICES {
-                p.variance_floor[j] = form::OMEGA_RESOLUTION * form::OMEGA_RESOLUTION;
+                p.variance_floor[j] = r * r;
             }
             for (j, r) in INPUT_INDICES.iter().zip(form.inputs().resolutions()) {
                 p.variance_floor[*j] = r * r;
@@ -362,8 +365,11 @@ pub fn train_form_from(
         }
         form::Representation::Spread => {
             let fit = form.spread_fit().expect("a spread form has a spread fit");
-            let s6 =
-                spread::fit_samples(&spread::spread_samples(demos, spread::SPREAD_WINDOW_M), fit);
+            let s6 = spread::fit_samples(
+                &spread::spread_samples(demos, spread::SPREAD_WINDOW_M),
+                fit,
+                form.spread_scale(),
+            );
             let (fitted, bic_scores) = match components {
                 Components::Fixed(k) => {
                     let fitted = gmm::fit(&s6, &fixed(k))?;

@@ -200,7 +200,7 @@ impl ModelFile {
     /// The model file of a 6-D spread mixture read as spread form `form`.
     pub fn from_spread(gmm: &Gmm, form: Form, training: Option<TrainingInfo>) -> Self {
         Self {
-            feature_names: super::spread::feature_names(form.inputs())
+            feature_names: super::spread::feature_names(form.inputs(), form.spread_scale())
                 .iter()
                 .map(|s| s.to_string())
                 .collect(),
@@ -344,7 +344,7 @@ impl ModelFile {
         };
         let signed = form.representation() == Representation::Signed;
         let signed_names = super::signed::feature_names(form.inputs());
-        let spread_names = super::spread::feature_names(form.inputs());
+        let spread_names = super::spread::feature_names(form.inputs(), form.spread_scale());
         let (names, outputs, dim): (&[&str], &[usize], usize) = match form.representation() {
             Representation::Signed => (&signed_names, &[SIGNED_OUTPUT_INDEX], SIGNED_DIM),
             Representation::Split => (&FEATURE_NAMES, &OUTPUT_INDICES, DIM),

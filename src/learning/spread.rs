@@ -33,11 +33,19 @@
 //! the reflection swaps (d_l, s_l) with (d_r, s_r). A mirrored spread form also regresses
 //! over the fitted mixture *and its mirror image* ([`symmetrised`]): the model file holds
 //! the K fitted components, the controller queries those and their reflections.
+//!
+//! **The log scale** ([`SpreadScale::Log`], the `*-log-spread` forms). The GMM is fitted to
+//! (inputs, ln s_l, ln s_r) instead, with the outputs' variances floored at
+//! [`LOG_SPREAD_RESOLUTION`](super::form::LOG_SPREAD_RESOLUTION)², and σ is the exponential of
+//! GMR's conditional mean of ln s: a geometric rather than an arithmetic mean of the spreads
+//! at a place, so a component's linear regression narrows σ by a factor per metre (never
+//! below zero) and, on proximities, as exp(a − b/d): flat far from a wall, steep next to it.
+//! The density of ω it is scored by is the same split normal.
 
 use std::f64::consts::PI;
 
 use super::demo::Demo;
-use super::form::{FitSpace, InputSpace, OMEGA_RESOLUTION};
+use super::form::{FitSpace, InputSpace, OMEGA_RESOLUTION, SpreadScale};
 use super::gmm::{self, Gmm};
 use super::gmr::{CovarianceMode, Gmr, GmrOutput};
 use super::{LearningError, signed};
@@ -55,17 +63,18 @@ pub const SPREAD_WINDOW_M: f64 = 0.35;
 /// The names of the two outputs of a spread model file.
 pub const SPREAD_OUTPUT_NAMES: [&str; 2] = ["s_l", "s_r"];
 
-/// The names of the six dimensions of a spread model whose inputs are in `inputs`.
-pub fn feature_names(inputs: InputSpace) -> [&'static str; 6] {
+/// The names of the two outputs of a log-spread model file ([`SpreadScale::Log`]).
+pub const LOG_SPREAD_OUTPUT_NAMES: [&str; 2] = ["ln s_l", "ln s_r"];
+
+/// The names of the six dimensions of a spread model whose inputs are in `inputs` and
+/// whose spreads are on `scale`.
+pub fn feature_names(inputs: InputSpace, scale: SpreadScale) -> [&'static str; 6] {
     let i = inputs.names();
-    [
-        i[0],
-        i[1],
-        i[2],
-        i[3],
-        SPREAD_OUTPUT_NAMES[0],
-        SPREAD_OUTPUT_NAMES[1],
-    ]
+    let o = match scale {
+        SpreadScale::Linear => SPREAD_OUTPUT_NAMES,
+        SpreadScale::Log => LOG_SPREAD_OUTPUT_NAMES,
+    };
+    [i[0], i[1], i[2], i[3], o[0], o[1]]
 }
 
 /// The spread samples (d_l, d_f, d_r, v_x, s_l, s_r) of every row of `demos`, in the order
@@ -136,9 +145,12 @@ pub fn spread_samples(demos: &[Demo], window_m: f64) -> Vec<gmm::Sample> {
 }
 
 /// The 6-D samples a spread fit `fit` is fitted to: the spread `samples` (and, when
-/// mirrored, their mirror images after them) with the inputs mapped into the fit's space.
-pub fn fit_samples(samples: &[gmm::Sample], fit: FitSpace) -> Vec<gmm::Sample> {
-    signed::fit_space_samples(samples, fit).collect()
+/// mirrored, their mirror images after them) with the inputs mapped into the fit's space
+/// and the spreads onto `scale`.
+pub fn fit_samples(samples: &[gmm::Sample], fit: FitSpace, scale: SpreadScale) -> Vec<gmm::Sample> {
+    signed::fit_space_samples(samples, fit)
+        .map(|s| [s[0], s[1], s[2], s[3], scale.apply(s[4]), scale.apply(s[5])])
+        .collect()
 }
 
 /// The mixture together with its mirror image: each component and its reflection
@@ -172,12 +184,20 @@ pub struct SpreadGmr {
     fitted_k: usize,
     /// The coordinates of the mixture's inputs: every query is mapped into them first.
     inputs: InputSpace,
+    /// The scale of the mixture's spreads: every answer is mapped back from it.
+    scale: SpreadScale,
 }
 
 impl SpreadGmr {
-    /// Precomputes the regression of a 6-D spread mixture whose inputs are in `inputs`;
-    /// with `mirrored`, of the mixture and its mirror image ([`symmetrised`]).
-    pub fn new(gmm: &Gmm, inputs: InputSpace, mirrored: bool) -> Result<Self, LearningError> {
+    /// Precomputes the regression of a 6-D spread mixture whose inputs are in `inputs` and
+    /// spreads on `scale`; with `mirrored`, of the mixture and its mirror image
+    /// ([`symmetrised`]).
+    pub fn new(
+        gmm: &Gmm,
+        inputs: InputSpace,
+        mirrored: bool,
+        scale: SpreadScale,
+    ) -> Result<Self, LearningError> {
         let gmr = if mirrored {
             Gmr::new(&symmetrised(gmm)?, CovarianceMode::Paper)?
         } else {
@@ -187,6 +207,7 @@ impl SpreadGmr {
             gmr,
             fitted_k: gmm.priors().iter().filter(|p| **p > 0.0).count(),
             inputs,
+            scale,
         })
     }
 
@@ -206,11 +227,13 @@ impl SpreadGmr {
     }
 
     /// (σ_l, σ_r) at the features `x` = (d_l, d_f, d_r, v_x): GMR's conditional mean of
-    /// (s_l, s_r), floored at [`OMEGA_RESOLUTION`]. A non-finite input gets the marginal mean.
+    /// (s_l, s_r) — on the log scale, the exponential of that of (ln s_l, ln s_r) — floored
+    /// at [`OMEGA_RESOLUTION`]. A non-finite input gets the marginal mean.
     #[inline]
     pub fn sigma(&self, x: [f64; 4]) -> [f64; 2] {
         let p = self.gmr.predict(self.inputs.apply(x));
-        p.mean.map(|m| {
+        p.mean.map(|y| {
+            let m = self.scale.invert(y);
             if m.is_finite() {
                 m.max(OMEGA_RESOLUTION)
             } else {
@@ -364,7 +387,7 @@ mod tests {
             })
             .collect();
         let g = gmm::fit(&data, &gmm::EmParams::default()).unwrap();
-        let m = SpreadGmr::new(&g, InputSpace::Distance, true).unwrap();
+        let m = SpreadGmr::new(&g, InputSpace::Distance, true, SpreadScale::Linear).unwrap();
         assert_eq!((m.k(), m.queried_components()), (g.k(), 2 * g.k()));
         for x in [[0.3, 3.0, 1.5, 0.3], [0.2, 1.0, 0.9, 0.5]] {
             let a = m.sigma(x);
@@ -386,7 +409,7 @@ mod tests {
             inputs: InputSpace::Distance,
             mirrored: true,
         };
-        let f = fit_samples(&s, fit);
+        let f = fit_samples(&s, fit, SpreadScale::Linear);
         assert_eq!(f, vec![s[0], [1.0, 3.0, 0.2, 0.4, 0.3, 0.1]]);
         let p = fit_samples(
             &s,
@@ -394,7 +417,9 @@ mod tests {
                 inputs: InputSpace::Proximity,
                 mirrored: false,
             },
+            SpreadScale::Log,
         );
         assert_eq!(p[0][0], 5.0);
+        assert_eq!(&p[0][4..], &[0.1f64.ln(), 0.3f64.ln()]);
     }
 }

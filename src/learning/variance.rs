@@ -76,7 +76,7 @@ impl VarianceModel {
             )));
         }
         Ok(VarianceModel::Spread {
-            gmr: SpreadGmr::new(gmm, form.inputs(), form.mirrored())?,
+            gmr: SpreadGmr::new(gmm, form.inputs(), form.mirrored(), form.spread_scale())?,
             form,
         })
     }
