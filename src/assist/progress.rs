@@ -50,9 +50,14 @@ pub struct StuckParams {
     /// Standing without progress this long backs the chair up first, s (before
     /// `after_s`, so the back-up comes before "stuck").
     pub backup_after_s: f32,
-    /// How far one back-up reverses, m (about a third of the chair's length: room to
-    /// realign for a doorway met at an angle).
+    /// How far one back-up reverses at most, m (about a third of the chair's length: room
+    /// to realign for a doorway met at an angle).
     pub backup_distance_m: f32,
+    /// The shortest back-up worth making, m: where the full distance is not clear the
+    /// chair reverses the longest clear distance in steps of this, down to it (two
+    /// costmap cells: less does not change which rollouts are open). Equal to
+    /// `backup_distance_m`: all or nothing, as before stop 43.
+    pub backup_min_m: f32,
     /// The back-up's speed, m/s (the planner's slow creep).
     pub backup_speed: f32,
     /// Back-ups per assistance request before "stuck" stands (0: never back up).
@@ -69,6 +74,7 @@ impl Default for StuckParams {
             heading_weight_m: 0.5,
             backup_after_s: 1.5,
             backup_distance_m: 0.3,
+            backup_min_m: 0.1,
             backup_speed: 0.1,
             max_backups: 2,
         }
@@ -139,8 +145,8 @@ impl ProgressWatch {
 /// The back-ups made in this request, and the one under way (see the module docs).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct BackUps {
-    /// Where the back-up under way started.
-    from: Option<Pose2>,
+    /// Where the back-up under way started, and how far it goes, m.
+    from: Option<(Pose2, f32)>,
     used: u32,
 }
 
@@ -163,8 +169,10 @@ impl BackUps {
     /// One control cycle: the reverse speed target while backing up, `None` otherwise.
     /// `stalled_s` is the watch's time without progress ([`ProgressWatch::stalled_s`]),
     /// `standing` whether the chair is (nearly) still, and `clear(d)` whether reversing
-    /// `d` metres from `pose` is clear. A back-up under way ends once it has gone
-    /// `backup_distance_m`, or when what remains of it is no longer clear.
+    /// `d` metres from `pose` is clear. A back-up goes the longest clear distance of
+    /// `backup_distance_m`, less `backup_min_m` at a time, down to `backup_min_m`; one
+    /// under way ends once it has gone that far, or when what remains of it is no longer
+    /// clear.
     pub fn step(
         &mut self,
         pose: Pose2,
@@ -173,8 +181,8 @@ impl BackUps {
         p: &StuckParams,
         clear: impl Fn(f32) -> bool,
     ) -> Option<f32> {
-        if let Some(from) = self.from {
-            let remaining = p.backup_distance_m - from.position().distance(pose.position());
+        if let Some((from, distance)) = self.from {
+            let remaining = distance - from.position().distance(pose.position());
             if remaining <= 0.0 || !clear(remaining) {
                 self.from = None;
                 return None;
@@ -182,10 +190,21 @@ impl BackUps {
             return Some(-p.backup_speed);
         }
         let due = standing && stalled_s >= p.backup_after_s && self.used < p.max_backups;
-        if due && clear(p.backup_distance_m) {
-            self.used += 1;
-            self.from = Some(pose);
-            return Some(-p.backup_speed);
+        if !due {
+            return None;
+        }
+        let (full, step) = (p.backup_distance_m, p.backup_min_m);
+        let mut d = full;
+        while d >= step - 1e-6 {
+            if clear(d) {
+                self.used += 1;
+                self.from = Some((pose, d));
+                return Some(-p.backup_speed);
+            }
+            if step <= 0.0 {
+                break;
+            }
+            d -= step;
         }
         None
     }
@@ -279,6 +298,47 @@ mod tests {
         assert_eq!(b.step(here, 5.0, true, &p, |_| true), None);
         b.reset();
         assert!(b.step(here, 5.0, true, &p, |_| true).is_some());
+    }
+
+    #[test]
+    fn where_the_full_back_up_is_not_clear_the_chair_reverses_the_longest_clear_distance() {
+        let p = StuckParams::default();
+        assert!(p.backup_min_m < p.backup_distance_m);
+        let run = |clear_to: f32| {
+            let mut b = BackUps::default();
+            let mut x = 0.0f32;
+            let mut cycles = 0;
+            // Clear as far back as `clear_to` from the start (x = 0), nothing beyond.
+            while let Some(v) = b.step(Pose2::new(x, 0.0, 0.0), 5.0, true, &p, |d| {
+                -x + d <= clear_to + 1e-4
+            }) {
+                x += v * 0.05;
+                cycles += 1;
+                assert!(cycles < 1000, "the back-up never ended");
+            }
+            (-x, b.used())
+        };
+        // The full distance where it is clear.
+        let (went, used) = run(1.0);
+        assert!((went - p.backup_distance_m).abs() <= 0.006, "{went}");
+        assert_eq!(used, 1);
+        // Clear to 0.25 m: the longest clear step down from 0.3 m, 0.2 m.
+        let (went, used) = run(0.25);
+        let want = p.backup_distance_m - p.backup_min_m;
+        assert!((went - want).abs() <= 0.006, "{went} vs {want}");
+        assert_eq!(used, 1);
+        // Less than the shortest back-up clear: none.
+        assert_eq!(run(0.5 * p.backup_min_m), (0.0, 0));
+        // All or nothing when the shortest is the full distance (before stop 43).
+        let strict = StuckParams {
+            backup_min_m: p.backup_distance_m,
+            ..p
+        };
+        let mut b = BackUps::default();
+        assert_eq!(
+            b.step(Pose2::new(0.0, 0.0, 0.0), 5.0, true, &strict, |d| d <= 0.25),
+            None
+        );
     }
 
     #[test]

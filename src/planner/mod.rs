@@ -47,7 +47,9 @@
 //!
 //! A goal beyond the rolling window (the doorway goal is 1 m past a door seen up to 4 m
 //! away; the window reaches 3 m) is planned to through the window's edge, as if the
-//! space beyond were unknown; the window catches up with it as the chair drives.
+//! space beyond were unknown; the window catches up with it as the chair drives. So is a
+//! goal on the window whose approach line runs off it: a side door past the window's edge
+//! ([`path::NavField::compute_near`]).
 //!
 //! ```
 //! use blendchair::chair::ChairParams;
@@ -72,6 +74,10 @@ pub mod params;
 pub mod path;
 
 pub use params::{PlannerParams, SideClearance, SideLine, UnknownSweepParams};
+
+/// How far inside the back-up strip's boundary a cell centre must lie to count as in it, m:
+/// float rounding, not a distance (a centre on the boundary is on neither side of it).
+const BOUNDARY_M: f32 = 1e-4;
 
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
@@ -271,20 +277,46 @@ impl LocalPlanner {
         }) {
             return false;
         }
-        let half = self.padded_half_extents();
-        let (nx, ny) = (
-            ((distance / step).ceil() as usize).max(1),
-            ((2.0 * half.y / step).ceil() as usize).max(1),
+        // The strip the body sweeps: from the rear edge back by `distance`, the body's width.
+        // Its cells are judged as the perception's footprint clearing judges the chair's
+        // own (a cell whose centre lies in the strip), so the cells the chair stood on and
+        // drove over count as observed; a cell that only straddles the strip's edge holds
+        // at most half a cell (2.5 cm) of it, inside the padding the lethal check above
+        // already uses.
+        let half = self.chair.half_extents();
+        let g = costmap.geometry();
+        let (x_lo, x_hi) = (-half.x - distance, -half.x);
+        let corners = [
+            Vec2::new(x_lo, -half.y),
+            Vec2::new(x_lo, half.y),
+            Vec2::new(x_hi, -half.y),
+            Vec2::new(x_hi, half.y),
+        ]
+        .map(|c| g.to_cell_units(pose.transform_point(c)));
+        let lo = corners
+            .iter()
+            .fold(Vec2::splat(f32::INFINITY), |a, c| a.min(*c));
+        let hi = corners
+            .iter()
+            .fold(Vec2::splat(f32::NEG_INFINITY), |a, c| a.max(*c));
+        if lo.x < 0.0 || lo.y < 0.0 || hi.x > g.size.x as f32 || hi.y > g.size.y as f32 {
+            // The strip leaves the window: nothing is known there.
+            return false;
+        }
+        let (x0, y0) = (lo.x.floor() as u32, lo.y.floor() as u32);
+        let (x1, y1) = (
+            (hi.x.ceil() as u32).min(g.size.x),
+            (hi.y.ceil() as u32).min(g.size.y),
         );
-        (0..=nx).all(|i| {
-            (0..=ny).all(|j| {
-                let local = Vec2::new(
-                    -half.x - distance * i as f32 / nx as f32,
-                    -half.y + 2.0 * half.y * j as f32 / ny as f32,
-                );
-                costmap
-                    .cost_at(pose.transform_point(local))
-                    .is_some_and(|c| c != crate::perception::costmap::NO_INFORMATION)
+        (y0..y1).all(|y| {
+            (x0..x1).all(|x| {
+                let c = glam::UVec2::new(x, y);
+                let local = pose.inverse_transform_point(g.cell_center(c));
+                // A centre on the strip's boundary (to rounding) is not inside it: the
+                // footprint clearing's own test may have rounded it out.
+                let inside = (x_lo + BOUNDARY_M..=x_hi - BOUNDARY_M).contains(&local.x)
+                    && local.y.abs() <= half.y - BOUNDARY_M;
+                !inside || costmap.cost(c) != crate::perception::costmap::NO_INFORMATION
             })
         })
     }

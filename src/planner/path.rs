@@ -9,7 +9,9 @@
 //! there); unknown cells cost `1 + unknown_penalty` per metre. A goal beyond the window is
 //! reached through the window's edge: each passable edge cell is seeded with its straight
 //! line distance to the goal at the unknown-space rate, as if the space beyond were
-//! unknown.
+//! unknown. A goal on the window whose final approach line leaves it (a side door past the
+//! window's edge) is reached through the edge the same way, to where the line leaves
+//! ([`NavField::compute_near`]).
 //!
 //! A final approach line along the goal heading is seeded as well (see
 //! [`FieldParams::approach_length`]), so the path arrives along the goal heading.
@@ -84,11 +86,98 @@ impl NavField {
     /// stay infinite. A planner whose rollouts reach `r` metres needs a margin of about
     /// `r` times the highest step factor. If the chair's cell is impassable the whole
     /// window is computed.
+    ///
+    /// **A doorway whose way in lies off the window** (issue 13, `corridor-19-0137`): when
+    /// the goal is on the window but its final approach line leaves it — the goal in the
+    /// unknown room beyond a side door whose opening lies past the window's edge — the way
+    /// in is beyond the window, which is unknown space. Every passable edge cell is then
+    /// also offered the approach line's value where it leaves the window plus the
+    /// unknown-space rate for the straight line to there, as a goal beyond the window is
+    /// reached (where that could lower the chair's value: the way from an edge cell to the
+    /// chair costs at least its length), and the field is run again. Without it the only way
+    /// to such a goal ran through unknown cells on the window — behind the chair, through the
+    /// corridor's unobserved wall — and the chair, which cannot follow it, stood until
+    /// "stuck". An approach line that stays on the window (the door in view, open or
+    /// blocked) is unchanged: nothing reaches the goal but through the door.
     pub fn compute_near(
         costmap: &Costmap,
         goal: Pose2,
         fp: &FieldParams,
         near: Option<(Vec2, f32)>,
+    ) -> Result<Self, FieldError> {
+        let first = Self::compute_seeded(costmap, goal, fp, near, &[])?;
+        let geom = first.geom;
+        let Some(goal_cell) = geom.cell_of(goal.position()) else {
+            return Ok(first);
+        };
+        // Where the approach line leaves the window, if it does while passable (the seeding
+        // loop of `compute_seeded`, with the same steps).
+        let costs = costmap.costs();
+        let passable = |c: UVec2| {
+            step_factor(costs[geom.index(c)], fp.cost_weight, fp.unknown_penalty).is_some()
+        };
+        let back = -goal.forward();
+        let step = geom.resolution * 0.5;
+        let n = (fp.approach_length / step).floor() as usize;
+        let mut exit = None;
+        for k in 1..=n {
+            let s = k as f32 * step;
+            let q = goal.position() + back * s;
+            match geom.cell_of(q) {
+                None => {
+                    exit = Some((q, s));
+                    break;
+                }
+                Some(c) if !passable(c) => break,
+                Some(_) => {}
+            }
+        }
+        let Some((exit, s)) = exit else {
+            return Ok(first);
+        };
+        let goal_value = first.values[geom.index(goal_cell)];
+        let at_exit = goal_value + s * fp.approach_rate;
+        let rate = 1.0 + fp.unknown_penalty;
+        let chair = near.map(|(p, _)| (p, first.value_at(p)));
+        let (w, h) = (geom.size.x, geom.size.y);
+        let mut extra: Vec<(u32, f32)> = Vec::new();
+        let mut offer = |c: UVec2| {
+            if !passable(c) {
+                return;
+            }
+            let i = geom.index(c);
+            let pa = geom.cell_center(c);
+            let u = at_exit + rate * pa.distance(exit);
+            // Only where it could lower the chair's value, and by more than a cell's step
+            // (so rounding never re-runs the field).
+            let bound = chair.map_or(f32::INFINITY, |(p, v)| v - pa.distance(p));
+            if u < bound && u + geom.resolution < first.values[i] {
+                extra.push((i as u32, u));
+            }
+        };
+        for x in 0..w {
+            offer(UVec2::new(x, 0));
+            offer(UVec2::new(x, h - 1));
+        }
+        for y in 1..h.saturating_sub(1) {
+            offer(UVec2::new(0, y));
+            offer(UVec2::new(w - 1, y));
+        }
+        if extra.is_empty() {
+            return Ok(first);
+        }
+        Self::compute_seeded(costmap, goal, fp, near, &extra)
+    }
+
+    /// The field from the goal, with the edge cells `extra` (index, cost-to-go) seeded too
+    /// when the goal is on the window; [`Self::compute_near`] without the way in from
+    /// beyond the window.
+    fn compute_seeded(
+        costmap: &Costmap,
+        goal: Pose2,
+        fp: &FieldParams,
+        near: Option<(Vec2, f32)>,
+        extra: &[(u32, f32)],
     ) -> Result<Self, FieldError> {
         let (cost_weight, unknown_penalty) = (fp.cost_weight, fp.unknown_penalty);
         let goal_pose = goal;
@@ -104,6 +193,30 @@ impl NavField {
         let mut heap: Vec<(Reverse<u32>, u32)> = Vec::new();
         let goal_cell = geom.cell_of(goal);
         let (w, h) = (geom.size.x as i32, geom.size.y as i32);
+        let outside = 1.0 + unknown_penalty;
+        // Every passable edge cell, seeded with its straight-line distance to the goal at the
+        // unknown-space rate: the space beyond the window is unknown space.
+        let seed_edges = |values: &mut Vec<f32>, heap: &mut Vec<(Reverse<u32>, u32)>| {
+            let mut seed = |x: i32, y: i32| {
+                let c = UVec2::new(x as u32, y as u32);
+                let i = geom.index(c);
+                if factors[i].is_finite() {
+                    let v = goal.distance(geom.cell_center(c)) * outside;
+                    if v < values[i] {
+                        values[i] = v;
+                        heap.push((Reverse(v.to_bits()), i as u32));
+                    }
+                }
+            };
+            for x in 0..w {
+                seed(x, 0);
+                seed(x, h - 1);
+            }
+            for y in 0..h {
+                seed(0, y);
+                seed(w - 1, y);
+            }
+        };
         match goal_cell {
             Some(c) => {
                 let i = geom.index(c);
@@ -132,28 +245,17 @@ impl NavField {
                         heap.push((Reverse(v.to_bits()), j as u32));
                     }
                 }
+                // The way in from beyond the window ([`Self::compute_near`]).
+                for &(i, v) in extra {
+                    let i = i as usize;
+                    if v < values[i] {
+                        values[i] = v;
+                        heap.push((Reverse(v.to_bits()), i as u32));
+                    }
+                }
             }
             None => {
-                let outside = 1.0 + unknown_penalty;
-                let mut seed = |x: i32, y: i32| {
-                    let c = UVec2::new(x as u32, y as u32);
-                    let i = geom.index(c);
-                    if factors[i].is_finite() {
-                        let v = goal.distance(geom.cell_center(c)) * outside;
-                        if v < values[i] {
-                            values[i] = v;
-                            heap.push((Reverse(v.to_bits()), i as u32));
-                        }
-                    }
-                };
-                for x in 0..w {
-                    seed(x, 0);
-                    seed(x, h - 1);
-                }
-                for y in 0..h {
-                    seed(0, y);
-                    seed(w - 1, y);
-                }
+                seed_edges(&mut values, &mut heap);
                 if heap.is_empty() {
                     return Err(FieldError::NoEntry);
                 }
@@ -574,6 +676,53 @@ mod tests {
         // 1.975 m of free space to the window's west edge cell (x = −2.975), then 2.025 m
         // of "unknown" beyond at 1.5 per metre.
         assert!((v - (1.975 + 2.025 * 1.5)).abs() < 0.02, "{v}");
+    }
+
+    #[test]
+    fn a_goal_whose_approach_line_leaves_the_window_is_reached_beyond_its_edge() {
+        // A wall across the whole window (and past it) between the chair and the goal. The
+        // goal faces west, 1.45 m from the window's east edge: its 2 m approach line, back
+        // east, leaves the window — the way in is beyond it.
+        let cm = costmap(
+            r#"(version: 1, name: "t", walls: [(from: (-6.0, 0.5), to: (6.0, 0.5))],
+            start: (x: 0.0, y: -1.5, theta_deg: 0.0))"#,
+        );
+        let goal = Pose2::new(1.525, 1.525, std::f32::consts::PI);
+        let chair = Vec2::new(0.025, -1.475);
+        let with = |approach_length: f32| FieldParams {
+            approach_length,
+            ..FREE
+        };
+        // An approach line that ends on the window: no way from the chair.
+        let short = NavField::compute_near(&cm, goal, &with(1.0), None).unwrap();
+        assert!(short.value_at(chair).is_infinite());
+        for near in [None, Some((chair, 3.0))] {
+            let f = NavField::compute_near(&cm, goal, &with(2.0), near).unwrap();
+            let v = f.value_at(chair);
+            // To the east edge (2.95 m), along the outside to where the line leaves (at 1.5
+            // per metre, past the wall's inflation), and back along the line (1.45 m at 1).
+            let least = 2.95 + 1.5 * 0.5 + 1.45;
+            assert!(v.is_finite() && v > least, "{near:?}: {v}");
+            assert!(v < 2.0 * 2.95 + 1.5 * 4.0 + 1.5, "{near:?}: {v}");
+            // The path leads out to an edge, not through the wall. (Its last point is the
+            // goal itself.)
+            let path = f.path_from(chair, 3).unwrap();
+            assert!(path.iter().any(|q| q.x > 2.9), "{path:?}");
+            let cells = &path[..path.len() - 1];
+            assert!(
+                cells.iter().all(|q| q.y < 0.3),
+                "through the wall: {path:?}"
+            );
+        }
+        // The same goal with its line blocked on the window (a box in the doorway, as it
+        // were): no way in from beyond.
+        let blocked = costmap(
+            r#"(version: 1, name: "t", walls: [(from: (-6.0, 0.5), to: (6.0, 0.5)),
+            (from: (2.5, 0.5), to: (2.5, 2.9))],
+            start: (x: 0.0, y: -1.5, theta_deg: 0.0))"#,
+        );
+        let f = NavField::compute_near(&blocked, goal, &with(2.0), None).unwrap();
+        assert!(f.value_at(chair).is_infinite());
     }
 
     #[test]

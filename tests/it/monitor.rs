@@ -758,31 +758,40 @@ fn planner_only_19(
 
 /// `corridor-19-0137` (issue 13, planner only): a 0.96 m door in the right wall of a 1.66 m
 /// corridor, 3.1 m ahead. With the rolling map centred on the chair, half the opening lay
-/// past the 6 m window's edge; the planner's field routed through unknown cells behind the
-/// chair, which held (0, 0) until "stuck" at 5.1 s (the default, 0). The window moved
-/// toward the goal (`OccupancyParams::lookahead_m: 1.5`, an option) holds the whole door,
-/// and the chair drives through it.
+/// past the 6 m window's edge, the goal on the window in the unknown room beyond; the
+/// planner's field routed through unknown cells behind the chair — through the corridor's
+/// unobserved wall — and the chair held (0, 0) until "stuck" at 5.1 s. The field now reaches
+/// a goal on the window through the window's edge too (stop 43,
+/// `planner::path::NavField::compute_near`), and the chair drives through with the map
+/// centred (the default), as it does with the window moved toward the goal
+/// (`OccupancyParams::lookahead_m: 1.5`, an option, with the standing cells exempted).
 #[test]
-fn a_door_past_the_edge_of_a_chair_centred_map_is_reached_with_the_map_looking_ahead() {
-    let run = |lookahead_m: f32| {
-        let mut config = blendchair::config::Config::default();
-        config.perception.occupancy.lookahead_m = lookahead_m;
-        planner_only_19(
-            blendchair::scene::generate::Family::Corridor,
-            137,
-            (5.093492, 11.36224, -8.684643),
-            16285338745149850794,
-            config,
-            |a| a.planner.unknown_sweep.exempt_standing_cells = true,
-        )
-    };
+fn a_door_past_the_edge_of_a_chair_centred_map_is_reached_through_the_window_s_edge() {
     let default = blendchair::perception::OccupancyParams::default().lookahead_m;
     assert_eq!(default, 0.0);
-    let ahead = run(1.5);
+    let centred = planner_only_19(
+        blendchair::scene::generate::Family::Corridor,
+        137,
+        (5.093492, 11.36224, -8.684643),
+        16285338745149850794,
+        blendchair::config::Config::default(),
+        |_| {},
+    );
+    assert!(
+        centred.success && centred.collisions == 0,
+        "centred: {centred:?}"
+    );
+    let mut config = blendchair::config::Config::default();
+    config.perception.occupancy.lookahead_m = 1.5;
+    let ahead = planner_only_19(
+        blendchair::scene::generate::Family::Corridor,
+        137,
+        (5.093492, 11.36224, -8.684643),
+        16285338745149850794,
+        config,
+        |a| a.planner.unknown_sweep.exempt_standing_cells = true,
+    );
     assert!(ahead.success && ahead.collisions == 0, "{ahead:?}");
-    let centred = run(default);
-    assert!(!centred.success, "centred: {centred:?}");
-    assert_eq!(centred.failure, Some(Failure::Stuck), "{centred:?}");
 }
 
 /// `corridor-19-0025` (issue 13, planner only): the chair's padded footprint reached an

@@ -524,6 +524,20 @@ fn backing_up_is_clear_only_over_observed_floor_short_of_the_wall() {
     let unseen = Costmap::from_grid(&blank, CostmapParams::default(), &chair).unwrap();
     planner.plan(&unseen, start, (0.0, 0.0), goal);
     assert!(!planner.reverse_is_clear(&unseen, start, 0.3));
+    // Only the cells the chair stood on observed (the perception's footprint clearing: a
+    // cell whose centre lies under the chair), and the chair 0.2 m further on: backing up
+    // onto them is clear — they are judged the same way — and past them it is not. (Stop
+    // 43; the check sampled the padded strip's edges before, in cells never cleared.)
+    let mut stood = OccupancyGrid::new(OccupancyParams::default(), start.position()).unwrap();
+    // Cleared over a second of ticks, as the perception clears where the chair stands.
+    for _ in 0..20 {
+        stood.clear_footprint(start, chair.half_extents());
+    }
+    let stood = Costmap::from_grid(&stood, CostmapParams::default(), &chair).unwrap();
+    let on = Pose2::new(start.x, start.y + 0.2, start.theta);
+    planner.plan(&stood, on, (0.0, 0.0), goal);
+    assert!(planner.reverse_is_clear(&stood, on, 0.19));
+    assert!(!planner.reverse_is_clear(&stood, on, 0.3));
 }
 
 /// The planner scores each target's end before it checks the way there, and skips the
