@@ -666,6 +666,7 @@ fn validate_monitor(m: &MonitorParams, s: &StuckParams) -> Result<(), (String, S
             ("stuck.after_s", s.after_s),
             ("stuck.backup_after_s", s.backup_after_s),
             ("stuck.backup_speed", s.backup_speed),
+            ("stuck.backup_min_m", s.backup_min_m),
         ],
     )?;
     if m.step_s > m.horizon_s || m.stop_within_s > m.horizon_s {
@@ -695,7 +696,6 @@ fn validate_monitor(m: &MonitorParams, s: &StuckParams) -> Result<(), (String, S
             ("stuck.final_approach_m", s.final_approach_m),
             ("stuck.heading_weight_m", s.heading_weight_m),
             ("stuck.backup_distance_m", s.backup_distance_m),
-            ("stuck.backup_min_m", s.backup_min_m),
         ],
     )?;
     if s.backup_min_m > s.backup_distance_m {
@@ -956,6 +956,19 @@ mod tests {
             let text = format!("(assist: (monitor_params: ({field}: -1.0)))");
             let e = Config::parse(&text, "t.ron").unwrap_err();
             assert!(format!("{e:?}").contains(field), "{field}: {e:?}");
+        }
+    }
+
+    #[test]
+    fn the_shortest_back_up_is_positive_and_at_most_the_back_up_distance() {
+        for bad in ["0.0", "-0.1", "0.31", "1e9"] {
+            let text = format!("(assist: (stuck: (backup_min_m: {bad})))");
+            let e = Config::parse(&text, "t.ron").unwrap_err();
+            assert!(format!("{e:?}").contains("backup_min_m"), "{bad}: {e:?}");
+        }
+        for good in ["0.05", "0.1", "0.3"] {
+            let text = format!("(assist: (stuck: (backup_min_m: {good})))");
+            Config::parse(&text, "t.ron").unwrap();
         }
     }
 
