@@ -18,9 +18,10 @@
 //! **Back-up before giving up** ([`BackUps`], Nav2's BackUp recovery behaviour): a chair that
 //! stands without progress for [`StuckParams::backup_after_s`] — typically its footprint
 //! wedged at a jamb it met at an angle, every forward rollout refused — first reverses
-//! straight back [`StuckParams::backup_distance_m`] at [`StuckParams::backup_speed`], where
-//! the planner finds the reverse clear (no lethal cell, and the strip behind the chair
-//! observed: no sensor looks there), and the planner tries again from there. At most
+//! straight back up to [`StuckParams::backup_distance_m`] at [`StuckParams::backup_speed`] —
+//! the longest distance, in steps of [`StuckParams::backup_min_m`] down to it, that the
+//! planner finds clear (no lethal cell, and the strip behind the chair observed: no sensor
+//! looks there) — and the planner tries again from there. At most
 //! [`StuckParams::max_backups`] per request (until the goal is reached or the button released); after those, or where backing up is not clear, the
 //! watch's "stuck" stands as before. While a back-up runs the caller holds the mark.
 
