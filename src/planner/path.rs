@@ -65,6 +65,19 @@ pub fn step_factor(cost: u8, cost_weight: f32, unknown_penalty: f32) -> Option<f
     }
 }
 
+/// The cells on the edge of a window of `size` cells, each once: the bottom and top rows,
+/// then the left and right columns between them.
+fn edge_cells(size: UVec2) -> impl Iterator<Item = UVec2> {
+    let (w, h) = (size.x, size.y);
+    let rows = (0..w).flat_map(move |x| {
+        std::iter::once(UVec2::new(x, 0)).chain((h > 1).then_some(UVec2::new(x, h - 1)))
+    });
+    let columns = (1..h.saturating_sub(1)).flat_map(move |y| {
+        std::iter::once(UVec2::new(0, y)).chain((w > 1).then_some(UVec2::new(w - 1, y)))
+    });
+    rows.chain(columns)
+}
+
 /// Cost-to-go to the goal over the window, in cost-weighted metres.
 #[derive(Debug, Clone)]
 pub struct NavField {
@@ -105,47 +118,20 @@ impl NavField {
         fp: &FieldParams,
         near: Option<(Vec2, f32)>,
     ) -> Result<Self, FieldError> {
-        let first = Self::compute_seeded(costmap, goal, fp, near, &[])?;
+        let (first, exit) = Self::compute_seeded(costmap, goal, fp, near, &[])?;
+        let Some((exit, at_exit)) = exit else {
+            return Ok(first);
+        };
         let geom = first.geom;
-        let Some(goal_cell) = geom.cell_of(goal.position()) else {
-            return Ok(first);
-        };
-        // Where the approach line leaves the window, if it does while passable (the seeding
-        // loop of `compute_seeded`, with the same steps).
         let costs = costmap.costs();
-        let passable = |c: UVec2| {
-            step_factor(costs[geom.index(c)], fp.cost_weight, fp.unknown_penalty).is_some()
-        };
-        let back = -goal.forward();
-        let step = geom.resolution * 0.5;
-        let n = (fp.approach_length / step).floor() as usize;
-        let mut exit = None;
-        for k in 1..=n {
-            let s = k as f32 * step;
-            let q = goal.position() + back * s;
-            match geom.cell_of(q) {
-                None => {
-                    exit = Some((q, s));
-                    break;
-                }
-                Some(c) if !passable(c) => break,
-                Some(_) => {}
-            }
-        }
-        let Some((exit, s)) = exit else {
-            return Ok(first);
-        };
-        let goal_value = first.values[geom.index(goal_cell)];
-        let at_exit = goal_value + s * fp.approach_rate;
         let rate = 1.0 + fp.unknown_penalty;
         let chair = near.map(|(p, _)| (p, first.value_at(p)));
-        let (w, h) = (geom.size.x, geom.size.y);
         let mut extra: Vec<(u32, f32)> = Vec::new();
-        let mut offer = |c: UVec2| {
-            if !passable(c) {
-                return;
-            }
+        for c in edge_cells(geom.size) {
             let i = geom.index(c);
+            if step_factor(costs[i], fp.cost_weight, fp.unknown_penalty).is_none() {
+                continue;
+            }
             let pa = geom.cell_center(c);
             let u = at_exit + rate * pa.distance(exit);
             // Only where it could lower the chair's value, and by more than a cell's step
@@ -154,31 +140,25 @@ impl NavField {
             if u < bound && u + geom.resolution < first.values[i] {
                 extra.push((i as u32, u));
             }
-        };
-        for x in 0..w {
-            offer(UVec2::new(x, 0));
-            offer(UVec2::new(x, h - 1));
-        }
-        for y in 1..h.saturating_sub(1) {
-            offer(UVec2::new(0, y));
-            offer(UVec2::new(w - 1, y));
         }
         if extra.is_empty() {
             return Ok(first);
         }
-        Self::compute_seeded(costmap, goal, fp, near, &extra)
+        Ok(Self::compute_seeded(costmap, goal, fp, near, &extra)?.0)
     }
 
     /// The field from the goal, with the edge cells `extra` (index, cost-to-go) seeded too
-    /// when the goal is on the window; [`Self::compute_near`] without the way in from
-    /// beyond the window.
+    /// when the goal is on the window ([`Self::compute_near`] without the way in from
+    /// beyond the window), and where the goal's approach line left the window while still
+    /// passable, with the line's cost-to-go there (`None` for a goal off the window or a
+    /// line that ends, or is blocked, on it).
     fn compute_seeded(
         costmap: &Costmap,
         goal: Pose2,
         fp: &FieldParams,
         near: Option<(Vec2, f32)>,
         extra: &[(u32, f32)],
-    ) -> Result<Self, FieldError> {
+    ) -> Result<(Self, Option<(Vec2, f32)>), FieldError> {
         let (cost_weight, unknown_penalty) = (fp.cost_weight, fp.unknown_penalty);
         let goal_pose = goal;
         let goal = goal.position();
@@ -193,30 +173,7 @@ impl NavField {
         let mut heap: Vec<(Reverse<u32>, u32)> = Vec::new();
         let goal_cell = geom.cell_of(goal);
         let (w, h) = (geom.size.x as i32, geom.size.y as i32);
-        let outside = 1.0 + unknown_penalty;
-        // Every passable edge cell, seeded with its straight-line distance to the goal at the
-        // unknown-space rate: the space beyond the window is unknown space.
-        let seed_edges = |values: &mut Vec<f32>, heap: &mut Vec<(Reverse<u32>, u32)>| {
-            let mut seed = |x: i32, y: i32| {
-                let c = UVec2::new(x as u32, y as u32);
-                let i = geom.index(c);
-                if factors[i].is_finite() {
-                    let v = goal.distance(geom.cell_center(c)) * outside;
-                    if v < values[i] {
-                        values[i] = v;
-                        heap.push((Reverse(v.to_bits()), i as u32));
-                    }
-                }
-            };
-            for x in 0..w {
-                seed(x, 0);
-                seed(x, h - 1);
-            }
-            for y in 0..h {
-                seed(0, y);
-                seed(w - 1, y);
-            }
-        };
+        let mut exit = None;
         match goal_cell {
             Some(c) => {
                 let i = geom.index(c);
@@ -232,7 +189,9 @@ impl NavField {
                 let n = (fp.approach_length / step).floor() as usize;
                 for k in 1..=n {
                     let s = k as f32 * step;
-                    let Some(c) = geom.cell_of(goal + back * s) else {
+                    let q = goal + back * s;
+                    let Some(c) = geom.cell_of(q) else {
+                        exit = Some((q, values[i] + s * fp.approach_rate));
                         break;
                     };
                     let j = geom.index(c);
@@ -255,7 +214,19 @@ impl NavField {
                 }
             }
             None => {
-                seed_edges(&mut values, &mut heap);
+                // Every passable edge cell, seeded with its straight-line distance to the
+                // goal at the unknown-space rate: the space beyond the window is unknown.
+                let outside = 1.0 + unknown_penalty;
+                for c in edge_cells(geom.size) {
+                    let i = geom.index(c);
+                    if factors[i].is_finite() {
+                        let v = goal.distance(geom.cell_center(c)) * outside;
+                        if v < values[i] {
+                            values[i] = v;
+                            heap.push((Reverse(v.to_bits()), i as u32));
+                        }
+                    }
+                }
                 if heap.is_empty() {
                     return Err(FieldError::NoEntry);
                 }
@@ -385,12 +356,13 @@ impl NavField {
         for (i, out) in values.iter_mut().enumerate() {
             *out = pv[pad(i)];
         }
-        Ok(Self {
+        let field = Self {
             geom,
             values,
             goal,
             goal_inside: goal_cell.is_some(),
-        })
+        };
+        Ok((field, exit))
     }
 
     /// The window the field covers.
@@ -676,6 +648,23 @@ mod tests {
         // 1.975 m of free space to the window's west edge cell (x = −2.975), then 2.025 m
         // of "unknown" beyond at 1.5 per metre.
         assert!((v - (1.975 + 2.025 * 1.5)).abs() < 0.02, "{v}");
+    }
+
+    #[test]
+    fn the_edge_cells_are_every_cell_on_the_window_s_edge_once() {
+        for (w, h) in [(1u32, 1u32), (1, 4), (4, 1), (2, 2), (5, 3), (120, 120)] {
+            let cells: Vec<UVec2> = edge_cells(UVec2::new(w, h)).collect();
+            let mut unique = cells.clone();
+            unique.sort_by_key(|c| (c.y, c.x));
+            unique.dedup();
+            assert_eq!(unique.len(), cells.len(), "{w}×{h}: a cell twice");
+            let on_edge = |c: &UVec2| c.x == 0 || c.y == 0 || c.x == w - 1 || c.y == h - 1;
+            assert!(cells.iter().all(|c| c.x < w && c.y < h && on_edge(c)));
+            assert_eq!(
+                cells.len() as u32,
+                w * h - w.saturating_sub(2) * h.saturating_sub(2)
+            );
+        }
     }
 
     #[test]

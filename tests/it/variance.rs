@@ -76,18 +76,23 @@ fn the_shipped_model_is_the_default_form_and_the_paper_form_ships_beside_it() {
 #[test]
 #[ignore = "issue 12, open: the shipped mirrored-spread K = 3 model narrows toward either wall (σ on that side 0.305 at 0.1 m, 0.342 at 0.3 m, 0.564 at 1.5 m; Spearman ρ = 1.00 on both sides) but not by half: σ_near/σ_far = 0.765 on both sides at 0.3 m (0.342 against 0.446 rad/s), the regression being linear in d within a component while the demonstrated spread drops steeply only in the last 0.3 m (std of max(±ω, 0) toward a wall 0.3–0.6 m away with the other side ≥ 1 m: 0.17–0.23 against 0.41–0.44 in the open; the one-sided spread samples themselves: 0.343 rad/s toward a wall under 0.5 m with the other side beyond 1 m, 0.572 on a 1–2 m side facing a wall under 0.5 m, about 0.6); the log-spread forms that do halve lose cross-validation (README); run with --ignored"]
 fn sigma_on_each_side_grows_with_that_sides_clearance() {
+    assert_sigma_halves_toward_either_wall(&MODEL);
+}
+
+/// Issue 12's side-sweep acceptance on `model`: on each side, σ rises with that side's
+/// clearance (Spearman ρ ≥ 0.8 over the sweep), and at 0.3 m on that side (the other open)
+/// the near side's σ is at most half the far side's.
+fn assert_sigma_halves_toward_either_wall(model: &VarianceModel) {
     for side in 0..2 {
-        let (d, s) = sweep(&MODEL, side);
+        let (d, s) = sweep(model, side);
         let rho = spearman(&s, &d);
         assert!(rho >= 0.8, "side {side}: ρ = {rho:.3}, σ = {s:.4?}");
-        // At 0.3 m on this side (index 2 of the sweep), the near side's σ is at most half
-        // the far side's.
         let q = if side == 0 {
             [0.3, open(), OTHER_SIDE, SWEEP_SPEED]
         } else {
             [OTHER_SIDE, open(), 0.3, SWEEP_SPEED]
         };
-        let sigma = MODEL.sigma(q);
+        let sigma = model.sigma(q);
         let ratio = sigma[side] / sigma[1 - side];
         assert!(
             ratio <= 0.5,
@@ -545,18 +550,5 @@ fn the_mirrored_proximity_log_spread_form_halves_toward_either_wall() {
         m.model.feature_names,
         ["1/d_l", "1/d_f", "1/d_r", "v_x", "ln s_l", "ln s_r"]
     );
-    let m = m.variance;
-    for side in 0..2 {
-        let (d, s) = sweep(&m, side);
-        let rho = spearman(&s, &d);
-        assert!(rho >= 0.8, "side {side}: ρ = {rho:.3}, σ = {s:.4?}");
-        let q = if side == 0 {
-            [0.3, open(), OTHER_SIDE, SWEEP_SPEED]
-        } else {
-            [OTHER_SIDE, open(), 0.3, SWEEP_SPEED]
-        };
-        let sigma = m.sigma(q);
-        let ratio = sigma[side] / sigma[1 - side];
-        assert!(ratio <= 0.5, "side {side}: {ratio:.3} ({sigma:?})");
-    }
+    assert_sigma_halves_toward_either_wall(&m.variance);
 }
