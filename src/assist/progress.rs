@@ -18,7 +18,9 @@
 //! **Back-up before giving up** ([`BackUps`], Nav2's BackUp recovery behaviour): a chair that
 //! stands without progress for [`StuckParams::backup_after_s`] — typically its footprint
 //! wedged at a jamb it met at an angle, every forward rollout refused — first reverses
-//! straight back up to [`StuckParams::backup_distance_m`] at [`StuckParams::backup_speed`] —
+//! straight back up to [`StuckParams::backup_distance_m`] (where it stands across the tracked
+//! doorway's wall, [`StuckParams::doorway_backup_distance_m`]: far enough to take its front out
+//! of the opening) at [`StuckParams::backup_speed`] —
 //! the longest distance, in steps of [`StuckParams::backup_min_m`] down to it, that the
 //! planner finds clear (no lethal cell, and the strip behind the chair observed: no sensor
 //! looks there) — and the planner tries again from there. At most
@@ -54,6 +56,17 @@ pub struct StuckParams {
     /// How far one back-up reverses at most, m (about a third of the chair's length: room
     /// to realign for a doorway met at an angle).
     pub backup_distance_m: f32,
+    /// How far one back-up reverses at most where the chair stands across the tracked
+    /// doorway's wall — its centre before the wall's centre line, its front at it or past
+    /// it, beside the opening ([`straddles_doorway`]) — m. 0.6 m, a little over half the
+    /// chair's length: a chair wedged in a doorway it entered at an angle stands with its
+    /// centre about at the wall's near face and its front half in the opening, and backing
+    /// up `backup_distance_m` left its front there, so it drove in again at the same angle
+    /// (six of the seven corridor side doors of issue 13's seed-19 survey that ended
+    /// "stuck"). Elsewhere the longer back-up did harm: applied everywhere, the paper
+    /// scenes' stress users (turning hard at the exit, the chair past the wall) lost four
+    /// successes and gained a colliding episode.
+    pub doorway_backup_distance_m: f32,
     /// The shortest back-up worth making, m: where the full distance is not clear the
     /// chair reverses the longest clear distance in steps of this, down to it (two
     /// costmap cells: less does not change which rollouts are open). Equal to
@@ -75,11 +88,38 @@ impl Default for StuckParams {
             heading_weight_m: 0.5,
             backup_after_s: 1.5,
             backup_distance_m: 0.3,
+            doorway_backup_distance_m: 0.6,
             backup_min_m: 0.1,
             backup_speed: 0.1,
             max_backups: 2,
         }
     }
+}
+
+/// How near the wall's centre line the middle of the chair's front edge must come for the
+/// chair to stand across the wall ([`straddles_doorway`]), m: half the thickest wall the
+/// generated layouts build (0.35 m), and a little; the detector gives the doorway's centre
+/// on the wall's centre line but no thickness.
+pub const STRADDLE_REACH_M: f32 = 0.2;
+
+/// Whether a chair at `pose` with footprint half extents `half` stands across the wall of
+/// `doorway` (world frame; its centre on the wall's centre line, its normal through the
+/// door): its centre before the centre line, the middle of its front edge less than
+/// `reach_m` before it or past it, and its centre within the opening's half width plus the
+/// chair's half width of the opening's centre along the wall. Where this holds a back-up goes
+/// [`StuckParams::doorway_backup_distance_m`].
+pub fn straddles_doorway(
+    pose: Pose2,
+    half: Vec2,
+    doorway: &crate::doorway::Doorway,
+    reach_m: f32,
+) -> bool {
+    let n = doorway.normal.normalize_or_zero();
+    let rel = pose.position() - doorway.center;
+    let centre = rel.dot(n);
+    let front = centre + half.x * pose.forward().dot(n);
+    let lateral = rel.dot(n.perp()).abs();
+    centre < 0.0 && front > -reach_m && lateral <= 0.5 * doorway.width + half.y
 }
 
 /// The watch: the mark (pose and time of the last progress).
@@ -215,6 +255,35 @@ impl BackUps {
 mod tests {
     use super::*;
 
+    #[test]
+    fn a_chair_stands_across_a_doorway_s_wall_only_with_its_front_in_the_opening() {
+        // A 0.9 m door in the wall y = 3 (centre line), passed northward; the chair's
+        // footprint 1.05 × 0.65 m.
+        let door = crate::doorway::Doorway {
+            center: Vec2::new(0.0, 3.0),
+            normal: Vec2::Y,
+            width: 0.9,
+            confidence: 1.0,
+        };
+        let half = Vec2::new(0.525, 0.325);
+        let north = std::f32::consts::FRAC_PI_2;
+        let at = |x: f32, y: f32, theta: f32| {
+            straddles_doorway(Pose2::new(x, y, theta), half, &door, STRADDLE_REACH_M)
+        };
+        // Wedged 15° off the axis, the centre 0.2 m before the centre line: across.
+        assert!(at(0.05, 2.8, north - 0.26));
+        // Straight in, the front just past the centre line: across.
+        assert!(at(0.0, 2.45, north));
+        // 1 m before the door, facing it: the front 0.475 m short of the line, not yet.
+        assert!(!at(0.0, 2.0, north));
+        // Backing toward the door (the front away from it): not across.
+        assert!(!at(0.0, 2.6, -north));
+        // The centre through (the exit, where the stress users turn hard): not across.
+        assert!(!at(0.0, 3.1, north));
+        // Against the wall 1 m beside the opening: not the doorway.
+        assert!(!at(1.5, 2.6, north));
+    }
+
     /// A field that is the straight-line distance to the goal at (3, 0).
     fn field(p: Vec2) -> Option<f32> {
         Some(p.distance(Vec2::new(3.0, 0.0)))
@@ -324,7 +393,7 @@ mod tests {
         assert!((went - p.backup_distance_m).abs() <= 0.006, "{went}");
         assert_eq!(used, 1);
         // Clear to 0.25 m: the longest clear step down from 0.3 m, 0.2 m.
-        let (went, used) = run(0.25);
+        let (went, used) = run(p.backup_distance_m - 0.5 * p.backup_min_m);
         let want = p.backup_distance_m - p.backup_min_m;
         assert!((went - want).abs() <= 0.006, "{went} vs {want}");
         assert_eq!(used, 1);

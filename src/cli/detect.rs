@@ -15,6 +15,7 @@ use blendchair::geom::{Pose2, parse_pose_deg};
 use blendchair::scene::{Scene, StartPose};
 use blendchair::sensors::depth::{DepthCameraParams, capture};
 use blendchair::sim::SimConfig;
+use glam::Vec2;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -230,6 +231,35 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<()> {
     if let Some(r) = &reason {
         out["reason"] = json!(r);
     }
+    // The walls and gaps behind the answer, in the world frame: why a doorway was found
+    // where it was, or why none was.
+    let walls: Vec<(Vec2, Vec2, f32)> = result
+        .walls
+        .iter()
+        .map(|w| {
+            let normal = Vec2::from_angle(pose.theta).rotate(w.normal);
+            (pose.transform_point(w.normal * w.rho), normal, w.length_m)
+        })
+        .collect();
+    out["walls"] = json!(
+        walls
+            .iter()
+            .map(|(foot, n, len)| json!({"foot": [foot.x, foot.y], "normal": [n.x, n.y], "length_m": len}))
+            .collect::<Vec<_>>()
+    );
+    out["gaps"] = json!(
+        result
+            .gaps
+            .iter()
+            .map(|g| json!({
+                "wall": g.wall,
+                "width_m": g.width_m,
+                "observed": g.observed,
+                "volume_points": g.volume_points,
+                "rejected": g.rejected.as_ref().map(|r| r.to_string()),
+            }))
+            .collect::<Vec<_>>()
+    );
     if args.json {
         println!("{}", serde_json::to_string(&out)?);
         return Ok(());
@@ -257,6 +287,24 @@ pub fn run(args: &DetectArgs) -> anyhow::Result<()> {
                 );
             }
         }
+    }
+    for (i, (foot, n, len)) in walls.iter().enumerate() {
+        println!(
+            "  wall {i}: face through ({:.3}, {:.3}), normal ({:.3}, {:.3}), {len:.2} m of cells",
+            foot.x, foot.y, n.x, n.y
+        );
+    }
+    for g in &result.gaps {
+        println!(
+            "  gap on wall {}: {:.3} m wide, {:.0} % seen through, {} volume points: {}",
+            g.wall,
+            g.width_m,
+            100.0 * g.observed,
+            g.volume_points,
+            g.rejected
+                .as_ref()
+                .map_or_else(|| "a doorway".to_string(), |r| format!("rejected ({r})"))
+        );
     }
     if let Some((c, h, w)) = errors {
         println!(

@@ -696,16 +696,22 @@ fn validate_monitor(m: &MonitorParams, s: &StuckParams) -> Result<(), (String, S
             ("stuck.final_approach_m", s.final_approach_m),
             ("stuck.heading_weight_m", s.heading_weight_m),
             ("stuck.backup_distance_m", s.backup_distance_m),
+            (
+                "stuck.doorway_backup_distance_m",
+                s.doorway_backup_distance_m,
+            ),
         ],
     )?;
-    if s.backup_min_m > s.backup_distance_m {
-        return Err((
-            "assist.stuck.backup_min_m".into(),
-            format!(
-                "must be at most backup_distance_m ({} m), got {}",
-                s.backup_distance_m, s.backup_min_m
-            ),
-        ));
+    for (field, full) in [
+        ("backup_distance_m", s.backup_distance_m),
+        ("doorway_backup_distance_m", s.doorway_backup_distance_m),
+    ] {
+        if s.backup_min_m > full {
+            return Err((
+                "assist.stuck.backup_min_m".into(),
+                format!("must be at most {field} ({full} m), got {}", s.backup_min_m),
+            ));
+        }
     }
     // At most stop_within_s turns the hysteresis off (the monitor takes the larger).
     if !(m.release_within_s >= 0.0 && m.release_within_s <= m.horizon_s) {

@@ -5,7 +5,8 @@
 //! `cmd_v`, `cmd_omega`; the motors after acceleration limits `motor_v`, `motor_omega`;
 //! the executed speeds `exec_v`, `exec_omega`; the six IR ranges `ir_*` (m; empty when out
 //! of range or lost); the features `d_l`, `d_f`, `d_r` (m); assistance: `assist_state`
-//! (off, no-doorway, active, reached), the planner's `planner_v`, `planner_omega`,
+//! (off, no-doorway, active, reached), the goal assistance drives to `goal_x`, `goal_y`,
+//! `goal_theta` (world frame, m and rad; empty while there is none), the planner's `planner_v`, `planner_omega`,
 //! `planner_status`, the blender's `beta`, GMR's `sigma_l`, `sigma_r`, the `sigma_t` used in
 //! Eq. 2 and `delta_omega`; who drove (`driver`: user, planner, blend) and what the
 //! collision monitor did (`monitor`: pass, slow, stop) at the latest control tick;
@@ -42,6 +43,9 @@ pub struct LogRow {
     pub d_f: f32,
     pub d_r: f32,
     pub assist_state: crate::assist::AssistState,
+    pub goal_x: Option<f32>,
+    pub goal_y: Option<f32>,
+    pub goal_theta: Option<f32>,
     pub planner_v: Option<f32>,
     pub planner_omega: Option<f32>,
     pub planner_status: Option<crate::planner::PlannerStatus>,

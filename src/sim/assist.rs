@@ -28,7 +28,7 @@ use glam::Vec2;
 use super::components::*;
 use super::perception::Perception;
 use super::plugin::{SimBuilder, SimPlugin};
-use super::sensing::in_camera_view;
+use super::sensing::doorway_in_camera_view;
 use super::sensing::{DetectorFrame, LidarScan};
 use super::{Sim, SimClock, SimConfig, SimError, SimSystems, every};
 use crate::assist::{
@@ -393,13 +393,15 @@ pub fn detect_doorway(
                 }
                 None => {
                     // A doorway the camera cannot see from here (the chair is in it or past
-                    // it, or it is beside the chair) is not lost: its goal stays held in the
-                    // world frame. Only a doorway that should be in view and is not seen is.
+                    // it, it is beside the chair, or its jambs are outside the view) is not
+                    // lost: its goal stays held in the world frame. Only a doorway that should
+                    // be seen whole and is not seen is.
                     let camera = &sim_config.perception.depth;
+                    let margin = config.detector.min_jamb_m;
                     let out_of_view = m.goal().is_some()
                         && track
                             .last_doorway
-                            .is_some_and(|d| !in_camera_view(camera, pose, d.center));
+                            .is_some_and(|d| !doorway_in_camera_view(camera, pose, &d, margin));
                     // Nothing found since the request: look around (once per request)
                     // before saying "no doorway".
                     let never_found = tracked == TrackStatus::NotFound && m.goal().is_none();
@@ -654,12 +656,29 @@ pub fn plan_to_goal(
         let planner_ref = &p.planner;
         // The user's authority moving the chair in a blend is not being stuck.
         let moving = vel.0.v.abs() > MOVING_SPEED || vel.0.omega.abs() > MOVING_TURN_RATE;
-        // Before "stuck", back up (and hold the mark: reversing is the recovery's doing).
+        // Before "stuck", back up (and hold the mark: reversing is the recovery's doing);
+        // farther where the chair stands across the tracked doorway's wall.
+        let across = track.last_doorway.is_some_and(|d| {
+            crate::assist::progress::straddles_doorway(
+                pose.0,
+                sim_config.chair.half_extents(),
+                &d,
+                crate::assist::progress::STRADDLE_REACH_M,
+            )
+        });
+        let stuck = if across {
+            StuckParams {
+                backup_distance_m: config.stuck.doorway_backup_distance_m,
+                ..config.stuck
+            }
+        } else {
+            config.stuck
+        };
         let reverse = p.backups.step(
             pose.0,
             p.progress.stalled_s(clock.time()),
             !moving,
-            &config.stuck,
+            &stuck,
             |d| planner_ref.reverse_is_clear(&perception.costmap, pose.0, d),
         );
         if let Some(v_target) = reverse {

@@ -73,6 +73,7 @@ pub fn record_log(
     let irv = |i: usize| ir.0.get(i).and_then(|r| r.range());
     let plan = planner.plan;
     let f = features.0;
+    let goal = status.0.goal();
     log.0.rows.push(LogRow {
         t: clock.time() + clock.dt,
         x: pose.0.x,
@@ -98,6 +99,9 @@ pub fn record_log(
         d_f: f.d_f,
         d_r: f.d_r,
         assist_state: status.0.state(),
+        goal_x: goal.map(|g| g.x),
+        goal_y: goal.map(|g| g.y),
+        goal_theta: goal.map(|g| g.theta),
         planner_v: plan.map(|p| p.v),
         planner_omega: plan.map(|p| p.omega),
         planner_status: plan.map(|p| p.status),

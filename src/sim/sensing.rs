@@ -263,6 +263,27 @@ pub fn capture_detector_frame(
     frame.cloud = Some(cloud);
 }
 
+/// Whether the detector could see a tracked doorway from a chair pose: both its jambs, each
+/// with `margin` of the wall beside it (the wall the detector needs there), inside the depth
+/// camera's horizontal field of view and range ([`in_camera_view`]). The assistance holds
+/// the goal of a doorway it lost while this is false: a door whose centre is in view but
+/// whose jambs are not (the chair 0.8 m before it, backing up out of a side door it met at
+/// an angle) cannot be re-detected, and dropping its goal there left the chair without one
+/// (issue 13: `corridor-19-0129`, `corridor-19-0209`, lost 15 s after the last detection,
+/// during the second back-up).
+pub(crate) fn doorway_in_camera_view(
+    cam: &DepthCameraParams,
+    pose: Pose2,
+    doorway: &crate::doorway::Doorway,
+    margin: f32,
+) -> bool {
+    let along = doorway.normal.normalize_or_zero().perp();
+    let half = 0.5 * doorway.width + margin;
+    [1.0, -1.0]
+        .iter()
+        .all(|s| in_camera_view(cam, pose, doorway.center + along * (s * half)))
+}
+
 /// Whether a world point is inside the depth camera's horizontal field of view and range
 /// from a chair pose: the test by which the assistance holds a tracked doorway's goal while
 /// it is out of view, and by which the detector's frame is skipped then (one test for both).
@@ -273,4 +294,52 @@ pub(crate) fn in_camera_view(cam: &DepthCameraParams, pose: Pose2, p: glam::Vec2
     local.x > cam.min_range_m
         && local.length() < cam.max_range_m
         && bearing < (cam.hfov_deg * 0.5).to_radians()
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::Vec2;
+
+    use super::*;
+    use crate::doorway::Doorway;
+
+    #[test]
+    fn a_doorway_is_in_view_only_with_both_jambs_and_the_wall_beside_them() {
+        let cam = DepthCameraParams::default();
+        let chair = Pose2::new(0.0, 0.0, 0.0);
+        let ahead = |x: f32, y: f32| Doorway {
+            center: Vec2::new(cam.mount_x_m + x, y),
+            normal: Vec2::X,
+            width: 0.9,
+            confidence: 1.0,
+        };
+        // 3 m before the camera: whole.
+        assert!(doorway_in_camera_view(&cam, chair, &ahead(3.0, 0.0), 0.05));
+        // 0.85 m before it: the centre in view, the jambs outside the 57° view.
+        let near = ahead(0.85, 0.0);
+        assert!(in_camera_view(&cam, chair, near.center));
+        assert!(!doorway_in_camera_view(&cam, chair, &near, 0.05));
+        // 1.2 m before it the jambs are in view, but not the wall beside the left one when
+        // the door is 0.25 m off the axis.
+        assert!(doorway_in_camera_view(&cam, chair, &ahead(1.2, 0.0), 0.05));
+        assert!(!doorway_in_camera_view(
+            &cam,
+            chair,
+            &ahead(1.2, 0.25),
+            0.05
+        ));
+        // Beside the chair, or beyond the range: no.
+        assert!(!doorway_in_camera_view(
+            &cam,
+            chair,
+            &ahead(-0.3, 2.0),
+            0.05
+        ));
+        assert!(!doorway_in_camera_view(
+            &cam,
+            chair,
+            &ahead(cam.max_range_m, 0.0),
+            0.05
+        ));
+    }
 }

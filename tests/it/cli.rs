@@ -190,7 +190,22 @@ fn run_log_is_a_csv_with_features_and_blending_columns() {
     ] {
         assert!(h.iter().any(|x| x == c), "missing {c}");
     }
-    assert_eq!(rdr.records().count(), 300);
+    let rows: Vec<csv::StringRecord> = rdr.records().map(|r| r.unwrap()).collect();
+    assert_eq!(rows.len(), 300);
+    // The goal assistance drives to: the point 1 m past wall_left's door (x = 0, y = 3)
+    // heading through it.
+    let col = |name: &str| h.iter().position(|x| x == name).unwrap();
+    let (gx, gy, gt) = (col("goal_x"), col("goal_y"), col("goal_theta"));
+    let last = &rows[rows.len() - 1];
+    let (x, y, th): (f32, f32, f32) = (
+        last[gx].parse().unwrap(),
+        last[gy].parse().unwrap(),
+        last[gt].parse().unwrap(),
+    );
+    assert!(
+        x.abs() < 0.1 && (y - 4.0).abs() < 0.1 && (th - std::f32::consts::FRAC_PI_2).abs() < 0.05,
+        "goal ({x}, {y}, {th})"
+    );
 }
 
 #[test]
@@ -243,11 +258,48 @@ fn detect_json_reports_errors_against_the_ground_truth() {
     assert!(v["center_error_m"].as_f64().unwrap() <= 0.05, "{out}");
     assert!(v["heading_error_deg"].as_f64().unwrap() <= 3.0, "{out}");
     assert!(v["width_error_m"].as_f64().unwrap() <= 0.05, "{out}");
+    // The walls and gaps behind the answer, in the world frame: the hallway's door wall
+    // (y = 3, its near face toward the chair at y < 3) with the gap that became the doorway.
+    let walls = v["walls"].as_array().unwrap();
+    let door_wall = walls
+        .iter()
+        .position(|w| {
+            let n = &w["normal"];
+            n[1].as_f64().unwrap() > 0.99 && (w["foot"][1].as_f64().unwrap() - 2.94).abs() < 0.1
+        })
+        .unwrap_or_else(|| panic!("no door wall in {out}"));
+    let gaps = v["gaps"].as_array().unwrap();
+    assert!(
+        gaps.iter()
+            .any(|g| g["wall"].as_u64() == Some(door_wall as u64)
+                && g["rejected"].is_null()
+                && (g["width_m"].as_f64().unwrap()
+                    - v["doorways"][0]["width_m"].as_f64().unwrap())
+                .abs()
+                    < 0.01),
+        "{out}"
+    );
     let (code, out, _) = blendchair(&["detect", "--scene", "scenes/closed_door.ron", "--json"]);
     assert_eq!(code, 0);
     let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
     assert!(
         v["doorways"].as_array().unwrap().is_empty() && v["reason"].is_string(),
+        "{out}"
+    );
+    // The closed door's wall is seen, and no gap on it became a doorway.
+    assert!(
+        v["walls"].as_array().unwrap().iter().any(|w| {
+            w["normal"][1].as_f64().unwrap() > 0.99
+                && (w["foot"][1].as_f64().unwrap() - 2.94).abs() < 0.1
+        }),
+        "{out}"
+    );
+    assert!(
+        v["gaps"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|g| g["rejected"].is_string()),
         "{out}"
     );
 }

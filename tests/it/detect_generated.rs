@@ -297,6 +297,49 @@ fn a_jamb_nearer_than_the_camera_s_minimum_range_still_bounds_the_door() {
     eprintln!("{found} of 24 found, worst centre error {worst:.3} m");
 }
 
+/// A pillar standing out from a side wall is not a doorway. Seen along a line through the
+/// pillar's face, the stretch between the pillar and the side wall is a gap of door width,
+/// and the side wall, where it crosses that line, was "wall" beside it; the chair was sent to
+/// a goal inside the room it stood in (issue 13, the seed-19 survey: `clutter-19-0308`
+/// and `clutter-19-0052`, each a 0.27 m cylinder near the room's wall, found while looking
+/// around). A jamb's wall must lie on the face plane; a side wall puts its points behind it.
+/// The real door of each scene is still found from in front of it.
+#[test]
+fn a_pillar_beside_a_side_wall_is_not_a_doorway() {
+    let params = DetectorParams::default();
+    for (index, (x, y, deg)) in [
+        (308, (1.354, 1.922, 175.0f32)),
+        (52, (1.07, -2.471, -124.0)),
+    ] {
+        let scene = generated(Family::Clutter, 19, index);
+        assert_eq!(scene.name(), format!("clutter-19-{index:04}"));
+        let t = scene.truth.unwrap();
+        let pose = Pose2::new(x, y, deg.to_radians());
+        for seed in 0..4 {
+            for d in detect(&frame(&scene, pose, seed), &params).doorways {
+                let d = d.to_world(pose);
+                assert!(
+                    d.center.distance(t.center) < 0.3,
+                    "{} (noise seed {seed}): a doorway at ({:.2}, {:.2}), the door is at ({:.2}, {:.2})",
+                    scene.name(),
+                    d.center.x,
+                    d.center.y,
+                    t.center.x,
+                    t.center.y
+                );
+            }
+        }
+        let before = t.center - t.normal * 2.0;
+        let facing = Pose2::new(before.x, before.y, t.normal.to_angle());
+        let err = detect_error(&scene, facing, &t);
+        assert!(
+            err.is_some_and(|e| e <= MAX_CENTRE_ERROR_M),
+            "{}: the door from 2 m in front of it: {err:?}",
+            scene.name()
+        );
+    }
+}
+
 #[test]
 fn on_thick_walls_the_centre_is_within_five_centimetres() {
     // Room scenes of every wall thickness, seen from 2.5 m straight before the door: the

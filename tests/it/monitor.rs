@@ -794,33 +794,65 @@ fn a_door_past_the_edge_of_a_chair_centred_map_is_reached_through_the_window_s_e
     assert!(ahead.success && ahead.collisions == 0, "{ahead:?}");
 }
 
-/// `corridor-19-0025` (issue 13, planner only): the chair's padded footprint reached an
-/// unknown cell at a corner (cells are cleared where their centre lies under the chair),
-/// so every rollout was "blind", admitted only as an IR-confirmed creep, and the planner
-/// held (0, 0) until "stuck" (the default). With the cells the chair stands on not making a
-/// rollout blind (`UnknownSweepParams::exempt_standing_cells`, an option) it reaches the
-/// goal.
+/// `corridor-19-0025` (issue 13, planner only): a 0.91 m door in the right wall of a 1.61 m
+/// corridor. The chair met it at about 15° and wedged in the opening, its front half through
+/// and 8 cm of clearance at both jambs. Backing up 0.3 m (stops 41–43) left its front in
+/// the opening, and it drove in again at the same angle until "stuck"; standing across the
+/// doorway's wall the chair now backs up 0.6 m (`StuckParams::doorway_backup_distance_m`),
+/// which frees its front corners, and it lines up and drives through. With the cells the chair stands on not making a rollout blind
+/// (`UnknownSweepParams::exempt_standing_cells`, an option) it never wedged: that still
+/// gets it through with the short back-up.
 #[test]
-fn the_unknown_cells_under_the_chair_s_own_corners_do_not_leave_it_stuck() {
-    let run = |exempt: bool| {
+fn a_chair_wedged_in_a_side_door_backs_out_far_enough_to_line_up() {
+    let run = |exempt: bool, backup_m: Option<f32>| {
         planner_only_19(
             blendchair::scene::generate::Family::Corridor,
             25,
             (5.770553, 10.499214, -20.332216),
             3823790883194221688,
             blendchair::config::Config::default(),
-            |a| a.planner.unknown_sweep.exempt_standing_cells = exempt,
+            |a| {
+                a.planner.unknown_sweep.exempt_standing_cells = exempt;
+                if let Some(d) = backup_m {
+                    a.stuck.doorway_backup_distance_m = d;
+                }
+            },
         )
     };
     let default = blendchair::planner::PlannerParams::default()
         .unknown_sweep
         .exempt_standing_cells;
     assert!(!default, "off by default");
-    let exempt = run(true);
+    let short = run(false, Some(0.3));
+    assert!(!short.success, "0.3 m back-ups: {short:?}");
+    assert_eq!(short.failure, Some(Failure::Stuck), "{short:?}");
+    let full = run(false, None);
+    assert!(
+        full.success && full.collisions == 0,
+        "the default: {full:?}"
+    );
+    let exempt = run(true, Some(0.3));
     assert!(exempt.success && exempt.collisions == 0, "{exempt:?}");
-    let strict = run(false);
-    assert!(!strict.success, "strict: {strict:?}");
-    assert_eq!(strict.failure, Some(Failure::Stuck), "{strict:?}");
+}
+
+/// `corridor-19-0209` (issue 13, planner only): a 0.84 m door in the left wall of a 1.77 m
+/// corridor, 3.2 m ahead. Last detected as the chair drove along the corridor, it was lost
+/// 15 s later (`TrackerParams::lost_timeout_s`), while the chair backed out of the door
+/// 0.8 m before it: its centre lay in the camera's view, its jambs did not. The goal was
+/// dropped there and the chair stood without one. A doorway whose jambs are out of view
+/// cannot be re-detected, so its goal is held now (`sim::sensing::doorway_in_camera_view`),
+/// and the chair reaches it.
+#[test]
+fn a_door_too_near_to_see_whole_keeps_its_goal_while_the_chair_backs_out() {
+    let run = planner_only_19(
+        blendchair::scene::generate::Family::Corridor,
+        209,
+        (9.856972, 0.07896693, 88.79859),
+        8638374559040336584,
+        blendchair::config::Config::default(),
+        |_| {},
+    );
+    assert!(run.success && run.collisions == 0, "{run:?}");
 }
 
 /// Variance blending on `model` with the guard and the collision monitor on: the guarded

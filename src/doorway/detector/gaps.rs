@@ -122,6 +122,19 @@ impl BinTally {
         self.wall + self.near
     }
 
+    /// Whether the bin's solid evidence lies on the face plane rather than behind it: more
+    /// face points and "too near" rays than points behind the face. The wall beside a
+    /// door's jamb is face; a wall that only *crosses* the face plane (a side wall meeting
+    /// it, seen along the line) puts most of its points behind the face, as does the far
+    /// side of a round obstacle the line grazes. Without this test the stretch between a
+    /// pillar's face and a side wall read as a doorway (issue 13: `clutter-19-0308`,
+    /// `clutter-19-0052`: a cylinder 0.27 m in radius beside the room's wall, the chair
+    /// sent to a goal in the room it stood in). A jamb's reveal bins are behind, but they
+    /// are one or two bins at the edge.
+    fn on_face(&self) -> bool {
+        self.face + self.near > self.behind
+    }
+
     /// Adds another observation of the same bin (another frame's).
     pub(super) fn add(&mut self, o: &BinTally) {
         self.wall += o.wall;
@@ -486,15 +499,18 @@ fn find_gaps(
         if run == 0 {
             continue;
         }
-        // Observed wall extent on each side.
-        let left_jamb = (0..start)
-            .rev()
-            .take_while(|&k| class[k] == BinClass::Wall)
-            .count();
-        let right_jamb = (end..nb)
-            .take_while(|&k| class[k] == BinClass::Wall)
-            .count();
+        // Observed wall extent on each side, and how much of it lies on the face plane.
+        let left = (0..start).rev().take_while(|&k| class[k] == BinClass::Wall);
+        let right = (end..nb).take_while(|&k| class[k] == BinClass::Wall);
+        let (left_jamb, right_jamb) = (left.clone().count(), right.clone().count());
         if left_jamb < min_jamb || right_jamb < min_jamb {
+            continue;
+        }
+        if left.filter(|&k| tally[k].on_face()).count() < min_jamb
+            || right.filter(|&k| tally[k].on_face()).count() < min_jamb
+        {
+            // The "wall" beside the gap is something that runs away behind the face plane
+            // (see [`BinTally::on_face`]), not the wall going on beside a door.
             continue;
         }
         let open = class[start..end]

@@ -14,7 +14,8 @@
 //!    it, or no return within range) is *open*, one stopped in front is *occluded*; one that
 //!    came back "too near" where the face itself lies inside the camera's minimum range is
 //!    *solid*, as a wall point is (the face, or something at it, stopped it). A gap is
-//!    a run of non-wall positions bounded by observed wall on both sides, mostly observed
+//!    a run of non-wall positions bounded by observed wall on both sides (wall on the face
+//!    plane, not a side wall crossing it behind the face), mostly observed
 //!    open (an unobserved or occluded stretch is not a gap), with jambs reaching door
 //!    height, whose width lies in the door range.
 //! 4. **Door volume.** The points of the original, full-resolution cloud inside the box

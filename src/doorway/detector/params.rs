@@ -69,7 +69,9 @@ pub struct DetectorParams {
     pub min_bin_rays: u32,
     /// A bin is wall if at least this fraction of its rays returned a wall point.
     pub wall_fraction: f32,
-    /// Observed wall needed on each side of a gap, metres.
+    /// Observed wall needed on each side of a gap, metres; as much of it must lie on the
+    /// wall's face plane (bins with more points on the face than behind it), which a side
+    /// wall merely crossing the plane does not.
     pub min_jamb_m: f32,
     /// Fraction of a gap that must have been seen through.
     pub min_observed_fraction: f32,
