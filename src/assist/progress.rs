@@ -64,7 +64,7 @@ pub struct StuckParams {
     /// up `backup_distance_m` left its front there, so it drove in again at the same angle
     /// (six of the seven corridor side doors of issue 13's seed-19 survey that ended
     /// "stuck"). Elsewhere the longer back-up did harm: applied everywhere, the paper
-    /// scenes' stress users (turning hard at the exit, the chair past the wall) lost four
+    /// scenes' stress users (turning hard at the exit, the chair past the wall) lost five
     /// successes and gained a colliding episode.
     pub doorway_backup_distance_m: f32,
     /// The shortest back-up worth making, m: where the full distance is not clear the
