@@ -6,8 +6,8 @@
 //! the executed speeds `exec_v`, `exec_omega`; the six IR ranges `ir_*` (m; empty when out
 //! of range or lost); the features `d_l`, `d_f`, `d_r` (m); assistance: `assist_state`
 //! (off, no-doorway, active, reached), the goal assistance drives to `goal_x`, `goal_y`,
-//! `goal_theta` (world frame, m and rad; empty while there is none), the planner's `planner_v`, `planner_omega`,
-//! `planner_status`, the blender's `beta`, GMR's `sigma_l`, `sigma_r`, the `sigma_t` used in
+//! `goal_theta` (world frame, m and rad; empty while there is none), the planner's
+//! `planner_v`, `planner_omega`, `planner_status`, the blender's `beta`, GMR's `sigma_l`, `sigma_r`, the `sigma_t` used in
 //! Eq. 2 and `delta_omega`; who drove (`driver`: user, planner, blend) and what the
 //! collision monitor did (`monitor`: pass, slow, stop) at the latest control tick;
 //! `clearance` (m, exact footprint-to-scene distance) and the running `collisions` count.
