@@ -197,11 +197,17 @@ pub fn update_costmap(
             std::mem::take(&mut p.detail_cloud),
         );
         let origin = origin.extend(p.config.depth.mount_z_m);
+        let occupancy = &p.config.occupancy;
+        let stretches = (occupancy.mark_too_near || occupancy.reaffirm_too_near)
+            .then(|| too_near_stretches(frame, pose, occupancy));
+        // What the "too near" rays met is reaffirmed before this frame's rays clear.
+        if let Some(stretches) = &stretches {
+            p.grid.reaffirm_too_near(stretches);
+        }
         p.grid.integrate_depth_from(origin, &cloud, &detail, hold);
         (p.cloud, p.detail_cloud) = (cloud, detail);
-        if p.config.occupancy.mark_too_near {
-            let stretches = too_near_stretches(frame, pose, &p.config.occupancy);
-            p.grid.integrate_too_near(&stretches);
+        if let Some(stretches) = &stretches {
+            p.grid.integrate_too_near(stretches);
         }
     }
     p.grid.clear_footprint(pose, config.chair.half_extents());

@@ -614,7 +614,8 @@ fn a_door_whose_near_jamb_is_within_the_camera_s_minimum_range_is_found() {
 /// default for what it costs the stress users elsewhere) the turn is stopped, and nothing is
 /// touched either; held by neither, on the build the collision was found on (no monitor
 /// hysteresis, the map centred on the chair, every unknown cell under the footprint blind),
-/// the collision is still there. The guard's rows hold on that build and on today's.
+/// the collision is still there (with stop 45's map rules, which keep the corner's cell, it
+/// is not: `as_before_stop_45`). The guard's rows hold on that build and on today's.
 #[test]
 fn a_jamb_corner_the_costmap_erased_is_held_from_the_detected_doorway() {
     let model = Arc::new(blendchair::learning::load_model("assets/model.json", None).unwrap());
@@ -631,6 +632,7 @@ fn a_jamb_corner_the_costmap_erased_is_held_from_the_detected_doorway() {
             assist.monitor_params.release_within_s = 0.0;
             assist.planner.unknown_sweep.exempt_standing_cells = false;
             config.perception.occupancy.lookahead_m = 0.0;
+            as_before_stop_45(&mut config.perception.occupancy);
         }
         let mut spec = survey_episode(
             blendchair::scene::generate::Family::Hallway,
@@ -662,6 +664,79 @@ fn a_jamb_corner_the_costmap_erased_is_held_from_the_detected_doorway() {
     }
     let neither = run_as(0.0, 0.0, true);
     assert!(neither.collisions > 0, "held by neither: {neither:?}");
+}
+
+/// `multi-door-23-0163`, of the held-out seed-23 layouts (issue 13, guarded stress): three
+/// doors in one wall, the variance blender (guard and monitor on), a user who steers hard
+/// left once through. Past door 2, turned back toward the wall, the chair backed up beside
+/// the jamb of door 2; its left front IR beam slid off the jamb's corner into the opening,
+/// and that beam's "no return" erased the corner's cell at 24.2 s. At 26.96 s the blend's
+/// turn (and the planner's, when the guard handed over) put the front-right corner into the
+/// jamb where the map, the guard and the monitor held nothing: the only colliding episode
+/// of the 600. An IR beam now lowers an occupied cell only within 0.1 m of its hit, and a
+/// beam without a return none (`OccupancyParams::ir_occupied_clearing_m`); with every
+/// beam clearing every cell it crosses (`None`) the collision is still there.
+#[test]
+fn an_ir_beam_sliding_off_a_jamb_does_not_erase_the_jamb_s_corner() {
+    let model = Arc::new(blendchair::learning::load_model("assets/model.json", None).unwrap());
+    let run = |reach: Option<f32>| {
+        let mut config = blendchair::config::Config::default();
+        config.perception.occupancy.ir_occupied_clearing_m = reach;
+        let mut spec = survey_episode_of(
+            23,
+            blendchair::scene::generate::Family::MultiDoor,
+            163,
+            (1.4537617, -7.9534507, 29.988642),
+            BlendMode::Variance,
+            "hard-left@exit",
+            12500507107162270784,
+            guarded_variance(&model),
+        );
+        spec.config = Arc::new(config);
+        run_episode(&spec, &EpisodeParams::default()).0
+    };
+    let default = blendchair::perception::OccupancyParams::default().ir_occupied_clearing_m;
+    assert_eq!(default, Some(0.1));
+    let kept = run(default);
+    assert_eq!(kept.collisions, 0, "the corner kept: {kept:?}");
+    let erased = run(None);
+    assert!(erased.collisions > 0, "every beam clearing: {erased:?}");
+}
+
+/// `clutter-23-0156`, of the held-out seed-23 layouts (issue 13, guarded stress): a room
+/// with eight obstacles beyond a 1.19 m door, the user steering hard left once through.
+/// Past the door the chair stood facing a 0.13 m post, which came within the camera's
+/// 0.8 m minimum range as the blend crept forward; no ray saw it any more, and rays to the
+/// floor past its sides erased its cells one by one (the last at 20 s). The monitor then
+/// held nothing ahead but slowed the blend, which crept the front into the post at 36.3 s.
+/// The pixels that return "too near" now reaffirm the first occupied cell under them
+/// (`OccupancyParams::reaffirm_too_near`, on by default), and the post stays in the map;
+/// off, the collision is there.
+#[test]
+fn a_post_inside_the_camera_s_minimum_range_stays_in_the_map() {
+    let model = Arc::new(blendchair::learning::load_model("assets/model.json", None).unwrap());
+    let run = |reaffirm: bool| {
+        let mut config = blendchair::config::Config::default();
+        config.perception.occupancy.reaffirm_too_near = reaffirm;
+        let mut spec = survey_episode_of(
+            23,
+            blendchair::scene::generate::Family::Clutter,
+            156,
+            (8.116802, -5.0504813, -134.63033),
+            BlendMode::Variance,
+            "hard-left@exit",
+            8555498501770830415,
+            guarded_variance(&model),
+        );
+        spec.config = Arc::new(config);
+        run_episode(&spec, &EpisodeParams::default()).0
+    };
+    let default = blendchair::perception::OccupancyParams::default().reaffirm_too_near;
+    assert!(default);
+    let kept = run(default);
+    assert_eq!(kept.collisions, 0, "reaffirmed: {kept:?}");
+    let erased = run(false);
+    assert!(erased.collisions > 0, "not reaffirmed: {erased:?}");
 }
 
 /// `corridor-17-0465`, of the seed-17 layouts nothing was built on (issue 13): a 0.97 m door
@@ -799,18 +874,25 @@ fn a_door_past_the_edge_of_a_chair_centred_map_is_reached_through_the_window_s_e
 /// and 8 cm of clearance at both jambs. Backing up 0.3 m (stops 41–43) left its front in
 /// the opening, and it drove in again at the same angle until "stuck"; standing across the
 /// doorway's wall the chair now backs up 0.6 m (`StuckParams::doorway_backup_distance_m`),
-/// which frees its front corners, and it lines up and drives through. With the cells the chair stands on not making a rollout blind
-/// (`UnknownSweepParams::exempt_standing_cells`, an option) it never wedged: that still
-/// gets it through with the short back-up.
+/// which frees its front corners, and it lines up and drives through. With the cells the
+/// chair stands on not making a rollout blind (`UnknownSweepParams::exempt_standing_cells`,
+/// an option) it never wedged: that still gets it through with the short back-up. The
+/// short back-up's "stuck" is on the map as it was when it was found (every IR beam
+/// clearing what it crosses, nothing reaffirmed by "too near" rays, stop 45): with those
+/// rules the chair takes another path there.
 #[test]
 fn a_chair_wedged_in_a_side_door_backs_out_far_enough_to_line_up() {
     let run = |exempt: bool, backup_m: Option<f32>| {
+        let mut config = blendchair::config::Config::default();
+        if backup_m.is_some() {
+            as_before_stop_45(&mut config.perception.occupancy);
+        }
         planner_only_19(
             blendchair::scene::generate::Family::Corridor,
             25,
             (5.770553, 10.499214, -20.332216),
             3823790883194221688,
-            blendchair::config::Config::default(),
+            config,
             |a| {
                 a.planner.unknown_sweep.exempt_standing_cells = exempt;
                 if let Some(d) = backup_m {
@@ -853,6 +935,14 @@ fn a_door_too_near_to_see_whole_keeps_its_goal_while_the_chair_backs_out() {
         |_| {},
     );
     assert!(run.success && run.collisions == 0, "{run:?}");
+}
+
+/// The map's rules before stop 45: every IR beam clears every cell it crosses
+/// (`OccupancyParams::ir_occupied_clearing_m: None`) and "too near" depth rays reaffirm
+/// nothing (`reaffirm_too_near: false`).
+fn as_before_stop_45(p: &mut blendchair::perception::OccupancyParams) {
+    p.ir_occupied_clearing_m = None;
+    p.reaffirm_too_near = false;
 }
 
 /// Variance blending on `model` with the guard and the collision monitor on: the guarded

@@ -35,7 +35,9 @@
 //!   and the planner drove the chair into it (BARN, 17 of 100 worlds collided).
 //! - An IR ray with a range marks its hit cell and clears before it; an out-of-range ray
 //!   (`range: None`) clears up to `ir_clearing_range` (default: its max range), marks
-//!   nothing.
+//!   nothing. A cell with occupied evidence is lowered only within
+//!   [`OccupancyParams::ir_occupied_clearing_m`] of the ray's hit, and never by a ray
+//!   without a return: a thin beam crossing a cell says only that its line is free.
 //! - Non-finite points, origins, directions or ranges are counted and dropped: they never
 //!   reach the grid.
 //! - **Sub-cell detail** ([`OccupancyParams::sub_cell_detail`]): a cell also remembers which
@@ -390,22 +392,11 @@ impl OccupancyGrid {
         }
     }
 
-    /// Clears the cells on the segment from `a` to `b`; `height` gives the lowest height
+    /// Clears the cells on the segment from `a` to `b` (its last cell too with
+    /// `include_last`), leaving the cells `held` says to keep as they are, and those with
+    /// occupied evidence that `keep_occupied` says to keep; `height` gives the lowest height
     /// (m) at which the scan's rays passed over a floor-plan point, where known, for
     /// [`OccupancyParams::height_aware_clearing`].
-    fn clear_along(
-        &mut self,
-        a: Vec2,
-        b: Vec2,
-        height: Option<&dyn Fn(Vec2) -> f32>,
-        include_last: bool,
-        scan: u32,
-        stats: &mut ScanStats,
-    ) {
-        self.clear_along_except(a, b, height, include_last, scan, stats, |_| false);
-    }
-
-    /// [`Self::clear_along`], leaving the cells `held` says to keep as they are.
     #[allow(clippy::too_many_arguments)]
     fn clear_along_except(
         &mut self,
@@ -416,6 +407,7 @@ impl OccupancyGrid {
         scan: u32,
         stats: &mut ScanStats,
         held: impl Fn(usize) -> bool,
+        keep_occupied: impl Fn(usize) -> bool,
     ) {
         let miss = self.params.miss_log_odds;
         let lo = self.params.min_log_odds;
@@ -449,7 +441,9 @@ impl OccupancyGrid {
             if hit_stamp[i] != scan
                 && clear_stamp[i] != scan
                 && !held(i)
-                && !(known[i] && log_odds[i] > 0.0 && (passes_over(i, top[i]) || misses_detail(i)))
+                && !(known[i]
+                    && log_odds[i] > 0.0
+                    && (passes_over(i, top[i]) || misses_detail(i) || keep_occupied(i)))
             {
                 clear_stamp[i] = scan;
                 let l = if known[i] { log_odds[i] } else { 0.0 };
@@ -612,7 +606,9 @@ impl OccupancyGrid {
         for &b in &touched {
             let (_, len2, end, z) = self.bins[b as usize];
             let Some(z0) = origin_z else {
-                self.clear_along_except(origin, end, None, true, scan, &mut stats, &held);
+                self.clear_along_except(origin, end, None, true, scan, &mut stats, &held, |_| {
+                    false
+                });
                 continue;
             };
             // The least slope of the bin's rays reaching at least each bucket's start.
@@ -636,7 +632,16 @@ impl OccupancyGrid {
                 };
                 z0 + s * r
             };
-            self.clear_along_except(origin, end, Some(&lowest), true, scan, &mut stats, &held);
+            self.clear_along_except(
+                origin,
+                end,
+                Some(&lowest),
+                true,
+                scan,
+                &mut stats,
+                &held,
+                |_| false,
+            );
         }
         self.slopes = slopes;
         self.touched = touched;
@@ -690,6 +695,64 @@ impl OccupancyGrid {
                 }
                 self.suspect[i] = self.params.hit_log_odds;
             }
+        }
+        self.revision += 1;
+        stats
+    }
+
+    /// Reaffirms what the depth rays that returned "too near" met
+    /// ([`OccupancyParams::reaffirm_too_near`]; nothing with it off): for each stretch `(a, b)`
+    /// (as [`Self::integrate_too_near`] takes them) that stays in the obstacle band, the first
+    /// occupied cell along it whose recorded sub-cells it crosses (any part of a cell solid
+    /// throughout) counts as hit in a scan of its own — its height and sub-cells unchanged. The return says something stands on that stretch, and the occupied cell
+    /// nearest the sensor is what the map says it is; without this, an obstacle inside the
+    /// camera's minimum range is seen by no ray, while rays to the floor past its sides,
+    /// crossing the free part of its cells, erase it cell by cell.
+    pub fn reaffirm_too_near(&mut self, stretches: &[(Vec3, Vec3)]) -> ScanStats {
+        let mut stats = ScanStats::default();
+        if !self.params.reaffirm_too_near {
+            stats.ignored = stretches.len();
+            return stats;
+        }
+        let (lo, hi) = (self.params.obstacle_min_z, self.params.obstacle_max_z);
+        let geom = self.geom;
+        let scan = self.next_scan();
+        let mut first = Vec::new();
+        for &(a, b) in stretches {
+            if !(a.is_finite() && b.is_finite()) {
+                stats.rejected += 1;
+                continue;
+            }
+            if a.z.min(b.z) < lo || a.z.max(b.z) > hi {
+                stats.ignored += 1;
+                continue;
+            }
+            let (ua, ub) = (
+                geom.to_cell_units(a.truncate()),
+                geom.to_cell_units(b.truncate()),
+            );
+            let mut found = None;
+            traverse_segment(&geom, a.truncate(), b.truncate(), true, |i| {
+                // A cell whose recorded hits the stretch misses (it crosses the cell's free
+                // part, beside a wall's staircase of cells) does not explain the return.
+                let bits = self.detail[i];
+                if found.is_none()
+                    && self.state_index(i) == CellState::Occupied
+                    && (bits == 0
+                        || bits == DETAIL_FULL
+                        || segment_crosses_subcells(ua, ub, geom.cell(i), bits))
+                {
+                    found = Some(i);
+                }
+            });
+            match found {
+                Some(i) => first.push(i),
+                None => stats.ignored += 1,
+            }
+        }
+        for i in first {
+            let top = self.top[i];
+            self.mark(i, scan, 0, top, &mut stats);
         }
         self.revision += 1;
         stats
@@ -764,11 +827,21 @@ impl OccupancyGrid {
         }
         let level_at = |_: Vec2| height.unwrap_or(0.0);
         let level: Option<&dyn Fn(Vec2) -> f32> = height.map(|_| &level_at as &dyn Fn(Vec2) -> f32);
+        let occupied_reach = self.params.ir_occupied_clearing_m;
+        let geom = self.geom;
         for r in rays.iter().filter(|_| clearing) {
             let Some((o, dir)) = valid(r) else { continue };
             match r.range {
                 Some(range) if range <= r.max_range => {
-                    self.clear_along(o, o + dir * range, level, false, scan, &mut stats)
+                    let hit = o + dir * range;
+                    // A cell with occupied evidence is lowered only near the hit.
+                    let keep = |i: usize| {
+                        occupied_reach.is_some_and(|d| {
+                            geom.cell_center(geom.cell(i)).distance_squared(hit) > d * d
+                        })
+                    };
+                    let end = o + dir * range;
+                    self.clear_along_except(o, end, level, false, scan, &mut stats, |_| false, keep)
                 }
                 _ => {
                     let reach = self
@@ -776,7 +849,10 @@ impl OccupancyGrid {
                         .ir_clearing_range
                         .unwrap_or(r.max_range)
                         .min(r.max_range);
-                    self.clear_along(o, o + dir * reach, level, true, scan, &mut stats);
+                    // Without a return, a cell with occupied evidence is not lowered at all.
+                    let keep = |_: usize| occupied_reach.is_some();
+                    let end = o + dir * reach;
+                    self.clear_along_except(o, end, level, true, scan, &mut stats, |_| false, keep);
                 }
             }
         }

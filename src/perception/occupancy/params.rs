@@ -79,6 +79,21 @@ pub struct OccupancyParams {
     /// drops NaN points, and a post beside the robot's front that the camera sees only
     /// inside its 0.8 m minimum range is crept into (BARN world 270, the Jackal).
     pub mark_too_near: bool,
+    /// Whether a depth pixel that returned "too near" reaffirms the first occupied cell
+    /// under its ray's first minimum range whose recorded sub-cells the ray crosses
+    /// ([`super::OccupancyGrid::reaffirm_too_near`]): the return says something stands
+    /// there, and that cell is the map's account of it. On by default. Off, an obstacle that
+    /// comes within the camera's 0.8 m minimum range is seen by no ray, while rays to the
+    /// floor past its sides cross the free part of its cells and erase it: in
+    /// `clutter-23-0156` (issue 13, guarded stress) a 0.13 m post 0.7 m ahead of the camera
+    /// was gone from the map 7 s after it came that near, and a blend the monitor slowed
+    /// but did not stop crept the chair's front into it. A cell whose recorded sub-cells the
+    /// ray misses is not reaffirmed: a ray along a wall's staircase of cells crosses their
+    /// free part. Keeping more of a tight door's cells costs time there: in
+    /// `corridor-19-0097` (planner only, a 0.83 m door in a 0.28 m wall) the chair passes
+    /// in 17.35 s with neither this nor [`Self::ir_occupied_clearing_m`], 28.4 s with the
+    /// latter, 39.0 s with both (of the 40 s allowed).
+    pub reaffirm_too_near: bool,
     /// A ray does not clear a cell with occupied evidence and recorded sub-cells unless it
     /// crosses one of those sub-cells ([`super::OccupancyGrid::detail`]): a ray that passes
     /// through the free part of a cell a wall's corner or a post's edge reaches into says
@@ -99,6 +114,20 @@ pub struct OccupancyParams {
     /// How far an out-of-range IR ray clears, metres; `None` clears to the ray's own max
     /// range (1.5 m for the chair's IR sensors).
     pub ir_clearing_range: Option<f32>,
+    /// How near its hit an IR ray lowers a cell that holds occupied evidence, metres
+    /// (between cell centre and hit); a ray without a return lowers none. `None`: every IR
+    /// ray clears every cell it crosses, as costmap_2d's obstacle layer does. 0.1 m: three
+    /// noise σ at the beam's 1.5 m reach (`sensors::ir`: 0.005 + 0.015 r), so a reading
+    /// that came out short and marked a cell before the surface is still undone by the
+    /// next. Further back, a thin beam crossing a cell says only that the line it crossed
+    /// is free, not the cell: in `multi-door-23-0163` (issue 13, guarded stress) the left
+    /// front beam slid off a jamb's corner into the opening as the chair backed up; its "no
+    /// return" erased the corner's cell, and 3 s later a blended exit turn put the front
+    /// corner into the jamb where the map, the guard and the monitor held nothing. Nav2's
+    /// range sensor layer does not clear on a max-range reading by default either
+    /// (`clear_on_max_reading: false`); here such a reading still clears the unknown and
+    /// free cells it crosses, which the planner's blind-sweep rule reads.
+    pub ir_occupied_clearing_m: Option<f32>,
     /// Whether a hit also records where in its cell it fell, on a 4 × 4 sub-cell raster
     /// ([`super::DETAIL_SUBCELLS`]), so the footprint check can test the chair against the
     /// sub-cells seen occupied instead of the whole 5 cm square (issue 13: a wall at 45° to
@@ -131,10 +160,12 @@ impl Default for OccupancyParams {
             hold_radius_m: 0.0,
             height_aware_clearing: true,
             mark_too_near: false,
+            reaffirm_too_near: true,
             clear_through_detail: false,
             depth_max_range: 4.0,
             clear_from_floor_points: true,
             ir_clearing_range: None,
+            ir_occupied_clearing_m: Some(0.1),
             sub_cell_detail: true,
             ir_hit_depth_m: 0.02,
         }
@@ -297,6 +328,14 @@ impl OccupancyParams {
         {
             return bad(
                 "ir_clearing_range",
+                format!("must be zero or positive metres, got {r}"),
+            );
+        }
+        if let Some(r) = self.ir_occupied_clearing_m
+            && !(r.is_finite() && r >= 0.0)
+        {
+            return bad(
+                "ir_occupied_clearing_m",
                 format!("must be zero or positive metres, got {r}"),
             );
         }

@@ -441,10 +441,16 @@ fn a_ray_passing_over_a_posts_top_leaves_it_and_one_passing_below_clears_it() {
 
 /// IR beams at their mount height: a low box one of them marked keeps that height as its
 /// top, so the camera's rays over it leave it, while the same beam at its own height,
-/// finding nothing there any more, clears it.
+/// finding nothing there any more, clears it (with every IR ray clearing what it crosses,
+/// `ir_occupied_clearing_m: None`; by default a beam without a return lowers no occupied
+/// cell: see `an_ir_beam_lowers_an_occupied_cell_only_near_its_hit`).
 #[test]
 fn an_ir_hit_holds_the_beams_height_against_rays_over_it() {
-    let mut grid = OccupancyGrid::new(OccupancyParams::default(), Vec2::ZERO).unwrap();
+    let p = OccupancyParams {
+        ir_occupied_clearing_m: None,
+        ..OccupancyParams::default()
+    };
+    let mut grid = OccupancyGrid::new(p, Vec2::ZERO).unwrap();
     let ir_height = 0.3;
     let hit = IrRay {
         origin: Vec2::new(0.0, 0.025),
@@ -630,8 +636,11 @@ fn a_ray_through_the_free_part_of_a_cell_leaves_the_hits_recorded_in_it() {
         (true, through, false),
         (false, beside, false),
     ] {
+        // Every IR ray clearing what it crosses, as before the rule of
+        // `ir_occupied_clearing_m`, which would keep the cell from both beams.
         let p = OccupancyParams {
             clear_through_detail: on,
+            ir_occupied_clearing_m: None,
             ..OccupancyParams::default()
         };
         let mut grid = OccupancyGrid::new(p, Vec2::ZERO).unwrap();
@@ -655,4 +664,163 @@ fn a_ray_through_the_free_part_of_a_cell_leaves_the_hits_recorded_in_it() {
             Some(CellState::Free)
         );
     }
+}
+
+/// Issue 13, `multi-door-23-0163` (guarded stress): an IR beam that slid off a jamb's
+/// corner into the opening ("no return") erased the corner's cell, and a blended turn met
+/// the jamb there. By default (`ir_occupied_clearing_m` 0.1 m) an IR beam lowers a cell
+/// with occupied evidence only within 0.1 m of its hit — a reading that came out short is
+/// still undone by the next — and a beam without a return lowers none; the unknown and
+/// free cells either crosses are cleared as before. With `None` every beam clears every
+/// cell it crosses.
+#[test]
+fn an_ir_beam_lowers_an_occupied_cell_only_near_its_hit() {
+    // A wall cell at x ∈ [1.00, 1.05), marked by a beam along y = 0.025.
+    let wall = IrRay {
+        origin: Vec2::new(0.0, 0.025),
+        direction: Vec2::X,
+        range: Some(1.02),
+        max_range: 1.5,
+    };
+    let at = Vec2::new(1.02, 0.025);
+    // Readings 6 cm short mark the cell before the wall's.
+    let short = IrRay {
+        range: Some(0.96),
+        ..wall
+    };
+    let before = Vec2::new(0.97, 0.025);
+    // Beams crossing the wall's cell: one finding nothing within range, one hitting 0.4 m
+    // beyond the cell.
+    let gone = IrRay {
+        range: None,
+        ..wall
+    };
+    let far = IrRay {
+        range: Some(1.45),
+        ..wall
+    };
+    for (reach, ray, kept) in [
+        (Some(0.1), gone, true),
+        (Some(0.1), far, true),
+        (None, gone, false),
+        (None, far, false),
+    ] {
+        let p = OccupancyParams {
+            ir_occupied_clearing_m: reach,
+            ..OccupancyParams::default()
+        };
+        let mut grid = OccupancyGrid::new(p, Vec2::ZERO).unwrap();
+        for _ in 0..3 {
+            grid.integrate_ir(&[short]);
+        }
+        assert_eq!(grid.state_at(before), Some(CellState::Occupied));
+        for _ in 0..6 {
+            grid.integrate_ir(&[wall]);
+        }
+        assert_eq!(grid.state_at(at), Some(CellState::Occupied));
+        // The true reading undoes the short one's mark, 6 cm before its hit, either way.
+        assert_eq!(
+            grid.state_at(before),
+            Some(CellState::Free),
+            "{reach:?}: the short reading's cell"
+        );
+        for _ in 0..20 {
+            grid.integrate_ir(&[ray]);
+        }
+        let state = grid.state_at(at);
+        assert_eq!(
+            state == Some(CellState::Occupied),
+            kept,
+            "{reach:?}, beam {:?}: {state:?}",
+            ray.range
+        );
+        // Free cells on the way stay free, and unknown ones past the wall become known.
+        assert_eq!(grid.state_at(Vec2::new(0.5, 0.025)), Some(CellState::Free));
+        assert_eq!(grid.state_at(Vec2::new(1.3, 0.025)), Some(CellState::Free));
+    }
+}
+
+/// Issue 13, `clutter-23-0156`: an obstacle inside the camera's minimum range is seen by no
+/// ray, while rays to the floor past it cross its cells. A ray that returned "too near"
+/// reaffirms the first occupied cell under its minimum-range stretch
+/// (`OccupancyParams::reaffirm_too_near`, on by default), so that cell survives the floor
+/// rays that erase it without; cells beyond the first, stretches that leave the obstacle
+/// band (the floor may be what they met) and stretches that cross a cell only where none of
+/// its hits fell reaffirm nothing.
+#[test]
+fn a_too_near_ray_reaffirms_the_first_occupied_cell_under_it() {
+    let camera = Vec3::new(0.0, 0.025, 0.35);
+    let level = (camera, Vec3::new(0.8, 0.025, 0.35));
+    let to_floor = (camera, Vec3::new(0.8, 0.025, 0.0));
+    // A post's two cells, 0.6 and 0.7 m out, seen from farther back.
+    let (near, far) = (Vec2::new(0.625, 0.025), Vec2::new(0.725, 0.025));
+    let run = |reaffirm: bool, stretch: (Vec3, Vec3)| {
+        let p = OccupancyParams {
+            reaffirm_too_near: reaffirm,
+            ..OccupancyParams::default()
+        };
+        let mut grid = OccupancyGrid::new(p, Vec2::ZERO).unwrap();
+        let seen = [near.extend(0.3), far.extend(0.3)];
+        for _ in 0..4 {
+            grid.integrate_depth_from(Vec3::new(-1.0, 0.025, 0.35), &seen, &[], None);
+        }
+        assert_eq!(grid.state_at(near), Some(CellState::Occupied));
+        assert_eq!(grid.state_at(far), Some(CellState::Occupied));
+        // Each frame: the "too near" return, then a ray to the floor 1.5 m out on the same
+        // bearing, under the post's 0.3 m top where it crosses it.
+        for _ in 0..20 {
+            grid.reaffirm_too_near(&[stretch]);
+            grid.integrate_depth_from(camera, &[Vec3::new(1.5, 0.025, 0.0)], &[], None);
+        }
+        (grid.state_at(near), grid.state_at(far))
+    };
+    let default = OccupancyParams::default().reaffirm_too_near;
+    assert!(default);
+    assert_eq!(
+        run(true, level),
+        (Some(CellState::Occupied), Some(CellState::Free)),
+        "the first cell reaffirmed, the one beyond it not"
+    );
+    assert_eq!(
+        run(false, level),
+        (Some(CellState::Free), Some(CellState::Free)),
+        "off: both erased"
+    );
+    assert_eq!(
+        run(true, to_floor),
+        (Some(CellState::Free), Some(CellState::Free)),
+        "a stretch that leaves the band"
+    );
+    // A cell whose hits fell in one corner (a wall's staircase of cells reaching into an
+    // opening) is reaffirmed by a stretch through that corner, not by one through its free
+    // part.
+    let corner = Vec2::new(0.645, 0.045);
+    let run_corner = |y: f32| {
+        let mut grid = OccupancyGrid::new(OccupancyParams::default(), Vec2::ZERO).unwrap();
+        for _ in 0..4 {
+            grid.integrate_depth_from(
+                Vec3::new(-1.0, 0.045, 0.35),
+                &[corner.extend(0.3)],
+                &[corner.extend(0.3)],
+                None,
+            );
+        }
+        assert_eq!(grid.state_at(corner), Some(CellState::Occupied));
+        let from = Vec3::new(0.0, y, 0.35);
+        for _ in 0..20 {
+            grid.reaffirm_too_near(&[(from, Vec3::new(0.8, y, 0.35))]);
+            grid.integrate_depth_from(from, &[Vec3::new(1.5, y, 0.0)], &[], None);
+        }
+        grid.state_at(corner)
+    };
+    assert_eq!(
+        run_corner(0.044),
+        Some(CellState::Occupied),
+        "through the hits"
+    );
+    assert_eq!(
+        run_corner(0.006),
+        Some(CellState::Free),
+        "through the free part"
+    );
 }
