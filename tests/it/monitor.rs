@@ -678,22 +678,14 @@ fn a_jamb_corner_the_costmap_erased_is_held_from_the_detected_doorway() {
 /// beam clearing every cell it crosses (`None`) the collision is still there.
 #[test]
 fn an_ir_beam_sliding_off_a_jamb_does_not_erase_the_jamb_s_corner() {
-    let model = Arc::new(blendchair::learning::load_model("assets/model.json", None).unwrap());
     let run = |reach: Option<f32>| {
-        let mut config = blendchair::config::Config::default();
-        config.perception.occupancy.ir_occupied_clearing_m = reach;
-        let mut spec = survey_episode_of(
-            23,
+        guarded_stress_23(
             blendchair::scene::generate::Family::MultiDoor,
             163,
             (1.4537617, -7.9534507, 29.988642),
-            BlendMode::Variance,
-            "hard-left@exit",
             12500507107162270784,
-            guarded_variance(&model),
-        );
-        spec.config = Arc::new(config);
-        run_episode(&spec, &EpisodeParams::default()).0
+            |o| o.ir_occupied_clearing_m = reach,
+        )
     };
     let default = blendchair::perception::OccupancyParams::default().ir_occupied_clearing_m;
     assert_eq!(default, Some(0.1));
@@ -714,22 +706,14 @@ fn an_ir_beam_sliding_off_a_jamb_does_not_erase_the_jamb_s_corner() {
 /// off, the collision is there.
 #[test]
 fn a_post_inside_the_camera_s_minimum_range_stays_in_the_map() {
-    let model = Arc::new(blendchair::learning::load_model("assets/model.json", None).unwrap());
     let run = |reaffirm: bool| {
-        let mut config = blendchair::config::Config::default();
-        config.perception.occupancy.reaffirm_too_near = reaffirm;
-        let mut spec = survey_episode_of(
-            23,
+        guarded_stress_23(
             blendchair::scene::generate::Family::Clutter,
             156,
             (8.116802, -5.0504813, -134.63033),
-            BlendMode::Variance,
-            "hard-left@exit",
             8555498501770830415,
-            guarded_variance(&model),
-        );
-        spec.config = Arc::new(config);
-        run_episode(&spec, &EpisodeParams::default()).0
+            |o| o.reaffirm_too_near = reaffirm,
+        )
     };
     let default = blendchair::perception::OccupancyParams::default().reaffirm_too_near;
     assert!(default);
@@ -943,6 +927,33 @@ fn a_door_too_near_to_see_whole_keeps_its_goal_while_the_chair_backs_out() {
 fn as_before_stop_45(p: &mut blendchair::perception::OccupancyParams) {
     p.ir_occupied_clearing_m = None;
     p.reaffirm_too_near = false;
+}
+
+/// A guarded stress episode of the seed-23 layouts (variance blending on the shipped model,
+/// guard and monitor on, the user steering hard left at the exit), the map's parameters
+/// changed by `tweak`.
+fn guarded_stress_23(
+    family: blendchair::scene::generate::Family,
+    index: usize,
+    start: (f32, f32, f32),
+    seed: u64,
+    tweak: impl FnOnce(&mut blendchair::perception::OccupancyParams),
+) -> blendchair::eval::EpisodeMetrics {
+    let model = Arc::new(blendchair::learning::load_model("assets/model.json", None).unwrap());
+    let mut config = blendchair::config::Config::default();
+    tweak(&mut config.perception.occupancy);
+    let mut spec = survey_episode_of(
+        23,
+        family,
+        index,
+        start,
+        BlendMode::Variance,
+        "hard-left@exit",
+        seed,
+        guarded_variance(&model),
+    );
+    spec.config = Arc::new(config);
+    run_episode(&spec, &EpisodeParams::default()).0
 }
 
 /// Variance blending on `model` with the guard and the collision monitor on: the guarded

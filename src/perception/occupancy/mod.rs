@@ -650,6 +650,22 @@ impl OccupancyGrid {
         stats
     }
 
+    /// Whether the "too near" stretch from `a` to `b` is finite and stays inside the obstacle
+    /// band (counted in `stats` as rejected or ignored when not): one that leaves it may have
+    /// met the floor, or something too high to hit.
+    fn in_band(&self, a: Vec3, b: Vec3, stats: &mut ScanStats) -> bool {
+        if !(a.is_finite() && b.is_finite()) {
+            stats.rejected += 1;
+            return false;
+        }
+        let (lo, hi) = (self.params.obstacle_min_z, self.params.obstacle_max_z);
+        if a.z.min(b.z) < lo || a.z.max(b.z) > hi {
+            stats.ignored += 1;
+            return false;
+        }
+        true
+    }
+
     /// Fuses the depth rays that returned "too near": each `(a, b)` is a ray's stretch from
     /// the sensor (`a`, world frame, z above the floor) to its point at the minimum range
     /// (`b`), on which something stands, where exactly not known. A stretch that leaves the
@@ -667,16 +683,10 @@ impl OccupancyGrid {
             stats.ignored = stretches.len();
             return stats;
         }
-        let (lo, hi) = (self.params.obstacle_min_z, self.params.obstacle_max_z);
         let geom = self.geom;
         let mut cells = Vec::new();
         for &(a, b) in stretches {
-            if !(a.is_finite() && b.is_finite()) {
-                stats.rejected += 1;
-                continue;
-            }
-            if a.z.min(b.z) < lo || a.z.max(b.z) > hi {
-                stats.ignored += 1;
+            if !self.in_band(a, b, &mut stats) {
                 continue;
             }
             cells.clear();
@@ -704,27 +714,22 @@ impl OccupancyGrid {
     /// ([`OccupancyParams::reaffirm_too_near`]; nothing with it off): for each stretch `(a, b)`
     /// (as [`Self::integrate_too_near`] takes them) that stays in the obstacle band, the first
     /// occupied cell along it whose recorded sub-cells it crosses (any part of a cell solid
-    /// throughout) counts as hit in a scan of its own — its height and sub-cells unchanged. The return says something stands on that stretch, and the occupied cell
-    /// nearest the sensor is what the map says it is; without this, an obstacle inside the
-    /// camera's minimum range is seen by no ray, while rays to the floor past its sides,
-    /// crossing the free part of its cells, erase it cell by cell.
+    /// throughout) counts as hit in a scan of its own — its height and sub-cells unchanged.
+    /// The return says something stands on that stretch, and the occupied cell nearest the
+    /// sensor is what the map says it is; without this, an obstacle inside the camera's
+    /// minimum range is seen by no ray, while rays to the floor past its sides, crossing the
+    /// free part of its cells, erase it cell by cell.
     pub fn reaffirm_too_near(&mut self, stretches: &[(Vec3, Vec3)]) -> ScanStats {
         let mut stats = ScanStats::default();
         if !self.params.reaffirm_too_near {
             stats.ignored = stretches.len();
             return stats;
         }
-        let (lo, hi) = (self.params.obstacle_min_z, self.params.obstacle_max_z);
         let geom = self.geom;
         let scan = self.next_scan();
         let mut first = Vec::new();
         for &(a, b) in stretches {
-            if !(a.is_finite() && b.is_finite()) {
-                stats.rejected += 1;
-                continue;
-            }
-            if a.z.min(b.z) < lo || a.z.max(b.z) > hi {
-                stats.ignored += 1;
+            if !self.in_band(a, b, &mut stats) {
                 continue;
             }
             let (ua, ub) = (
