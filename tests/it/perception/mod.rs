@@ -73,6 +73,14 @@ fn parameters_that_make_no_sense_are_rejected_with_the_field_named() {
         let e = OccupancyGrid::new(p, Vec2::ZERO).unwrap_err();
         assert!(e.place.starts_with("occupancy."), "{e}");
     }
+    for reach in [-0.1, f32::NAN, f32::INFINITY] {
+        let p = OccupancyParams {
+            ir_occupied_clearing_m: Some(reach),
+            ..Default::default()
+        };
+        let e = OccupancyGrid::new(p, Vec2::ZERO).unwrap_err();
+        assert_eq!(e.place, "occupancy.ir_occupied_clearing_m", "{e}");
+    }
     let e = Costmap::new(
         CostmapParams {
             inflation_radius: -1.0,
