@@ -95,6 +95,10 @@ pub struct LookParams {
     /// before the next, m (1.0 m: a door's width and a bit more, so the bearing of a door
     /// beside the chair has changed by tens of degrees).
     pub relook_after_m: f32,
+    /// After a look-around that found no doorway in the camera's frames, the occupancy map
+    /// is searched for one ([`crate::doorway::map`]) on every detector frame while the
+    /// button stays held.
+    pub map: crate::doorway::map::MapDoorwayParams,
 }
 
 impl Default for LookParams {
@@ -113,6 +117,7 @@ impl Default for LookParams {
             stall_deg: 1.0,
             max_looks: 3,
             relook_after_m: 1.0,
+            map: crate::doorway::map::MapDoorwayParams::default(),
         }
     }
 }

@@ -783,7 +783,44 @@ fn validate_look(l: &LookParams) -> Result<(), (String, String)> {
             ("blind_margin_m", l.blind_margin_m),
             ("stall_deg", l.stall_deg),
         ],
-    )
+    )?;
+    let m = &l.map;
+    positive(
+        "assist.look.map",
+        &[
+            ("radius_m", m.radius_m),
+            ("line_tolerance_m", m.line_tolerance_m),
+            ("max_wall_step_m", m.max_wall_step_m),
+            ("beyond_m", m.beyond_m),
+            ("max_thickness_m", m.max_thickness_m),
+        ],
+    )?;
+    non_negative("assist.look.map", &[("min_wall_m", m.min_wall_m)])?;
+    if !(0.0..=1.0).contains(&m.min_free_fraction) {
+        return Err((
+            "assist.look.map.min_free_fraction".into(),
+            format!("must be in [0, 1], got {}", m.min_free_fraction),
+        ));
+    }
+    if m.min_votes < 2 {
+        return Err((
+            "assist.look.map.min_votes".into(),
+            format!(
+                "must be at least 2 (cells make a line), got {}",
+                m.min_votes
+            ),
+        ));
+    }
+    if m.radius_m > 50.0 {
+        return Err((
+            "assist.look.map.radius_m".into(),
+            format!(
+                "must be at most 50 m (the grid's window is a few metres), got {}",
+                m.radius_m
+            ),
+        ));
+    }
+    Ok(())
 }
 
 fn validate_tracker(t: &TrackerParams) -> Result<(), (String, String)> {

@@ -5,6 +5,8 @@
 //!   the same with each wall's evidence summed over the last few frames.
 //! - [`goal`]: the assistance goal 1 m past the doorway (paper Sec. III), and
 //!   [`DoorwayTracker`], which holds the doorway in the world frame while assistance runs.
+//! - [`map`]: a doorway read from the occupancy map, the fallback after a look-around that
+//!   found none in the camera's frames.
 //! - [`generator`]: seeded random doorway scenes (and scenes without one) for tests and evaluation.
 //!
 //! ```
@@ -26,6 +28,7 @@
 pub mod detector;
 pub mod generator;
 pub mod goal;
+pub mod map;
 
 pub use detector::{
     DetectionResult, DetectorParams, Doorway, DoorwayAccumulator, GapReport, GroundPlane,

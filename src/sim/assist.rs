@@ -314,6 +314,7 @@ pub fn detect_doorway(
     cmd: Res<UserCommand>,
     clock: Res<SimClock>,
     scene: Res<SceneRes>,
+    perception: Option<Res<Perception>>,
     chair: Single<&ChairPose, With<Chair>>,
 ) {
     let m = &mut status.0;
@@ -416,7 +417,29 @@ pub fn detect_doorway(
                     if relook {
                         look.outcome = None;
                     }
-                    if out_of_view {
+                    // A look-around that found nothing in the camera's frames: the map may
+                    // hold the door whole (`crate::doorway::map`), checked on every frame
+                    // while the button stays held.
+                    let from_map = (never_found && look.outcome.is_some() && !out_of_view)
+                        .then(|| {
+                            perception.as_ref().and_then(|p| {
+                                crate::doorway::map::find_in_grid(
+                                    &p.grid,
+                                    pose,
+                                    &config.look.map,
+                                    &config.detector,
+                                )
+                            })
+                        })
+                        .flatten();
+                    if let Some(d) = from_map {
+                        track.tracker.update(Some(d), t64);
+                        track.last_doorway = track.tracker.doorway();
+                        if let Some(goal) = track.tracker.goal() {
+                            m.step(AssistEvent::GoalFound(goal));
+                            look.look = None;
+                        }
+                    } else if out_of_view {
                         m.step(AssistEvent::GoalHeld);
                     } else if never_found && config.look.enabled && look.outcome.is_none() {
                         if look.look.is_none() {

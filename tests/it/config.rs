@@ -300,6 +300,11 @@ fn bad_files_are_refused_with_the_file_the_place_and_the_expectation() {
             "(assist: (tracker: (goal: (goal_distance_m: 0.2))))",
             &["assist.tracker.goal", "min_goal_distance_m"],
         ),
+        (
+            "map.ron",
+            "(assist: (look: (map: (min_free_fraction: 1.5))))",
+            &["assist.look.map.min_free_fraction", "[0, 1]"],
+        ),
     ];
     for (name, text, wants) in cases {
         let path = write(dir.path(), name, text);

@@ -530,13 +530,15 @@ fn a_narrow_door_at_45_degrees_to_the_grid_is_passed_on_the_sub_cells_it_was_see
 /// monitor on: the chair starts 0.2 m from the right wall, so the first look-around cannot
 /// turn far enough to see the door, and with one look the user drives on alone ("no
 /// doorway"). With three, the look made after the user has driven the chair a metre finds
-/// it, and the planner takes the chair through.
+/// it, and the planner takes the chair through. Both without the map fallback (stop 46,
+/// `assist.look.map`), which reads this door from the map after the first look.
 #[test]
 fn a_door_the_first_look_could_not_turn_to_is_found_by_looking_again_further_on() {
     use blendchair::assist::look::LookParams;
+    use blendchair::doorway::map::MapDoorwayParams;
     use blendchair::eval::episode::Failure;
     use blendchair::scene::generate::Family;
-    let run = |max_looks: u32| {
+    let run_with = |max_looks: u32, map: bool| {
         let spec = survey_episode(
             Family::Corridor,
             73,
@@ -549,6 +551,10 @@ fn a_door_the_first_look_could_not_turn_to_is_found_by_looking_again_further_on(
                 monitor: true,
                 look: LookParams {
                     max_looks,
+                    map: MapDoorwayParams {
+                        enabled: map,
+                        ..MapDoorwayParams::default()
+                    },
                     ..LookParams::default()
                 },
                 ..AssistConfig::default()
@@ -556,6 +562,7 @@ fn a_door_the_first_look_could_not_turn_to_is_found_by_looking_again_further_on(
         );
         run_episode(&spec, &EpisodeParams::default()).0
     };
+    let run = |max_looks: u32| run_with(max_looks, false);
     assert_eq!(LookParams::default().max_looks, 3);
     let once = run(1);
     assert_eq!(
@@ -569,6 +576,10 @@ fn a_door_the_first_look_could_not_turn_to_is_found_by_looking_again_further_on(
         "three looks: {again:?}"
     );
     assert_eq!(again.collisions, 0);
+    // With the map fallback one look is enough.
+    let mapped = run_with(1, true);
+    assert!(mapped.success && mapped.doorway_found, "{mapped:?}");
+    assert_eq!(mapped.collisions, 0);
 }
 
 /// `clutter-13-0204` (issue 13's survey): a 1.21 m door 2° off the heading, 1.7 m ahead, too
@@ -584,6 +595,42 @@ fn a_look_around_is_not_ended_by_one_lost_ir_sample() {
         (-4.1821723, 6.945676, 139.36665),
         17103011510798336991,
     );
+}
+
+/// Issue 13: `hallway-29-0122` (generated, seed 29: the held-out set of stop 45), planner
+/// only, from the survey's start 0 and seed: a 1.22 m door in a 0.29 m wall 1.83 m away, its
+/// far jamb 92° off the heading. The ±60° look-around never has that jamb in the camera's
+/// view (it needs 62°), the user then drove on toward the door, and the next look, from
+/// 0.9 m, was inside the camera's minimum range: "no doorway" for 40 s. The side IR beams
+/// had mapped the wall on both sides of the opening during the first look; the map fallback
+/// (`assist.look.map`, `doorway::map`) reads the door there.
+#[test]
+fn a_door_the_camera_never_sees_whole_is_read_from_the_map_after_the_look_around() {
+    let run = |enabled: bool| {
+        let mut assist = AssistConfig {
+            guard: false,
+            monitor: true,
+            ..AssistConfig::default()
+        };
+        assist.look.map.enabled = enabled;
+        let spec = survey_episode_of(
+            29,
+            blendchair::scene::generate::Family::Hallway,
+            122,
+            (8.442056, 6.2772665, -103.57052),
+            BlendMode::Planner,
+            "cooperative",
+            13540426432744596438,
+            assist,
+        );
+        run_episode(&spec, &EpisodeParams::default()).0
+    };
+    let m = run(true);
+    assert!(m.success && m.doorway_found, "{m:?}");
+    assert_eq!(m.collisions, 0);
+    let off = run(false);
+    assert!(!off.doorway_found, "{off:?}");
+    assert_eq!(off.failure, Some(Failure::NoDoorway), "{off:?}");
 }
 
 /// Issue 13: `room-13-0352` (generated, seed 13), planner only, from the survey's start 0
