@@ -793,6 +793,7 @@ fn validate_look(l: &LookParams) -> Result<(), (String, String)> {
             ("max_wall_step_m", m.max_wall_step_m),
             ("beyond_m", m.beyond_m),
             ("max_thickness_m", m.max_thickness_m),
+            ("max_bearing_deg", m.max_bearing_deg),
         ],
     )?;
     non_negative("assist.look.map", &[("min_wall_m", m.min_wall_m)])?;

@@ -34,8 +34,8 @@
 //!    opening), and the way through it observed: along the normal from the gap's centre to
 //!    [`MapDoorwayParams::beyond_m`] past the face no occupied cell (a closed door's leaf
 //!    set back in its wall stops it), and the floor there observed free — a ray went through.
-//! 5. Of the doorways found, the one nearest the chair's heading (the door it faces), then
-//!    the nearest.
+//! 5. Of the doorways found within [`MapDoorwayParams::max_bearing_deg`] of the chair's
+//!    heading, the one nearest it (the door the chair faces), then the nearest.
 //!
 //! The doorway's centre is on the face line the map shows, moved half the wall's thickness
 //! along the normal where the jamb's reveal is mapped behind it (one cell at least), its
@@ -82,6 +82,11 @@ pub struct MapDoorwayParams {
     /// Thickest wall whose reveal is followed behind a jamb for the centre line, m (the
     /// generated layouts' thickest, 0.35 m).
     pub max_thickness_m: f32,
+    /// Only a doorway whose centre lies within this of the chair's heading, degrees: what the
+    /// look-around could turn the camera to (±60° and half the 57° view, 88.5°). A door behind
+    /// the chair — one the user has just driven through alone — is not the one it faces, and
+    /// its goal, past it away from the chair, would lead back.
+    pub max_bearing_deg: f32,
 }
 
 impl Default for MapDoorwayParams {
@@ -96,6 +101,7 @@ impl Default for MapDoorwayParams {
             min_free_fraction: 0.6,
             beyond_m: 0.5,
             max_thickness_m: 0.35,
+            max_bearing_deg: 90.0,
         }
     }
 }
@@ -179,8 +185,10 @@ pub fn find_in_grid(
                 }),
         );
     }
+    let widest = params.max_bearing_deg.to_radians();
     found
         .into_iter()
+        .filter(|f| f.0 <= widest)
         .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)))
         .map(|(_, _, d)| d)
 }
@@ -355,6 +363,13 @@ mod tests {
         };
         let pose = Pose2::new(0.0, 0.0, 0.0);
         assert!(find_in_grid(&g, pose, &off, &DetectorParams::default()).is_none());
+        // Behind the chair (facing −y), it is not the door the chair faces.
+        let behind = Pose2::new(0.0, 0.0, -std::f32::consts::FRAC_PI_2);
+        let params = MapDoorwayParams::default();
+        assert!(find_in_grid(&g, behind, &params, &DetectorParams::default()).is_none());
+        // Beside it (facing +x: the door 79° to the left), still within the look's reach.
+        let beside = Pose2::new(0.0, 0.0, 0.0);
+        assert!(find_in_grid(&g, beside, &params, &DetectorParams::default()).is_some());
     }
 
     #[test]
