@@ -419,8 +419,8 @@ pub fn detect_doorway(
                     }
                     // A look-around that found nothing in the camera's frames: the map may
                     // hold the door whole (`crate::doorway::map`), checked on every frame
-                    // while the button stays held.
-                    let from_map = (never_found && look.outcome.is_some() && !out_of_view)
+                    // while the button stays held (never found: no goal is held out of view).
+                    let from_map = (never_found && look.outcome.is_some())
                         .then(|| {
                             perception.as_ref().and_then(|p| {
                                 crate::doorway::map::find_in_grid(
